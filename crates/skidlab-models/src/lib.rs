@@ -3,14 +3,16 @@
 //! η̇ = u, the linearisation terms α and β, and the ODE integrators that advance them.
 
 pub mod coulomb;
+pub mod heading;
 pub mod integrate;
 pub mod linearise;
 pub mod planar;
 pub mod reduced;
 pub mod resist;
 
+pub use heading::HeadingRef;
 pub use integrate::{Integrator, IntegratorError};
 pub use linearise::{alpha, beta};
-pub use planar::{PlanarModel, PlanarPlant};
-pub use reduced::{ReducedModel, ReducedPlant, torque_law};
-pub use resist::{Resistance, resistance};
+pub use planar::{PlanarKernel, PlanarModel, PlanarPlant};
+pub use reduced::{ReducedKernel, ReducedModel, ReducedPlant, torque_law};
+pub use resist::{Resistance, ResistanceModel, resistance};

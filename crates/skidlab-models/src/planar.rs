@@ -5,8 +5,9 @@
 use nalgebra::SVector;
 use skidlab_core::{Plant, PlantError, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
 
+use crate::heading::HeadingRef;
 use crate::integrate::Integrator;
-use crate::resist::resistance;
+use crate::resist::{ResistanceModel, resistance};
 
 /// State of the planar model: q = (X, Y, θ) and q̇ = (Ẋ, Ẏ, θ̇), world frame [m, rad, m/s, rad/s].
 pub type PlanarState = SVector<f64, 6>;
@@ -53,17 +54,7 @@ impl PlanarModel {
 
     /// State derivative: q̈ = M⁻¹ (B τ − Q).
     pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques) -> PlanarState {
-        let q = self.q_resist(x);
-        let b = self.b_tau(x[2], tau);
-        let p = &self.params;
-        PlanarState::from([
-            x[3],
-            x[4],
-            x[5],
-            (b[0] - q[0]) / p.m(),
-            (b[1] - q[1]) / p.m(),
-            (b[2] - q[2]) / p.i(),
-        ])
+        PlanarKernel::new(self).deriv(x, tau, &HeadingRef::new(x[2]))
     }
 
     /// Kinetic energy ½ m (Ẋ² + Ẏ²) + ½ I θ̇² [J].
@@ -81,6 +72,61 @@ impl PlanarModel {
     pub fn friction_power_w(&self, x: &PlanarState) -> f64 {
         let q = self.q_resist(x);
         x[3] * q[0] + x[4] * q[1] + x[5] * q[2]
+    }
+}
+
+/// The planar model's right-hand side with its constant factors evaluated once (the
+/// resistance's loads, 1/m, 1/I, 1/R): no division outside the regularised signs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarKernel {
+    res: ResistanceModel,
+    inv_m: f64,
+    inv_i: f64,
+    inv_r: f64,
+    c_m: f64,
+}
+
+impl PlanarKernel {
+    /// The kernel of a model.
+    pub fn new(model: &PlanarModel) -> Self {
+        let p = &model.params;
+        Self {
+            res: ResistanceModel::new(p, &model.terrain),
+            inv_m: 1.0 / p.m(),
+            inv_i: 1.0 / p.i(),
+            inv_r: 1.0 / p.r(),
+            c_m: p.c(),
+        }
+    }
+
+    /// q̈ = M⁻¹ (B τ − Q) of spec sec. 2; sin/cos from a nearby heading.
+    #[inline]
+    pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques, heading: &HeadingRef) -> PlanarState {
+        let (s, c) = heading.sin_cos(x[2]);
+        // Body velocities, resistance in the body frame, rotated back: Q of spec sec. 2.
+        let vx = c * x[3] + s * x[4];
+        let vy = -s * x[3] + c * x[4];
+        let r = self.res.at(vx, vy, x[5]);
+        let q = [
+            r.f_rx_n * c - r.f_ry_n * s,
+            r.f_rx_n * s + r.f_ry_n * c,
+            r.m_r_nm,
+        ];
+        // B τ of spec sec. 2.
+        let sum = (tau.tau_l_nm + tau.tau_r_nm) * self.inv_r;
+        let b = [
+            c * sum,
+            s * sum,
+            self.c_m * (tau.tau_r_nm - tau.tau_l_nm) * self.inv_r,
+        ];
+        PlanarState::from([
+            x[3],
+            x[4],
+            x[5],
+            (b[0] - q[0]) * self.inv_m,
+            (b[1] - q[1]) * self.inv_m,
+            (b[2] - q[2]) * self.inv_i,
+        ])
     }
 }
 
@@ -153,10 +199,12 @@ impl Plant for PlanarPlant {
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
         let m = self.model;
         let tau = *tau;
+        let kernel = PlanarKernel::new(&m);
+        let heading = HeadingRef::new(self.state[2]);
         let next = crate::integrate::advance_plant(
             "planar",
             &self.integrator,
-            |_t, x| m.deriv(x, &tau),
+            |_t, x| kernel.deriv(x, &tau, &heading),
             self.t_s,
             self.state,
             dt_s,

@@ -4,8 +4,9 @@
 use nalgebra::SVector;
 use skidlab_core::{Plant, PlantError, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
 
+use crate::heading::HeadingRef;
 use crate::integrate::Integrator;
-use crate::resist::resistance;
+use crate::resist::{ResistanceModel, resistance};
 
 /// State of the reduced model: (X, Y, θ, η1, η2) [m, m, rad, m/s, m/s], η = (v_x, v_y).
 pub type ReducedState = SVector<f64, 5>;
@@ -24,26 +25,83 @@ pub struct ReducedModel {
 impl ReducedModel {
     /// η̇ = (η̇1, η̇2) for torques τ at pseudo-velocities η (spec sec. 3).
     pub fn eta_dot(&self, eta1: f64, eta2: f64, tau: &WheelTorques) -> [f64; 2] {
-        let p = &self.params;
-        let d0 = self.d0_m;
-        let res = resistance(p, &self.terrain, eta1, eta2, -eta2 / d0);
-        let e1 =
-            ((tau.tau_l_nm + tau.tau_r_nm) / p.r() - p.m() * eta2 * eta2 / d0 - res.f_rx_n) / p.m();
-        let e2 = (p.c() * (tau.tau_l_nm - tau.tau_r_nm) / (p.r() * d0) + p.m() * eta1 * eta2 / d0
-            - res.f_ry_n
-            + res.m_r_nm / d0)
-            / (p.m() + p.i() / (d0 * d0));
-        [e1, e2]
+        ReducedKernel::new(self).eta_dot(eta1, eta2, tau)
     }
 
     /// State derivative: q̇ = S(θ) η and η̇ from [`ReducedModel::eta_dot`].
     pub fn deriv(&self, x: &ReducedState, tau: &WheelTorques) -> ReducedState {
-        let (s, c) = x[2].sin_cos();
+        ReducedKernel::new(self).deriv(x, tau, &HeadingRef::new(x[2]))
+    }
+}
+
+/// The reduced model's right-hand side with its constant factors evaluated once: the
+/// resistance's loads and the reciprocals of d0, m, R and m + I/d0², so that a derivative
+/// evaluation has no division outside the regularised signs (a division's latency is
+/// several multiplications', and the sub-steps of a sample evaluate it in sequence).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReducedKernel {
+    res: ResistanceModel,
+    /// 1/d0 [1/m].
+    inv_d0: f64,
+    /// 1/R [1/m].
+    inv_r: f64,
+    /// m [kg].
+    m: f64,
+    /// 1/m [1/kg].
+    inv_m: f64,
+    /// c/(R d0) [-].
+    c_over_r_d0: f64,
+    /// 1/(m + I/d0²) [1/kg].
+    inv_m_eff: f64,
+}
+
+impl ReducedKernel {
+    /// The kernel of a model.
+    pub fn new(model: &ReducedModel) -> Self {
+        let p = &model.params;
+        let d0 = model.d0_m;
+        Self {
+            res: ResistanceModel::new(p, &model.terrain),
+            inv_d0: 1.0 / d0,
+            inv_r: 1.0 / p.r(),
+            m: p.m(),
+            inv_m: 1.0 / p.m(),
+            c_over_r_d0: p.c() / (p.r() * d0),
+            inv_m_eff: 1.0 / (p.m() + p.i() / (d0 * d0)),
+        }
+    }
+
+    /// η̇ of spec sec. 3: m η̇1 = (τ_L + τ_R)/R − m η2²/d0 − F_rx and
+    /// (m + I/d0²) η̇2 = c (τ_L − τ_R)/(R d0) + m η1 η2/d0 − F_ry + M_r/d0.
+    #[inline]
+    pub fn eta_dot(&self, eta1: f64, eta2: f64, tau: &WheelTorques) -> [f64; 2] {
+        let res = self.res.at(eta1, eta2, -eta2 * self.inv_d0);
+        let e1 = ((tau.tau_l_nm + tau.tau_r_nm) * self.inv_r
+            - self.m * eta2 * eta2 * self.inv_d0
+            - res.f_rx_n)
+            * self.inv_m;
+        let e2 = (self.c_over_r_d0 * (tau.tau_l_nm - tau.tau_r_nm)
+            + self.m * eta1 * eta2 * self.inv_d0
+            - res.f_ry_n
+            + res.m_r_nm * self.inv_d0)
+            * self.inv_m_eff;
+        [e1, e2]
+    }
+
+    /// State derivative: q̇ = S(θ) η with θ̇ = −η2/d0, and η̇; sin/cos from a nearby heading.
+    #[inline]
+    pub fn deriv(
+        &self,
+        x: &ReducedState,
+        tau: &WheelTorques,
+        heading: &HeadingRef,
+    ) -> ReducedState {
+        let (s, c) = heading.sin_cos(x[2]);
         let ed = self.eta_dot(x[3], x[4], tau);
         ReducedState::from([
             c * x[3] - s * x[4],
             s * x[3] + c * x[4],
-            -x[4] / self.d0_m,
+            -x[4] * self.inv_d0,
             ed[0],
             ed[1],
         ])
@@ -139,10 +197,12 @@ impl Plant for ReducedPlant {
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
         let m = self.model;
         let tau = *tau;
+        let kernel = ReducedKernel::new(&m);
+        let heading = HeadingRef::new(self.state[2]);
         let next = crate::integrate::advance_plant(
             "reduced",
             &self.integrator,
-            |_t, x| m.deriv(x, &tau),
+            |_t, x| kernel.deriv(x, &tau, &heading),
             self.t_s,
             self.state,
             dt_s,
