@@ -3,6 +3,10 @@
 //! - [`Integrator::Ode3`]: fixed-step Bogacki–Shampine 3rd order (Matlab's `ode3`, the paper's
 //!   solver), written out here (a few lines).
 //! - [`Integrator::Rk4`]: fixed-step classical Runge–Kutta 4.
+//! - [`Integrator::Ros2`]: the two-stage Rosenbrock method ROS2 of Verwer et al. (1999),
+//!   linearly implicit: L-stable with the exact Jacobian, and of order 2 with *any* Jacobian
+//!   (a W-method), so the plants hand it only the stiff block (the friction's dependence on
+//!   the velocities) and it takes the 1 ms control sample in one step.
 //! - [`Integrator::Adaptive`]: embedded Dormand–Prince 5(4) with error control, from the
 //!   `ode_solvers` crate, for the stiff regularised friction when a fixed step is not wanted.
 //!
@@ -22,6 +26,11 @@ pub enum Integrator {
     },
     /// Classical RK4, fixed sub-step `h_s` [s].
     Rk4 {
+        /// Sub-step [s].
+        h_s: f64,
+    },
+    /// Rosenbrock ROS2 (order 2, L-stable), fixed sub-step `h_s` [s].
+    Ros2 {
         /// Sub-step [s].
         h_s: f64,
     },
@@ -52,6 +61,7 @@ impl Integrator {
         match self {
             Integrator::Ode3 { .. } => "ode3",
             Integrator::Rk4 { .. } => "rk4",
+            Integrator::Ros2 { .. } => "ros2",
             Integrator::Adaptive { .. } => "dopri5",
         }
     }
@@ -70,12 +80,117 @@ impl Integrator {
         match *self {
             Integrator::Ode3 { h_s } => Ok(fixed(f, t0_s, x0, dt_s, h_s, ode3_step)),
             Integrator::Rk4 { h_s } => Ok(fixed(f, t0_s, x0, dt_s, h_s, rk4_step)),
+            Integrator::Ros2 { h_s } => {
+                let w = |x: &SVector<f64, N>, gamma_h: f64| fd_w_solver(&f, t0_s, x, gamma_h);
+                Ok(ros2(&f, &w, t0_s, x0, dt_s, h_s))
+            }
             Integrator::Adaptive {
                 rtol,
                 atol,
                 h_max_s,
             } => adaptive(f, t0_s, x0, dt_s, rtol, atol, h_max_s),
         }
+    }
+
+    /// [`Integrator::advance`] for a plant that supplies the Rosenbrock method's linear
+    /// solve: `w(x, γh)` returns a solver of (I − γh J(x)) k = r for the step starting at x,
+    /// with J any approximation of ∂f/∂x (the method keeps order 2 whatever J is; J decides
+    /// only the stability). The other methods ignore `w`.
+    pub fn advance_with<const N: usize, F, W, S>(
+        &self,
+        f: F,
+        w: W,
+        t0_s: f64,
+        x0: SVector<f64, N>,
+        dt_s: f64,
+    ) -> Result<SVector<f64, N>, IntegratorError>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+        W: Fn(&SVector<f64, N>, f64) -> S,
+        S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
+    {
+        match *self {
+            Integrator::Ros2 { h_s } => Ok(ros2(&f, &w, t0_s, x0, dt_s, h_s)),
+            _ => self.advance(f, t0_s, x0, dt_s),
+        }
+    }
+}
+
+/// γ of ROS2: 1 + 1/√2 (L-stability).
+pub const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
+
+/// n = ceil(dt/h) sub-steps with a tolerance so that dt = 10 h gives exactly 10.
+fn sub_steps(dt: f64, h: f64) -> (usize, f64) {
+    let n = ((dt / h) - 1e-9).ceil().max(1.0) as usize;
+    (n, dt / n as f64)
+}
+
+fn ros2<const N: usize, F, W, S>(
+    f: &F,
+    w: &W,
+    t0: f64,
+    mut x: SVector<f64, N>,
+    dt: f64,
+    h: f64,
+) -> SVector<f64, N>
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    W: Fn(&SVector<f64, N>, f64) -> S,
+    S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
+{
+    let (n, hs) = sub_steps(dt, h);
+    for i in 0..n {
+        let solve = w(&x, ROS2_GAMMA * hs);
+        x = ros2_step(f, &solve, t0 + i as f64 * hs, &x, hs);
+    }
+    x
+}
+
+/// One ROS2 step (Verwer, Spee, Blom, Hundsdorfer 1999; Hundsdorfer & Verwer 2003, IV.5):
+/// W k1 = f(t, x), W k2 = f(t + h, x + h k1) − 2 k1, x⁺ = x + h (3/2 k1 + 1/2 k2),
+/// with W = I − γ h J and `solve` applying W⁻¹.
+pub fn ros2_step<const N: usize, F, S>(
+    f: &F,
+    solve: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> SVector<f64, N>
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
+{
+    let k1 = solve(&f(t, x));
+    let k2 = solve(&(f(t + h, &(x + k1 * h)) - k1 * 2.0));
+    x + (k1 * 1.5 + k2 * 0.5) * h
+}
+
+/// The generic W solver: J by forward differences, W = I − γh J by LU. For systems without
+/// an analytic Jacobian (N + 1 evaluations of f per step); the plants supply their own.
+fn fd_w_solver<const N: usize, F>(
+    f: &F,
+    t: f64,
+    x: &SVector<f64, N>,
+    gamma_h: f64,
+) -> impl Fn(&SVector<f64, N>) -> SVector<f64, N> + use<N, F>
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let f0 = f(t, x);
+    let mut j = nalgebra::SMatrix::<f64, N, N>::zeros();
+    for c in 0..N {
+        let d = 1e-7 * (1.0 + x[c].abs());
+        let mut xp = *x;
+        xp[c] += d;
+        j.set_column(c, &((f(t, &xp) - f0) / d));
+    }
+    let w = nalgebra::SMatrix::<f64, N, N>::identity() - j * gamma_h;
+    // A dynamically sized LU (nalgebra's fixed-size one needs a typenum dimension).
+    let lu = nalgebra::DMatrix::from_fn(N, N, |r, c| w[(r, c)]).lu();
+    move |r: &SVector<f64, N>| {
+        lu.solve(&nalgebra::DVector::from_column_slice(r.as_slice()))
+            .map(|k| SVector::<f64, N>::from_column_slice(k.as_slice()))
+            .unwrap_or(*r)
     }
 }
 
@@ -91,9 +206,7 @@ where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: Fn(&F, f64, &SVector<f64, N>, f64) -> SVector<f64, N>,
 {
-    // n = ceil(dt/h) with a tolerance so that dt = 10 h gives exactly 10 steps.
-    let n = ((dt / h) - 1e-9).ceil().max(1.0) as usize;
-    let hs = dt / n as f64;
+    let (n, hs) = sub_steps(dt, h);
     for i in 0..n {
         x = step(&f, t0 + i as f64 * hs, &x, hs);
     }
@@ -179,25 +292,29 @@ where
 }
 
 /// Advances a plant's state by `dt_s` and checks it stays finite: the shared step of the
-/// analytic plants, which differ only in their model.
-pub(crate) fn advance_plant<const N: usize, F>(
+/// analytic plants, which differ only in their model (`f`) and in the Rosenbrock solve of
+/// their stiff block (`w`, see [`Integrator::advance_with`]).
+pub(crate) fn advance_plant<const N: usize, F, W, S>(
     plant: &str,
     integrator: &Integrator,
     f: F,
+    w: W,
     t_s: f64,
     state: SVector<f64, N>,
     dt_s: f64,
 ) -> Result<SVector<f64, N>, skidlab_core::PlantError>
 where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    W: Fn(&SVector<f64, N>, f64) -> S,
+    S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
 {
-    let next = integrator.advance(f, t_s, state, dt_s).map_err(|e| {
-        skidlab_core::PlantError::Integrator {
+    let next = integrator
+        .advance_with(f, w, t_s, state, dt_s)
+        .map_err(|e| skidlab_core::PlantError::Integrator {
             plant: plant.into(),
             t_s: e.t_s,
             reason: e.reason,
-        }
-    })?;
+        })?;
     if !next.iter().all(|v| v.is_finite()) {
         return Err(skidlab_core::PlantError::NonFinite {
             plant: plant.into(),
@@ -245,6 +362,46 @@ mod tests {
     fn rk4_converges_at_order_four() {
         let p = order(|h| Integrator::Rk4 { h_s: h });
         assert!((p - 4.0).abs() < 0.15, "measured order {p}");
+    }
+
+    #[test]
+    fn ros2_converges_at_order_two() {
+        let p = order(|h| Integrator::Ros2 { h_s: h });
+        assert!((p - 2.0).abs() < 0.15, "measured order {p}");
+    }
+
+    /// A stiff system: x1' = λ (x1 − x2), x2' = −x2 with λ = −1e4, so x2 = e^{−t} and x1
+    /// follows λ/(λ+1) e^{−t} after a 0.1 ms transient. Stepped at h = 0.01 (hλ = −100, far
+    /// outside every explicit method's stability region), ROS2 stays on the slow solution,
+    /// while RK4 at the same step blows up. With the exact (finite-difference, linear)
+    /// Jacobian, x2 after 200 steps is R(−h)^200 with R(z) = (1 + (1−2γ)z + (γ²−2γ+½)z²) /
+    /// (1−γz)², ROS2's stability function (3.6e-5 above e^{−2}: its second-order error); the
+    /// stiff x1 must sit on the slow manifold λ/(λ+1) x2 (measured 7e-14 off; an
+    /// A-stable but not L-stable method, or an explicit one, would leave the transient).
+    #[test]
+    fn ros2_is_stable_on_a_stiff_problem() {
+        let lam = -1e4;
+        let f = move |_t: f64, x: &SVector<f64, 2>| {
+            SVector::<f64, 2>::new(lam * (x[0] - x[1]), -x[1])
+        };
+        let run = |integ: Integrator| {
+            let mut x = SVector::<f64, 2>::new(2.0, 1.0);
+            for k in 0..20 {
+                x = integ.advance(f, k as f64 * 0.1, x, 0.1).expect("fixed step");
+            }
+            x
+        };
+        let ros = run(Integrator::Ros2 { h_s: 0.01 });
+        let (g, z) = (ROS2_GAMMA, -0.01);
+        let r = (1.0 + (1.0 - 2.0 * g) * z + (g * g - 2.0 * g + 0.5) * z * z) / (1.0 - g * z).powi(2);
+        let x2 = r.powi(200);
+        assert!((ros[1] - x2).abs() < 1e-12, "ros2 x2 {} vs {x2}", ros[1]);
+        assert!((ros[1] - (-2.0f64).exp()).abs() < 4e-5, "ros2 x2 {}", ros[1]);
+        let lag = ros[0] - lam / (lam + 1.0) * ros[1];
+        eprintln!("x1 off the slow manifold by {lag:e}");
+        assert!(lag.abs() < 1e-5, "ros2 x1 {}", ros[0]);
+        let rk = run(Integrator::Rk4 { h_s: 0.01 });
+        assert!(!rk[0].is_finite() || rk[0].abs() > 1e6, "rk4 {}", rk[0]);
     }
 
     #[test]

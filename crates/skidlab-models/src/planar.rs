@@ -99,6 +99,30 @@ impl PlanarKernel {
         }
     }
 
+    /// The Rosenbrock solve (I − γh J) k = r of [`crate::Integrator::Ros2`] at state x, with J
+    /// the friction's part of ∂q̈/∂q̇: −M⁻¹ R(θ) ∂(F_rx, F_ry, M_r)/∂(v_x, v_y, ω) R(θ)ᵀ (the
+    /// stiff block; the pose rows are left to the method's explicit part).
+    pub fn w_solver(
+        &self,
+        x: &PlanarState,
+        gamma_h: f64,
+    ) -> impl Fn(&PlanarState) -> PlanarState + use<> {
+        let (s, c) = x[2].sin_cos();
+        let rot = nalgebra::Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let vb = rot.transpose() * nalgebra::Vector3::new(x[3], x[4], x[5]);
+        let jr = self.res.jacobian(vb[0], vb[1], vb[2]);
+        let minv = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+            self.inv_m, self.inv_m, self.inv_i,
+        ));
+        // W = I − γh J = I + γh M⁻¹ R Jr Rᵀ.
+        let w = nalgebra::Matrix3::identity() + minv * rot * jr * rot.transpose() * gamma_h;
+        let inv = w.try_inverse().unwrap_or_else(nalgebra::Matrix3::identity);
+        move |r: &PlanarState| {
+            let kv = inv * nalgebra::Vector3::new(r[3], r[4], r[5]);
+            PlanarState::from([r[0], r[1], r[2], kv[0], kv[1], kv[2]])
+        }
+    }
+
     /// q̈ = M⁻¹ (B τ − Q) of spec sec. 2; sin/cos from a nearby heading.
     #[inline]
     pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques, heading: &HeadingRef) -> PlanarState {
@@ -205,6 +229,7 @@ impl Plant for PlanarPlant {
             "planar",
             &self.integrator,
             |_t, x| kernel.deriv(x, &tau, &heading),
+            |x, gamma_h| kernel.w_solver(x, gamma_h),
             self.t_s,
             self.state,
             dt_s,

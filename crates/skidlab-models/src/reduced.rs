@@ -88,6 +88,50 @@ impl ReducedKernel {
         [e1, e2]
     }
 
+    /// The Rosenbrock solve (I − γh J) k = r of [`crate::Integrator::Ros2`] at state x, with J
+    /// the friction's part of ∂η̇/∂η (the stiff block; the pose rows and the centripetal
+    /// terms are left to the method's explicit part).
+    pub fn w_solver(
+        &self,
+        x: &ReducedState,
+        gamma_h: f64,
+    ) -> impl Fn(&ReducedState) -> ReducedState + use<> {
+        let (eta1, eta2) = (x[3], x[4]);
+        let jr = self.res.jacobian(eta1, eta2, -eta2 * self.inv_d0);
+        // ∂(F_rx, F_ry, M_r)/∂(η1, η2) through (v_x, v_y, ω) = (η1, η2, −η2/d0).
+        let d = |row: usize| [jr[(row, 0)], jr[(row, 1)] - jr[(row, 2)] * self.inv_d0];
+        let (fx, fy, mr) = (d(0), d(1), d(2));
+        let j = [
+            [-fx[0] * self.inv_m, -fx[1] * self.inv_m],
+            [
+                (-fy[0] + mr[0] * self.inv_d0) * self.inv_m_eff,
+                (-fy[1] + mr[1] * self.inv_d0) * self.inv_m_eff,
+            ],
+        ];
+        let w = [
+            [1.0 - gamma_h * j[0][0], -gamma_h * j[0][1]],
+            [-gamma_h * j[1][0], 1.0 - gamma_h * j[1][1]],
+        ];
+        let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
+        // det > 0 for the dissipative friction block (W = I + γh M⁻¹ ∂F/∂η, ∂F/∂η ≥ 0);
+        // anything else falls back to the explicit k = r.
+        let inv = if det.is_finite() && det > 0.0 {
+            let id = 1.0 / det;
+            [[w[1][1] * id, -w[0][1] * id], [-w[1][0] * id, w[0][0] * id]]
+        } else {
+            [[1.0, 0.0], [0.0, 1.0]]
+        };
+        move |r: &ReducedState| {
+            ReducedState::from([
+                r[0],
+                r[1],
+                r[2],
+                inv[0][0] * r[3] + inv[0][1] * r[4],
+                inv[1][0] * r[3] + inv[1][1] * r[4],
+            ])
+        }
+    }
+
     /// State derivative: q̇ = S(θ) η with θ̇ = −η2/d0, and η̇; sin/cos from a nearby heading.
     #[inline]
     pub fn deriv(
@@ -203,6 +247,7 @@ impl Plant for ReducedPlant {
             "reduced",
             &self.integrator,
             |_t, x| kernel.deriv(x, &tau, &heading),
+            |x, gamma_h| kernel.w_solver(x, gamma_h),
             self.t_s,
             self.state,
             dt_s,

@@ -84,6 +84,45 @@ impl ResistanceModel {
     }
 }
 
+impl ResistanceModel {
+    /// Jacobian ∂(F_rx, F_ry, M_r)/∂(v_x, v_y, ω) at body velocities (v_x, v_y, ω): the stiff
+    /// part of both analytic models, for the Rosenbrock integrator. Each group k (left, right,
+    /// front, rear) contributes g_k b_k a_kᵀ, with a_k the contact speed's gradient, b_k the
+    /// force direction, and g_k = d/dv [v / sqrt(v² + ε²)] = ε² / (v² + ε²)^{3/2}.
+    pub fn jacobian(&self, vx_m_s: f64, vy_m_s: f64, omega_rad_s: f64) -> nalgebra::Matrix3<f64> {
+        let c = self.y_left_m;
+        let a = [
+            [1.0, 0.0, -c],
+            [1.0, 0.0, c],
+            [0.0, 1.0, self.x_front_m],
+            [0.0, 1.0, self.x_rear_m],
+        ];
+        let b = [
+            [self.fr_n_left, 0.0, -c * self.fr_n_left],
+            [self.fr_n_right, 0.0, c * self.fr_n_right],
+            [0.0, self.mu_n_front, self.x_front_m * self.mu_n_front],
+            [0.0, self.mu_n_rear, self.x_rear_m * self.mu_n_rear],
+        ];
+        let e2 = self.eps_m_s * self.eps_m_s;
+        let mut j = nalgebra::Matrix3::zeros();
+        for k in 0..4 {
+            let v = a[k][0] * vx_m_s + a[k][1] * vy_m_s + a[k][2] * omega_rad_s;
+            let g = if self.eps_m_s > 0.0 {
+                let q = v * v + e2;
+                e2 / (q * q.sqrt())
+            } else {
+                0.0
+            };
+            for r in 0..3 {
+                for col in 0..3 {
+                    j[(r, col)] += g * b[k][r] * a[k][col];
+                }
+            }
+        }
+        j
+    }
+}
+
 /// Four regularised signs at once (written so that the compiler can pair the square roots
 /// and divisions in vector registers).
 #[inline]
@@ -137,6 +176,37 @@ mod tests {
     }
 
     proptest! {
+        /// The analytic Jacobian against central differences (h = 1e-7 m/s, well inside the
+        /// ε ≥ 1e-3 m/s over which the signs bend): agreement to 1e-5 of its largest entry.
+        #[test]
+        fn jacobian_matches_central_differences(
+            vx in -1.0f64..1.0, vy in -0.05f64..0.05, w in -1.0f64..1.0,
+            eps in 1e-3f64..1e-1,
+        ) {
+            let p = VehicleParams::new(13.0, 0.39475, 0.12, 0.14, 0.2, 0.11).expect("valid");
+            let t = TerrainParams::new(0.8, 0.015, eps).expect("valid");
+            let m = ResistanceModel::new(&p, &t);
+            let j = m.jacobian(vx, vy, w);
+            let h = 1e-7;
+            let f = |v: [f64; 3]| {
+                let r = m.at(v[0], v[1], v[2]);
+                [r.f_rx_n, r.f_ry_n, r.m_r_nm]
+            };
+            let scale = j.amax().max(1.0);
+            for col in 0..3 {
+                let mut up = [vx, vy, w];
+                let mut dn = up;
+                up[col] += h;
+                dn[col] -= h;
+                let (fu, fd) = (f(up), f(dn));
+                for row in 0..3 {
+                    let fd_j = (fu[row] - fd[row]) / (2.0 * h);
+                    prop_assert!((j[(row, col)] - fd_j).abs() < 1e-5 * scale,
+                        "J[{row},{col}] = {} vs {fd_j}", j[(row, col)]);
+                }
+            }
+        }
+
         /// Grouping the wheels by side and axle changes only the order of the sums: agreement
         /// to a few ulps of the largest term (μ m g, up to 590 N here).
         #[test]

@@ -158,7 +158,8 @@ pub struct SimSpec {
     /// h: analytic plant sub-step [s]; must divide T_s.
     #[serde(default = "default_h")]
     pub plant_step_s: f64,
-    /// Analytic plant integrator: `ode3`, `rk4` or `dopri5`.
+    /// Analytic plant integrator: `ode3`, `rk4`, `ros2` (Rosenbrock, for the stiff friction) or
+    /// `dopri5`.
     #[serde(default = "default_integrator")]
     pub integrator: String,
     /// Relative tolerance of `dopri5`.
@@ -515,7 +516,7 @@ impl Default for OutputsSpec {
 /// Known plant names.
 pub const PLANTS: &[&str] = &["reduced", "planar", "rapier"];
 /// Known integrators.
-pub const INTEGRATORS: &[&str] = &["ode3", "rk4", "dopri5"];
+pub const INTEGRATORS: &[&str] = &["ode3", "rk4", "ros2", "dopri5"];
 
 impl Scenario {
     /// Reads, parses and checks a scenario file.

@@ -23,6 +23,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 use skidlab_core::{Controller, Material, Plant, PoseSample, TerrainMap, WheelTorques};
+use skidlab_models::Integrator;
 use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
 use skidlab_sim::{Flow, Observer, SampleRecord};
 
@@ -30,6 +31,19 @@ use crate::error::Failure;
 use crate::runner::run_single;
 use crate::setup::{Overrides, Setup};
 use crate::sweep::{GridRange, SweepPlan, grid, sweep};
+
+/// Integrators compared on the analytic plants (name, sub-step [s]), next to the scenario's
+/// own: the same closed loop, its speed, and its distance from a reference solution.
+pub const BENCH_INTEGRATORS: [(&str, f64); 5] = [
+    ("ode3", 1e-4),
+    ("ode3", 2e-4),
+    ("rk4", 2.5e-4),
+    ("rk4", 5e-4),
+    ("ros2", 1e-3),
+];
+/// The reference solution of the integrator comparison: RK4 at 10 µs (its own error,
+/// extrapolated from RK4's at 0.25 ms by the 4th power of the step ratio, is below 1e-12 m).
+pub const REFERENCE_INTEGRATOR: (&str, f64) = ("rk4", 1e-5);
 
 /// The paper's controller (the scenario's adaptive law).
 pub const PAPER_CONTROLLER: &str = "adaptive";
@@ -69,6 +83,8 @@ pub struct BenchOptions {
     pub physics_only: bool,
     /// Skip the sweep.
     pub skip_sweep: bool,
+    /// Skip the integrator comparison on the analytic plants.
+    pub skip_integrators: bool,
     /// JSON of `bench/peer_mujoco.py` (`mujoco_step_us`), to compare the physics step with.
     pub mujoco_json: Option<PathBuf>,
     /// Measure the cost of recording (default true); false leaves `recording` `null`.
@@ -87,6 +103,7 @@ impl Default for BenchOptions {
             repeats: 2,
             physics_only: false,
             skip_sweep: false,
+            skip_integrators: false,
             mujoco_json: None,
             record: true,
         }
@@ -118,6 +135,27 @@ pub struct LoopRun {
     /// The run completed (no divergence).
     pub completed: bool,
     /// Final tracking error [m] (a sanity check that the loop did what it should).
+    pub final_error_m: f64,
+}
+
+/// One analytic closed loop (paper controller) with another integrator.
+#[derive(Debug, Clone, Serialize)]
+pub struct IntegratorRun {
+    /// Plant (`reduced` or `planar`).
+    pub plant: String,
+    /// Integrator name (`ode3`, `rk4`, `ros2`, `dopri5`).
+    pub integrator: String,
+    /// Sub-step [s] (`null` for `dopri5`).
+    pub plant_step_s: Option<f64>,
+    /// Right-hand-side evaluations per control sample (fixed-step methods).
+    pub evaluations_per_sample: Option<usize>,
+    /// The scenario's own setting.
+    pub scenario_setting: bool,
+    /// Real-time factor (fastest of the repeats).
+    pub rtf: f64,
+    /// Largest distance of the sampled position from the reference solution's over the run [m].
+    pub max_position_deviation_m: f64,
+    /// Final tracking error [m].
     pub final_error_m: f64,
 }
 
@@ -218,6 +256,9 @@ pub struct BenchReport {
     pub rtf_rapier_robust: Option<f64>,
     /// Every closed-loop run.
     pub runs: Vec<LoopRun>,
+    /// The analytic closed loops with other integrators ([`BENCH_INTEGRATORS`]) against a
+    /// reference solution ([`REFERENCE_INTEGRATOR`]): what the speed target costs in accuracy.
+    pub integrators: Vec<IntegratorRun>,
     /// Sweep cases (rapier, validated with `robust`).
     pub sweep_cases: Option<usize>,
     /// Simulated time per sweep case [s].
@@ -490,6 +531,87 @@ fn loop_run(
     }
 }
 
+fn integrator_of(name: &str, h_s: f64) -> Integrator {
+    match name {
+        "ode3" => Integrator::Ode3 { h_s },
+        "ros2" => Integrator::Ros2 { h_s },
+        _ => Integrator::Rk4 { h_s },
+    }
+}
+
+fn step_of(i: &Integrator) -> Option<f64> {
+    match *i {
+        Integrator::Ode3 { h_s } | Integrator::Rk4 { h_s } | Integrator::Ros2 { h_s } => Some(h_s),
+        Integrator::Adaptive { .. } => None,
+    }
+}
+
+/// The analytic closed loops of the paper controller with each of [`BENCH_INTEGRATORS`] and
+/// the scenario's own integrator, each against the reference solution.
+fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, Failure> {
+    let dt = setup.sim.sample_period_s;
+    let mut out = Vec::new();
+    for plant in ["reduced", "planar"] {
+        let mut reference = PoseLog::default();
+        let mut s_ref = setup.clone();
+        s_ref.integrator = integrator_of(REFERENCE_INTEGRATOR.0, REFERENCE_INTEGRATOR.1);
+        closed_loop(&s_ref, plant, PAPER_CONTROLLER, &mut [&mut reference])?;
+        let mut settings = vec![(setup.integrator, true)];
+        for (name, h) in BENCH_INTEGRATORS {
+            let i = integrator_of(name, h);
+            if i != setup.integrator {
+                settings.push((i, false));
+            }
+        }
+        for (integ, own) in settings {
+            let mut s = setup.clone();
+            s.integrator = integ;
+            let mut best: Option<LoopRun> = None;
+            for _ in 0..repeats.max(1) {
+                let run = closed_loop(&s, plant, PAPER_CONTROLLER, &mut [])?;
+                if best.as_ref().is_none_or(|b| run.wall_s < b.wall_s) {
+                    best = Some(run);
+                }
+            }
+            let best = best.ok_or_else(|| runtime("no run"))?;
+            let mut log = PoseLog::default();
+            closed_loop(&s, plant, PAPER_CONTROLLER, &mut [&mut log])?;
+            let dev = log
+                .poses
+                .iter()
+                .zip(&reference.poses)
+                .map(|(a, b)| (a.x_m - b.x_m).hypot(a.y_m - b.y_m))
+                .fold(0.0, f64::max);
+            let h = step_of(&integ);
+            let per_step = match integ {
+                Integrator::Ode3 { .. } => Some(3),
+                Integrator::Rk4 { .. } => Some(4),
+                Integrator::Ros2 { .. } => Some(2),
+                Integrator::Adaptive { .. } => None,
+            };
+            let evals = h.zip(per_step).map(|(h, k)| {
+                let n = ((dt / h) - 1e-9).ceil().max(1.0) as usize;
+                n * k
+            });
+            out.push(IntegratorRun {
+                plant: plant.to_string(),
+                integrator: integ.name().to_string(),
+                plant_step_s: h,
+                evaluations_per_sample: evals,
+                scenario_setting: own,
+                rtf: best.rtf,
+                max_position_deviation_m: if log.poses.len() == reference.poses.len() {
+                    dev
+                } else {
+                    f64::NAN
+                },
+                final_error_m: best.final_error_m,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// µs per `update` of a fresh controller fed with recorded poses (best of 3 passes).
 fn controller_us(setup: &Setup, ctl: &str, poses: &[PoseSample]) -> Result<f64, Failure> {
     let mut best = f64::INFINITY;
@@ -731,6 +853,7 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         rtf_rapier_adaptive: None,
         rtf_rapier_robust: None,
         runs: Vec::new(),
+        integrators: Vec::new(),
         sweep_cases: None,
         sweep_case_s: None,
         sweep_cases_per_s_1_job: None,
@@ -803,6 +926,9 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
                 *slot = Some(run.rtf);
                 r.runs.push(run);
             }
+        }
+        if !opts.skip_integrators {
+            r.integrators = integrator_runs(&setup, opts.repeats)?;
         }
         r.controller_us_adaptive = Some(controller_us(&setup, PAPER_CONTROLLER, &poses.poses)?);
         r.controller_us_robust = Some(controller_us(&setup, "robust", &poses.poses)?);
@@ -1001,6 +1127,32 @@ impl BenchReport {
                     x.us_per_sample,
                     x.completed,
                     x.final_error_m
+                );
+            }
+        }
+        if !self.integrators.is_empty() {
+            let _ = writeln!(
+                s,
+                "integrators on the analytic plants (paper controller; deviation from {} at {} s):",
+                REFERENCE_INTEGRATOR.0, REFERENCE_INTEGRATOR.1
+            );
+            let _ = writeln!(
+                s,
+                "{:<8} {:<8} {:>10} {:>10} {:>8} {:>15} {:>13}",
+                "plant", "method", "step [s]", "f/sample", "rtf [x]", "max dev. [m]", "final err [m]"
+            );
+            for x in &self.integrators {
+                let _ = writeln!(
+                    s,
+                    "{:<8} {:<8} {:>10} {:>10} {:>8.0} {:>15.2e} {:>13.4e}{}",
+                    x.plant,
+                    x.integrator,
+                    x.plant_step_s.map_or("-".into(), |h| format!("{h:.1e}")),
+                    x.evaluations_per_sample.map_or("-".into(), |n| n.to_string()),
+                    x.rtf,
+                    x.max_position_deviation_m,
+                    x.final_error_m,
+                    if x.scenario_setting { "  (scenario)" } else { "" }
                 );
             }
         }

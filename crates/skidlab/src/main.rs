@@ -63,6 +63,12 @@ struct BenchArgs {
     /// Skip the sweep throughput.
     #[arg(long)]
     skip_sweep: bool,
+    /// Skip the integrator comparison on the analytic plants.
+    #[arg(long)]
+    skip_integrators: bool,
+    /// Scenario of the closed loops and the sweep.
+    #[arg(long, default_value = "scenarios/paper-circle.toml")]
+    scenario: PathBuf,
     /// Skip the recording cost.
     #[arg(long)]
     no_record: bool,
@@ -75,6 +81,8 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
     let opts = skidlab::bench::BenchOptions {
         physics_only: a.physics_only,
         skip_sweep: a.skip_sweep,
+        skip_integrators: a.skip_integrators,
+        scenario: a.scenario.clone(),
         record: !a.no_record,
         mujoco_json: a.mujoco_json.clone(),
         ..Default::default()

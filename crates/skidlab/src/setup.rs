@@ -321,6 +321,7 @@ impl Setup {
         let h = s.sim.plant_step_s;
         let integrator = match s.sim.integrator.as_str() {
             "ode3" => Integrator::Ode3 { h_s: h },
+            "ros2" => Integrator::Ros2 { h_s: h },
             "dopri5" => Integrator::Adaptive {
                 rtol: s.sim.rtol,
                 atol: s.sim.atol,
