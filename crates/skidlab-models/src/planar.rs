@@ -248,6 +248,46 @@ mod tests {
         VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
     }
 
+    /// The Rosenbrock solve inverts I − γh J_vv with J_vv = ∂q̈/∂q̇ (the friction's block):
+    /// check W k = r against J_vv by central differences of `deriv`, at sliding and at
+    /// nearly gripping contact speeds (ε = 1 mm/s, differences of 1e-8 m/s).
+    #[test]
+    fn w_solver_inverts_the_velocity_block() {
+        let model = PlanarModel {
+            params: p3at(),
+            terrain: TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+        };
+        let kernel = PlanarKernel::new(&model);
+        let tau = WheelTorques::new(1.0, 2.0);
+        for x in [
+            PlanarState::from([0.3, -0.2, 0.7, 0.3, 0.1, 0.4]),
+            PlanarState::from([0.0, 0.0, -2.0, 1e-4, -2e-4, 1e-3]),
+        ] {
+            let gamma_h = 1.7e-3;
+            let solve = kernel.w_solver(&x, gamma_h);
+            let r = PlanarState::from([1.0, 2.0, 3.0, 0.5, -0.25, 2.0]);
+            let k = solve(&r);
+            let d = 1e-8;
+            let mut wk = [0.0; 3];
+            for row in 0..3 {
+                let mut jk = 0.0;
+                for col in 0..3 {
+                    let (mut up, mut dn) = (x, x);
+                    up[3 + col] += d;
+                    dn[3 + col] -= d;
+                    let j = (model.deriv(&up, &tau)[3 + row] - model.deriv(&dn, &tau)[3 + row])
+                        / (2.0 * d);
+                    jk += j * k[3 + col];
+                }
+                wk[row] = k[3 + row] - gamma_h * jk;
+            }
+            for row in 0..3 {
+                assert!((wk[row] - r[3 + row]).abs() < 1e-5, "row {row}: {wk:?} vs {r:?}");
+                assert_eq!(k[row], r[row], "pose rows pass through");
+            }
+        }
+    }
+
     #[test]
     fn power_balance_holds_along_a_run() {
         let model = PlanarModel {

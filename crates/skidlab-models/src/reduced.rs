@@ -268,6 +268,48 @@ mod tests {
         VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
     }
 
+    /// The Rosenbrock solve inverts I − γh J with J the friction's part of ∂η̇/∂η: check
+    /// W k = r against ∂η̇/∂η by central differences minus the centripetal terms
+    /// (∂/∂η of −η2²/d0 and η1η2 m/(d0 (m + I/d0²))), which the solve leaves out.
+    #[test]
+    fn w_solver_inverts_the_friction_block() {
+        let p = p3at();
+        let model = ReducedModel {
+            params: p,
+            terrain: TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+            d0_m: 0.06,
+        };
+        let kernel = ReducedKernel::new(&model);
+        let tau = WheelTorques::new(1.0, 2.0);
+        let m_eff = p.m() + p.i() / (0.06 * 0.06);
+        for (eta1, eta2) in [(0.4, -0.02), (1e-4, 2e-5)] {
+            let x = ReducedState::from([0.1, 0.2, 0.3, eta1, eta2]);
+            let gamma_h = 1.7e-3;
+            let r = ReducedState::from([1.0, 2.0, 3.0, 0.5, -0.25]);
+            let k = kernel.w_solver(&x, gamma_h)(&r);
+            let d = 1e-9;
+            let jac = |row: usize, col: usize| {
+                let (mut up, mut dn) = (x, x);
+                up[3 + col] += d;
+                dn[3 + col] -= d;
+                let fd = (model.deriv(&up, &tau)[3 + row] - model.deriv(&dn, &tau)[3 + row])
+                    / (2.0 * d);
+                let centripetal = match (row, col) {
+                    (0, 1) => -2.0 * eta2 / 0.06,
+                    (1, 0) => p.m() * eta2 / 0.06 / m_eff,
+                    (1, 1) => p.m() * eta1 / 0.06 / m_eff,
+                    _ => 0.0,
+                };
+                fd - centripetal
+            };
+            for row in 0..2 {
+                let wk = k[3 + row] - gamma_h * (jac(row, 0) * k[3] + jac(row, 1) * k[4]);
+                assert!((wk - r[3 + row]).abs() < 1e-5, "row {row}: {wk} vs {}", r[3 + row]);
+            }
+            assert_eq!([k[0], k[1], k[2]], [r[0], r[1], r[2]]);
+        }
+    }
+
     proptest! {
         /// Reduced model + torque law gives η̇ = u to rounding error (spec sec. 3, eq. 19).
         #[test]
