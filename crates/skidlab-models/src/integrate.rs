@@ -381,22 +381,28 @@ mod tests {
     #[test]
     fn ros2_is_stable_on_a_stiff_problem() {
         let lam = -1e4;
-        let f = move |_t: f64, x: &SVector<f64, 2>| {
-            SVector::<f64, 2>::new(lam * (x[0] - x[1]), -x[1])
-        };
+        let f =
+            move |_t: f64, x: &SVector<f64, 2>| SVector::<f64, 2>::new(lam * (x[0] - x[1]), -x[1]);
         let run = |integ: Integrator| {
             let mut x = SVector::<f64, 2>::new(2.0, 1.0);
             for k in 0..20 {
-                x = integ.advance(f, k as f64 * 0.1, x, 0.1).expect("fixed step");
+                x = integ
+                    .advance(f, k as f64 * 0.1, x, 0.1)
+                    .expect("fixed step");
             }
             x
         };
         let ros = run(Integrator::Ros2 { h_s: 0.01 });
         let (g, z) = (ROS2_GAMMA, -0.01);
-        let r = (1.0 + (1.0 - 2.0 * g) * z + (g * g - 2.0 * g + 0.5) * z * z) / (1.0 - g * z).powi(2);
+        let r =
+            (1.0 + (1.0 - 2.0 * g) * z + (g * g - 2.0 * g + 0.5) * z * z) / (1.0 - g * z).powi(2);
         let x2 = r.powi(200);
         assert!((ros[1] - x2).abs() < 1e-12, "ros2 x2 {} vs {x2}", ros[1]);
-        assert!((ros[1] - (-2.0f64).exp()).abs() < 4e-5, "ros2 x2 {}", ros[1]);
+        assert!(
+            (ros[1] - (-2.0f64).exp()).abs() < 4e-5,
+            "ros2 x2 {}",
+            ros[1]
+        );
         let lag = ros[0] - lam / (lam + 1.0) * ros[1];
         eprintln!("x1 off the slow manifold by {lag:e}");
         assert!(lag.abs() < 1e-5, "ros2 x1 {}", ros[0]);

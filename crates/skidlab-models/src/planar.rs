@@ -282,7 +282,10 @@ mod tests {
                 wk[row] = k[3 + row] - gamma_h * jk;
             }
             for row in 0..3 {
-                assert!((wk[row] - r[3 + row]).abs() < 1e-5, "row {row}: {wk:?} vs {r:?}");
+                assert!(
+                    (wk[row] - r[3 + row]).abs() < 1e-5,
+                    "row {row}: {wk:?} vs {r:?}"
+                );
                 assert_eq!(k[row], r[row], "pose rows pass through");
             }
         }

@@ -292,8 +292,8 @@ mod tests {
                 let (mut up, mut dn) = (x, x);
                 up[3 + col] += d;
                 dn[3 + col] -= d;
-                let fd = (model.deriv(&up, &tau)[3 + row] - model.deriv(&dn, &tau)[3 + row])
-                    / (2.0 * d);
+                let fd =
+                    (model.deriv(&up, &tau)[3 + row] - model.deriv(&dn, &tau)[3 + row]) / (2.0 * d);
                 let centripetal = match (row, col) {
                     (0, 1) => -2.0 * eta2 / 0.06,
                     (1, 0) => p.m() * eta2 / 0.06 / m_eff,
@@ -304,7 +304,11 @@ mod tests {
             };
             for row in 0..2 {
                 let wk = k[3 + row] - gamma_h * (jac(row, 0) * k[3] + jac(row, 1) * k[4]);
-                assert!((wk - r[3 + row]).abs() < 1e-5, "row {row}: {wk} vs {}", r[3 + row]);
+                assert!(
+                    (wk - r[3 + row]).abs() < 1e-5,
+                    "row {row}: {wk} vs {}",
+                    r[3 + row]
+                );
             }
             assert_eq!([k[0], k[1], k[2]], [r[0], r[1], r[2]]);
         }

@@ -1139,7 +1139,13 @@ impl BenchReport {
             let _ = writeln!(
                 s,
                 "{:<8} {:<8} {:>10} {:>10} {:>8} {:>15} {:>13}",
-                "plant", "method", "step [s]", "f/sample", "rtf [x]", "max dev. [m]", "final err [m]"
+                "plant",
+                "method",
+                "step [s]",
+                "f/sample",
+                "rtf [x]",
+                "max dev. [m]",
+                "final err [m]"
             );
             for x in &self.integrators {
                 let _ = writeln!(
@@ -1148,11 +1154,16 @@ impl BenchReport {
                     x.plant,
                     x.integrator,
                     x.plant_step_s.map_or("-".into(), |h| format!("{h:.1e}")),
-                    x.evaluations_per_sample.map_or("-".into(), |n| n.to_string()),
+                    x.evaluations_per_sample
+                        .map_or("-".into(), |n| n.to_string()),
                     x.rtf,
                     x.max_position_deviation_m,
                     x.final_error_m,
-                    if x.scenario_setting { "  (scenario)" } else { "" }
+                    if x.scenario_setting {
+                        "  (scenario)"
+                    } else {
+                        ""
+                    }
                 );
             }
         }
