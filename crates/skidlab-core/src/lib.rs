@@ -7,6 +7,7 @@
 pub mod block;
 pub mod params;
 pub mod sgn;
+pub mod style;
 pub mod terrain;
 
 pub use block::{

@@ -352,22 +352,20 @@ mod tests {
         (e1 / e2).log2()
     }
 
+    /// Each fixed-step method halves its step and its error falls by 2^order: ode3 3, RK4 4,
+    /// ROS2 2 (with the finite-difference Jacobian of `advance`).
     #[test]
-    fn ode3_converges_at_order_three() {
-        let p = order(|h| Integrator::Ode3 { h_s: h });
-        assert!((p - 3.0).abs() < 0.15, "measured order {p}");
-    }
-
-    #[test]
-    fn rk4_converges_at_order_four() {
-        let p = order(|h| Integrator::Rk4 { h_s: h });
-        assert!((p - 4.0).abs() < 0.15, "measured order {p}");
-    }
-
-    #[test]
-    fn ros2_converges_at_order_two() {
-        let p = order(|h| Integrator::Ros2 { h_s: h });
-        assert!((p - 2.0).abs() < 0.15, "measured order {p}");
+    fn fixed_step_methods_converge_at_their_order() {
+        type Make = fn(f64) -> Integrator;
+        let methods: [(&str, Make, f64); 3] = [
+            ("ode3", |h| Integrator::Ode3 { h_s: h }, 3.0),
+            ("rk4", |h| Integrator::Rk4 { h_s: h }, 4.0),
+            ("ros2", |h| Integrator::Ros2 { h_s: h }, 2.0),
+        ];
+        for (name, make, expected) in methods {
+            let p = order(make);
+            assert!((p - expected).abs() < 0.15, "{name}: measured order {p}");
+        }
     }
 
     /// A stiff system: x1' = λ (x1 − x2), x2' = −x2 with λ = −1e4, so x2 = e^{−t} and x1

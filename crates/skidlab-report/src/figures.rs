@@ -30,18 +30,10 @@ fn pe(e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot(e.to_string())
 }
 
-/// Colour of a run: one hue per plant (rapier orange, planar blue, reduced green), lighter
-/// for controllers other than `adaptive` (the same scheme as the rerun recording).
+/// Colour of a run: [`skidlab_core::style::run_rgb`] (the same as in the rerun recording).
 fn run_color(plant: &str, controller: &str) -> RGBColor {
-    let base: [u8; 3] = match plant {
-        "rapier" => [230, 110, 30],
-        "planar" => [40, 110, 220],
-        "reduced" => [30, 160, 80],
-        _ => [120, 120, 120],
-    };
-    let mix = if controller == "adaptive" { 0.0 } else { 0.5 };
-    let c = base.map(|v| (f64::from(v) + mix * (255.0 - f64::from(v))).round() as u8);
-    RGBColor(c[0], c[1], c[2])
+    let [r, g, b] = skidlab_core::style::run_rgb(plant, controller);
+    RGBColor(r, g, b)
 }
 
 const REF_COLOR: RGBColor = RGBColor(20, 20, 20);

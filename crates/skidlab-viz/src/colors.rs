@@ -1,17 +1,10 @@
-//! Colours: one hue per plant, a lighter shade per controller, and a μ colour map.
+//! Colours: one hue per plant and a shade per controller (`skidlab_core::style`), and a μ
+//! colour map.
 
-/// RGBA colour of a run: the plant's hue (rapier orange, planar blue, reduced green, others
-/// grey), lighter for controllers other than `adaptive`.
+/// RGBA colour of a run: [`skidlab_core::style::run_rgb`], opaque.
 pub(crate) fn run_color(plant: &str, controller: &str) -> [u8; 4] {
-    let base: [u8; 3] = match plant {
-        "rapier" => [230, 110, 30],
-        "planar" => [40, 110, 220],
-        "reduced" => [30, 160, 80],
-        _ => [140, 140, 140],
-    };
-    let mix = if controller == "adaptive" { 0.0 } else { 0.45 };
-    let c = base.map(|v| (f64::from(v) + mix * (255.0 - f64::from(v))).round() as u8);
-    [c[0], c[1], c[2], 255]
+    let [r, g, b] = skidlab_core::style::run_rgb(plant, controller);
+    [r, g, b, 255]
 }
 
 /// The same colour with an alpha.
