@@ -8,7 +8,7 @@ use nalgebra::Vector2;
 use skidlab_core::{VehicleParams, WheelTorques};
 use skidlab_models::linearise::{alpha, alpha_inv_apply, beta, regularise_eta1};
 
-use crate::common::{TorqueMap, finite_or_zero, saturate};
+use crate::common::{RobustError, TorqueMap, check_d0, finite_or_zero, positive, saturate};
 use crate::estimator::Estimate;
 use crate::paper::{K0_PAPER, PaperConfig};
 use crate::reference::{RefSample, Trajectory};
@@ -50,6 +50,35 @@ pub(crate) struct DflCore {
 }
 
 impl DflCore {
+    /// A core at rest (ξ = 0) after the checks the remedies share: d0 in (0, l_f), a positive
+    /// sample period, and a positive η1 floor (`None`: [`default_eta1_min_m_s`] for k0's
+    /// acceleration gain).
+    pub fn new(
+        params: &VehicleParams,
+        d0_m: f64,
+        k0: [f64; 3],
+        reference: Trajectory,
+        sample_period_s: f64,
+        eta1_min_m_s: Option<f64>,
+        torque_limit_nm: Option<f64>,
+    ) -> Result<Self, RobustError> {
+        check_d0(params, d0_m)?;
+        positive("sample_period_s", sample_period_s)?;
+        let eta1_min_m_s = match eta1_min_m_s {
+            Some(v) => positive("eta1_min_m_s", v)?,
+            None => default_eta1_min_m_s(params, d0_m, k0[2]),
+        };
+        Ok(Self {
+            d0_m,
+            eta1_min_m_s,
+            k0,
+            reference,
+            sample_period_s,
+            torque_limit_nm,
+            xi_m_s2: 0.0,
+        })
+    }
+
     /// (η1, η2) from an estimate (spec sec. 4): η1 = ζ̂'·e1, η2 = −d0 (ζ̂''·e2) / η̄1.
     pub fn eta(&self, theta_rad: f64, z: &Estimate) -> (f64, f64) {
         let (s, c) = theta_rad.sin_cos();

@@ -24,8 +24,8 @@ use skidlab_core::{
 };
 use skidlab_models::linearise::output_point;
 
-use crate::common::{RobustError, TorqueMap, check_d0, positive};
-use crate::dfl::{DflCore, default_eta1_min_m_s};
+use crate::common::{RobustError, TorqueMap, positive};
+use crate::dfl::DflCore;
 use crate::eso::{ChainEso, EsoConfig};
 use crate::estimator::Estimate;
 use crate::paper::K0_PAPER;
@@ -42,7 +42,7 @@ pub struct DobConfig {
     pub body_fixed_disturbance: bool,
     /// Largest |d̂| subtracted from r [m/s³].
     pub dist_max_m_s3: f64,
-    /// η1 floor in α⁻¹ and in η2 [m/s]; `None`: [`default_eta1_min_m_s`].
+    /// η1 floor in α⁻¹ and in η2 [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
     /// The controller's own torque limit per side [N m].
     pub torque_limit_nm: Option<f64>,
@@ -86,13 +86,16 @@ impl DobController {
         sample_period_s: f64,
         cfg: DobConfig,
     ) -> Result<Self, RobustError> {
-        check_d0(&params, d0_m)?;
-        positive("sample_period_s", sample_period_s)?;
+        let core = DflCore::new(
+            &params,
+            d0_m,
+            cfg.k0,
+            reference,
+            sample_period_s,
+            cfg.eta1_min_m_s,
+            cfg.torque_limit_nm,
+        )?;
         positive("dist_max_m_s3", cfg.dist_max_m_s3)?;
-        let eta1_min = match cfg.eta1_min_m_s {
-            Some(v) => positive("eta1_min_m_s", v)?,
-            None => default_eta1_min_m_s(&params, d0_m, cfg.k0[2]),
-        };
         let eso = ChainEso::new(
             EsoConfig {
                 n_states: 4,
@@ -103,15 +106,7 @@ impl DobController {
         )?;
         Ok(Self {
             cfg,
-            core: DflCore {
-                d0_m,
-                eta1_min_m_s: eta1_min,
-                k0: cfg.k0,
-                reference,
-                sample_period_s,
-                torque_limit_nm: cfg.torque_limit_nm,
-                xi_m_s2: 0.0,
-            },
+            core,
             map: TorqueMap::new(params, nominal, d0_m),
             eso,
             r_applied: [0.0; 2],

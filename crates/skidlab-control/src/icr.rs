@@ -27,8 +27,8 @@ use skidlab_core::{
 };
 use skidlab_models::linearise::output_point;
 
-use crate::common::{RobustError, TorqueMap, check_d0, non_negative, positive};
-use crate::dfl::{DflCore, default_eta1_min_m_s};
+use crate::common::{RobustError, TorqueMap, non_negative, positive};
+use crate::dfl::DflCore;
 use crate::eso::{ChainEso, EsoConfig};
 use crate::estimator::Estimate;
 use crate::paper::K0_PAPER;
@@ -55,7 +55,7 @@ pub struct IcrAdaptiveConfig {
     pub mu_norm_nm: f64,
     /// μ̂ is kept in [lo, hi] × the nominal μ.
     pub mu_bounds: [f64; 2],
-    /// η1 floor [m/s]; `None`: [`default_eta1_min_m_s`].
+    /// η1 floor [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
     /// The controller's own torque limit per side [N m].
     pub torque_limit_nm: Option<f64>,
@@ -109,8 +109,15 @@ impl IcrAdaptiveController {
         sample_period_s: f64,
         cfg: IcrAdaptiveConfig,
     ) -> Result<Self, RobustError> {
-        check_d0(&params, d0_m)?;
-        positive("sample_period_s", sample_period_s)?;
+        let core = DflCore::new(
+            &params,
+            d0_m,
+            cfg.k0,
+            reference,
+            sample_period_s,
+            cfg.eta1_min_m_s,
+            cfg.torque_limit_nm,
+        )?;
         positive("icr_time_constant_s", cfg.icr_time_constant_s)?;
         non_negative("omega_gate_rad_s", cfg.omega_gate_rad_s)?;
         non_negative("mu_gain", cfg.mu_gain)?;
@@ -131,10 +138,6 @@ impl IcrAdaptiveController {
                 expect: ">= mu_bounds[0]",
             });
         }
-        let eta1_min = match cfg.eta1_min_m_s {
-            Some(v) => positive("eta1_min_m_s", v)?,
-            None => default_eta1_min_m_s(&params, d0_m, cfg.k0[2]),
-        };
         let eso = ChainEso::new(
             EsoConfig {
                 n_states: 3,
@@ -155,15 +158,7 @@ impl IcrAdaptiveController {
             cfg,
             params,
             nominal,
-            core: DflCore {
-                d0_m,
-                eta1_min_m_s: eta1_min,
-                k0: cfg.k0,
-                reference,
-                sample_period_s,
-                torque_limit_nm: cfg.torque_limit_nm,
-                xi_m_s2: 0.0,
-            },
+            core,
             eso,
             heading,
             r_applied: [0.0; 2],

@@ -25,9 +25,9 @@ use skidlab_models::linearise::output_point;
 
 use crate::cascade::IntegralFrame;
 use crate::common::{
-    RobustError, TorqueMap, check_d0, clamp_norm, non_negative, positive, rotate, rotate_back,
+    RobustError, TorqueMap, clamp_norm, non_negative, positive, rotate, rotate_back,
 };
-use crate::dfl::{DflCore, default_eta1_min_m_s};
+use crate::dfl::DflCore;
 use crate::eso::{ChainEso, EsoConfig};
 use crate::estimator::Estimate;
 use crate::reference::Trajectory;
@@ -51,7 +51,7 @@ pub struct IntegralConfig {
     pub integral_max_m_s3: f64,
     /// ω_o of the observer of (ζ, ζ', ζ'') [rad/s].
     pub eso_bandwidth_rad_s: f64,
-    /// η1 floor [m/s]; `None`: [`default_eta1_min_m_s`].
+    /// η1 floor [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
     /// The controller's own torque limit per side [N m].
     pub torque_limit_nm: Option<f64>,
@@ -96,15 +96,18 @@ impl IntegralController {
         sample_period_s: f64,
         cfg: IntegralConfig,
     ) -> Result<Self, RobustError> {
-        check_d0(&params, d0_m)?;
-        positive("sample_period_s", sample_period_s)?;
+        let core = DflCore::new(
+            &params,
+            d0_m,
+            [cfg.k[1], cfg.k[2], cfg.k[3]],
+            reference,
+            sample_period_s,
+            cfg.eta1_min_m_s,
+            cfg.torque_limit_nm,
+        )?;
         non_negative("integral_enable_m", cfg.integral_enable_m)?;
         positive("integrand_max_m", cfg.integrand_max_m)?;
         non_negative("integral_max_m_s3", cfg.integral_max_m_s3)?;
-        let eta1_min = match cfg.eta1_min_m_s {
-            Some(v) => positive("eta1_min_m_s", v)?,
-            None => default_eta1_min_m_s(&params, d0_m, cfg.k[3]),
-        };
         let eso = ChainEso::new(
             EsoConfig {
                 n_states: 3,
@@ -115,15 +118,7 @@ impl IntegralController {
         )?;
         Ok(Self {
             cfg,
-            core: DflCore {
-                d0_m,
-                eta1_min_m_s: eta1_min,
-                k0: [cfg.k[1], cfg.k[2], cfg.k[3]],
-                reference,
-                sample_period_s,
-                torque_limit_nm: cfg.torque_limit_nm,
-                xi_m_s2: 0.0,
-            },
+            core,
             map: TorqueMap::new(params, nominal, d0_m),
             eso,
             r_applied: [0.0; 2],
