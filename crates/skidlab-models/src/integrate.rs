@@ -272,7 +272,9 @@ where
         0.2,
         10.0,
         h_max.min(dt),
-        0.0,
+        // First trial step: the whole interval (the error control shrinks it where needed).
+        // The crate's automatic initial step costs two more evaluations per control sample.
+        h_max.min(dt),
         1_000_000,
         u32::MAX,
         OutputType::Sparse,
