@@ -6,8 +6,9 @@
 //! - `controller_update/{adaptive,robust}`: one controller sample (the paper controller: STA
 //!   estimator + α⁻¹, β linearisation + adaptive law; and `robust`), replayed on the poses of
 //!   the 100 s paper closed loop on the reduced plant;
-//! - `analytic_step/{reduced,planar}`: one 1 ms sample of an analytic plant (10 ode3 sub-steps
-//!   of 0.1 ms), replaying the torques of its own 100 s paper closed loop.
+//! - `analytic_step/{reduced,planar}`: one 1 ms sample of an analytic plant with the scenario's
+//!   integrator (Dormand–Prince 5(4) at 1e-10), replaying the torques of its own 100 s paper
+//!   closed loop.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
