@@ -471,7 +471,6 @@ impl Setup {
         );
         // The controller must know the limit the loop applies (it keeps steering priority).
         let limit = self.sim.torque_limit_nm;
-        let err = |e: RobustError| Failure::Input(format!("error: {e}"));
         // `robust` also limits each side to a multiple of its believed traction capacity
         // μ m g R / 2 (tighter of that and the loop's own limit).
         let f = self.scenario.spec.controller.traction_limit_factor;
@@ -481,77 +480,48 @@ impl Setup {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
-        let remedy: Option<Box<dyn Controller>> = match name {
-            "robust" => Some(Box::new(
-                RobustController::with_config(
-                    p,
-                    n,
-                    d0,
-                    tr,
-                    ts,
-                    CascadeConfig {
-                        torque_limit_nm: robust_limit,
-                        ..CascadeConfig::robust()
-                    },
-                )
-                .map_err(err)?,
-            )),
-            "cascade" => Some(Box::new(
-                CascadeController::new(
-                    p,
-                    n,
-                    d0,
-                    tr,
-                    ts,
-                    CascadeConfig {
-                        torque_limit_nm: limit,
-                        ..CascadeConfig::default()
-                    },
-                )
-                .map_err(err)?,
-            )),
-            "dob" => Some(Box::new(
-                DobController::new(
-                    p,
-                    n,
-                    d0,
-                    tr,
-                    ts,
-                    DobConfig {
-                        torque_limit_nm: limit,
-                        ..DobConfig::default()
-                    },
-                )
-                .map_err(err)?,
-            )),
-            "integral" => Some(Box::new(
-                IntegralController::new(
-                    p,
-                    n,
-                    d0,
-                    tr,
-                    ts,
-                    IntegralConfig {
-                        torque_limit_nm: limit,
-                        ..IntegralConfig::default()
-                    },
-                )
-                .map_err(err)?,
-            )),
-            "icr-adaptive" => Some(Box::new(
-                IcrAdaptiveController::new(
-                    p,
-                    n,
-                    d0,
-                    tr,
-                    ts,
-                    IcrAdaptiveConfig {
-                        torque_limit_nm: limit,
-                        ..IcrAdaptiveConfig::default()
-                    },
-                )
-                .map_err(err)?,
-            )),
+        fn boxed<C: Controller + 'static>(
+            c: Result<C, RobustError>,
+        ) -> Result<Option<Box<dyn Controller>>, Failure> {
+            c.map(|c| Some(Box::new(c) as Box<dyn Controller>))
+                .map_err(|e| Failure::Input(format!("error: {e}")))
+        }
+        let remedy = match name {
+            "robust" => {
+                let cfg = CascadeConfig {
+                    torque_limit_nm: robust_limit,
+                    ..CascadeConfig::robust()
+                };
+                boxed(RobustController::with_config(p, n, d0, tr, ts, cfg))?
+            }
+            "cascade" => {
+                let cfg = CascadeConfig {
+                    torque_limit_nm: limit,
+                    ..CascadeConfig::default()
+                };
+                boxed(CascadeController::new(p, n, d0, tr, ts, cfg))?
+            }
+            "dob" => {
+                let cfg = DobConfig {
+                    torque_limit_nm: limit,
+                    ..DobConfig::default()
+                };
+                boxed(DobController::new(p, n, d0, tr, ts, cfg))?
+            }
+            "integral" => {
+                let cfg = IntegralConfig {
+                    torque_limit_nm: limit,
+                    ..IntegralConfig::default()
+                };
+                boxed(IntegralController::new(p, n, d0, tr, ts, cfg))?
+            }
+            "icr-adaptive" => {
+                let cfg = IcrAdaptiveConfig {
+                    torque_limit_nm: limit,
+                    ..IcrAdaptiveConfig::default()
+                };
+                boxed(IcrAdaptiveController::new(p, n, d0, tr, ts, cfg))?
+            }
             _ => None,
         };
         if let Some(c) = remedy {
