@@ -66,6 +66,39 @@ impl Integrator {
         }
     }
 
+    /// The fixed-step method of a scenario name (`ode3`, `rk4`, `ros2`) at sub-step `h_s` [s];
+    /// `None` for any other name.
+    pub fn fixed_step(name: &str, h_s: f64) -> Option<Self> {
+        match name {
+            "ode3" => Some(Integrator::Ode3 { h_s }),
+            "rk4" => Some(Integrator::Rk4 { h_s }),
+            "ros2" => Some(Integrator::Ros2 { h_s }),
+            _ => None,
+        }
+    }
+
+    /// Sub-step [s] of a fixed-step method (`None` for the adaptive one).
+    pub fn sub_step_s(&self) -> Option<f64> {
+        match *self {
+            Integrator::Ode3 { h_s } | Integrator::Rk4 { h_s } | Integrator::Ros2 { h_s } => {
+                Some(h_s)
+            }
+            Integrator::Adaptive { .. } => None,
+        }
+    }
+
+    /// Right-hand-side evaluations per interval `dt_s` of a fixed-step method: its sub-steps
+    /// times its stages (ode3 3, RK4 4, ROS2 2); `None` for the adaptive one.
+    pub fn evaluations_per_interval(&self, dt_s: f64) -> Option<usize> {
+        let stages = match self {
+            Integrator::Ode3 { .. } => 3,
+            Integrator::Rk4 { .. } => 4,
+            Integrator::Ros2 { .. } => 2,
+            Integrator::Adaptive { .. } => return None,
+        };
+        self.sub_step_s().map(|h| sub_steps(dt_s, h).0 * stages)
+    }
+
     /// Advances x' = f(t, x) from (t0, x0) by `dt_s`.
     pub fn advance<const N: usize, F>(
         &self,
@@ -129,7 +162,7 @@ fn ros2<const N: usize, F, W, S>(
     f: &F,
     w: &W,
     t0: f64,
-    mut x: SVector<f64, N>,
+    x: SVector<f64, N>,
     dt: f64,
     h: f64,
 ) -> SVector<f64, N>
@@ -138,12 +171,10 @@ where
     W: Fn(&SVector<f64, N>, f64) -> S,
     S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
 {
-    let (n, hs) = sub_steps(dt, h);
-    for i in 0..n {
-        let solve = w(&x, ROS2_GAMMA * hs);
-        x = ros2_step(f, &solve, t0 + i as f64 * hs, &x, hs);
-    }
-    x
+    let step = |f: &&F, t: f64, x: &SVector<f64, N>, hs: f64| {
+        ros2_step(*f, &w(x, ROS2_GAMMA * hs), t, x, hs)
+    };
+    fixed(f, t0, x, dt, h, step)
 }
 
 /// One ROS2 step (Verwer, Spee, Blom, Hundsdorfer 1999; Hundsdorfer & Verwer 2003, IV.5):

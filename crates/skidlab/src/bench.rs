@@ -507,6 +507,23 @@ fn closed_loop(
     Ok(run)
 }
 
+/// The fastest of `repeats` (at least one) runs of [`closed_loop`] without observers.
+fn fastest_loop(
+    setup: &Setup,
+    plant_name: &str,
+    ctl: &str,
+    repeats: usize,
+) -> Result<LoopRun, Failure> {
+    let mut run = closed_loop(setup, plant_name, ctl, &mut [])?;
+    for _ in 1..repeats.max(1) {
+        let again = closed_loop(setup, plant_name, ctl, &mut [])?;
+        if again.wall_s < run.wall_s {
+            run = again;
+        }
+    }
+    Ok(run)
+}
+
 fn loop_run(
     setup: &Setup,
     plant: &str,
@@ -531,19 +548,8 @@ fn loop_run(
     }
 }
 
-fn integrator_of(name: &str, h_s: f64) -> Integrator {
-    match name {
-        "ode3" => Integrator::Ode3 { h_s },
-        "ros2" => Integrator::Ros2 { h_s },
-        _ => Integrator::Rk4 { h_s },
-    }
-}
-
-fn step_of(i: &Integrator) -> Option<f64> {
-    match *i {
-        Integrator::Ode3 { h_s } | Integrator::Rk4 { h_s } | Integrator::Ros2 { h_s } => Some(h_s),
-        Integrator::Adaptive { .. } => None,
-    }
+fn fixed_step(name: &str, h_s: f64) -> Integrator {
+    Integrator::fixed_step(name, h_s).unwrap_or(Integrator::Rk4 { h_s })
 }
 
 /// The analytic closed loops of the paper controller with each of [`BENCH_INTEGRATORS`] and
@@ -554,11 +560,11 @@ fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, 
     for plant in ["reduced", "planar"] {
         let mut reference = PoseLog::default();
         let mut s_ref = setup.clone();
-        s_ref.integrator = integrator_of(REFERENCE_INTEGRATOR.0, REFERENCE_INTEGRATOR.1);
+        s_ref.integrator = fixed_step(REFERENCE_INTEGRATOR.0, REFERENCE_INTEGRATOR.1);
         closed_loop(&s_ref, plant, PAPER_CONTROLLER, &mut [&mut reference])?;
         let mut settings = vec![(setup.integrator, true)];
         for (name, h) in BENCH_INTEGRATORS {
-            let i = integrator_of(name, h);
+            let i = fixed_step(name, h);
             if i != setup.integrator {
                 settings.push((i, false));
             }
@@ -566,14 +572,7 @@ fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, 
         for (integ, own) in settings {
             let mut s = setup.clone();
             s.integrator = integ;
-            let mut best: Option<LoopRun> = None;
-            for _ in 0..repeats.max(1) {
-                let run = closed_loop(&s, plant, PAPER_CONTROLLER, &mut [])?;
-                if best.as_ref().is_none_or(|b| run.wall_s < b.wall_s) {
-                    best = Some(run);
-                }
-            }
-            let best = best.ok_or_else(|| runtime("no run"))?;
+            let best = fastest_loop(&s, plant, PAPER_CONTROLLER, repeats)?;
             let mut log = PoseLog::default();
             closed_loop(&s, plant, PAPER_CONTROLLER, &mut [&mut log])?;
             let dev = log
@@ -582,22 +581,11 @@ fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, 
                 .zip(&reference.poses)
                 .map(|(a, b)| (a.x_m - b.x_m).hypot(a.y_m - b.y_m))
                 .fold(0.0, f64::max);
-            let h = step_of(&integ);
-            let per_step = match integ {
-                Integrator::Ode3 { .. } => Some(3),
-                Integrator::Rk4 { .. } => Some(4),
-                Integrator::Ros2 { .. } => Some(2),
-                Integrator::Adaptive { .. } => None,
-            };
-            let evals = h.zip(per_step).map(|(h, k)| {
-                let n = ((dt / h) - 1e-9).ceil().max(1.0) as usize;
-                n * k
-            });
             out.push(IntegratorRun {
                 plant: plant.to_string(),
                 integrator: integ.name().to_string(),
-                plant_step_s: h,
-                evaluations_per_sample: evals,
+                plant_step_s: integ.sub_step_s(),
+                evaluations_per_sample: integ.evaluations_per_interval(dt),
                 scenario_setting: own,
                 rtf: best.rtf,
                 max_position_deviation_m: if log.poses.len() == reference.poses.len() {
@@ -690,33 +678,6 @@ fn sweep_rate(
     })
 }
 
-/// The rerun recorder of one run into `rec`, as `skidlab run --save` makes it.
-fn recorder(
-    setup: &Setup,
-    rec: &skidlab_viz::Recording,
-    plant: &str,
-    ctl: &str,
-) -> Result<skidlab_viz::RerunRecorder, Failure> {
-    let n = (setup.sim.duration_s / 0.05).ceil() as usize;
-    let reference: Vec<[f64; 2]> = (0..=n)
-        .map(|i| setup.trajectory.eval(i as f64 * 0.05).p_m)
-        .collect();
-    let info = skidlab_viz::RunInfo {
-        plant,
-        controller: ctl,
-        vehicle: &setup.vehicle,
-        d0_m: setup.d0_m,
-        terrain: &setup.terrain_map,
-        reference_xy_m: &reference,
-    };
-    let opts = skidlab_viz::RecorderOptions {
-        chassis: skidlab_viz::ChassisBox::from_urdf(&setup.robot, &setup.vehicle.base_link),
-        ..Default::default()
-    };
-    skidlab_viz::RerunRecorder::with_options(rec, info, opts)
-        .map_err(|e| runtime(format!("cannot record: {e}")))
-}
-
 fn recording_cost(setup: &Setup, plain: &LoopRun) -> Result<RecordingCost, Failure> {
     let ctl = RECORDING_CONTROLLER;
     let dir = temp_dir("rrd")?;
@@ -746,7 +707,7 @@ fn recording_cost_into(
     let t0 = Instant::now();
     let rec = skidlab_viz::Recording::save(path, "skidlab")
         .map_err(|e| runtime(format!("cannot open the recording: {e}")))?;
-    let mut obs = recorder(setup, &rec, "rapier", ctl)?;
+    let mut obs = setup.rerun_recorder(&rec, "rapier", ctl, &setup.reference_polyline_m())?;
     let mut plant = setup.make_plant("rapier")?;
     let run = run_single(setup, "rapier", plant.as_mut(), ctl, &mut [&mut obs])?;
     drop(obs);
@@ -901,13 +862,7 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         let mut poses = PoseLog::default();
         for plant in BENCH_PLANTS {
             for ctl in BENCH_CONTROLLERS {
-                let mut run = closed_loop(&setup, plant, ctl, &mut [])?;
-                for _ in 1..opts.repeats.max(1) {
-                    let again = closed_loop(&setup, plant, ctl, &mut [])?;
-                    if again.wall_s < run.wall_s {
-                        run = again;
-                    }
-                }
+                let run = fastest_loop(&setup, plant, ctl, opts.repeats)?;
                 if plant == "reduced" && ctl == PAPER_CONTROLLER {
                     // The poses of this loop feed the controller timing below.
                     poses

@@ -534,31 +534,13 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     };
     let rec = skidlab_viz::open_stream(&a.record, "skidlab")
         .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
-    let reference: Vec<[f64; 2]> = {
-        let n = (setup.sim.duration_s / 0.05).ceil() as usize;
-        (0..=n)
-            .map(|i| setup.trajectory.eval(i as f64 * 0.05).p_m)
-            .collect()
-    };
+    let reference = setup.reference_polyline_m();
     let mut extra =
         |plant: &str, ctl: &str| -> Result<Option<Box<dyn skidlab_sim::Observer>>, Failure> {
             let Some(r) = rec.as_ref() else {
                 return Ok(None);
             };
-            let info = skidlab_viz::RunInfo {
-                plant,
-                controller: ctl,
-                vehicle: &setup.vehicle,
-                d0_m: setup.d0_m,
-                terrain: &setup.terrain_map,
-                reference_xy_m: &reference,
-            };
-            let opts = skidlab_viz::RecorderOptions {
-                chassis: skidlab_viz::ChassisBox::from_urdf(&setup.robot, &setup.vehicle.base_link),
-                ..Default::default()
-            };
-            let o = skidlab_viz::RerunRecorder::with_options(r, info, opts)
-                .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
+            let o = setup.rerun_recorder(r, plant, ctl, &reference)?;
             Ok(Some(Box::new(o)))
         };
     let report = skidlab::runner::run_matrix_observed(

@@ -319,15 +319,15 @@ impl Setup {
                 .into());
         }
         let h = s.sim.plant_step_s;
-        let integrator = match s.sim.integrator.as_str() {
-            "ode3" => Integrator::Ode3 { h_s: h },
-            "ros2" => Integrator::Ros2 { h_s: h },
-            "dopri5" => Integrator::Adaptive {
+        // The schema admits only the names of `INTEGRATORS`.
+        let integrator = if s.sim.integrator == "dopri5" {
+            Integrator::Adaptive {
                 rtol: s.sim.rtol,
                 atol: s.sim.atol,
                 h_max_s: h.max(sim.sample_period_s),
-            },
-            _ => Integrator::Rk4 { h_s: h },
+            }
+        } else {
+            Integrator::fixed_step(&s.sim.integrator, h).unwrap_or(Integrator::Rk4 { h_s: h })
         };
         let seed = ov.seed.unwrap_or(s.sim.seed);
         Ok(Self {
@@ -453,6 +453,39 @@ impl Setup {
                 },
             }))
         }
+    }
+
+    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it.
+    pub fn reference_polyline_m(&self) -> Vec<[f64; 2]> {
+        let n = (self.sim.duration_s / 0.05).ceil() as usize;
+        (0..=n)
+            .map(|i| self.trajectory.eval(i as f64 * 0.05).p_m)
+            .collect()
+    }
+
+    /// The rerun recorder of one run into `rec` (the observer of `skidlab run --save`), with
+    /// the reference path from [`Setup::reference_polyline_m`].
+    pub fn rerun_recorder(
+        &self,
+        rec: &skidlab_viz::Recording,
+        plant: &str,
+        controller: &str,
+        reference_xy_m: &[[f64; 2]],
+    ) -> Result<skidlab_viz::RerunRecorder, Failure> {
+        let info = skidlab_viz::RunInfo {
+            plant,
+            controller,
+            vehicle: &self.vehicle,
+            d0_m: self.d0_m,
+            terrain: &self.terrain_map,
+            reference_xy_m,
+        };
+        let opts = skidlab_viz::RecorderOptions {
+            chassis: skidlab_viz::ChassisBox::from_urdf(&self.robot, &self.vehicle.base_link),
+            ..Default::default()
+        };
+        skidlab_viz::RerunRecorder::with_options(rec, info, opts)
+            .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))
     }
 
     /// Builds a controller by name (`adaptive`, `state-feedback`).
