@@ -36,6 +36,16 @@ fn run_color(plant: &str, controller: &str) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// The solid line of a run, in its colour.
+fn run_line(r: &Run<'_>, label: String, pts: Vec<(f64, f64)>) -> Line {
+    Line {
+        label,
+        color: run_color(r.plant, r.controller),
+        pts,
+        dashed: false,
+    }
+}
+
 const REF_COLOR: RGBColor = RGBColor(20, 20, 20);
 
 fn thin(pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
@@ -293,12 +303,8 @@ pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(
         let mine: Vec<&Run<'_>> = rs.iter().filter(|r| r.plant == *plant).collect();
         let mut lines = Vec::new();
         for r in &mine {
-            lines.push(Line {
-                label: r.controller.to_string(),
-                color: run_color(r.plant, r.controller),
-                pts: points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1]))),
-                dashed: false,
-            });
+            let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
+            lines.push(run_line(r, r.controller.to_string(), pts));
         }
         if let Some(longest) = mine.iter().max_by_key(|r| r.rows.len()) {
             lines.push(reference_line(longest, |r| (r.ref_m[0], r.ref_m[1])));
@@ -332,12 +338,8 @@ pub(crate) fn fig3_x_y_time(
         let axis = ["x", "y"][j];
         let mut lines = Vec::new();
         for r in &rs {
-            lines.push(Line {
-                label: run_label(r),
-                color: run_color(r.plant, r.controller),
-                pts: points(r.rows.iter().map(|row| (row.t_s, row.zeta_m[j]))),
-                dashed: false,
-            });
+            let pts = points(r.rows.iter().map(|row| (row.t_s, row.zeta_m[j])));
+            lines.push(run_line(r, run_label(r), pts));
         }
         // The reference of the longest run, drawn last so it stays visible.
         if let Some(longest) = rs.iter().max_by_key(|r| r.rows.len()) {
@@ -388,12 +390,7 @@ pub(crate) fn fig4_errors_log(
                 };
                 (row.t_s, v)
             });
-            lines.push(Line {
-                label: run_label(r),
-                color: run_color(r.plant, r.controller),
-                pts: points(pts),
-                dashed: false,
-            });
+            lines.push(run_line(r, run_label(r), points(pts)));
         }
         log_panel(
             area,
@@ -424,12 +421,7 @@ pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Resul
             if pts.is_empty() {
                 continue;
             }
-            lines.push(Line {
-                label: run_label(r),
-                color: run_color(r.plant, r.controller),
-                pts,
-                dashed: false,
-            });
+            lines.push(run_line(r, run_label(r), pts));
         }
         let caption = if lines.is_empty() {
             format!("{} ({axis} axis): no gain logged", names[j])
@@ -467,24 +459,15 @@ pub(crate) fn plants_compare(
     let mut xy = Vec::new();
     let mut err = Vec::new();
     for r in &rs {
-        let color = run_color(r.plant, r.controller);
-        xy.push(Line {
-            label: run_label(r),
-            color,
-            pts: points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1]))),
-            dashed: false,
-        });
+        let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
+        xy.push(run_line(r, run_label(r), pts));
         let fin = m
             .run(r.plant, r.controller)
             .and_then(|s| s.final_error_m)
             .map(|v| format!(" (final {v:.2e} m)"))
             .unwrap_or_default();
-        err.push(Line {
-            label: format!("{}{fin}", run_label(r)),
-            color,
-            pts: points(r.rows.iter().map(|row| (row.t_s, row.error_m))),
-            dashed: false,
-        });
+        let pts = points(r.rows.iter().map(|row| (row.t_s, row.error_m)));
+        err.push(run_line(r, format!("{}{fin}", run_label(r)), pts));
     }
     if let Some(longest) = rs.iter().max_by_key(|r| r.rows.len()) {
         xy.push(reference_line(longest, |r| (r.ref_m[0], r.ref_m[1])));
