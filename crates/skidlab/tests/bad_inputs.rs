@@ -1,26 +1,10 @@
 //! Issue 8: the bad-input corpus of `tests/bad_inputs/` through the real binary. Every case
 //! must exit with code 2, print a message that names the problem, and never panic.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn skidlab(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_skidlab"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("binary runs");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.code().unwrap_or(-1), text)
-}
+mod common;
+use common::{root, skidlab};
 
 fn check_case(label: &str, args: &[&str], expect: &str, failures: &mut Vec<String>) {
     let (code, text) = skidlab(args);

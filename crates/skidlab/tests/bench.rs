@@ -3,15 +3,12 @@
 //! only checked for being finite and positive: speed targets are measured by `skidlab bench`
 //! itself, never asserted in a test (the machines are shared).
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::root;
 
 use skidlab::bench::{
     BENCH_CONTROLLERS, BENCH_INTEGRATORS, BENCH_PLANTS, BenchOptions, BenchReport, bench,
 };
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn short_report() -> BenchReport {
     let opts = BenchOptions {
