@@ -7,7 +7,7 @@ use skidlab_core::{Plant, PoseSample};
 use skidlab_models::linearise::output_point;
 use skidlab_models::{ReducedModel, ReducedPlant};
 use skidlab_sim::{Flow, Observer, PoseSensor, SampleRecord, run};
-use skidlab_tests::{run as run_matrix, setup};
+use skidlab_tests::{repo, run as run_matrix, setup};
 
 const PAPER: &str = "scenarios/paper-circle.toml";
 
@@ -95,10 +95,9 @@ fn pose_only_tracking_on_the_reduced_plant_is_below_one_centimetre() {
 /// 1.0e-4 m.
 #[test]
 fn explicit_differentiator_limit_cycle_is_reproduced() {
-    let s = setup(PAPER, &Overrides::default());
-    let mut spec = s.scenario.clone();
-    spec.spec.estimator.discretisation = "explicit".into();
-    let s2 = skidlab::Setup::from_scenario(spec, &Overrides::default()).expect("setup");
+    let mut sc = skidlab_scenario::Scenario::load(&repo(PAPER)).expect("scenario");
+    sc.spec.estimator.discretisation = skidlab_core::Discretisation::Explicit;
+    let s2 = skidlab::resolve(&sc, &Overrides::default()).expect("setup");
     let r = run_matrix(&s2, &["reduced"], &["state-feedback"]);
     let m = &r.runs[0].metrics;
     assert!(
@@ -208,16 +207,17 @@ impl Observer for FiniteCheck {
 /// analytic plants (20 s covers the start transient and T2*).
 #[test]
 fn no_nan_from_rest_for_any_controller_and_estimator() {
+    use skidlab_core::{Discretisation, EstimatorKind};
     for (kind, disc) in [
-        ("sta", "implicit"),
-        ("sta", "explicit"),
-        ("levant", "implicit"),
+        (EstimatorKind::Sta, Discretisation::Implicit),
+        (EstimatorKind::Sta, Discretisation::Explicit),
+        (EstimatorKind::Levant, Discretisation::Implicit),
     ] {
-        let mut sc = setup(PAPER, &Overrides::default()).scenario;
-        sc.spec.estimator.kind = kind.into();
-        sc.spec.estimator.discretisation = disc.into();
-        let s = skidlab::Setup::from_scenario(
-            sc,
+        let mut sc = skidlab_scenario::Scenario::load(&repo(PAPER)).expect("scenario");
+        sc.spec.estimator.kind = kind;
+        sc.spec.estimator.discretisation = disc;
+        let s = skidlab::resolve(
+            &sc,
             &Overrides {
                 duration_s: Some(20.0),
                 ..Default::default()
@@ -226,14 +226,19 @@ fn no_nan_from_rest_for_any_controller_and_estimator() {
         .expect("setup");
         for plant_name in ["reduced", "planar"] {
             for ctl_name in ["adaptive", "state-feedback"] {
-                let mut plant = s.make_plant(plant_name).expect("plant");
-                let mut ctl = s.make_controller(ctl_name).expect("controller");
+                let mut plant = s
+                    .make_plant(plant_name.parse().expect("plant"))
+                    .expect("plant");
+                let mut ctl = s
+                    .make_controller(&ctl_name.parse().expect("controller"))
+                    .expect("controller");
                 let mut sensor = PoseSensor::new(s.sensor, s.seed);
                 let mut chk = FiniteCheck { bad: None };
                 let out = run(
                     plant.as_mut(),
                     &mut sensor,
                     ctl.as_mut(),
+                    &s.trajectory,
                     &s.sim,
                     &mut [&mut chk],
                 );

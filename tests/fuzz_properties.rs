@@ -51,14 +51,18 @@ proptest! {
     /// Numbers anywhere in the scenario (including NaN, inf, negative) parse or give an error.
     #[test]
     fn scenario_numbers_never_panic(v in proptest::num::f64::ANY, key in 0usize..8) {
-        let keys = ["duration_s", "sample_period_s", "plant_step_s", "radius_m", "omega_rad_s", "gamma", "t2_star_s", "eps_sgn_m_s"];
+        // Every key is a line of the paper scenario (a key that is not would test nothing).
+        let keys = ["duration_s", "sample_period_s", "rtol", "radius_m", "omega_rad_s", "gamma", "t2_star_s", "eps_sgn_m_s"];
         let text = paper_text();
         let k = keys[key];
         let line = text.lines().find(|l| l.starts_with(&format!("{k} ="))).map(String::from);
+        prop_assert!(line.is_some(), "`{k}` is not a line of the paper scenario");
         if let Some(line) = line {
             let lit = if v.is_nan() { "nan".to_string() } else if v.is_infinite() { if v > 0.0 { "inf".into() } else { "-inf".into() } } else { format!("{v:?}") };
             let text = text.replace(&line, &format!("{k} = {lit}"));
-            let _ = skidlab_scenario::Scenario::parse(&repo("scenarios/x.toml"), text);
+            if let Err(e) = skidlab_scenario::Scenario::parse(&repo("scenarios/x.toml"), text) {
+                prop_assert!(e.to_string().contains("x.toml"), "{e}");
+            }
         }
     }
 
@@ -84,8 +88,8 @@ proptest! {
         ctl in 0usize..7,
     ) {
         let s = setup("scenarios/paper-circle.toml", &Overrides::default());
-        let name = skidlab::setup::CONTROLLERS[ctl];
-        let mut c = s.make_controller(name).expect("controller");
+        let name = skidlab_core::ControllerKind::ALL[ctl];
+        let mut c = s.make_controller(&name.into()).expect("controller");
         let (mut x, mut y, mut th) = (0.0f64, 0.0f64, 0.0f64);
         for (k, (dx, dy, dth)) in steps.iter().enumerate() {
             x = (x + dx).clamp(-10.0, 10.0);

@@ -2,8 +2,7 @@
 
 use std::path::PathBuf;
 
-use skidlab::runner::Matrix;
-use skidlab::{Overrides, RunReport, Setup};
+use skidlab::{MatrixOutputs, Overrides, RunReport, RunSpec};
 
 /// A path inside the repository.
 pub fn repo(rel: &str) -> PathBuf {
@@ -11,15 +10,20 @@ pub fn repo(rel: &str) -> PathBuf {
 }
 
 /// Loads a scenario of `scenarios/` with overrides.
-pub fn setup(scenario: &str, ov: &Overrides) -> Setup {
-    Setup::load(&repo(scenario), ov).unwrap_or_else(|e| panic!("{scenario}: {e}"))
+pub fn setup(scenario: &str, ov: &Overrides) -> RunSpec {
+    RunSpec::load(&repo(scenario), ov).unwrap_or_else(|e| panic!("{scenario}: {e}"))
 }
 
-/// Runs plants × controllers of a setup on the analytic plants.
-pub fn run(setup: &Setup, plants: &[&str], controllers: &[&str]) -> RunReport {
-    let m = Matrix {
-        plants: plants.iter().map(|s| s.to_string()).collect(),
-        controllers: controllers.iter().map(|s| s.to_string()).collect(),
-    };
-    skidlab::run_matrix(setup, &m, None, |s, n| s.make_plant(n)).expect("run")
+/// Runs plants × controllers (by name) of a run spec, with no outputs.
+pub fn run(spec: &RunSpec, plants: &[&str], controllers: &[&str]) -> RunReport {
+    let mut spec = spec.clone();
+    spec.plants = plants
+        .iter()
+        .map(|s| s.parse().expect("plant name"))
+        .collect();
+    spec.controllers = controllers
+        .iter()
+        .map(|s| s.parse().expect("controller name"))
+        .collect();
+    skidlab::run_matrix(&spec, MatrixOutputs::default()).expect("run")
 }

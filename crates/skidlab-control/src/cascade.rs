@@ -286,6 +286,8 @@ pub struct CascadeController {
     /// Heading (estimate) at the last sample [rad].
     theta_prev_rad: Option<f64>,
     est: CascadeEstimate,
+    /// The estimates of the latest sample as named channels (v̂_y is not the paper's η2).
+    channels: Vec<(String, f64)>,
 }
 
 impl CascadeController {
@@ -328,7 +330,17 @@ impl CascadeController {
             },
             sample_period_s,
         )?;
+        let channels = [
+            "vy_hat_m_s",
+            "omega_hat_rad_s",
+            "dist_x_hat_m_s2",
+            "dist_yaw_hat_rad_s2",
+            "x_icr_hat_m",
+        ]
+        .map(|n| (n.to_string(), f64::NAN))
+        .to_vec();
         Ok(Self {
+            channels,
             name: "cascade".to_string(),
             cfg,
             map: TorqueMap::new(params, belief, d0_m),
@@ -605,6 +617,8 @@ impl CascadeController {
             pose.x_m + d0 * pose.theta_rad.cos(),
             pose.y_m + d0 * pose.theta_rad.sin(),
         ];
+        // η1 = v_x is the paper's forward speed; v̂_y is the body lateral speed, which equals
+        // η2 = −d0 ω only where the ICR sits at d0, so it goes to a channel of its own.
         let trace = ControlTrace {
             zeta_m,
             zeta_hat_m: zeta_hat,
@@ -613,10 +627,18 @@ impl CascadeController {
             zeta_ref_d1_m_s: refs.d1_m_s,
             zeta_ref_d2_m_s2: refs.d2_m_s2,
             eta1_m_s: e.vx_m_s,
-            eta2_m_s: e.vy_m_s,
             tau_raw: raw,
             ..ControlTrace::default()
         };
+        for (slot, v) in self.channels.iter_mut().zip([
+            e.vy_m_s,
+            e.omega_rad_s,
+            e.dist_x_m_s2,
+            e.dist_yaw_rad_s2,
+            self.x_icr_m,
+        ]) {
+            slot.1 = v;
+        }
         (tau, trace)
     }
 }
@@ -646,5 +668,9 @@ impl Controller for CascadeController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         self.observe(pose);
         self.control(pose)
+    }
+
+    fn channels(&self) -> &[(String, f64)] {
+        &self.channels
     }
 }

@@ -26,14 +26,7 @@ pub trait Differentiator: Send + std::fmt::Debug {
     fn update(&mut self, t_s: f64, zeta_m: [f64; 2], r_prev_m_s3: [f64; 2]) -> Estimate;
 }
 
-/// How each super-twisting stage is discretised.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Discretisation {
-    /// Closed-form implicit (backward) Euler of the set-valued stage; no numerical chattering.
-    Implicit,
-    /// Explicit (forward) Euler, as a Simulink fixed-step model would do; chatters with the step.
-    Explicit,
-}
+pub use skidlab_core::Discretisation;
 
 /// Settings of the step-by-step super-twisting differentiator (spec sec. 5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

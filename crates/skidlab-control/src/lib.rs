@@ -1,11 +1,13 @@
 //! Pose-only control of a skid-steer vehicle (spec secs. 4-7): reference trajectories,
 //! differentiators, the paper's output-feedback controllers.
 
+pub mod build;
 pub mod estimator;
 pub mod lyapunov;
 pub mod paper;
 pub mod reference;
 
+pub use build::{AdaptiveGains, ControlContext, EstimatorConfig, build};
 pub use estimator::{
     Differentiator, Discretisation, Estimate, LevantConfig, LevantRed, StaConfig, StepByStepSta,
 };

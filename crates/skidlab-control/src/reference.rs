@@ -3,18 +3,7 @@
 
 use serde::Serialize;
 
-/// ζ* and its first three time derivatives at one time.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct RefSample {
-    /// ζ* [m].
-    pub p_m: [f64; 2],
-    /// ζ*' [m/s].
-    pub d1_m_s: [f64; 2],
-    /// ζ*'' [m/s²].
-    pub d2_m_s2: [f64; 2],
-    /// ζ*''' [m/s³].
-    pub d3_m_s3: [f64; 2],
-}
+pub use skidlab_core::RefSample;
 
 /// A reference trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -74,6 +63,12 @@ fn smoothstep7(tau: f64) -> [f64; 4] {
         t2 * (420.0 - 1680.0 * t + 2100.0 * t2 - 840.0 * t3),
         t * (840.0 - 5040.0 * t + 8400.0 * t2 - 4200.0 * t3),
     ]
+}
+
+impl skidlab_core::Reference for Trajectory {
+    fn eval(&self, t_s: f64) -> RefSample {
+        Trajectory::eval(self, t_s)
+    }
 }
 
 impl Trajectory {

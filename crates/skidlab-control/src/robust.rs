@@ -91,4 +91,8 @@ impl Controller for RobustController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         self.inner.update(pose)
     }
+
+    fn channels(&self) -> &[(String, f64)] {
+        self.inner.channels()
+    }
 }

@@ -79,19 +79,31 @@ fn compare(name: &str) -> Vec<(Robot, PlantKind, f64, Metrics)> {
     out
 }
 
+/// A measurement, not a check: prints the rows of docs/robust-control.md for `dob` (36 runs
+/// of 100 s). Run with `--ignored --nocapture`.
 #[test]
+#[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_dob() {
-    compare("dob");
+    let rows = compare("dob");
+    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
 }
 
+/// A measurement, not a check: prints the rows of docs/robust-control.md for `integral` (36 runs
+/// of 100 s). Run with `--ignored --nocapture`.
 #[test]
+#[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_integral() {
-    compare("integral");
+    let rows = compare("integral");
+    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
 }
 
+/// A measurement, not a check: prints the rows of docs/robust-control.md for `icr-adaptive` (36 runs
+/// of 100 s). Run with `--ignored --nocapture`.
 #[test]
+#[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_icr_adaptive() {
-    compare("icr-adaptive");
+    let rows = compare("icr-adaptive");
+    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
 }
 
 /// The reproduced cascade and `robust` track every case: measured final errors 3e-14 to
@@ -105,6 +117,11 @@ fn compare_cascade_and_robust() {
             assert!(m.completed, "{case}: {m:?}");
             let bound = if mu == 1.0 { 0.01 } else { 0.02 };
             assert!(m.final_error_m < bound, "{case}: {m:?}");
+            // Regression bound beside the target: with the true μ belief the measured final
+            // error is rounding (3e-14 to 5e-14 m); 1e-9 m still catches any real change.
+            if mu == 1.0 {
+                assert!(m.final_error_m < 1e-9, "{case} regressed: {m:?}");
+            }
             assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}: {m:?}");
         }
     }

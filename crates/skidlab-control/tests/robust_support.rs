@@ -133,7 +133,7 @@ pub fn run_case(
     for o in extra.iter_mut() {
         obs.push(&mut **o);
     }
-    let out = run(p.as_mut(), &mut sensor, ctl, &cfg, &mut obs);
+    let out = run(p.as_mut(), &mut sensor, ctl, &circle(), &cfg, &mut obs);
     drop(obs);
     let m = metrics.metrics().expect("finished").clone();
     assert!(out.error.is_none() || !m.completed, "{out:?}");

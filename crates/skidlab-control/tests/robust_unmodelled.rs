@@ -80,7 +80,7 @@ fn run_on(
         max_speed_m_s: 5.0,
     };
     let mut metrics = MetricsObserver::new(robot.d0_m(), TS, duration_s, tr.circle());
-    let out = run(&mut p, &mut sensor, &mut c, &cfg, &mut [&mut metrics]);
+    let out = run(&mut p, &mut sensor, &mut c, tr, &cfg, &mut [&mut metrics]);
     let m = metrics.metrics().expect("finished").clone();
     eprintln!(
         "{} {} tc {tc_s} noise {noise_nm}: final {:.3e} m, settle {:?} s, error {:?}",

@@ -33,6 +33,26 @@ impl WheelTorques {
     }
 }
 
+/// ζ* and its first three time derivatives at one time (spec sec. 7).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct RefSample {
+    /// ζ* [m].
+    pub p_m: [f64; 2],
+    /// ζ*' [m/s].
+    pub d1_m_s: [f64; 2],
+    /// ζ*'' [m/s²].
+    pub d2_m_s2: [f64; 2],
+    /// ζ*''' [m/s³].
+    pub d3_m_s3: [f64; 2],
+}
+
+/// The reference block: ζ* and its derivatives as a function of time. The loop evaluates it at
+/// every t_k and hands the sample to the observers; it is not plant state.
+pub trait Reference {
+    /// ζ* and its derivatives at `t_s`.
+    fn eval(&self, t_s: f64) -> RefSample;
+}
+
 /// One measured pose of `base_link`: the only thing a controller receives.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PoseSample {
@@ -213,4 +233,10 @@ pub trait Controller {
     fn estimator_name(&self) -> &str;
     /// One control sample: pose in, torques and trace out. Never returns non-finite torques.
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace);
+    /// Named trace values of the latest sample beyond [`ControlTrace`]'s fields (an external
+    /// controller's `trace`, a remedy's internal estimates); recorded beside the built-in
+    /// channels.
+    fn channels(&self) -> &[(String, f64)] {
+        &[]
+    }
 }

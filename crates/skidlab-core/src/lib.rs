@@ -5,13 +5,20 @@
 //! Symbols follow the spec; every field carries its unit in its name.
 
 pub mod block;
+pub mod kinds;
+pub mod kinematics;
 pub mod params;
 pub mod sgn;
 pub mod style;
 pub mod terrain;
 
 pub use block::{
-    ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, WheelTorques,
+    ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, RefSample, Reference,
+    WheelTorques,
+};
+pub use kinds::{
+    ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
+    IntegratorKind, PlantKind, UnknownKind, WheelContact,
 };
 pub use params::{GRAVITY_M_S2, ParamError, TerrainParams, VehicleParams, WheelId};
 pub use sgn::{sgn, sgn_reg};

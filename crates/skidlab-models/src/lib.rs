@@ -16,3 +16,33 @@ pub use linearise::{alpha, beta};
 pub use planar::{PlanarKernel, PlanarModel, PlanarPlant};
 pub use reduced::{ReducedKernel, ReducedModel, ReducedPlant, torque_law};
 pub use resist::{Resistance, ResistanceModel, resistance};
+
+/// Builds an analytic plant of `kind` at rest at `pose` (X [m], Y [m], θ [rad]); `None` for
+/// `rapier`, which the physics crate builds.
+pub fn build_analytic(
+    kind: skidlab_core::PlantKind,
+    params: skidlab_core::VehicleParams,
+    terrain: skidlab_core::TerrainParams,
+    d0_m: f64,
+    integrator: Integrator,
+    pose: [f64; 3],
+) -> Option<Box<dyn skidlab_core::Plant>> {
+    use skidlab_core::PlantKind;
+    match kind {
+        PlantKind::Reduced => Some(Box::new(ReducedPlant::new(
+            ReducedModel {
+                params,
+                terrain,
+                d0_m,
+            },
+            integrator,
+            pose,
+        ))),
+        PlantKind::Planar => Some(Box::new(PlanarPlant::new(
+            PlanarModel { params, terrain },
+            integrator,
+            pose,
+        ))),
+        PlantKind::Rapier => None,
+    }
+}

@@ -3,10 +3,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-/// Output point ζ = (X + d0 cos θ, Y + d0 sin θ) [m].
-pub fn output_point(x_m: f64, y_m: f64, theta_rad: f64, d0_m: f64) -> [f64; 2] {
-    [x_m + d0_m * theta_rad.cos(), y_m + d0_m * theta_rad.sin()]
-}
+pub use skidlab_core::kinematics::output_point;
 
 /// Decoupling matrix α = [[cos θ, (η1/d0) sin θ], [sin θ, −(η1/d0) cos θ]], det α = −η1/d0.
 pub fn alpha(theta_rad: f64, eta1_m_s: f64, d0_m: f64) -> Matrix2<f64> {

@@ -5,7 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use skidlab_core::Material;
+use skidlab_core::{
+    ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
+    IntegratorKind, Material, PlantKind, WheelContact,
+};
 
 use crate::diag::{Diagnostic, ScenarioError};
 
@@ -161,7 +164,7 @@ pub struct SimSpec {
     /// Analytic plant integrator: `ode3`, `rk4`, `ros2` (Rosenbrock, for the stiff friction) or
     /// `dopri5`.
     #[serde(default = "default_integrator")]
-    pub integrator: String,
+    pub integrator: IntegratorKind,
     /// Relative tolerance of `dopri5`.
     #[serde(default = "default_tol")]
     pub rtol: f64,
@@ -176,7 +179,7 @@ pub struct SimSpec {
     pub torque_limit_nm: Option<f64>,
     /// Plants `run` uses when `--plant` is not given: `reduced`, `planar`, `rapier`.
     #[serde(default = "default_plants")]
-    pub plants: Vec<String>,
+    pub plants: Vec<PlantKind>,
     /// Largest sane speed [m/s]; beyond it the run stops as diverged.
     #[serde(default = "default_max_speed")]
     pub max_speed_m_s: f64,
@@ -191,14 +194,14 @@ fn default_ts() -> f64 {
 fn default_h() -> f64 {
     1e-4
 }
-fn default_integrator() -> String {
-    "rk4".into()
+fn default_integrator() -> IntegratorKind {
+    IntegratorKind::Rk4
 }
 fn default_tol() -> f64 {
     1e-8
 }
-fn default_plants() -> Vec<String> {
-    vec!["reduced".into(), "planar".into()]
+fn default_plants() -> Vec<PlantKind> {
+    vec![PlantKind::Reduced, PlantKind::Planar]
 }
 fn default_max_speed() -> f64 {
     20.0
@@ -270,7 +273,7 @@ pub enum TrajectorySpec {
 pub struct ControllerSpec {
     /// Controllers `run` uses when `--controller` is not given.
     #[serde(default = "default_controllers")]
-    pub names: Vec<String>,
+    pub names: Vec<ControllerChoice>,
     /// d0 [m]; default l_f / 2 (spec sec. 9).
     #[serde(default)]
     pub d0_m: Option<f64>,
@@ -290,7 +293,7 @@ pub struct ControllerSpec {
     /// Source of η2 = −d0 ω: `acceleration` (η2 = −d0 (ζ̂''·e2)/η1, the paper's chain) or
     /// `heading` (ω from a super-twisting differentiator of the measured heading).
     #[serde(default = "default_eta2_source")]
-    pub eta2_source: String,
+    pub eta2_source: Eta2SourceKind,
     /// Lipschitz bound of ω̇ for the heading differentiator [rad/s³].
     #[serde(default = "default_heading_l")]
     pub heading_lipschitz: f64,
@@ -308,15 +311,18 @@ fn default_traction() -> f64 {
     1.5
 }
 
-fn default_eta2_source() -> String {
-    "acceleration".into()
+fn default_eta2_source() -> Eta2SourceKind {
+    Eta2SourceKind::Acceleration
 }
 fn default_heading_l() -> f64 {
     20.0
 }
 
-fn default_controllers() -> Vec<String> {
-    vec!["adaptive".into(), "state-feedback".into()]
+fn default_controllers() -> Vec<ControllerChoice> {
+    vec![
+        ControllerKind::Adaptive.into(),
+        ControllerKind::StateFeedback.into(),
+    ]
 }
 fn default_k0() -> [f64; 3] {
     [-1.0, -2.4142, -2.4142]
@@ -383,10 +389,10 @@ impl Default for AdaptiveSpec {
 pub struct EstimatorSpec {
     /// `sta` (step-by-step super-twisting) or `levant`.
     #[serde(default = "default_est")]
-    pub kind: String,
+    pub kind: EstimatorKind,
     /// `implicit` or `explicit` (sta only).
     #[serde(default = "default_disc")]
-    pub discretisation: String,
+    pub discretisation: Discretisation,
     /// k11, k12, k21, k22 (paper: 3, 2, 3, 2).
     #[serde(default = "default_k")]
     pub k: [f64; 4],
@@ -404,11 +410,11 @@ pub struct EstimatorSpec {
     pub levant_lipschitz: f64,
 }
 
-fn default_est() -> String {
-    "sta".into()
+fn default_est() -> EstimatorKind {
+    EstimatorKind::Sta
 }
-fn default_disc() -> String {
-    "implicit".into()
+fn default_disc() -> Discretisation {
+    Discretisation::Implicit
 }
 fn default_k() -> [f64; 4] {
     [3.0, 2.0, 3.0, 2.0]
@@ -468,7 +474,7 @@ pub struct PhysicsSpec {
     /// Wheel contact geometry: `sphere` (default), `cylinder`, `cylinder-one-point` (see
     /// docs/physics.md).
     #[serde(default)]
-    pub wheel_contact: Option<String>,
+    pub wheel_contact: Option<WheelContact>,
 }
 
 /// `[validation]`: thresholds of the validator (documented in docs/validation.md).
@@ -512,11 +518,6 @@ impl Default for OutputsSpec {
         }
     }
 }
-
-/// Known plant names.
-pub const PLANTS: &[&str] = &["reduced", "planar", "rapier"];
-/// Known integrators.
-pub const INTEGRATORS: &[&str] = &["ode3", "rk4", "ros2", "dopri5"];
 
 impl Scenario {
     /// Reads, parses and checks a scenario file.
@@ -786,16 +787,7 @@ impl Scenario {
                 ),
             ));
         }
-        if !INTEGRATORS.contains(&m.integrator.as_str()) {
-            d.push(self.diag_at(
-                &["sim", "integrator"],
-                format!(
-                    "sim.integrator = \"{}\": expected one of {INTEGRATORS:?}",
-                    m.integrator
-                ),
-            ));
-        }
-        if m.integrator == "dopri5" {
+        if m.integrator == IntegratorKind::Dopri5 {
             pos(&["sim", "rtol"], "sim.rtol", m.rtol, &mut d);
             pos(&["sim", "atol"], "sim.atol", m.atol, &mut d);
         }
@@ -807,13 +799,14 @@ impl Scenario {
                 &mut d,
             );
         }
-        for p in &m.plants {
-            if !PLANTS.contains(&p.as_str()) {
-                d.push(self.diag_at(
-                    &["sim", "plants"],
-                    format!("sim.plants: \"{p}\" is not a plant; expected one of {PLANTS:?}"),
-                ));
-            }
+        if m.plants.is_empty() {
+            d.push(self.diag_at(
+                &["sim", "plants"],
+                format!(
+                    "sim.plants is empty: expected one or more of {}",
+                    PlantKind::NAMES.join(", ")
+                ),
+            ));
         }
         // trajectory
         match &s.trajectory {
@@ -901,6 +894,15 @@ impl Scenario {
         }
         // controller
         let c = &s.controller;
+        if c.names.is_empty() {
+            d.push(self.diag_at(
+                &["controller", "names"],
+                format!(
+                    "controller.names is empty: expected one or more of {}",
+                    ControllerKind::NAMES.join(", ")
+                ),
+            ));
+        }
         if let Some(d0) = c.d0_m {
             pos(&["controller", "d0_m"], "controller.d0_m", d0, &mut d);
         }
@@ -930,15 +932,6 @@ impl Scenario {
             c.f_r_belief_scale,
             &mut d,
         );
-        if !["acceleration", "heading"].contains(&c.eta2_source.as_str()) {
-            d.push(self.diag_at(
-                &["controller", "eta2_source"],
-                format!(
-                    "controller.eta2_source = \"{}\": expected \"acceleration\" or \"heading\"",
-                    c.eta2_source
-                ),
-            ));
-        }
         pos(
             &["controller", "heading_lipschitz"],
             "controller.heading_lipschitz",
@@ -968,24 +961,6 @@ impl Scenario {
         }
         // estimator
         let e = &s.estimator;
-        if !["sta", "levant"].contains(&e.kind.as_str()) {
-            d.push(self.diag_at(
-                &["estimator", "kind"],
-                format!(
-                    "estimator.kind = \"{}\": expected \"sta\" or \"levant\"",
-                    e.kind
-                ),
-            ));
-        }
-        if !["implicit", "explicit"].contains(&e.discretisation.as_str()) {
-            d.push(self.diag_at(
-                &["estimator", "discretisation"],
-                format!(
-                    "estimator.discretisation = \"{}\": expected \"implicit\" or \"explicit\"",
-                    e.discretisation
-                ),
-            ));
-        }
         for v in e.k {
             pos(&["estimator", "k"], "estimator.k entry", v, &mut d);
         }
@@ -1061,14 +1036,6 @@ impl Scenario {
             d.push(self.diag_at(
                 &["physics", "solver_iterations"],
                 format!("physics.solver_iterations = {n} must be in 1..=1000"),
-            ));
-        }
-        if let Some(w) = &s.physics.wheel_contact
-            && !["sphere", "cylinder", "cylinder-one-point"].contains(&w.as_str())
-        {
-            d.push(self.diag_at(
-                &["physics", "wheel_contact"],
-                format!("physics.wheel_contact = \"{w}\": expected \"sphere\", \"cylinder\" or \"cylinder-one-point\""),
             ));
         }
         // validation

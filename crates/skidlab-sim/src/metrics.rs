@@ -36,6 +36,9 @@ pub struct Metrics {
     pub completed: bool,
 }
 
+/// Smallest |ω| for the mean x_ICR of the metrics [rad/s].
+pub const X_ICR_OMEGA_MIN_RAD_S: f64 = 0.05;
+
 /// Accumulates [`Metrics`] along a run.
 #[derive(Debug, Clone)]
 pub struct MetricsObserver {
@@ -105,9 +108,8 @@ impl MetricsObserver {
 impl Observer for MetricsObserver {
     fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
         let t = rec.truth;
-        let (s, c) = t.theta_rad.sin_cos();
-        let d = [t.x_m + self.d0_m * c, t.y_m + self.d0_m * s];
-        let zr = rec.trace.zeta_ref_m;
+        let d = t.output_point(self.d0_m);
+        let zr = rec.reference.p_m;
         let err = (d[0] - zr[0]).hypot(d[1] - zr[1]);
         self.tail.push_back((rec.t_s, err));
         while self
@@ -141,12 +143,7 @@ impl Observer for MetricsObserver {
         if zh[0].is_finite() {
             self.est_sq += (zh[0] - d[0]).powi(2) + (zh[1] - d[1]).powi(2);
         }
-        // True ζ' = velocity of D = CoM velocity + ω d0 e2.
-        let qd = t.q_dot();
-        let d1 = [
-            qd[0] - t.omega_rad_s * self.d0_m * s,
-            qd[1] + t.omega_rad_s * self.d0_m * c,
-        ];
+        let d1 = t.output_velocity(self.d0_m);
         let zh1 = rec.trace.zeta_d1_hat_m_s;
         if rec.t_s >= 1.0 && zh1[0].is_finite() {
             self.est_d1_sq += (zh1[0] - d1[0]).powi(2) + (zh1[1] - d1[1]).powi(2);
@@ -155,8 +152,10 @@ impl Observer for MetricsObserver {
         if rec.saturated {
             self.n_sat += 1;
         }
-        if rec.t_s >= self.duration_s - 10.0 && t.omega_rad_s.abs() > 0.05 {
-            self.icr_sum += -t.vy_m_s / t.omega_rad_s;
+        if rec.t_s >= self.duration_s - 10.0
+            && let Some(x) = t.x_icr_m(X_ICR_OMEGA_MIN_RAD_S)
+        {
+            self.icr_sum += x;
             self.icr_n += 1;
         }
         Flow::Continue

@@ -2,7 +2,8 @@
 
 use serde::Serialize;
 use skidlab_core::{
-    ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, WheelTorques,
+    ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, RefSample, Reference,
+    WheelTorques,
 };
 
 use crate::sensor::PoseSensor;
@@ -31,8 +32,12 @@ pub struct SampleRecord<'a> {
     pub truth: &'a PlantTruth,
     /// The pose the controller received.
     pub pose: &'a PoseSample,
+    /// The reference block's ζ* and derivatives at t_k.
+    pub reference: &'a RefSample,
     /// The controller's trace.
     pub trace: &'a ControlTrace,
+    /// The controller's named channels of this sample ([`Controller::channels`]).
+    pub channels: &'a [(String, f64)],
     /// Torques applied over [t_k, t_k+1) after saturation.
     pub tau: &'a WheelTorques,
     /// True if the saturation acted at this sample.
@@ -142,12 +147,14 @@ fn check_truth(
     }
 }
 
-/// Runs one closed loop. Observers are told every sample and always get `on_finish`, so what
-/// they wrote stays complete even when the run diverges.
+/// Runs one closed loop. The reference block is evaluated at every t_k and carried in the
+/// [`SampleRecord`]. Observers are told every sample and always get `on_finish`, so what they
+/// wrote stays complete even when the run diverges.
 pub fn run(
     plant: &mut dyn Plant,
     sensor: &mut PoseSensor,
     controller: &mut dyn Controller,
+    reference: &dyn Reference,
     cfg: &SimConfig,
     observers: &mut [&mut dyn Observer],
 ) -> RunOutcome {
@@ -182,12 +189,15 @@ pub fn run(
             Some(l) => raw.saturate(l),
             None => (raw, false),
         };
+        let reference = reference.eval(t_k);
         let rec = SampleRecord {
             k,
             t_s: t_k,
             truth: &truth,
             pose: &pose,
+            reference: &reference,
             trace: &trace,
+            channels: controller.channels(),
             tau: &tau,
             saturated,
         };

@@ -15,7 +15,7 @@
 
 use serde::Serialize;
 use skidlab_core::Plant;
-use skidlab_core::{GRAVITY_M_S2, PlantTruth, TerrainParams, VehicleParams, WheelId, WheelTorques};
+use skidlab_core::{GRAVITY_M_S2, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
 use skidlab_models::planar::PlanarModel;
 use skidlab_models::{Integrator, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
@@ -23,21 +23,14 @@ use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
 /// Longitudinal slip of each wheel (spec sec. 8), FL FR RL RR:
 /// s_i = (R ω_wheel,i − v_ix) / max(|R ω_wheel,i|, |v_ix|, v_min); `None` without wheel speeds.
 pub fn wheel_slip(p: &VehicleParams, t: &PlantTruth, v_min_m_s: f64) -> Option<[f64; 4]> {
-    let w = t.wheel_speed_rad_s?;
-    let mut s = [0.0; 4];
-    for (i, id) in WheelId::ALL.iter().enumerate() {
-        let (_, yi) = p.wheel_xy_m(*id);
-        let vix = t.vx_m_s - t.omega_rad_s * yi;
-        let rw = p.r() * w[i];
-        s[i] = (rw - vix) / rw.abs().max(vix.abs()).max(v_min_m_s);
-    }
-    Some(s)
+    t.wheel_slip(p, v_min_m_s)
 }
 
 /// Prediction horizons [s] (issue 5).
 pub const HORIZONS_S: [f64; 4] = [0.1, 0.5, 1.0, 2.0];
 
-/// Validator thresholds; `None` fields take the documented defaults from the vehicle.
+/// Validator thresholds: [`Thresholds::defaults`] from the vehicle and μ, each overridable by
+/// the scenario's `[validation]` section.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Thresholds {
     /// Smallest |ω| for x_ICR to be evaluated [rad/s] (default 0.05).
@@ -121,8 +114,12 @@ pub struct Assumption {
     pub max: f64,
     /// Smallest value.
     pub min: f64,
-    /// Threshold (for `icr_admissible`: the upper bound l_f; the lower is −l_r).
+    /// Threshold (for `icr_admissible`: the upper bound l_f; the lower is −l_r; for the
+    /// predictions: the absolute part, see `threshold_rule`).
     pub threshold: f64,
+    /// How a sample is judged when it is not `statistic > threshold` (the predictions:
+    /// `error > abs + rel × distance driven over the horizon`).
+    pub threshold_rule: Option<String>,
     /// Verdict.
     pub verdict: Verdict,
     /// Fraction of evaluated time violated.
@@ -165,6 +162,7 @@ impl Series {
                 max: f64::NAN,
                 min: f64::NAN,
                 threshold,
+                threshold_rule: None,
                 verdict: Verdict::NotEvaluated,
                 violated_fraction: f64::NAN,
                 samples: 0,
@@ -195,6 +193,7 @@ impl Series {
             max: sorted[n - 1],
             min: sorted[0],
             threshold,
+            threshold_rule: None,
             verdict: if frac <= frac_ok {
                 Verdict::Holds
             } else {
@@ -393,8 +392,7 @@ impl Observer for Validator {
             fhat_norm: f64::NAN,
         };
         // ICR.
-        if t.omega_rad_s.abs() >= self.th.omega_min_rad_s {
-            let x = -t.vy_m_s / t.omega_rad_s;
+        if let Some(x) = t.x_icr_m(self.th.omega_min_rad_s) {
             sample.x_icr_m = x;
             self.icr
                 .push(ts, x, !(x > -self.p.l_r() && x < self.p.l_f()));
@@ -517,13 +515,18 @@ impl Observer for Validator {
         for (j, model) in ["planar", "reduced"].iter().enumerate() {
             for (k, h) in HORIZONS_S.iter().enumerate() {
                 let s = &self.pred[j * HORIZONS_S.len() + k];
-                a.push(s.summarise(
+                let mut p = s.summarise(
                     &format!("prediction_{model}_{h}s"),
                     "position_error_m",
                     th.prediction_abs_m,
                     f,
                     th.restart_every_s + 1e-9,
+                );
+                p.threshold_rule = Some(format!(
+                    "position_error_m > {} m + {} x distance driven over the horizon",
+                    th.prediction_abs_m, th.prediction_rel
                 ));
+                a.push(p);
             }
         }
         self.report = Some(ValidationReport {

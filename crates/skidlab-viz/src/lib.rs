@@ -20,6 +20,7 @@
 mod args;
 mod blueprint;
 mod colors;
+pub mod inspect;
 pub mod paths;
 mod recorder;
 mod scene;

@@ -503,7 +503,7 @@ impl RerunRecorder {
         let off = rot(com[0], com[1]);
         let base = [tr.x_m - off[0], tr.y_m - off[1], self.base_z_m];
         let z_com = self.base_z_m + com[2];
-        let d = [tr.x_m + self.d0_m * cos, tr.y_m + self.d0_m * sin];
+        let d = tr.output_point(self.d0_m);
         let f = &mut self.frames;
         f.t_s.push(t);
         f.base.push(base.map(|v| v as f32));
@@ -517,9 +517,8 @@ impl RerunRecorder {
         self.last_d = Some(d3);
 
         let omega = tr.omega_rad_s;
-        let icr_ok = omega.abs() > self.opts.icr_omega_min_rad_s;
-        let x_icr = -tr.vy_m_s / omega;
-        if icr_ok {
+        let x_icr = tr.x_icr_m(self.opts.icr_omega_min_rad_s);
+        if let Some(x_icr) = x_icr {
             let y_icr = tr.vx_m_s / omega;
             let a = rot(x_icr, y_icr);
             let b = rot(x_icr, 0.0);
@@ -561,20 +560,13 @@ impl RerunRecorder {
         // Time series.
         let sl = &self.slots;
         let b = &mut self.series;
-        let zr = s.trace.zeta_ref_m;
+        let zr = s.reference.p_m;
         b.push(sl.error, t, &[(d[0] - zr[0]).hypot(d[1] - zr[1])]);
-        if icr_ok {
-            b.push(sl.x_icr, t, &[x_icr]);
+        if let Some(x) = x_icr {
+            b.push(sl.x_icr, t, &[x]);
         }
         b.push(sl.icr_bounds, t, &[self.d0_m, p.l_f(), -p.l_r()]);
-        if let Some(ws) = tr.wheel_speed_rad_s {
-            let slip = WheelId::ALL.map(|w| {
-                let (_, yi) = p.wheel_xy_m(w);
-                let rw = p.r() * ws[w as usize];
-                let vix = tr.vx_m_s - omega * yi;
-                let den = rw.abs().max(vix.abs()).max(self.opts.slip_v_min_m_s);
-                (rw - vix) / den
-            });
+        if let Some(slip) = tr.wheel_slip(p, self.opts.slip_v_min_m_s) {
             b.push(sl.slip, t, &slip);
         }
         if let Some(n) = tr.normal_load_n {
@@ -589,11 +581,7 @@ impl RerunRecorder {
             t,
             &[k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]],
         );
-        // ζ'_true = CoM velocity + ω d0 e2, e2 = (−sin θ, cos θ).
-        let dz = [
-            q[0] - omega * self.d0_m * sin,
-            q[1] + omega * self.d0_m * cos,
-        ];
+        let dz = tr.output_velocity(self.d0_m);
         let zh = s.trace.zeta_hat_m;
         let zh1 = s.trace.zeta_d1_hat_m_s;
         b.push(sl.est_pos, t, &[zh[0] - d[0], zh[1] - d[1]]);

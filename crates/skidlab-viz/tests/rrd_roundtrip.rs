@@ -5,11 +5,9 @@
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use rerun::external::re_entity_db::{LogSource, StoreBundle};
 use skidlab_core::{
     ControlTrace, Material, PlantTruth, PoseSample, Region, RegionShape, TerrainMap, WheelTorques,
 };
@@ -85,11 +83,17 @@ fn drive(rec: &mut RerunRecorder, n: u64, physics: bool) {
             ..ControlTrace::default()
         };
         let tau = WheelTorques::new(1.0, 1.5);
+        let reference = skidlab_core::RefSample {
+            p_m: trace.zeta_ref_m,
+            ..Default::default()
+        };
         let s = SampleRecord {
             k,
             t_s: t,
             truth: &truth,
             pose: &pose,
+            reference: &reference,
+            channels: &[],
             trace: &trace,
             tau: &tau,
             saturated: false,
@@ -105,50 +109,8 @@ fn drive(rec: &mut RerunRecorder, n: u64, physics: bool) {
     assert!(rec.error().is_none(), "{:?}", rec.error());
 }
 
-/// Distinct `sim_time` points per entity, and the entities with static data.
-struct Decoded {
-    times: BTreeMap<String, BTreeSet<i64>>,
-    statics: BTreeSet<String>,
-    has_blueprint: bool,
-}
-
-fn decode(path: &Path) -> Decoded {
-    let file = std::fs::File::open(path).unwrap();
-    let bundle = StoreBundle::from_rrd(
-        BufReader::new(file),
-        &LogSource::File {
-            path: path.to_path_buf(),
-        },
-    )
-    .unwrap();
-    let mut out = Decoded {
-        times: BTreeMap::new(),
-        statics: BTreeSet::new(),
-        has_blueprint: false,
-    };
-    for db in bundle.entity_dbs() {
-        if db.store_kind() == rerun::StoreKind::Blueprint {
-            out.has_blueprint = true;
-            continue;
-        }
-        let engine = db.storage_engine();
-        for chunk in engine.store().iter_physical_chunks() {
-            let path = chunk.entity_path().to_string();
-            if chunk.is_static() {
-                out.statics.insert(path);
-                continue;
-            }
-            for (name, col) in chunk.timelines() {
-                if name.as_str() == paths::TIMELINE {
-                    out.times
-                        .entry(path.clone())
-                        .or_default()
-                        .extend(col.times_raw().iter().copied());
-                }
-            }
-        }
-    }
-    out
+fn decode(path: &Path) -> skidlab_viz::inspect::RrdSummary {
+    skidlab_viz::inspect::read_rrd(path).unwrap()
 }
 
 fn tmp(name: &str) -> PathBuf {

@@ -16,12 +16,12 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
-use skidlab::Setup;
+use skidlab::RunSpec;
 use skidlab::runner::run_single;
 
 fn closed_loop(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-circle.toml");
-    let setup = Setup::load(&path, &skidlab::Overrides::default()).expect("paper scenario loads");
+    let setup = RunSpec::load(&path, &skidlab::Overrides::default()).expect("paper scenario loads");
     let mut g = c.benchmark_group("closed_loop_100s");
     g.sample_size(10)
         .sampling_mode(SamplingMode::Flat)
@@ -34,8 +34,17 @@ fn closed_loop(c: &mut Criterion) {
         g.measurement_time(Duration::from_secs(measure_s));
         g.bench_function(format!("{plant}/{ctl}"), |b| {
             b.iter(|| {
-                let mut p = setup.make_plant(plant).expect("plant");
-                let rec = run_single(&setup, plant, p.as_mut(), ctl, &mut []).expect("closed loop");
+                let mut p = setup
+                    .make_plant(plant.parse().expect("plant name"))
+                    .expect("plant");
+                let rec = run_single(
+                    &setup,
+                    plant.parse().expect("plant name"),
+                    p.as_mut(),
+                    &ctl.parse().expect("controller name"),
+                    &mut [],
+                )
+                .expect("closed loop");
                 assert!(rec.metrics.completed, "{plant}/{ctl} stopped early");
                 black_box(rec.metrics.final_error_m)
             })

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use skidlab::Setup;
+use skidlab::RunSpec;
 use skidlab::runner::run_single;
 use skidlab_core::{Material, Plant, PoseSample, TerrainMap, WheelTorques};
 use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
@@ -28,8 +28,8 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn paper_setup() -> Setup {
-    Setup::load(
+fn paper_setup() -> RunSpec {
+    RunSpec::load(
         &root().join("scenarios/paper-circle.toml"),
         &skidlab::Overrides::default(),
     )
@@ -51,10 +51,19 @@ impl Observer for Log {
     }
 }
 
-fn record(setup: &Setup, plant: &str, ctl: &str) -> Log {
+fn record(setup: &RunSpec, plant: &str, ctl: &str) -> Log {
     let mut log = Log::default();
-    let mut p = setup.make_plant(plant).expect("plant");
-    run_single(setup, plant, p.as_mut(), ctl, &mut [&mut log]).expect("closed loop");
+    let mut p = setup
+        .make_plant(plant.parse().expect("plant name"))
+        .expect("plant");
+    run_single(
+        setup,
+        plant.parse().expect("plant name"),
+        p.as_mut(),
+        &ctl.parse().expect("controller name"),
+        &mut [&mut log],
+    )
+    .expect("closed loop");
     log
 }
 
@@ -95,7 +104,9 @@ fn controller_update(c: &mut Criterion) {
                 let mut left = iters as usize;
                 while left > 0 {
                     // A fresh controller for each pass over the poses (not timed).
-                    let mut c = setup.make_controller(ctl).expect("controller");
+                    let mut c = setup
+                        .make_controller(&ctl.parse().expect("controller name"))
+                        .expect("controller");
                     let n = left.min(log.poses.len());
                     let t0 = Instant::now();
                     for p in &log.poses[..n] {
@@ -124,7 +135,9 @@ fn analytic_step(c: &mut Criterion) {
                 let mut spent = Duration::ZERO;
                 let mut left = iters as usize;
                 while left > 0 {
-                    let mut p: Box<dyn Plant> = setup.make_plant(plant).expect("plant");
+                    let mut p: Box<dyn Plant> = setup
+                        .make_plant(plant.parse().expect("plant name"))
+                        .expect("plant");
                     let n = left.min(log.torques.len());
                     let t0 = Instant::now();
                     for tau in &log.torques[..n] {

@@ -29,8 +29,10 @@ use skidlab_sim::{Flow, Observer, SampleRecord};
 
 use crate::error::Failure;
 use crate::runner::run_single;
-use crate::setup::{Overrides, Setup};
+use crate::spec::{Overrides, RunSpec, resolve};
 use crate::sweep::{GridRange, SweepPlan, grid, sweep};
+use skidlab_core::{ControllerChoice, PlantKind};
+use skidlab_scenario::Scenario;
 
 /// Integrators compared on the analytic plants (name, sub-step [s]), next to the scenario's
 /// own: the same closed loop, its speed, and its distance from a reference solution.
@@ -488,15 +490,16 @@ impl Observer for PoseLog {
 /// One closed loop through [`run_single`]; `extra` observers are attached (their cost is part
 /// of the wall time).
 fn closed_loop(
-    setup: &Setup,
+    setup: &RunSpec,
     plant_name: &str,
     ctl: &str,
     extra: &mut [&mut dyn Observer],
 ) -> Result<LoopRun, Failure> {
     let s0 = thread_sched_s();
     let t0 = Instant::now();
-    let mut plant = setup.make_plant(plant_name)?;
-    let rec = run_single(setup, plant_name, plant.as_mut(), ctl, extra)?;
+    let kind = plant_kind(plant_name)?;
+    let mut plant = setup.make_plant(kind)?;
+    let rec = run_single(setup, kind, plant.as_mut(), &controller(ctl)?, extra)?;
     let wall = t0.elapsed().as_secs_f64();
     let mut run = loop_run(setup, plant_name, ctl, &rec, wall);
     if let (Some((r0, w0)), Some((r1, w1))) = (s0, thread_sched_s()) {
@@ -509,7 +512,7 @@ fn closed_loop(
 
 /// The fastest of `repeats` (at least one) runs of [`closed_loop`] without observers.
 fn fastest_loop(
-    setup: &Setup,
+    setup: &RunSpec,
     plant_name: &str,
     ctl: &str,
     repeats: usize,
@@ -525,7 +528,7 @@ fn fastest_loop(
 }
 
 fn loop_run(
-    setup: &Setup,
+    setup: &RunSpec,
     plant: &str,
     ctl: &str,
     rec: &crate::runner::RunRecord,
@@ -548,13 +551,25 @@ fn loop_run(
     }
 }
 
+/// A bench plant name as its kind.
+fn plant_kind(name: &str) -> Result<PlantKind, Failure> {
+    name.parse()
+        .map_err(|e: skidlab_core::UnknownKind| Failure::Input(format!("error: {e}")))
+}
+
+/// A bench controller name as a choice.
+fn controller(name: &str) -> Result<ControllerChoice, Failure> {
+    name.parse()
+        .map_err(|e: skidlab_core::UnknownKind| Failure::Input(format!("error: {e}")))
+}
+
 fn fixed_step(name: &str, h_s: f64) -> Integrator {
     Integrator::fixed_step(name, h_s).unwrap_or(Integrator::Rk4 { h_s })
 }
 
 /// The analytic closed loops of the paper controller with each of [`BENCH_INTEGRATORS`] and
 /// the scenario's own integrator, each against the reference solution.
-fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, Failure> {
+fn integrator_runs(setup: &RunSpec, repeats: usize) -> Result<Vec<IntegratorRun>, Failure> {
     let dt = setup.sim.sample_period_s;
     let mut out = Vec::new();
     for plant in ["reduced", "planar"] {
@@ -601,10 +616,10 @@ fn integrator_runs(setup: &Setup, repeats: usize) -> Result<Vec<IntegratorRun>, 
 }
 
 /// µs per `update` of a fresh controller fed with recorded poses (best of 3 passes).
-fn controller_us(setup: &Setup, ctl: &str, poses: &[PoseSample]) -> Result<f64, Failure> {
+fn controller_us(setup: &RunSpec, ctl: &str, poses: &[PoseSample]) -> Result<f64, Failure> {
     let mut best = f64::INFINITY;
     for _ in 0..3 {
-        let mut c: Box<dyn Controller> = setup.make_controller(ctl)?;
+        let mut c: Box<dyn Controller> = setup.make_controller(&controller(ctl)?)?;
         let t0 = Instant::now();
         let mut sink = 0.0;
         for p in poses {
@@ -643,7 +658,8 @@ struct SweepRate {
 
 /// Sweep throughput with `jobs` threads on a fresh output folder.
 fn sweep_rate(
-    setup: &Setup,
+    scenario: &Scenario,
+    setup: &RunSpec,
     n_cases: usize,
     case_s: f64,
     jobs: usize,
@@ -656,16 +672,16 @@ fn sweep_rate(
     };
     let cases = grid(&mu, None);
     let plan = SweepPlan {
-        plant: "rapier".into(),
-        validate_with: "robust".into(),
-        controllers: vec!["robust".into()],
+        plant: PlantKind::Rapier,
+        validate_with: skidlab_core::ControllerKind::Robust.into(),
+        controllers: vec![skidlab_core::ControllerKind::Robust.into()],
         jobs,
         shard: None,
         duration_s: Some(case_s),
     };
     let dir = temp_dir(&format!("sweep{jobs}"))?;
     let t0 = Instant::now();
-    let (result, sched) = with_sched_watch(|| sweep(setup, &cases, &plan, &dir));
+    let (result, sched) = with_sched_watch(|| sweep(scenario, setup, &cases, &plan, &dir));
     let wall = t0.elapsed().as_secs_f64();
     // Best effort: the folder is scratch.
     let _ = std::fs::remove_dir_all(&dir);
@@ -678,7 +694,7 @@ fn sweep_rate(
     })
 }
 
-fn recording_cost(setup: &Setup, plain: &LoopRun) -> Result<RecordingCost, Failure> {
+fn recording_cost(setup: &RunSpec, plain: &LoopRun) -> Result<RecordingCost, Failure> {
     let ctl = RECORDING_CONTROLLER;
     let dir = temp_dir("rrd")?;
     let path = dir.join("bench.rrd");
@@ -689,7 +705,7 @@ fn recording_cost(setup: &Setup, plain: &LoopRun) -> Result<RecordingCost, Failu
 }
 
 fn recording_cost_into(
-    setup: &Setup,
+    setup: &RunSpec,
     plain: &LoopRun,
     ctl: &str,
     path: &Path,
@@ -708,8 +724,14 @@ fn recording_cost_into(
     let rec = skidlab_viz::Recording::save(path, "skidlab")
         .map_err(|e| runtime(format!("cannot open the recording: {e}")))?;
     let mut obs = setup.rerun_recorder(&rec, "rapier", ctl, &setup.reference_polyline_m())?;
-    let mut plant = setup.make_plant("rapier")?;
-    let run = run_single(setup, "rapier", plant.as_mut(), ctl, &mut [&mut obs])?;
+    let mut plant = setup.make_plant(PlantKind::Rapier)?;
+    let run = run_single(
+        setup,
+        PlantKind::Rapier,
+        plant.as_mut(),
+        &controller(ctl)?,
+        &mut [&mut obs],
+    )?;
     drop(obs);
     rec.finish()
         .map_err(|e| runtime(format!("cannot finish the recording: {e}")))?;
@@ -857,7 +879,8 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
             duration_s: opts.duration_s,
             ..Overrides::default()
         };
-        let setup = Setup::load(&opts.scenario, &ov)?;
+        let scenario = Scenario::load(&opts.scenario)?;
+        let setup = resolve(&scenario, &ov)?;
 
         let mut poses = PoseLog::default();
         for plant in BENCH_PLANTS {
@@ -890,8 +913,8 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         drop(poses);
 
         if !opts.skip_sweep {
-            let a = sweep_rate(&setup, opts.sweep_cases, opts.sweep_case_s, 1)?;
-            let b = sweep_rate(&setup, opts.sweep_cases, opts.sweep_case_s, 2)?;
+            let a = sweep_rate(&scenario, &setup, opts.sweep_cases, opts.sweep_case_s, 1)?;
+            let b = sweep_rate(&scenario, &setup, opts.sweep_cases, opts.sweep_case_s, 2)?;
             let (one, two, cpu1, cpu2) = (a.cases_per_s, b.cases_per_s, a.cpu_s, b.cpu_s);
             r.sweep_cpu_busy_1_job = a.cpu_busy;
             r.sweep_cpu_busy_2_jobs = b.cpu_busy;

@@ -8,7 +8,8 @@ use serde::Serialize;
 
 use crate::error::Failure;
 use crate::runner::run_single;
-use crate::setup::{Overrides, Setup};
+use crate::spec::{Overrides, RunSpec};
+use skidlab_core::{ControllerChoice, PlantKind};
 
 /// One row: a controller on a plant, terrain and robot, at three μ beliefs.
 #[derive(Debug, Clone, Serialize)]
@@ -49,9 +50,9 @@ pub struct ComparePlan {
     /// Terrain presets.
     pub terrains: Vec<String>,
     /// Plants.
-    pub plants: Vec<String>,
+    pub plants: Vec<PlantKind>,
     /// Controllers.
-    pub controllers: Vec<String>,
+    pub controllers: Vec<ControllerChoice>,
     /// Duration override [s].
     pub duration_s: Option<f64>,
     /// Threads.
@@ -62,8 +63,8 @@ fn one(
     plan: &ComparePlan,
     robot: &std::path::Path,
     terrain: &str,
-    plant: &str,
-    ctl: &str,
+    plant: PlantKind,
+    ctl: &ControllerChoice,
     belief: f64,
 ) -> Result<skidlab_sim::Metrics, Failure> {
     let ov = Overrides {
@@ -73,7 +74,7 @@ fn one(
         mu_belief_scale: Some(belief),
         ..Default::default()
     };
-    let s = Setup::load(&plan.scenario, &ov)?;
+    let s = RunSpec::load(&plan.scenario, &ov)?;
     let mut p = s.make_plant(plant)?;
     let r = run_single(&s, plant, p.as_mut(), ctl, &mut [])?;
     let mut m = r.metrics;
@@ -114,12 +115,12 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
                         duration_s: plan.duration_s,
                         ..Default::default()
                     };
-                    let s = Setup::load(&plan.scenario, &ov)?;
-                    let mut pl = s.make_plant(p)?;
-                    run_single(&s, p, pl.as_mut(), c, &mut [])?
+                    let s = RunSpec::load(&plan.scenario, &ov)?;
+                    let mut pl = s.make_plant(*p)?;
+                    run_single(&s, *p, pl.as_mut(), c, &mut [])?
                 };
-                let low = one(plan, r, t, p, c, 0.8)?;
-                let high = one(plan, r, t, p, c, 1.2)?;
+                let low = one(plan, r, t, *p, c, 0.8)?;
+                let high = one(plan, r, t, *p, c, 1.2)?;
                 bar.inc(1);
                 let m = &nominal.metrics;
                 Ok(CompareRow {
@@ -128,8 +129,8 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
                         .map(|f| f.to_string_lossy().to_string())
                         .unwrap_or_default(),
                     terrain: t.clone(),
-                    plant: p.clone(),
-                    controller: c.clone(),
+                    plant: p.name().to_string(),
+                    controller: c.name(),
                     final_error_m: if nominal.error.is_some() {
                         f64::NAN
                     } else {

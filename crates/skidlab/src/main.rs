@@ -6,9 +6,36 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use skidlab::output::{AtomicFile, write_json};
-use skidlab::runner::Matrix;
-use skidlab::setup::CONTROLLERS;
-use skidlab::{Failure, Overrides, RunReport, Setup, run_matrix};
+use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
+use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
+
+/// A `--plant` value: `reduced`, `planar`, `rapier`, `all`, or a comma-separated list.
+#[derive(Debug, Clone)]
+struct Plants(Vec<PlantKind>);
+
+fn plants_arg(s: &str) -> Result<Plants, String> {
+    skidlab_core::kinds::parse_plants(s)
+        .map(Plants)
+        .map_err(|e| e.to_string())
+}
+
+/// A `--controller` value: a name, `both`, `all`, a comma-separated list, or `exec:COMMAND`.
+#[derive(Debug, Clone)]
+struct Controllers(Vec<ControllerChoice>);
+
+fn controllers_arg(s: &str) -> Result<Controllers, String> {
+    skidlab_core::kinds::parse_controllers(s)
+        .map(Controllers)
+        .map_err(|e| e.to_string())
+}
+
+fn one_plant_arg(s: &str) -> Result<PlantKind, String> {
+    s.parse::<PlantKind>().map_err(|e| e.to_string())
+}
+
+fn one_controller_arg(s: &str) -> Result<ControllerChoice, String> {
+    s.parse::<ControllerChoice>().map_err(|e| e.to_string())
+}
 
 /// skidlab: does a skid-steer controller still work when lateral skidding comes from contact
 /// physics instead of the reduced model?
@@ -106,14 +133,15 @@ struct ReportArgs {
     /// Output folder: metrics.json, timeseries.csv and the PNG figures.
     #[arg(long)]
     out: PathBuf,
-    /// Plants (default all).
-    #[arg(long, default_value = "all")]
-    plant: String,
-    /// Controllers (default both of the paper's).
-    #[arg(long, default_value = "both")]
-    controller: String,
+    /// Plants: reduced, planar, rapier, all (default), or a comma-separated list.
+    #[arg(long, alias = "plants", default_value = "all", value_parser = plants_arg)]
+    plant: Plants,
+    /// Controllers: adaptive, state-feedback, robust, cascade, dob, integral, icr-adaptive,
+    /// both (default: the paper's two), all, a comma-separated list, or exec:COMMAND.
+    #[arg(long, alias = "controllers", default_value = "both", value_parser = controllers_arg)]
+    controller: Controllers,
     /// Override the duration [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override the robot URDF.
     #[arg(long)]
@@ -124,15 +152,17 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     let ov = Overrides {
         robot: a.robot.clone(),
         duration_s: a.duration,
+        plants: Some(a.plant.0.clone()),
+        controllers: Some(a.controller.0.clone()),
         ..Default::default()
     };
-    let setup = Setup::load(&a.scenario, &ov)?;
-    let m = Matrix {
-        plants: parse_plants(Some(&a.plant), &setup)?,
-        controllers: parse_controllers(Some(&a.controller), &setup)?,
-    };
+    let spec = RunSpec::load(&a.scenario, &ov)?;
     let mut ts = AtomicFile::create(&a.out.join("timeseries.csv"))?;
-    let report = run_matrix(&setup, &m, Some(&mut ts), |s, name| s.make_plant(name))?;
+    let outputs = MatrixOutputs {
+        timeseries: Some(&mut ts),
+        recording: None,
+    };
+    let report = run_matrix(&spec, outputs)?;
     print_summary(&report);
     let ts_path = ts.commit()?;
     let metrics = write_json(&a.out.join("metrics.json"), &report)?;
@@ -141,7 +171,7 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     for f in figs {
         println!("wrote {}", f.display());
     }
-    Ok(())
+    stopped_early(&report, true)
 }
 
 #[derive(Debug, clap::Args)]
@@ -149,19 +179,23 @@ struct CompareArgs {
     /// Scenario file.
     scenario: PathBuf,
     /// Robot URDFs (comma-separated).
-    #[arg(long, default_value = "robots/p3at.urdf,robots/husky.urdf")]
+    #[arg(
+        long,
+        alias = "robot",
+        default_value = "robots/p3at.urdf,robots/husky.urdf"
+    )]
     robots: String,
     /// Terrain presets (comma-separated, or `all`).
-    #[arg(long, default_value = "all")]
+    #[arg(long, alias = "terrain", default_value = "all")]
     terrains: String,
-    /// Plants (comma-separated, or `all`).
-    #[arg(long, default_value = "all")]
-    plants: String,
-    /// Controllers (comma-separated, or `all`).
-    #[arg(long, default_value = "all")]
-    controllers: String,
+    /// Plants: reduced, planar, rapier, all (default), or a comma-separated list.
+    #[arg(long, alias = "plant", default_value = "all", value_parser = plants_arg)]
+    plants: Plants,
+    /// Controllers: a name, both, all (default), or a comma-separated list.
+    #[arg(long, alias = "controller", default_value = "all", value_parser = controllers_arg)]
+    controllers: Controllers,
     /// Override the duration [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Parallel jobs.
     #[arg(long, default_value_t = 2)]
@@ -176,7 +210,8 @@ struct CompareArgs {
 
 fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
     use skidlab::compare::{ComparePlan, compare, markdown};
-    let setup = Setup::load(
+    // Checked once before the matrix starts (scenario, URDF, duration).
+    RunSpec::load(
         &a.scenario,
         &Overrides {
             duration_s: a.duration,
@@ -215,8 +250,8 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
         scenario: a.scenario.clone(),
         robots: list(&a.robots).into_iter().map(PathBuf::from).collect(),
         terrains,
-        plants: parse_plants(Some(&a.plants), &setup)?,
-        controllers: parse_controllers(Some(&a.controllers), &setup)?,
+        plants: a.plants.0.clone(),
+        controllers: a.controllers.0.clone(),
         duration_s: a.duration,
         jobs: a.jobs,
     };
@@ -348,13 +383,14 @@ struct ValidateArgs {
     /// Write the full report as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Plant to validate (default rapier).
-    #[arg(long, default_value = "rapier")]
-    plant: String,
+    /// Plant to validate: rapier (default), planar or reduced.
+    #[arg(long, default_value = "rapier", value_parser = one_plant_arg)]
+    plant: PlantKind,
     /// Controller driving the run (default `robust`, which tracks on every preset, so the
-    /// validator sees the manoeuvre the scenario asks for).
-    #[arg(long)]
-    controller: Option<String>,
+    /// validator sees the manoeuvre the scenario asks for); any name of `run --controller`
+    /// but the lists.
+    #[arg(long, value_parser = one_controller_arg)]
+    controller: Option<ControllerChoice>,
     /// Override the robot URDF.
     #[arg(long)]
     robot: Option<PathBuf>,
@@ -392,18 +428,18 @@ struct SweepArgs {
     /// Join the sweep.csv of these shard folders into --out instead of running.
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
-    /// Plant (default rapier).
-    #[arg(long, default_value = "rapier")]
-    plant: String,
+    /// Plant: rapier (default), planar or reduced.
+    #[arg(long, default_value = "rapier", value_parser = one_plant_arg)]
+    plant: PlantKind,
     /// Controllers whose final tracking error is reported (comma-separated; default
     /// robust,adaptive,state-feedback).
-    #[arg(long, default_value = "robust,adaptive,state-feedback")]
-    controller: Option<String>,
+    #[arg(long, alias = "controllers", default_value = "robust,adaptive,state-feedback", value_parser = controllers_arg)]
+    controller: Controllers,
     /// Controller of the validated run (default: the first of --controller).
-    #[arg(long)]
-    validate_with: Option<String>,
+    #[arg(long, value_parser = one_controller_arg)]
+    validate_with: Option<ControllerChoice>,
     /// Override the duration of every case [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
 }
 
@@ -411,13 +447,15 @@ struct SweepArgs {
 struct RunArgs {
     /// Scenario file.
     scenario: PathBuf,
-    /// Plant: reduced, planar, rapier, or all (default: the scenario's `sim.plants`).
-    #[arg(long)]
-    plant: Option<String>,
-    /// Controller(s): adaptive, state-feedback, both, all, or a comma-separated list
-    /// (default: the scenario's `controller.names`).
-    #[arg(long)]
-    controller: Option<String>,
+    /// Plant(s): reduced, planar, rapier, all, or a comma-separated list (default: the
+    /// scenario's `sim.plants`).
+    #[arg(long, alias = "plants", value_parser = plants_arg)]
+    plant: Option<Plants>,
+    /// Controller(s): adaptive, state-feedback, robust, cascade, dob, integral, icr-adaptive,
+    /// both, all, a comma-separated list, or exec:COMMAND (an external process speaking
+    /// docs/controller-protocol.md); default: the scenario's `controller.names`.
+    #[arg(long, alias = "controllers", value_parser = controllers_arg)]
+    controller: Option<Controllers>,
     /// Output folder for metrics.json and timeseries.csv.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -425,19 +463,19 @@ struct RunArgs {
     #[arg(long)]
     robot: Option<PathBuf>,
     /// Override the terrain's base μ.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu: Option<f64>,
     /// Override the duration [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override the seed.
     #[arg(long)]
     seed: Option<u64>,
     /// Controller's μ belief as a factor of the terrain's μ (e.g. 1.2 = 20 % high).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu_belief: Option<f64>,
     /// Override the reference speed [m/s] (a circle's rate becomes speed / radius).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Override the terrain with a preset (asphalt, wet, gravel, grass, snow, ice).
     #[arg(long)]
@@ -445,40 +483,6 @@ struct RunArgs {
     /// Recording: --save FILE.rrd | --connect [URL] | --spawn (none: nothing is recorded).
     #[command(flatten)]
     record: skidlab_viz::RecordArgs,
-}
-
-fn parse_plants(arg: Option<&str>, setup: &Setup) -> Result<Vec<String>, Failure> {
-    let list: Vec<String> = match arg {
-        None => setup.scenario.spec.sim.plants.clone(),
-        Some("all") => vec!["reduced".into(), "planar".into(), "rapier".into()],
-        Some(s) => s.split(',').map(|p| p.trim().to_string()).collect(),
-    };
-    for p in &list {
-        if !skidlab_scenario::PLANTS.contains(&p.as_str()) {
-            return Err(Failure::Input(format!(
-                "error: invalid value `{p}` for `--plant`: expected reduced, planar, rapier or all"
-            )));
-        }
-    }
-    Ok(list)
-}
-
-fn parse_controllers(arg: Option<&str>, setup: &Setup) -> Result<Vec<String>, Failure> {
-    let list: Vec<String> = match arg {
-        None => setup.scenario.spec.controller.names.clone(),
-        Some("all") => CONTROLLERS.iter().map(|s| s.to_string()).collect(),
-        Some("both") => vec!["adaptive".into(), "state-feedback".into()],
-        Some(s) => s.split(',').map(|p| p.trim().to_string()).collect(),
-    };
-    for c in &list {
-        if !CONTROLLERS.contains(&c.as_str()) {
-            return Err(Failure::Input(format!(
-                "error: invalid value `{c}` for `--controller`: expected one of {}, both, all (or a comma-separated list)",
-                CONTROLLERS.join(", ")
-            )));
-        }
-    }
-    Ok(list)
 }
 
 fn print_summary(r: &RunReport) {
@@ -507,13 +511,14 @@ fn print_summary(r: &RunReport) {
             m.max_abs_torque_nm,
             opt(m.x_icr_final_m)
         );
-        if let Some(e) = &run.error {
-            println!("  ! {e}");
+        if run.error.is_some() {
+            println!("  ! {}", skidlab::runner::stop_line(run));
         }
     }
 }
 
 fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
+    // clap → overrides → resolve → build and run (in `run_matrix`) → outputs.
     let ov = Overrides {
         robot: a.robot.clone(),
         mu: a.mu,
@@ -522,34 +527,21 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         mu_belief_scale: a.mu_belief,
         speed_m_s: a.speed,
         terrain: a.terrain.clone(),
+        plants: a.plant.as_ref().map(|p| p.0.clone()),
+        controllers: a.controller.as_ref().map(|c| c.0.clone()),
     };
-    let setup = Setup::load(&a.scenario, &ov)?;
-    let m = Matrix {
-        plants: parse_plants(a.plant.as_deref(), &setup)?,
-        controllers: parse_controllers(a.controller.as_deref(), &setup)?,
-    };
+    let spec = RunSpec::load(&a.scenario, &ov)?;
     let mut ts = match &a.out {
         Some(dir) => Some(AtomicFile::create(&dir.join("timeseries.csv"))?),
         None => None,
     };
     let rec = skidlab_viz::open_stream(&a.record, "skidlab")
         .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
-    let reference = setup.reference_polyline_m();
-    let mut extra =
-        |plant: &str, ctl: &str| -> Result<Option<Box<dyn skidlab_sim::Observer>>, Failure> {
-            let Some(r) = rec.as_ref() else {
-                return Ok(None);
-            };
-            let o = setup.rerun_recorder(r, plant, ctl, &reference)?;
-            Ok(Some(Box::new(o)))
-        };
-    let report = skidlab::runner::run_matrix_observed(
-        &setup,
-        &m,
-        ts.as_mut(),
-        |s, name| s.make_plant(name),
-        &mut extra,
-    )?;
+    let outputs = MatrixOutputs {
+        timeseries: ts.as_mut(),
+        recording: rec.as_ref(),
+    };
+    let report = run_matrix(&spec, outputs)?;
     if let Some(r) = rec.as_ref() {
         r.finish()
             .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
@@ -569,24 +561,32 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
             dir.join("timeseries.csv").display()
         );
     }
+    stopped_early(&report, a.out.is_some())
+}
+
+/// The exit rule of every command that runs closed loops: exit 1 when a run stopped early
+/// (diverged or interrupted), after every output is written; one human line per such run on
+/// stderr, the full diagnostic (state, last torques) in metrics.json.
+fn stopped_early(report: &RunReport, wrote_metrics: bool) -> Result<(), Failure> {
     let failed: Vec<String> = report
         .runs
         .iter()
-        .filter_map(|r| {
-            r.error
-                .as_ref()
-                .map(|e| format!("{} / {}: {e}", r.plant, r.controller))
-        })
+        .filter(|r| r.error.is_some())
+        .map(skidlab::runner::stop_line)
         .collect();
     if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Failure::Runtime(format!(
-            "error: {} run(s) stopped early:\n{}",
-            failed.len(),
-            failed.join("\n")
-        )))
+        return Ok(());
     }
+    let where_ = if wrote_metrics {
+        "the full diagnostics are in metrics.json"
+    } else {
+        "add --out DIR for the full diagnostics in DIR/metrics.json"
+    };
+    Err(Failure::Runtime(format!(
+        "error: {} run(s) stopped early ({where_}):\n{}",
+        failed.len(),
+        failed.join("\n")
+    )))
 }
 
 fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
@@ -597,13 +597,12 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         speed_m_s: a.speed,
         ..Default::default()
     };
-    let setup = Setup::load(&a.scenario, &ov)?;
-    parse_plants(Some(&a.plant), &setup)?;
-    let ctl = match &a.controller {
-        Some(c) => parse_controllers(Some(c), &setup)?.remove(0),
-        None => "robust".to_string(),
-    };
-    let v = skidlab::validate::validate(&setup, &a.plant, &ctl)?;
+    let spec = RunSpec::load(&a.scenario, &ov)?;
+    let ctl = a
+        .controller
+        .clone()
+        .unwrap_or(ControllerKind::Robust.into());
+    let v = skidlab::validate::validate(&spec, a.plant, &ctl)?;
     print!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
         let p = write_json(p, &v)?;
@@ -611,8 +610,9 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     }
     match &v.run.error {
         None => Ok(()),
-        Some(e) => Err(Failure::Runtime(format!(
-            "error: the validated run stopped early: {e}"
+        Some(_) => Err(Failure::Runtime(format!(
+            "error: the validated run stopped early: {}",
+            skidlab::runner::stop_line(&v.run)
         ))),
     }
 }
@@ -646,25 +646,22 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         .map(|s| GridRange::parse("--speed", s))
         .transpose()?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
-    let setup = Setup::load(
-        scenario,
+    let sc = skidlab_scenario::Scenario::load(scenario)?;
+    let spec = skidlab::resolve(
+        &sc,
         &Overrides {
             duration_s: a.duration,
             ..Default::default()
         },
     )?;
-    parse_plants(Some(&a.plant), &setup)?;
-    let controllers = parse_controllers(a.controller.as_deref(), &setup)?;
+    let controllers = a.controller.0.clone();
     let validate_with = match &a.validate_with {
-        Some(c) => parse_controllers(Some(c), &setup)?.remove(0),
-        None => controllers
-            .first()
-            .cloned()
-            .unwrap_or_else(|| "adaptive".into()),
+        Some(c) => c.clone(),
+        None => controllers[0].clone(),
     };
     let cases = grid(&mu, speed.as_ref());
     let plan = SweepPlan {
-        plant: a.plant.clone(),
+        plant: a.plant,
         validate_with,
         controllers,
         jobs: a.jobs,
@@ -672,7 +669,7 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         duration_s: a.duration,
     };
     let t0 = std::time::Instant::now();
-    let (p, n) = sweep(&setup, &cases, &plan, &a.out)?;
+    let (p, n) = sweep(&sc, &spec, &cases, &plan, &a.out)?;
     let secs = t0.elapsed().as_secs_f64();
     let png = skidlab_report::write_validity_map(&p, &a.out.join("validity.png"))
         .map_err(|e| Failure::Runtime(format!("error: cannot draw the validity map: {e}")))?;
@@ -722,7 +719,7 @@ fn main() -> ExitCode {
     skidlab::runner::install_interrupt_handler();
     let res = match &cli.cmd {
         Cmd::Params { urdf, json } => cmd_params(urdf, *json),
-        Cmd::Check { scenario } => Setup::load(scenario, &Overrides::default()).map(|s| {
+        Cmd::Check { scenario } => RunSpec::load(scenario, &Overrides::default()).map(|s| {
             println!(
                 "ok: {} ({} with m = {:.3} kg, d0 = {:.4} m, eta1_min = {:.3} m/s)",
                 scenario.display(),

@@ -3,12 +3,12 @@
 use std::io::Write;
 
 use serde::Serialize;
-use skidlab_core::Plant;
-use skidlab_sim::{Flow, MetricsObserver, Observer, PoseSensor, SampleRecord, run};
+use skidlab_core::{ControllerChoice, Plant, PlantKind};
+use skidlab_sim::{Flow, MetricsObserver, Observer, SampleRecord, run};
 
 use crate::error::Failure;
 use crate::output::AtomicFile;
-use crate::setup::Setup;
+use crate::spec::RunSpec;
 
 /// One run of `metrics.json`.
 #[derive(Debug, Clone, Serialize)]
@@ -32,6 +32,18 @@ pub struct RunRecord {
     pub metrics: skidlab_sim::Metrics,
     /// Divergence diagnostic, if the run stopped early.
     pub error: Option<String>,
+}
+
+/// One human line for a run that stopped early: `rapier / adaptive stopped at 15.9 s: plant
+/// `rapier` left its envelope ...: tilt 60.1° > 60°`, without the state dump that
+/// `metrics.json` keeps in `error`.
+pub fn stop_line(r: &RunRecord) -> String {
+    let why = r.error.as_deref().unwrap_or("completed");
+    let why = why.split("; state").next().unwrap_or(why).trim();
+    format!(
+        "{} / {} stopped at {:.1} s: {why}",
+        r.plant, r.controller, r.metrics.t_end_s
+    )
 }
 
 /// All runs of a command.
@@ -91,6 +103,7 @@ pub const TIMESERIES_HEADER: &[&str] = &[
     "ref_d1_y_m_s",
     "ref_d2_x_m_s2",
     "ref_d2_y_m_s2",
+    "channels",
 ];
 
 /// Set by SIGINT / SIGTERM (see [`install_interrupt_handler`]); every run stops at its next
@@ -138,9 +151,9 @@ impl<W: Write> Observer for CsvObserver<W> {
         }
         let t = rec.truth;
         let tr = rec.trace;
-        let (s, c) = t.theta_rad.sin_cos();
-        let z = [t.x_m + self.d0_m * c, t.y_m + self.d0_m * s];
-        let err = (z[0] - tr.zeta_ref_m[0]).hypot(z[1] - tr.zeta_ref_m[1]);
+        let rf = rec.reference;
+        let z = t.output_point(self.d0_m);
+        let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
         let nums = [
             t.x_m,
             t.y_m,
@@ -150,8 +163,8 @@ impl<W: Write> Observer for CsvObserver<W> {
             t.omega_rad_s,
             z[0],
             z[1],
-            tr.zeta_ref_m[0],
-            tr.zeta_ref_m[1],
+            rf.p_m[0],
+            rf.p_m[1],
             err,
             tr.zeta_hat_m[0],
             tr.zeta_hat_m[1],
@@ -171,10 +184,10 @@ impl<W: Write> Observer for CsvObserver<W> {
             tr.k_gain[1][0],
             tr.k_gain[1][1],
             tr.k_gain[1][2],
-            tr.zeta_ref_d1_m_s[0],
-            tr.zeta_ref_d1_m_s[1],
-            tr.zeta_ref_d2_m_s2[0],
-            tr.zeta_ref_d2_m_s2[1],
+            rf.d1_m_s[0],
+            rf.d1_m_s[1],
+            rf.d2_m_s2[0],
+            rf.d2_m_s2[1],
         ];
         let mut row = vec![
             format!("{}", rec.t_s),
@@ -182,6 +195,14 @@ impl<W: Write> Observer for CsvObserver<W> {
             self.controller.clone(),
         ];
         row.extend(nums.iter().map(|v| format!("{v}")));
+        // The controller's named channels, `name=value` joined by `;` (empty if none).
+        row.push(
+            rec.channels
+                .iter()
+                .map(|(n, v)| format!("{n}={v}"))
+                .collect::<Vec<_>>()
+                .join(";"),
+        );
         match self.w.write_record(&row) {
             Ok(()) => Flow::Continue,
             Err(e) => Flow::Stop(format!("cannot write timeseries row: {e}")),
@@ -189,31 +210,35 @@ impl<W: Write> Observer for CsvObserver<W> {
     }
 }
 
-/// Names of the plants and controllers a command asked for.
-#[derive(Debug, Clone)]
-pub struct Matrix {
-    /// Plants.
-    pub plants: Vec<String>,
-    /// Controllers.
-    pub controllers: Vec<String>,
-}
-
 /// Runs one plant × controller with extra observers (validator, recorder) and returns its
 /// `metrics.json` record.
 pub fn run_single(
-    setup: &Setup,
-    plant_name: &str,
+    spec: &RunSpec,
+    plant_kind: PlantKind,
     plant: &mut dyn Plant,
+    controller: &ControllerChoice,
+    extra: &mut [&mut dyn Observer],
+) -> Result<RunRecord, Failure> {
+    let ctl = spec.make_controller(controller)?;
+    run_with(spec, plant_kind, plant, ctl, &controller.name(), extra)
+}
+
+/// [`run_single`] with a controller already built (a user's `impl Controller`, or an external
+/// process), recorded under `ctl_name`.
+pub fn run_with(
+    spec: &RunSpec,
+    plant_kind: PlantKind,
+    plant: &mut dyn Plant,
+    mut ctl: Box<dyn skidlab_core::Controller>,
     ctl_name: &str,
     extra: &mut [&mut dyn Observer],
 ) -> Result<RunRecord, Failure> {
-    let mut ctl = setup.make_controller(ctl_name)?;
-    let mut sensor = PoseSensor::new(setup.sensor, setup.seed);
+    let mut sensor = spec.make_sensor();
     let mut metrics = MetricsObserver::new(
-        setup.d0_m,
-        setup.sim.sample_period_s,
-        setup.sim.duration_s,
-        setup.trajectory.circle(),
+        spec.d0_m,
+        spec.sim.sample_period_s,
+        spec.sim.duration_s,
+        spec.trajectory.circle(),
     );
     let mut stop = InterruptObserver;
     let outcome = {
@@ -221,7 +246,14 @@ pub fn run_single(
         for o in extra.iter_mut() {
             obs.push(&mut **o);
         }
-        run(plant, &mut sensor, ctl.as_mut(), &setup.sim, &mut obs)
+        run(
+            plant,
+            &mut sensor,
+            ctl.as_mut(),
+            &spec.trajectory,
+            &spec.sim,
+            &mut obs,
+        )
     };
     let error = outcome
         .error
@@ -233,97 +265,122 @@ pub fn run_single(
         .cloned()
         .ok_or_else(|| Failure::Runtime("metrics missing".into()))?;
     Ok(RunRecord {
-        plant: plant_name.to_string(),
+        plant: plant_kind.name().to_string(),
         controller: ctl_name.to_string(),
         estimator: ctl.estimator_name().to_string(),
-        d0_m: setup.d0_m,
-        eta1_min_m_s: setup.eta1_min_m_s,
-        mu: setup.terrain.mu,
-        mu_belief: setup.nominal.mu,
+        d0_m: spec.d0_m,
+        eta1_min_m_s: spec.eta1_min_m_s,
+        mu: spec.terrain.mu,
+        mu_belief: spec.nominal.mu,
         metrics,
         error,
     })
 }
 
-/// The report header of a setup with the given runs.
-pub fn report(setup: &Setup, runs: Vec<RunRecord>) -> RunReport {
+/// The report header of a run spec with the given runs.
+pub fn report(spec: &RunSpec, runs: Vec<RunRecord>) -> RunReport {
     RunReport {
-        scenario: setup.scenario.path.display().to_string(),
-        name: setup.scenario.spec.name.clone(),
-        robot: setup.robot_path.display().to_string(),
-        params: setup.vehicle.report(),
-        seed: setup.seed,
+        scenario: spec.scenario_path.display().to_string(),
+        name: spec.scenario_name.clone(),
+        robot: spec.robot_path.display().to_string(),
+        params: spec.vehicle.report(),
+        seed: spec.seed,
         skidlab_version: env!("CARGO_PKG_VERSION").to_string(),
         runs,
     }
 }
 
-/// Makes an extra observer (a recorder) for one plant × controller run, or none.
-pub type ExtraObserver<'a> =
-    dyn FnMut(&str, &str) -> Result<Option<Box<dyn Observer>>, Failure> + 'a;
-
-/// Runs every plant × controller; writes `timeseries.csv` into `ts` when given. Runs are
-/// independent: a diverging run is recorded with its diagnostic and the others still run.
-pub fn run_matrix(
-    setup: &Setup,
-    m: &Matrix,
-    ts: Option<&mut AtomicFile>,
-    make_plant: impl FnMut(&Setup, &str) -> Result<Box<dyn Plant>, Failure>,
-) -> Result<RunReport, Failure> {
-    run_matrix_observed(setup, m, ts, make_plant, &mut |_, _| Ok(None))
+/// Where the runs of a matrix write: the time series, a rerun recording, both or neither.
+#[derive(Debug, Default)]
+pub struct MatrixOutputs<'a> {
+    /// `timeseries.csv`, written as the runs go.
+    pub timeseries: Option<&'a mut AtomicFile>,
+    /// A rerun recording; each run gets its own recorder.
+    pub recording: Option<&'a skidlab_viz::Recording>,
 }
 
-/// [`run_matrix`] with an extra observer per run (the rerun recorder of `run --save`).
-pub fn run_matrix_observed(
-    setup: &Setup,
-    m: &Matrix,
-    ts: Option<&mut AtomicFile>,
-    mut make_plant: impl FnMut(&Setup, &str) -> Result<Box<dyn Plant>, Failure>,
-    extra: &mut ExtraObserver<'_>,
-) -> Result<RunReport, Failure> {
-    let mut runs = Vec::new();
-    let mut ts = ts;
-    if let Some(f) = ts.as_deref_mut() {
-        writeln!(f.writer(), "{}", TIMESERIES_HEADER.join(","))
-            .map_err(|e| Failure::Runtime(format!("error: cannot write timeseries: {e}")))?;
+/// Writes the header of `timeseries.csv`.
+pub fn write_timeseries_header(f: &mut AtomicFile) -> Result<(), Failure> {
+    writeln!(f.writer(), "{}", TIMESERIES_HEADER.join(",")).map_err(ts_err)
+}
+
+fn ts_err(e: std::io::Error) -> Failure {
+    Failure::Runtime(format!("error: cannot write timeseries: {e}"))
+}
+
+/// One run of `controller` (already built, named `ctl_name`) on a fresh plant of `plant_kind`,
+/// with the outputs' observers attached: CSV rows into `timeseries` (after its header) and a
+/// recorder into `recording` (drawing `reference_xy_m`).
+pub fn run_one(
+    spec: &RunSpec,
+    plant_kind: PlantKind,
+    controller: Box<dyn skidlab_core::Controller>,
+    ctl_name: &str,
+    out: &mut MatrixOutputs<'_>,
+    reference_xy_m: &[[f64; 2]],
+) -> Result<RunRecord, Failure> {
+    let mut plant = spec.make_plant(plant_kind)?;
+    let mut recorder = match out.recording {
+        Some(r) => Some(spec.rerun_recorder(r, plant_kind.name(), ctl_name, reference_xy_m)?),
+        None => None,
+    };
+    let mut csv_obs = out.timeseries.as_deref_mut().map(|f| CsvObserver {
+        w: csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(f.writer()),
+        plant: plant_kind.name().to_string(),
+        controller: ctl_name.to_string(),
+        every: spec.timeseries_every,
+        d0_m: spec.d0_m,
+    });
+    let mut extra: Vec<&mut dyn Observer> = Vec::new();
+    if let Some(o) = csv_obs.as_mut() {
+        extra.push(o);
     }
-    for plant_name in &m.plants {
-        for ctl_name in &m.controllers {
-            let mut plant = make_plant(setup, plant_name)?;
-            let mut extra_obs = extra(plant_name, ctl_name)?;
-            let rec = match ts.as_deref_mut() {
-                Some(f) => {
-                    let mut csv_obs = CsvObserver {
-                        w: csv::WriterBuilder::new()
-                            .has_headers(false)
-                            .from_writer(f.writer()),
-                        plant: plant_name.clone(),
-                        controller: ctl_name.clone(),
-                        every: setup.scenario.spec.outputs.timeseries_every as u64,
-                        d0_m: setup.d0_m,
-                    };
-                    let rec = run_single(
-                        setup,
-                        plant_name,
-                        plant.as_mut(),
-                        ctl_name,
-                        &mut [&mut csv_obs],
-                    )?;
-                    csv_obs.w.flush().map_err(|e| {
-                        Failure::Runtime(format!("error: cannot write timeseries: {e}"))
-                    })?;
-                    rec
-                }
-                None => match extra_obs.as_deref_mut() {
-                    Some(o) => run_single(setup, plant_name, plant.as_mut(), ctl_name, &mut [o])?,
-                    None => run_single(setup, plant_name, plant.as_mut(), ctl_name, &mut [])?,
-                },
-            };
-            runs.push(rec);
+    if let Some(o) = recorder.as_mut() {
+        extra.push(o);
+    }
+    let rec = run_with(
+        spec,
+        plant_kind,
+        plant.as_mut(),
+        controller,
+        ctl_name,
+        &mut extra,
+    )?;
+    if let Some(mut o) = csv_obs {
+        o.w.flush().map_err(ts_err)?;
+    }
+    Ok(rec)
+}
+
+/// Runs every plant × controller of the spec's matrix into the outputs. Runs are independent:
+/// a diverging run is recorded with its diagnostic and the others still run. A signal stops
+/// the current run and skips the rest.
+pub fn run_matrix(spec: &RunSpec, mut out: MatrixOutputs<'_>) -> Result<RunReport, Failure> {
+    if let Some(f) = out.timeseries.as_deref_mut() {
+        write_timeseries_header(f)?;
+    }
+    let reference = match out.recording {
+        Some(_) => spec.reference_polyline_m(),
+        None => Vec::new(),
+    };
+    let mut runs = Vec::new();
+    for &plant_kind in &spec.plants {
+        for ctl in &spec.controllers {
+            let c = spec.make_controller(ctl)?;
+            runs.push(run_one(
+                spec,
+                plant_kind,
+                c,
+                &ctl.name(),
+                &mut out,
+                &reference,
+            )?);
             if interrupted() {
-                return Ok(report(setup, runs));
+                return Ok(report(spec, runs));
             }
         }
     }
-    Ok(report(setup, runs))
+    Ok(report(spec, runs))
 }

@@ -10,12 +10,14 @@ use std::sync::Mutex;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use skidlab_core::{ControllerChoice, PlantKind};
+use skidlab_scenario::Scenario;
 use skidlab_validate::HORIZONS_S;
 
 use crate::error::Failure;
 use crate::output::write_atomic;
 use crate::runner::run_single;
-use crate::setup::{Overrides, Setup};
+use crate::spec::{Overrides, RunSpec, resolve};
 use crate::validate::validate;
 
 /// Sweep rows by case index.
@@ -147,7 +149,7 @@ pub fn assumption_names() -> Vec<String> {
 }
 
 /// The CSV header for a list of controllers.
-pub fn header(controllers: &[String]) -> Vec<String> {
+pub fn header(controllers: &[ControllerChoice]) -> Vec<String> {
     let mut h = vec![
         "case".to_string(),
         "mu".into(),
@@ -171,11 +173,11 @@ pub fn header(controllers: &[String]) -> Vec<String> {
 #[derive(Debug, Clone)]
 pub struct SweepPlan {
     /// Plant (normally `rapier`).
-    pub plant: String,
+    pub plant: PlantKind,
     /// Controller whose run is validated.
-    pub validate_with: String,
+    pub validate_with: ControllerChoice,
     /// Controllers whose final tracking error is reported.
-    pub controllers: Vec<String>,
+    pub controllers: Vec<ControllerChoice>,
     /// Threads.
     pub jobs: usize,
     /// Shard (I, N).
@@ -184,7 +186,12 @@ pub struct SweepPlan {
     pub duration_s: Option<f64>,
 }
 
-fn run_case(base: &Setup, plan: &SweepPlan, c: &Case) -> Result<Vec<String>, Failure> {
+fn run_case(
+    scenario: &Scenario,
+    base: &RunSpec,
+    plan: &SweepPlan,
+    c: &Case,
+) -> Result<Vec<String>, Failure> {
     let ov = Overrides {
         robot: Some(base.robot_path.clone()),
         mu: Some(c.mu),
@@ -192,15 +199,15 @@ fn run_case(base: &Setup, plan: &SweepPlan, c: &Case) -> Result<Vec<String>, Fai
         seed: Some(base.seed),
         mu_belief_scale: None,
         speed_m_s: c.speed_m_s,
-        terrain: None,
+        ..Default::default()
     };
-    let setup = Setup::from_scenario(base.scenario.clone(), &ov)?;
-    let v = validate(&setup, &plan.plant, &plan.validate_with)?;
+    let setup = resolve(scenario, &ov)?;
+    let v = validate(&setup, plan.plant, &plan.validate_with)?;
     let mut row = vec![
         c.index.to_string(),
         format!("{}", c.mu),
         format!("{}", v.speed_m_s),
-        plan.validate_with.clone(),
+        plan.validate_with.name(),
         v.run.metrics.completed.to_string(),
     ];
     for name in assumption_names() {
@@ -224,8 +231,8 @@ fn run_case(base: &Setup, plan: &SweepPlan, c: &Case) -> Result<Vec<String>, Fai
                 v.run.metrics.final_error_m
             }
         } else {
-            let mut plant = setup.make_plant(&plan.plant)?;
-            let r = run_single(&setup, &plan.plant, plant.as_mut(), ctl, &mut [])?;
+            let mut plant = setup.make_plant(plan.plant)?;
+            let r = run_single(&setup, plan.plant, plant.as_mut(), ctl, &mut [])?;
             if r.error.is_some() {
                 f64::NAN
             } else {
@@ -276,7 +283,8 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Rows), Failure> {
 /// Runs the sweep (or this shard of it) into `out/sweep.csv`, resuming from rows already there.
 /// Returns the path and the number of cases run now.
 pub fn sweep(
-    base: &Setup,
+    scenario: &Scenario,
+    base: &RunSpec,
     cases: &[Case],
     plan: &SweepPlan,
     out: &Path,
@@ -319,7 +327,7 @@ pub fn sweep(
                 if crate::runner::interrupted() {
                     return Ok(());
                 }
-                let row = run_case(base, plan, c)?;
+                let row = run_case(scenario, base, plan, c)?;
                 let mut rows = state
                     .lock()
                     .map_err(|_| Failure::Runtime("sweep state poisoned".into()))?;

@@ -1,11 +1,12 @@
 //! `skidlab validate`: one closed-loop run with the validator attached (spec sec. 8).
 
 use serde::Serialize;
-use skidlab_validate::{Thresholds, ValidationReport, Validator};
+use skidlab_core::{ControllerChoice, PlantKind};
+use skidlab_validate::{ValidationReport, Validator};
 
 use crate::error::Failure;
 use crate::runner::{RunRecord, run_single};
-use crate::setup::Setup;
+use crate::spec::RunSpec;
 
 /// A validated run: its metrics and the validator's report.
 #[derive(Debug, Clone, Serialize)]
@@ -22,50 +23,28 @@ pub struct ValidatedRun {
     pub validation: ValidationReport,
 }
 
-/// The thresholds of a setup: documented defaults, overridden by the scenario's `[validation]`.
-pub fn thresholds(setup: &Setup) -> Thresholds {
-    let mut th = Thresholds::defaults(&setup.vehicle.params, setup.terrain.mu);
-    let v = &setup.scenario.spec.validation;
-    if let Some(x) = v.load_rel_tol {
-        th.load_rel_tol = x;
-    }
-    if let Some(x) = v.slip_tol {
-        th.slip_tol = x;
-    }
-    if let Some(x) = v.omega_min_rad_s {
-        th.omega_min_rad_s = x;
-    }
-    if let Some(x) = v.prediction_tol_m {
-        th.prediction_abs_m = x;
-    }
-    if let Some(x) = v.f_plus_n2 {
-        th.f_plus_n2 = x;
-    }
-    th
-}
-
 /// Runs `plant` × `controller` with the validator.
 pub fn validate(
-    setup: &Setup,
-    plant_name: &str,
-    controller: &str,
+    setup: &RunSpec,
+    plant_kind: PlantKind,
+    controller: &ControllerChoice,
 ) -> Result<ValidatedRun, Failure> {
-    let mut plant = setup.make_plant(plant_name)?;
+    let mut plant = setup.make_plant(plant_kind)?;
     let mut v = Validator::new(
         setup.vehicle.params,
         setup.terrain,
         setup.d0_m,
         setup.sim.sample_period_s,
         setup.integrator,
-        thresholds(setup),
+        setup.validation,
     );
-    let run = run_single(setup, plant_name, plant.as_mut(), controller, &mut [&mut v])?;
+    let run = run_single(setup, plant_kind, plant.as_mut(), controller, &mut [&mut v])?;
     let validation = v
         .report()
         .cloned()
         .ok_or_else(|| Failure::Runtime("validation report missing".into()))?;
     Ok(ValidatedRun {
-        scenario: setup.scenario.path.display().to_string(),
+        scenario: setup.scenario_path.display().to_string(),
         terrain: setup.terrain_map.base.name.clone(),
         speed_m_s: setup
             .trajectory

@@ -122,3 +122,40 @@ fn drive_json_has_the_documented_keys_and_agrees_with_coulomb() {
     let wc = v["coulomb"]["omega_rad_s"].as_f64().expect("wc");
     assert!((w / wc - 1.0).abs() < 0.05, "rapier {w} vs coulomb {wc}");
 }
+
+/// `run --out DIR --save FILE.rrd` writes both outputs in full: the recording holds every
+/// recorded sample of the run (before the redesign it had none: only the CSV observer reached
+/// the loop when both were asked for), and the time series has every `timeseries_every`-th row.
+#[test]
+fn run_with_out_and_save_records_every_sample() {
+    let dir = std::env::temp_dir().join(format!("skidlab-out-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let rrd = dir.join("run.rrd");
+    let (code, out) = common::skidlab(&[
+        "run",
+        "scenarios/paper-circle.toml",
+        "--plant",
+        "reduced",
+        "--controller",
+        "robust",
+        "--duration",
+        "2",
+        "--out",
+        dir.to_str().expect("utf-8 temp dir"),
+        "--save",
+        rrd.to_str().expect("utf-8 temp dir"),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
+    // 2 s recorded every 20 ms (the default of --record-every): t = 0, 0.02, ..., 2.0.
+    let n = d
+        .times
+        .get("/world/reduced/robust/vehicle")
+        .map_or(0, |t| t.len());
+    assert_eq!(n, 101, "entities: {:?}", d.times.keys().collect::<Vec<_>>());
+    assert!(d.points_under("/plots") > 0, "no plot samples");
+    // 2001 samples at 1 ms, every 10th in the CSV (the scenario's `timeseries_every`).
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).expect("timeseries.csv");
+    assert_eq!(csv.lines().count(), 1 + 201);
+    let _ = std::fs::remove_dir_all(&dir);
+}

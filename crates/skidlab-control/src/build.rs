@@ -1,0 +1,157 @@
+//! Construction of the built-in controllers from their kind and one resolved context: the
+//! control crate owns the construction of its own blocks. `robust` is a preset of the cascade's
+//! configuration ([`CascadeConfig::robust`]), not a type of its own.
+
+use skidlab_core::{Controller, ControllerKind, GRAVITY_M_S2, TerrainParams, VehicleParams};
+
+use crate::estimator::{Differentiator, LevantConfig, LevantRed, StaConfig, StepByStepSta};
+use crate::paper::{Eta2Source, Law, PaperConfig, PaperController};
+use crate::reference::Trajectory;
+use crate::{
+    CascadeConfig, CascadeController, DobConfig, DobController, IcrAdaptiveConfig,
+    IcrAdaptiveController, IntegralConfig, IntegralController, RobustController,
+};
+
+/// The estimator of the paper's controllers, resolved from the scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EstimatorConfig {
+    /// Step-by-step super-twisting differentiator (spec sec. 5).
+    Sta(StaConfig),
+    /// Levant's differentiator.
+    Levant(LevantConfig),
+}
+
+impl EstimatorConfig {
+    /// A fresh estimator of this configuration.
+    pub fn build(&self) -> Box<dyn Differentiator> {
+        match *self {
+            EstimatorConfig::Sta(c) => Box::new(StepByStepSta::new(c)),
+            EstimatorConfig::Levant(c) => Box::new(LevantRed::new(c)),
+        }
+    }
+}
+
+/// Gains of the paper's adaptive law (spec sec. 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveGains {
+    /// γ.
+    pub gamma: f64,
+    /// σ [1/s].
+    pub sigma: f64,
+    /// diag Q.
+    pub q_diag: [f64; 3],
+}
+
+/// Everything a built-in controller is allowed to know, resolved and checked once (d0 in
+/// (0, l_f), K0 Hurwitz, the η1 floor) before any controller is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlContext {
+    /// Vehicle parameters (from the URDF).
+    pub params: VehicleParams,
+    /// The controller's belief of the terrain.
+    pub nominal: TerrainParams,
+    /// d0 [m].
+    pub d0_m: f64,
+    /// η1 floor [m/s].
+    pub eta1_min_m_s: f64,
+    /// K0.
+    pub k0: [f64; 3],
+    /// Adaptive-law gains.
+    pub adaptive: AdaptiveGains,
+    /// Source of η2 in the paper's controllers.
+    pub eta2_source: Eta2Source,
+    /// Estimator of the paper's controllers.
+    pub estimator: EstimatorConfig,
+    /// The reference trajectory.
+    pub trajectory: Trajectory,
+    /// Control sample period T_s [s].
+    pub sample_period_s: f64,
+    /// The loop's torque limit of each side [N m] (controllers keep steering priority under it).
+    pub torque_limit_nm: Option<f64>,
+    /// `robust`'s traction limit as a multiple of the believed capacity μ m g R / 2 per side;
+    /// 0 disables it.
+    pub traction_limit_factor: f64,
+}
+
+impl ControlContext {
+    /// `robust`'s torque limit: the tighter of the loop's limit and its traction limit.
+    pub fn robust_torque_limit_nm(&self) -> Option<f64> {
+        let (p, f) = (&self.params, self.traction_limit_factor);
+        let traction = (f > 0.0).then(|| f * self.nominal.mu * p.m() * GRAVITY_M_S2 * p.r() / 2.0);
+        match (self.torque_limit_nm, traction) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+fn boxed<C: Controller + 'static, E: std::fmt::Display>(
+    c: Result<C, E>,
+) -> Result<Box<dyn Controller>, String> {
+    c.map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+/// Builds a built-in controller. The error is the constructor's own message.
+pub fn build(kind: ControllerKind, ctx: &ControlContext) -> Result<Box<dyn Controller>, String> {
+    let (p, n, d0, ts) = (ctx.params, ctx.nominal, ctx.d0_m, ctx.sample_period_s);
+    let tr = ctx.trajectory.clone();
+    let limit = ctx.torque_limit_nm;
+    match kind {
+        ControllerKind::Robust => {
+            let cfg = CascadeConfig {
+                torque_limit_nm: ctx.robust_torque_limit_nm(),
+                ..CascadeConfig::robust()
+            };
+            boxed(RobustController::with_config(p, n, d0, tr, ts, cfg))
+        }
+        ControllerKind::Cascade => {
+            let cfg = CascadeConfig {
+                torque_limit_nm: limit,
+                ..CascadeConfig::default()
+            };
+            boxed(CascadeController::new(p, n, d0, tr, ts, cfg))
+        }
+        ControllerKind::Dob => {
+            let cfg = DobConfig {
+                torque_limit_nm: limit,
+                ..DobConfig::default()
+            };
+            boxed(DobController::new(p, n, d0, tr, ts, cfg))
+        }
+        ControllerKind::Integral => {
+            let cfg = IntegralConfig {
+                torque_limit_nm: limit,
+                ..IntegralConfig::default()
+            };
+            boxed(IntegralController::new(p, n, d0, tr, ts, cfg))
+        }
+        ControllerKind::IcrAdaptive => {
+            let cfg = IcrAdaptiveConfig {
+                torque_limit_nm: limit,
+                ..IcrAdaptiveConfig::default()
+            };
+            boxed(IcrAdaptiveController::new(p, n, d0, tr, ts, cfg))
+        }
+        ControllerKind::Adaptive | ControllerKind::StateFeedback => {
+            let law = if kind == ControllerKind::Adaptive {
+                Law::Adaptive {
+                    gamma: ctx.adaptive.gamma,
+                    sigma: ctx.adaptive.sigma,
+                    q_diag: ctx.adaptive.q_diag,
+                }
+            } else {
+                Law::StateFeedback
+            };
+            let cfg = PaperConfig {
+                d0_m: d0,
+                eta1_min_m_s: ctx.eta1_min_m_s,
+                k0: ctx.k0,
+                law,
+                nominal: n,
+                eta2_source: ctx.eta2_source,
+            };
+            boxed(PaperController::new(p, cfg, tr, ctx.estimator.build(), ts))
+        }
+    }
+}

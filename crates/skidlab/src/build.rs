@@ -1,0 +1,111 @@
+//! Build: a [`RunSpec`] → the blocks of one run (Drake's `DiagramBuilder`): plant, controller,
+//! sensor and the observers. Each crate builds its own blocks (`skidlab_models::build_analytic`,
+//! `skidlab_physics::RapierPlant::from_robot`, `skidlab_control::build`); this module only
+//! wires the resolved data into them.
+
+use std::path::Path;
+
+use skidlab_core::{Controller, ControllerChoice, Plant, PlantKind};
+use skidlab_sim::PoseSensor;
+
+use crate::error::Failure;
+use crate::spec::RunSpec;
+
+impl RunSpec {
+    /// Builds a plant of `kind` at the scenario's initial pose.
+    pub fn make_plant(&self, kind: PlantKind) -> Result<Box<dyn Plant>, Failure> {
+        match skidlab_models::build_analytic(
+            kind,
+            self.vehicle.params,
+            self.terrain,
+            self.d0_m,
+            self.integrator,
+            self.initial_pose,
+        ) {
+            Some(p) => Ok(p),
+            None => Ok(Box::new(
+                self.make_rapier(skidlab_physics::DriveMode::Torque)?,
+            )),
+        }
+    }
+
+    /// Builds the rapier plant from the already parsed URDF robot (one parse for parameters and
+    /// physics), on the scenario's terrain map.
+    pub fn make_rapier(
+        &self,
+        drive: skidlab_physics::DriveMode,
+    ) -> Result<skidlab_physics::RapierPlant, Failure> {
+        let mut o = self.physics.clone();
+        o.drive = drive;
+        let pose = self.initial_pose;
+        let mesh_dir = self
+            .robot_path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf();
+        skidlab_physics::RapierPlant::from_robot(
+            &self.robot,
+            &self.robot_path.display().to_string(),
+            &mesh_dir,
+            self.terrain_map.clone(),
+            skidlab_physics::PlanarPose::new(pose[0], pose[1], pose[2]),
+            o,
+        )
+        .map_err(|e| match e {
+            skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
+            _ => Failure::Input(format!("error: {e}")),
+        })
+    }
+
+    /// Builds a controller: a built-in one through `skidlab_control::build`, or an external
+    /// process.
+    pub fn make_controller(&self, c: &ControllerChoice) -> Result<Box<dyn Controller>, Failure> {
+        match c {
+            ControllerChoice::Builtin(kind) => {
+                skidlab_control::build(*kind, &self.control_context())
+                    .map_err(|e| Failure::Input(format!("error: controller `{kind}`: {e}")))
+            }
+            ControllerChoice::Exec(cmd) => Err(Failure::Input(format!(
+                "error: external controller `exec:{cmd}`: not available in this build"
+            ))),
+        }
+    }
+
+    /// The pose sensor of the run, seeded.
+    pub fn make_sensor(&self) -> PoseSensor {
+        PoseSensor::new(self.sensor, self.seed)
+    }
+
+    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it.
+    pub fn reference_polyline_m(&self) -> Vec<[f64; 2]> {
+        let n = (self.sim.duration_s / 0.05).ceil() as usize;
+        (0..=n)
+            .map(|i| self.trajectory.eval(i as f64 * 0.05).p_m)
+            .collect()
+    }
+
+    /// The rerun recorder of one run into `rec`, with the reference path from
+    /// [`RunSpec::reference_polyline_m`].
+    pub fn rerun_recorder(
+        &self,
+        rec: &skidlab_viz::Recording,
+        plant: &str,
+        controller: &str,
+        reference_xy_m: &[[f64; 2]],
+    ) -> Result<skidlab_viz::RerunRecorder, Failure> {
+        let info = skidlab_viz::RunInfo {
+            plant,
+            controller,
+            vehicle: &self.vehicle,
+            d0_m: self.d0_m,
+            terrain: &self.terrain_map,
+            reference_xy_m,
+        };
+        let opts = skidlab_viz::RecorderOptions {
+            chassis: skidlab_viz::ChassisBox::from_urdf(&self.robot, &self.vehicle.base_link),
+            ..Default::default()
+        };
+        skidlab_viz::RerunRecorder::with_options(rec, info, opts)
+            .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))
+    }
+}

@@ -1,0 +1,520 @@
+//! Resolve: scenario + command-line overrides → [`RunSpec`], plain and fully resolved data
+//! (MuJoCo's model side). Every check is done here, once; no raw scenario is kept. The blocks
+//! are built from a `RunSpec` by [`crate::build`].
+
+use std::path::PathBuf;
+
+use skidlab_control::{
+    AdaptiveGains, ControlContext, EstimatorConfig, LevantConfig, PaperConfig, StaConfig,
+    Trajectory, paper::Eta2Source,
+};
+use skidlab_core::{
+    ControllerChoice, EstimatorKind, Eta2SourceKind, IntegratorKind, Material, PlantKind, Region,
+    RegionShape, TerrainMap, TerrainParams, WheelContact,
+};
+use skidlab_models::Integrator;
+use skidlab_scenario::{Scenario, ScenarioSpec, TrajectorySpec};
+use skidlab_sim::{SensorConfig, SimConfig};
+use skidlab_urdf::Vehicle;
+use skidlab_validate::Thresholds;
+
+use crate::error::Failure;
+
+/// Command-line overrides of scenario values (`--robot`, `--mu`, `--duration`, `--seed`, ...).
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// URDF path (relative to the working directory).
+    pub robot: Option<PathBuf>,
+    /// Base μ of the terrain.
+    pub mu: Option<f64>,
+    /// Duration [s].
+    pub duration_s: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Controller's μ belief factor.
+    pub mu_belief_scale: Option<f64>,
+    /// Terrain preset replacing the scenario's base material (its μ and f_r).
+    pub terrain: Option<String>,
+    /// Reference speed [m/s]: a circle's rate becomes speed / radius, a figure-eight's rate is
+    /// scaled to this peak speed, a lane change drives at it.
+    pub speed_m_s: Option<f64>,
+    /// Plants to run (`--plant`), replacing the scenario's `sim.plants`.
+    pub plants: Option<Vec<PlantKind>>,
+    /// Controllers to run (`--controller`), replacing the scenario's `controller.names`.
+    pub controllers: Option<Vec<ControllerChoice>>,
+}
+
+/// The control settings of a run that are not vehicle, terrain or clock.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlSettings {
+    /// K0.
+    pub k0: [f64; 3],
+    /// Adaptive-law gains.
+    pub adaptive: AdaptiveGains,
+    /// Source of η2.
+    pub eta2_source: Eta2Source,
+    /// Estimator of the paper's controllers.
+    pub estimator: EstimatorConfig,
+    /// `robust`'s traction limit factor (0 disables it).
+    pub traction_limit_factor: f64,
+}
+
+/// Everything a run needs, resolved once from a scenario and the overrides.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// The scenario file.
+    pub scenario_path: PathBuf,
+    /// The scenario's name.
+    pub scenario_name: Option<String>,
+    /// The URDF path in effect.
+    pub robot_path: PathBuf,
+    /// The parsed URDF robot (shared with the physics plant).
+    pub robot: skidlab_urdf::urdf_rs::Robot,
+    /// The vehicle derived from it.
+    pub vehicle: Vehicle,
+    /// Terrain map (base material and regions).
+    pub terrain_map: TerrainMap,
+    /// Terrain parameters of the analytic plants (base material, ε).
+    pub terrain: TerrainParams,
+    /// Controller's belief of the terrain.
+    pub nominal: TerrainParams,
+    /// Initial pose (X [m], Y [m], θ [rad]) of the CoM.
+    pub initial_pose: [f64; 3],
+    /// d0 [m].
+    pub d0_m: f64,
+    /// η1 floor [m/s].
+    pub eta1_min_m_s: f64,
+    /// Clock settings.
+    pub sim: SimConfig,
+    /// Sensor settings.
+    pub sensor: SensorConfig,
+    /// Seed.
+    pub seed: u64,
+    /// Reference.
+    pub trajectory: Trajectory,
+    /// Analytic plant integrator.
+    pub integrator: Integrator,
+    /// Control settings.
+    pub control: ControlSettings,
+    /// Rapier plant settings.
+    pub physics: skidlab_physics::RapierOptions,
+    /// Validator thresholds.
+    pub validation: Thresholds,
+    /// Every n-th sample goes to timeseries.csv.
+    pub timeseries_every: u64,
+    /// Plants of the run matrix.
+    pub plants: Vec<PlantKind>,
+    /// Controllers of the run matrix.
+    pub controllers: Vec<ControllerChoice>,
+}
+
+fn check_override(name: &str, v: f64, positive: bool) -> Result<f64, Failure> {
+    if v.is_finite() && (v > 0.0 || (!positive && v >= 0.0)) {
+        Ok(v)
+    } else {
+        let want = if positive { "> 0" } else { ">= 0" };
+        Err(Failure::Input(format!(
+            "error: invalid value `{v}` for `{name}`: expected a finite number {want}",
+            v = crate::error::short(v)
+        )))
+    }
+}
+
+/// The same trajectory at another reference speed [m/s].
+pub fn with_speed(t: Trajectory, v: f64) -> Trajectory {
+    match t {
+        Trajectory::Circle {
+            centre_m,
+            radius_m,
+            omega_rad_s,
+            phase_rad,
+        } => Trajectory::Circle {
+            centre_m,
+            radius_m,
+            omega_rad_s: omega_rad_s.signum() * v / radius_m,
+            phase_rad,
+        },
+        Trajectory::FigureEight {
+            centre_m,
+            half_width_m,
+            omega_rad_s,
+        } => {
+            let peak = Trajectory::FigureEight {
+                centre_m,
+                half_width_m,
+                omega_rad_s,
+            }
+            .max_speed_m_s(2.0 * std::f64::consts::PI / omega_rad_s);
+            Trajectory::FigureEight {
+                centre_m,
+                half_width_m,
+                omega_rad_s: omega_rad_s * v / peak,
+            }
+        }
+        Trajectory::LaneChange {
+            start_m,
+            offset_m,
+            t_start_s,
+            duration_s,
+            ..
+        } => Trajectory::LaneChange {
+            start_m,
+            speed_m_s: v,
+            offset_m,
+            t_start_s,
+            duration_s,
+        },
+    }
+}
+
+/// The scenario's trajectory as the controllers' reference.
+fn trajectory_of(spec: &TrajectorySpec) -> Trajectory {
+    match spec.clone() {
+        TrajectorySpec::Circle {
+            centre_m,
+            radius_m,
+            omega_rad_s,
+            phase_rad,
+        } => Trajectory::Circle {
+            centre_m,
+            radius_m,
+            omega_rad_s,
+            phase_rad,
+        },
+        TrajectorySpec::FigureEight {
+            centre_m,
+            half_width_m,
+            omega_rad_s,
+        } => Trajectory::FigureEight {
+            centre_m,
+            half_width_m,
+            omega_rad_s,
+        },
+        TrajectorySpec::LaneChange {
+            start_m,
+            speed_m_s,
+            offset_m,
+            t_start_s,
+            duration_s,
+        } => Trajectory::LaneChange {
+            start_m,
+            speed_m_s,
+            offset_m,
+            t_start_s,
+            duration_s,
+        },
+    }
+}
+
+/// The base material (scenario preset and overrides, then `--terrain` and `--mu`) and the
+/// regions.
+fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure> {
+    let mut base = sc.base_material();
+    if let Some(t) = &ov.terrain {
+        base = Material::preset(t).ok_or_else(|| {
+            Failure::Input(format!(
+                "error: invalid value `{t}` for `--terrain`: expected one of {}",
+                Material::preset_names().join(", ")
+            ))
+        })?;
+    }
+    if let Some(mu) = ov.mu {
+        base.mu = check_override("--mu", mu, false)?;
+        base.name = format!("{} (mu {mu})", base.name);
+    }
+    let regions = sc
+        .spec
+        .terrain
+        .regions
+        .iter()
+        .map(|r| {
+            let mut m = r
+                .preset
+                .as_deref()
+                .and_then(Material::preset)
+                .unwrap_or(Material {
+                    name: "custom".into(),
+                    mu: 0.0,
+                    f_r: base.f_r,
+                });
+            if let Some(mu) = r.mu {
+                m.mu = mu;
+            }
+            if let Some(f) = r.f_r {
+                m.f_r = f;
+            }
+            if let Some(n) = &r.name {
+                m.name = n.clone();
+            }
+            let shape = match &r.polygon_m {
+                Some(v) => RegionShape::Polygon {
+                    vertices_m: v.clone(),
+                },
+                None => RegionShape::Rect {
+                    x_min_m: r.x_min_m.unwrap_or(0.0),
+                    x_max_m: r.x_max_m.unwrap_or(0.0),
+                    y_min_m: r.y_min_m.unwrap_or(0.0),
+                    y_max_m: r.y_max_m.unwrap_or(0.0),
+                },
+            };
+            Region { shape, material: m }
+        })
+        .collect();
+    Ok(TerrainMap { base, regions })
+}
+
+/// d0, K0 and the η1 floor, checked once against the vehicle (0 < d0 < l_f, A + B K0 Hurwitz).
+fn resolve_output_point(sc: &Scenario, v: &Vehicle, robot: &str) -> Result<(f64, f64), Failure> {
+    let c = &sc.spec.controller;
+    let p = v.params;
+    let d0_m = c.d0_m.unwrap_or(0.5 * p.l_f());
+    if !(d0_m > 0.0 && d0_m < p.l_f()) {
+        return Err(sc
+            .error_at(
+                &["controller", "d0_m"],
+                format!(
+                    "controller.d0_m = {d0_m} must lie in (0, l_f) = (0, {:.4}) m (l_f from `{robot}`)",
+                    p.l_f(),
+                ),
+            )
+            .into());
+    }
+    let hurwitz = skidlab_control::paper::a_k(c.k0)
+        .complex_eigenvalues()
+        .iter()
+        .all(|l| l.re < 0.0);
+    if !hurwitz {
+        return Err(sc
+            .error_at(
+                &["controller", "k0"],
+                format!("controller.k0 = {:?}: A + B K0 must be Hurwitz (for example the paper's [-1, -2.4142, -2.4142])", c.k0),
+            )
+            .into());
+    }
+    let bound = PaperConfig::eta1_stability_bound_m_s(&p, d0_m);
+    let eta1_min_m_s = c.eta1_min_m_s.unwrap_or((1.2 * bound).max(0.1));
+    Ok((d0_m, eta1_min_m_s))
+}
+
+fn resolve_control(s: &ScenarioSpec) -> ControlSettings {
+    let c = &s.controller;
+    let e = &s.estimator;
+    ControlSettings {
+        k0: c.k0,
+        adaptive: AdaptiveGains {
+            gamma: c.adaptive.gamma,
+            sigma: c.adaptive.sigma,
+            q_diag: c.adaptive.q_diag,
+        },
+        eta2_source: match c.eta2_source {
+            Eta2SourceKind::Heading => Eta2Source::Heading {
+                lipschitz: c.heading_lipschitz,
+            },
+            Eta2SourceKind::Acceleration => Eta2Source::Acceleration,
+        },
+        estimator: match e.kind {
+            EstimatorKind::Levant => EstimatorConfig::Levant(LevantConfig {
+                lambda: e.levant_lambda,
+                lipschitz: e.levant_lipschitz,
+            }),
+            EstimatorKind::Sta => EstimatorConfig::Sta(StaConfig {
+                k: e.k,
+                lipschitz: e.lipschitz,
+                t2_star_s: e.t2_star_s,
+                discretisation: e.discretisation,
+            }),
+        },
+        traction_limit_factor: c.traction_limit_factor,
+    }
+}
+
+/// The analytic plants' integrator of `[sim]`.
+fn resolve_integrator(s: &ScenarioSpec) -> Integrator {
+    let (m, h) = (&s.sim, s.sim.plant_step_s);
+    match m.integrator {
+        IntegratorKind::Dopri5 => Integrator::Adaptive {
+            rtol: m.rtol,
+            atol: m.atol,
+            h_max_s: h.max(m.sample_period_s),
+        },
+        IntegratorKind::Ode3 => Integrator::Ode3 { h_s: h },
+        IntegratorKind::Rk4 => Integrator::Rk4 { h_s: h },
+        IntegratorKind::Ros2 => Integrator::Ros2 { h_s: h },
+    }
+}
+
+/// The rapier options of `[physics]` (defaults otherwise).
+fn resolve_physics(s: &ScenarioSpec, sim: &SimConfig) -> skidlab_physics::RapierOptions {
+    let ph = &s.physics;
+    let mut o = skidlab_physics::RapierOptions::default();
+    if let Some(dt) = ph.dt_s {
+        o.dt_s = dt;
+    }
+    if let Some(n) = ph.solver_iterations {
+        o.solver_iterations = n;
+    }
+    o.wheel_geometry = match ph.wheel_contact.unwrap_or(WheelContact::Sphere) {
+        WheelContact::Cylinder => skidlab_physics::WheelGeometry::UrdfCollision,
+        WheelContact::CylinderOnePoint => skidlab_physics::WheelGeometry::CylinderOnePoint,
+        WheelContact::Sphere => skidlab_physics::WheelGeometry::Sphere,
+    };
+    o.envelope.max_speed_m_s = sim.max_speed_m_s.max(1.0) * 2.5;
+    o
+}
+
+/// The validator's thresholds: documented defaults, overridden by `[validation]`.
+fn resolve_validation(s: &ScenarioSpec, v: &Vehicle, mu: f64) -> Thresholds {
+    let mut th = Thresholds::defaults(&v.params, mu);
+    let x = &s.validation;
+    if let Some(x) = x.load_rel_tol {
+        th.load_rel_tol = x;
+    }
+    if let Some(x) = x.slip_tol {
+        th.slip_tol = x;
+    }
+    if let Some(x) = x.omega_min_rad_s {
+        th.omega_min_rad_s = x;
+    }
+    if let Some(x) = x.prediction_tol_m {
+        th.prediction_abs_m = x;
+    }
+    if let Some(x) = x.f_plus_n2 {
+        th.f_plus_n2 = x;
+    }
+    th
+}
+
+/// The reference of `[trajectory]` (at `--speed` if given), refused if the vehicle cannot
+/// sanely follow it.
+fn resolve_trajectory(
+    sc: &Scenario,
+    ov: &Overrides,
+    sim: &SimConfig,
+) -> Result<Trajectory, Failure> {
+    let trajectory = trajectory_of(&sc.spec.trajectory);
+    let trajectory = match ov.speed_m_s {
+        None => trajectory,
+        Some(v) => with_speed(trajectory, check_override("--speed", v, true)?),
+    };
+    let vmax = trajectory.max_speed_m_s(sim.duration_s.min(1000.0));
+    if vmax > 0.5 * sim.max_speed_m_s {
+        return Err(sc
+            .error_at(
+                &["trajectory"],
+                format!(
+                    "trajectory: peak reference speed {vmax:.2} m/s is above half of sim.max_speed_m_s = {} m/s; the vehicle cannot follow it",
+                    sim.max_speed_m_s
+                ),
+            )
+            .into());
+    }
+    Ok(trajectory)
+}
+
+/// Loads the vehicle: `--robot` if given, else the scenario's `vehicle.robot` (its error then
+/// points at that key).
+fn resolve_vehicle(
+    sc: &Scenario,
+    ov: &Overrides,
+) -> Result<(PathBuf, skidlab_urdf::urdf_rs::Robot, Vehicle), Failure> {
+    let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
+    match skidlab_urdf::load_vehicle(&robot_path) {
+        Ok((robot, vehicle)) => Ok((robot_path, robot, vehicle)),
+        Err(e) if ov.robot.is_none() => Err(sc
+            .error_at(&["vehicle", "robot"], format!("vehicle.robot: {e}"))
+            .into()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Resolves a checked scenario and the overrides into a [`RunSpec`]: the vehicle from its URDF,
+/// the terrain, the controllers' settings checked against the vehicle, the clock, the
+/// reference, the integrator, the physics and validation settings, and the run matrix.
+pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
+    let s = &sc.spec;
+    let (robot_path, robot, vehicle) = resolve_vehicle(sc, ov)?;
+    let terrain_map = resolve_terrain(sc, ov)?;
+    let base = &terrain_map.base;
+    let eps = s.terrain.eps_sgn_m_s;
+    let terrain = TerrainParams::new(base.mu, base.f_r, eps)
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let belief = ov.mu_belief_scale.unwrap_or(s.controller.mu_belief_scale);
+    check_override("--mu-belief", belief, true)?;
+    let nominal = TerrainParams::new(
+        base.mu * belief,
+        base.f_r * s.controller.f_r_belief_scale,
+        eps,
+    )
+    .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let (d0_m, eta1_min_m_s) =
+        resolve_output_point(sc, &vehicle, &robot_path.display().to_string())?;
+    let duration_s = match ov.duration_s {
+        Some(d) => check_override("--duration", d, true)?,
+        None => s.sim.duration_s,
+    };
+    let sim = SimConfig {
+        sample_period_s: s.sim.sample_period_s,
+        duration_s,
+        torque_limit_nm: s.sim.torque_limit_nm,
+        max_speed_m_s: s.sim.max_speed_m_s,
+    };
+    let sensor = SensorConfig {
+        sigma_pos_m: s.sensor.sigma_pos_m,
+        sigma_theta_rad: s.sensor.sigma_theta_rad,
+        delay_samples: s.sensor.delay_samples,
+    };
+    let trajectory = resolve_trajectory(sc, ov, &sim)?;
+    let validation = resolve_validation(s, &vehicle, terrain.mu);
+    Ok(RunSpec {
+        scenario_path: sc.path.clone(),
+        scenario_name: s.name.clone(),
+        robot_path,
+        robot,
+        vehicle,
+        terrain_map,
+        terrain,
+        nominal,
+        initial_pose: s.vehicle.initial_pose,
+        d0_m,
+        eta1_min_m_s,
+        sensor,
+        seed: ov.seed.unwrap_or(s.sim.seed),
+        trajectory,
+        integrator: resolve_integrator(s),
+        control: resolve_control(s),
+        physics: resolve_physics(s, &sim),
+        sim,
+        validation,
+        timeseries_every: s.outputs.timeseries_every as u64,
+        plants: ov.plants.clone().unwrap_or_else(|| s.sim.plants.clone()),
+        controllers: ov
+            .controllers
+            .clone()
+            .unwrap_or_else(|| s.controller.names.clone()),
+    })
+}
+
+impl RunSpec {
+    /// Reads and checks a scenario file, then resolves it with the overrides.
+    pub fn load(path: &std::path::Path, ov: &Overrides) -> Result<Self, Failure> {
+        resolve(&Scenario::load(path)?, ov)
+    }
+
+    /// The context every built-in controller is built from.
+    pub fn control_context(&self) -> ControlContext {
+        ControlContext {
+            params: self.vehicle.params,
+            nominal: self.nominal,
+            d0_m: self.d0_m,
+            eta1_min_m_s: self.eta1_min_m_s,
+            k0: self.control.k0,
+            adaptive: self.control.adaptive,
+            eta2_source: self.control.eta2_source,
+            estimator: self.control.estimator,
+            trajectory: self.trajectory.clone(),
+            sample_period_s: self.sim.sample_period_s,
+            torque_limit_nm: self.sim.torque_limit_nm,
+            traction_limit_factor: self.control.traction_limit_factor,
+        }
+    }
+}
