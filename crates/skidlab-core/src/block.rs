@@ -213,4 +213,10 @@ pub trait Controller {
     fn estimator_name(&self) -> &str;
     /// One control sample: pose in, torques and trace out. Never returns non-finite torques.
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace);
+    /// Named trace values of the latest sample (name, value), beyond [`ControlTrace`]: the
+    /// same names in the same order at every sample (an external controller's declared
+    /// channels). None by default.
+    fn channels(&self) -> &[(String, f64)] {
+        &[]
+    }
 }

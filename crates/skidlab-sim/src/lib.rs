@@ -10,4 +10,4 @@ pub mod sim;
 
 pub use metrics::{Metrics, MetricsObserver};
 pub use sensor::{PoseSensor, SensorConfig};
-pub use sim::{Flow, Observer, RunOutcome, SampleRecord, SimConfig, SimError, run};
+pub use sim::{Flow, Observer, RunOutcome, SampleRecord, SimConfig, SimError, run, run_checked};

@@ -84,6 +84,19 @@ pub enum SimError {
         /// Last torques applied.
         last_tau: WheelTorques,
     },
+    /// The controller reported a failure of its own (an external process that exited, hung or
+    /// wrote garbage); the message names the sample and what went wrong.
+    #[error("{message}")]
+    ControllerFailed {
+        /// Sample index k.
+        k: u64,
+        /// Time [s].
+        t_s: f64,
+        /// Controller name.
+        controller: String,
+        /// The controller's diagnostic.
+        message: String,
+    },
     /// The controller produced a non-finite torque.
     #[error(
         "controller `{controller}` produced non-finite torques at t = {t_s} s: {tau:?}; pose {pose}"
@@ -151,6 +164,22 @@ pub fn run(
     cfg: &SimConfig,
     observers: &mut [&mut dyn Observer],
 ) -> RunOutcome {
+    run_checked(plant, sensor, controller, cfg, observers, &|| None)
+}
+
+/// [`run`] with a failure check made after every controller update, before its torques are
+/// used: `Some(diagnostic)` stops the run at that sample with
+/// [`SimError::ControllerFailed`] (the sample is not recorded; observers still get
+/// `on_finish`). For controllers that can fail without a `Result` from `update`, such as an
+/// external process (`skidlab_exec::FailureProbe::get`).
+pub fn run_checked(
+    plant: &mut dyn Plant,
+    sensor: &mut PoseSensor,
+    controller: &mut dyn Controller,
+    cfg: &SimConfig,
+    observers: &mut [&mut dyn Observer],
+    failure: &dyn Fn() -> Option<String>,
+) -> RunOutcome {
     let ts = cfg.sample_period_s;
     let n = (cfg.duration_s / ts + 1e-9).floor() as u64;
     let mut last = WheelTorques::default();
@@ -169,6 +198,15 @@ pub fn run(
         }
         let pose = sensor.sample(&truth, k, t_k);
         let (raw, trace) = controller.update(&pose);
+        if let Some(message) = failure() {
+            outcome.error = Some(SimError::ControllerFailed {
+                k,
+                t_s: t_k,
+                controller: controller.name().to_string(),
+                message,
+            });
+            break;
+        }
         if !raw.is_finite() {
             outcome.error = Some(SimError::ControllerNonFinite {
                 t_s: t_k,

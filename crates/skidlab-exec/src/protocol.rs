@@ -1,0 +1,613 @@
+//! The lines of protocol version 1 (`docs/controller-protocol.md`): their encoding on the
+//! testbed's side and their decoding on both sides (a controller written in Rust uses
+//! [`Handshake::from_json`] and [`SampleMsg::from_json`]).
+
+use std::fmt::Write as _;
+
+use skidlab_control::{RefSample, Trajectory};
+use skidlab_core::{GRAVITY_M_S2, PoseSample, TerrainParams, VehicleParams};
+
+use crate::json::{self, Value, push_f64, push_opt_f64, push_pair, push_str};
+
+/// The protocol's name, sent in the handshake.
+pub const PROTOCOL_NAME: &str = "skidlab-controller";
+/// The protocol version this crate speaks.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// What the controller is told before the first sample: what a controller designer may know
+/// of the run (never the plant, the true terrain or the initial pose).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Handshake {
+    /// Scenario name (informative).
+    pub scenario: String,
+    /// T_s: sample period [s].
+    pub sample_period_s: f64,
+    /// Run duration [s]; samples k = 0..=n_samples−1.
+    pub duration_s: f64,
+    /// Number of samples of a complete run, floor(duration / T_s) + 1 (as the loop counts).
+    pub n_samples: u64,
+    /// Scenario seed (a controller with its own randomness should seed from it).
+    pub seed: u64,
+    /// Vehicle parameters (m, I, l_f, l_r, c, R) from the URDF.
+    pub params: VehicleParams,
+    /// d0: output point offset / assumed ICR abscissa [m].
+    pub d0_m: f64,
+    /// Saturation the loop applies to each side [N m], `None` for none.
+    pub torque_limit_nm: Option<f64>,
+    /// The controller's belief of the terrain (μ belief, f_r, ε).
+    pub terrain_belief: TerrainParams,
+    /// The reference trajectory of D.
+    pub trajectory: Trajectory,
+}
+
+impl Handshake {
+    /// Number of samples the loop runs for a duration and sample period (its own rounding).
+    pub fn samples_of(duration_s: f64, sample_period_s: f64) -> u64 {
+        (duration_s / sample_period_s + 1e-9).floor() as u64 + 1
+    }
+
+    /// The handshake line (without the newline).
+    pub fn to_json(&self) -> String {
+        let mut s = String::with_capacity(768);
+        s.push_str("{\"type\":\"handshake\",\"protocol\":");
+        push_str(&mut s, PROTOCOL_NAME);
+        s.push_str(&format!(",\"version\":{PROTOCOL_VERSION},\"scenario\":"));
+        push_str(&mut s, &self.scenario);
+        s.push_str(",\"sample_period_s\":");
+        push_f64(&mut s, self.sample_period_s);
+        s.push_str(",\"duration_s\":");
+        push_f64(&mut s, self.duration_s);
+        s.push_str(&format!(
+            ",\"n_samples\":{},\"seed\":{}",
+            self.n_samples, self.seed
+        ));
+        let p = &self.params;
+        s.push_str(",\"vehicle\":{\"mass_kg\":");
+        push_f64(&mut s, p.m());
+        s.push_str(",\"yaw_inertia_kgm2\":");
+        push_f64(&mut s, p.i());
+        s.push_str(",\"l_front_m\":");
+        push_f64(&mut s, p.l_f());
+        s.push_str(",\"l_rear_m\":");
+        push_f64(&mut s, p.l_r());
+        s.push_str(",\"half_track_m\":");
+        push_f64(&mut s, p.c());
+        s.push_str(",\"wheel_radius_m\":");
+        push_f64(&mut s, p.r());
+        s.push_str("},\"d0_m\":");
+        push_f64(&mut s, self.d0_m);
+        s.push_str(",\"torque_limit_nm\":");
+        push_opt_f64(&mut s, self.torque_limit_nm);
+        s.push_str(",\"gravity_m_s2\":");
+        push_f64(&mut s, GRAVITY_M_S2);
+        let t = &self.terrain_belief;
+        s.push_str(",\"terrain_belief\":{\"mu\":");
+        push_f64(&mut s, t.mu);
+        s.push_str(",\"f_r\":");
+        push_f64(&mut s, t.f_r);
+        s.push_str(",\"eps_sgn_m_s\":");
+        push_f64(&mut s, t.eps_sgn_m_s);
+        s.push_str("},\"trajectory\":");
+        push_trajectory(&mut s, &self.trajectory);
+        s.push('}');
+        s
+    }
+
+    /// Reads a handshake line (the controller's side).
+    pub fn from_json(line: &str) -> Result<Self, String> {
+        let v = json::parse(line).map_err(|e| e.to_string())?;
+        if str_at(&v, "type")? != "handshake" {
+            return Err("`type` is not \"handshake\"".into());
+        }
+        let version = num_at(&v, "version")?;
+        if version != PROTOCOL_VERSION as f64 {
+            return Err(format!(
+                "protocol version {version}, this reader speaks {PROTOCOL_VERSION}"
+            ));
+        }
+        let veh = obj_at(&v, "vehicle")?;
+        let params = VehicleParams::new(
+            num_at(veh, "mass_kg")?,
+            num_at(veh, "yaw_inertia_kgm2")?,
+            num_at(veh, "l_front_m")?,
+            num_at(veh, "l_rear_m")?,
+            num_at(veh, "half_track_m")?,
+            num_at(veh, "wheel_radius_m")?,
+        )
+        .map_err(|e| format!("vehicle: {e}"))?;
+        let tb = obj_at(&v, "terrain_belief")?;
+        let terrain_belief =
+            TerrainParams::new(num_at(tb, "mu")?, num_at(tb, "f_r")?, num_at(tb, "eps_sgn_m_s")?)
+                .map_err(|e| format!("terrain_belief: {e}"))?;
+        let torque_limit_nm = match v.get("torque_limit_nm") {
+            None | Some(Value::Null) => None,
+            Some(x) => Some(
+                x.as_f64()
+                    .ok_or("`torque_limit_nm` is not a number or null")?,
+            ),
+        };
+        Ok(Self {
+            scenario: str_at(&v, "scenario")?.to_string(),
+            sample_period_s: num_at(&v, "sample_period_s")?,
+            duration_s: num_at(&v, "duration_s")?,
+            n_samples: uint_at(&v, "n_samples")?,
+            seed: uint_at(&v, "seed")?,
+            params,
+            d0_m: num_at(&v, "d0_m")?,
+            torque_limit_nm,
+            terrain_belief,
+            trajectory: trajectory_from(obj_at(&v, "trajectory")?)?,
+        })
+    }
+}
+
+fn push_trajectory(s: &mut String, t: &Trajectory) {
+    match *t {
+        Trajectory::Circle {
+            centre_m,
+            radius_m,
+            omega_rad_s,
+            phase_rad,
+        } => {
+            s.push_str("{\"kind\":\"circle\",\"centre_m\":");
+            push_pair(s, centre_m);
+            s.push_str(",\"radius_m\":");
+            push_f64(s, radius_m);
+            s.push_str(",\"omega_rad_s\":");
+            push_f64(s, omega_rad_s);
+            s.push_str(",\"phase_rad\":");
+            push_f64(s, phase_rad);
+        }
+        Trajectory::FigureEight {
+            centre_m,
+            half_width_m,
+            omega_rad_s,
+        } => {
+            s.push_str("{\"kind\":\"figure-eight\",\"centre_m\":");
+            push_pair(s, centre_m);
+            s.push_str(",\"half_width_m\":");
+            push_f64(s, half_width_m);
+            s.push_str(",\"omega_rad_s\":");
+            push_f64(s, omega_rad_s);
+        }
+        Trajectory::LaneChange {
+            start_m,
+            speed_m_s,
+            offset_m,
+            t_start_s,
+            duration_s,
+        } => {
+            s.push_str("{\"kind\":\"lane-change\",\"start_m\":");
+            push_pair(s, start_m);
+            s.push_str(",\"speed_m_s\":");
+            push_f64(s, speed_m_s);
+            s.push_str(",\"offset_m\":");
+            push_f64(s, offset_m);
+            s.push_str(",\"t_start_s\":");
+            push_f64(s, t_start_s);
+            s.push_str(",\"duration_s\":");
+            push_f64(s, duration_s);
+        }
+    }
+    s.push('}');
+}
+
+fn trajectory_from(v: &Value) -> Result<Trajectory, String> {
+    let pair = |key: &str| -> Result<[f64; 2], String> {
+        match v.get(key) {
+            Some(Value::Arr(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
+                (Some(x), Some(y)) => Ok([x, y]),
+                _ => Err(format!("trajectory `{key}` is not two numbers")),
+            },
+            _ => Err(format!("trajectory `{key}` is missing or not [x, y]")),
+        }
+    };
+    match str_at(v, "kind")? {
+        "circle" => Ok(Trajectory::Circle {
+            centre_m: pair("centre_m")?,
+            radius_m: num_at(v, "radius_m")?,
+            omega_rad_s: num_at(v, "omega_rad_s")?,
+            phase_rad: num_at(v, "phase_rad")?,
+        }),
+        "figure-eight" => Ok(Trajectory::FigureEight {
+            centre_m: pair("centre_m")?,
+            half_width_m: num_at(v, "half_width_m")?,
+            omega_rad_s: num_at(v, "omega_rad_s")?,
+        }),
+        "lane-change" => Ok(Trajectory::LaneChange {
+            start_m: pair("start_m")?,
+            speed_m_s: num_at(v, "speed_m_s")?,
+            offset_m: num_at(v, "offset_m")?,
+            t_start_s: num_at(v, "t_start_s")?,
+            duration_s: num_at(v, "duration_s")?,
+        }),
+        other => Err(format!("unknown trajectory kind `{other}`")),
+    }
+}
+
+fn field<'a>(v: &'a Value, key: &str) -> Result<&'a Value, String> {
+    v.get(key).ok_or_else(|| format!("missing key `{key}`"))
+}
+
+fn num_at(v: &Value, key: &str) -> Result<f64, String> {
+    let f = field(v, key)?;
+    f.as_f64()
+        .ok_or_else(|| format!("`{key}` is {}, not a number", f.kind()))
+}
+
+fn uint_at(v: &Value, key: &str) -> Result<u64, String> {
+    match field(v, key)? {
+        Value::Num(_, text) => text
+            .parse::<u64>()
+            .map_err(|_| format!("`{key}` = {text} is not a non-negative integer")),
+        other => Err(format!("`{key}` is {}, not an integer", other.kind())),
+    }
+}
+
+fn str_at<'a>(v: &'a Value, key: &str) -> Result<&'a str, String> {
+    let f = field(v, key)?;
+    f.as_str()
+        .ok_or_else(|| format!("`{key}` is {}, not a string", f.kind()))
+}
+
+fn obj_at<'a>(v: &'a Value, key: &str) -> Result<&'a Value, String> {
+    match field(v, key)? {
+        o @ Value::Obj(_) => Ok(o),
+        other => Err(format!("`{key}` is {}, not an object", other.kind())),
+    }
+}
+
+/// Writes the sample line of sample k (without the newline) into `out` (cleared first).
+pub fn encode_sample(out: &mut String, pose: &PoseSample, r: &RefSample) {
+    out.clear();
+    out.push_str("{\"type\":\"sample\",\"k\":");
+    let _ = write!(out, "{}", pose.k);
+    out.push_str(",\"t_s\":");
+    push_f64(out, pose.t_s);
+    out.push_str(",\"x_m\":");
+    push_f64(out, pose.x_m);
+    out.push_str(",\"y_m\":");
+    push_f64(out, pose.y_m);
+    out.push_str(",\"theta_rad\":");
+    push_f64(out, pose.theta_rad);
+    out.push_str(",\"ref\":{\"p_m\":");
+    push_pair(out, r.p_m);
+    out.push_str(",\"d1_m_s\":");
+    push_pair(out, r.d1_m_s);
+    out.push_str(",\"d2_m_s2\":");
+    push_pair(out, r.d2_m_s2);
+    out.push_str(",\"d3_m_s3\":");
+    push_pair(out, r.d3_m_s3);
+    out.push_str("}}");
+}
+
+/// The end line.
+pub const END_LINE: &str = "{\"type\":\"end\"}";
+
+/// A sample line as a controller reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleMsg {
+    /// The measured pose, with k and t_k.
+    pub pose: PoseSample,
+    /// The reference at t_k.
+    pub reference: RefSample,
+}
+
+/// A line the controller reads after the handshake.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Incoming {
+    /// A sample: answer it.
+    Sample(SampleMsg),
+    /// The run is over: exit.
+    End,
+}
+
+impl SampleMsg {
+    /// Reads a sample or end line (the controller's side).
+    pub fn from_json(line: &str) -> Result<Incoming, String> {
+        let v = json::parse(line).map_err(|e| e.to_string())?;
+        match str_at(&v, "type")? {
+            "end" => return Ok(Incoming::End),
+            "sample" => {}
+            other => return Err(format!("unknown line type `{other}`")),
+        }
+        let r = obj_at(&v, "ref")?;
+        let pair = |key: &str| -> Result<[f64; 2], String> {
+            match r.get(key) {
+                Some(Value::Arr(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
+                    (Some(x), Some(y)) => Ok([x, y]),
+                    _ => Err(format!("ref `{key}` is not two numbers")),
+                },
+                _ => Err(format!("ref `{key}` is missing or not [x, y]")),
+            }
+        };
+        Ok(Incoming::Sample(SampleMsg {
+            pose: PoseSample {
+                k: uint_at(&v, "k")?,
+                t_s: num_at(&v, "t_s")?,
+                x_m: num_at(&v, "x_m")?,
+                y_m: num_at(&v, "y_m")?,
+                theta_rad: num_at(&v, "theta_rad")?,
+            },
+            reference: RefSample {
+                p_m: pair("p_m")?,
+                d1_m_s: pair("d1_m_s")?,
+                d2_m_s2: pair("d2_m_s2")?,
+                d3_m_s3: pair("d3_m_s3")?,
+            },
+        }))
+    }
+}
+
+/// The ready line a controller sends after the handshake.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Ready {
+    /// The controller's name (informative), if given.
+    pub name: Option<String>,
+    /// The trace channels it declares, in order.
+    pub trace: Vec<String>,
+}
+
+impl Ready {
+    /// The ready line (without the newline), for a controller written in Rust.
+    pub fn to_json(&self) -> String {
+        let mut s = format!("{{\"type\":\"ready\",\"version\":{PROTOCOL_VERSION}");
+        if let Some(n) = &self.name {
+            s.push_str(",\"name\":");
+            push_str(&mut s, n);
+        }
+        s.push_str(",\"trace\":[");
+        for (i, t) in self.trace.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            push_str(&mut s, t);
+        }
+        s.push_str("]}");
+        s
+    }
+
+    /// Reads a ready line.
+    pub fn from_json(line: &str) -> Result<Self, String> {
+        let v = json::parse(line).map_err(|e| e.to_string())?;
+        if !matches!(v, Value::Obj(_)) {
+            return Err(format!("the line is {}, not an object", v.kind()));
+        }
+        match v.get("type").and_then(Value::as_str) {
+            Some("ready") => {}
+            _ => return Err("expected {\"type\":\"ready\",...} first".into()),
+        }
+        if let Some(ver) = v.get("version") {
+            if ver.as_f64() != Some(PROTOCOL_VERSION as f64) {
+                return Err(format!(
+                    "the controller speaks protocol version {}, skidlab speaks {PROTOCOL_VERSION}",
+                    match ver {
+                        Value::Num(_, t) => t.clone(),
+                        other => other.kind().to_string(),
+                    }
+                ));
+            }
+        }
+        let name = match v.get("name") {
+            None | Some(Value::Null) => None,
+            Some(Value::Str(s)) => Some(s.clone()),
+            Some(other) => return Err(format!("`name` is {}, not a string", other.kind())),
+        };
+        let mut trace = Vec::new();
+        match v.get("trace") {
+            None | Some(Value::Null) => {}
+            Some(Value::Arr(a)) => {
+                for x in a {
+                    match x {
+                        Value::Str(s) if !s.is_empty() => {
+                            if trace.contains(s) {
+                                return Err(format!("trace channel `{s}` declared twice"));
+                            }
+                            trace.push(s.clone())
+                        }
+                        other => {
+                            return Err(format!(
+                                "`trace` entries must be non-empty strings, found {}",
+                                other.kind()
+                            ));
+                        }
+                    }
+                }
+            }
+            Some(other) => return Err(format!("`trace` is {}, not an array", other.kind())),
+        }
+        Ok(Self { name, trace })
+    }
+}
+
+/// A reply as a controller writes it (the controller's side of [`parse_reply`]).
+pub fn encode_reply(out: &mut String, tau_l_nm: f64, tau_r_nm: f64, trace: &[(&str, f64)]) {
+    out.clear();
+    out.push_str("{\"tau_l_nm\":");
+    push_f64(out, tau_l_nm);
+    out.push_str(",\"tau_r_nm\":");
+    push_f64(out, tau_r_nm);
+    if !trace.is_empty() {
+        out.push_str(",\"trace\":{");
+        for (i, (n, v)) in trace.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            push_str(out, n);
+            out.push(':');
+            push_f64(out, *v);
+        }
+        out.push('}');
+    }
+    out.push('}');
+}
+
+/// Reads a reply into the torques and the values of the declared channels (name, value); a
+/// declared channel the reply omits, or gives as `null`, is NaN.
+pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<(f64, f64), String> {
+    let v = json::parse(line).map_err(|e| e.to_string())?;
+    if !matches!(v, Value::Obj(_)) {
+        return Err(format!("the reply is {}, not an object", v.kind()));
+    }
+    if let Some(t) = v.get("type").and_then(Value::as_str) {
+        if t != "torques" {
+            return Err(format!("reply of type `{t}`, expected torques"));
+        }
+    }
+    let torque = |key: &str| -> Result<f64, String> {
+        let x = num_at(&v, key)?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(format!("non-finite torque `{key}` = {x}"))
+        }
+    };
+    let tl = torque("tau_l_nm")?;
+    let tr = torque("tau_r_nm")?;
+    channels.iter_mut().for_each(|(_, x)| *x = f64::NAN);
+    match v.get("trace") {
+        None | Some(Value::Null) => {}
+        Some(Value::Obj(m)) => {
+            for (key, val) in m {
+                let Some(i) = channels.iter().position(|(n, _)| n == key) else {
+                    return Err(format!(
+                        "trace channel `{key}` was not declared in the ready line (declared: {})",
+                        if channels.is_empty() {
+                            "none".to_string()
+                        } else {
+                            channels
+                                .iter()
+                                .map(|(n, _)| n.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        }
+                    ));
+                };
+                channels[i].1 = match val {
+                    Value::Null => f64::NAN,
+                    Value::Num(x, _) => *x,
+                    other => {
+                        return Err(format!(
+                            "trace channel `{key}` is {}, not a number or null",
+                            other.kind()
+                        ));
+                    }
+                };
+            }
+        }
+        Some(other) => return Err(format!("`trace` is {}, not an object", other.kind())),
+    }
+    Ok((tl, tr))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn handshake() -> Handshake {
+        Handshake {
+            scenario: "paper \"circle\"".into(),
+            sample_period_s: 1e-3,
+            duration_s: 100.0,
+            n_samples: 100_001,
+            seed: 42,
+            params: VehicleParams::new(13.0, 0.3948, 0.12, 0.14, 0.2, 0.11).expect("valid"),
+            d0_m: 0.06,
+            torque_limit_nm: Some(20.0),
+            terrain_belief: TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+            trajectory: Trajectory::LaneChange {
+                start_m: [0.0, -0.5],
+                speed_m_s: 0.7,
+                offset_m: 1.5,
+                t_start_s: 5.0,
+                duration_s: 6.0,
+            },
+        }
+    }
+
+    #[test]
+    fn handshake_round_trips() {
+        let h = handshake();
+        let line = h.to_json();
+        assert!(!line.contains('\n'));
+        assert_eq!(Handshake::from_json(&line), Ok(h));
+        for t in [
+            Trajectory::Circle {
+                centre_m: [0.0, 0.0],
+                radius_m: 2.0,
+                omega_rad_s: 0.2,
+                phase_rad: 0.1,
+            },
+            Trajectory::FigureEight {
+                centre_m: [1.0, -1.0],
+                half_width_m: 3.0,
+                omega_rad_s: 0.15,
+            },
+        ] {
+            let h = Handshake {
+                trajectory: t,
+                torque_limit_nm: None,
+                ..handshake()
+            };
+            assert_eq!(Handshake::from_json(&h.to_json()), Ok(h));
+        }
+    }
+
+    #[test]
+    fn sample_round_trips() {
+        let pose = PoseSample {
+            k: 12,
+            t_s: 0.012,
+            x_m: 0.1,
+            y_m: -1e-17,
+            theta_rad: 3.5,
+        };
+        let r = Trajectory::Circle {
+            centre_m: [0.0, 0.0],
+            radius_m: 2.0,
+            omega_rad_s: 0.2,
+            phase_rad: 0.0,
+        }
+        .eval(0.012);
+        let mut s = String::new();
+        encode_sample(&mut s, &pose, &r);
+        assert_eq!(
+            SampleMsg::from_json(&s),
+            Ok(Incoming::Sample(SampleMsg { pose, reference: r }))
+        );
+        assert_eq!(SampleMsg::from_json(END_LINE), Ok(Incoming::End));
+    }
+
+    #[test]
+    fn replies_are_checked() {
+        let mut ch = vec![("a".to_string(), 0.0), ("b".to_string(), 0.0)];
+        let mut s = String::new();
+        encode_reply(&mut s, 1.5, -2.0, &[("b", 3.0)]);
+        assert_eq!(parse_reply(&s, &mut ch), Ok((1.5, -2.0)));
+        assert!(ch[0].1.is_nan() && ch[1].1 == 3.0);
+        for (bad, why) in [
+            ("{\"tau_l_nm\":1}", "missing key `tau_r_nm`"),
+            ("{\"tau_l_nm\":NaN,\"tau_r_nm\":1}", "non-finite"),
+            ("{\"tau_l_nm\":1,\"tau_r_nm\":\"2\"}", "a string, not a number"),
+            ("{\"tau_l_nm\":1,\"tau_r_nm\":2,\"trace\":{\"c\":1}}", "not declared"),
+            ("[1,2]", "not an object"),
+            ("tau 1 2", "not JSON"),
+        ] {
+            let e = parse_reply(bad, &mut ch).expect_err(bad);
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn ready_lines() {
+        let r = Ready {
+            name: Some("pd".into()),
+            trace: vec!["e_x_m".into()],
+        };
+        assert_eq!(Ready::from_json(&r.to_json()), Ok(r));
+        assert_eq!(Ready::from_json("{\"type\":\"ready\"}"), Ok(Ready::default()));
+        assert!(Ready::from_json("{\"type\":\"ready\",\"version\":2}").is_err());
+        assert!(Ready::from_json("{\"tau_l_nm\":0,\"tau_r_nm\":0}").is_err());
+        assert!(Ready::from_json("{\"type\":\"ready\",\"trace\":[\"a\",\"a\"]}").is_err());
+    }
+}
