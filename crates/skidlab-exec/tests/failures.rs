@@ -1,0 +1,222 @@
+//! Controllers that crash, hang, write garbage or non-finite torques: each stops the run at the
+//! sample where it failed, with a diagnostic naming the sample, the lines on the pipe and the
+//! controller's stderr; what the observers saw stays complete.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::*;
+use skidlab_exec::{ExecController, ExecError, ExecFailure};
+use skidlab_sim::SimError;
+
+/// Runs `fixture.py MODE 3` in the closed loop on the reduced plant; returns the diagnostic
+/// and the elapsed time of the run.
+fn failing_run(mode: &str, sample_timeout_s: f64) -> (ExecError, String, Duration) {
+    let h = handshake(2.0);
+    let (mut cfg, _err) = captured(&fixture(&format!("{mode} 3")));
+    cfg.sample_timeout_s = sample_timeout_s;
+    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let probe = ctl.failure_probe();
+    let t0 = Instant::now();
+    let (out, rec) = run_loop(PlantKind::Reduced, &mut ctl, 2.0, &|| probe.get());
+    let elapsed = t0.elapsed();
+    // The loop stopped at the failing sample with the controller's diagnostic; samples before
+    // it were all observed, and the observers were told the outcome.
+    let Some(SimError::ControllerFailed {
+        k, t_s, message, ..
+    }) = out.error.clone()
+    else {
+        panic!("{mode}: expected ControllerFailed, got {:?}", out.error);
+    };
+    assert_eq!(rec.tau.len() as u64, k, "{mode}");
+    assert_eq!(out.samples, k, "{mode}");
+    assert_eq!(t_s, k as f64 * TS);
+    assert_eq!(rec.finished.as_ref(), Some(&out), "{mode}");
+    let e = ctl.failure().expect("failure recorded").clone();
+    assert_eq!(e.to_string(), message);
+    assert_eq!(e.at.map(|a| a.0), Some(k));
+    (e, message, elapsed)
+}
+
+#[test]
+fn a_crash_names_the_sample_status_and_stderr() {
+    let (e, msg, _) = failing_run("crash", 5.0);
+    assert_eq!(e.failure, ExecFailure::Exited);
+    assert_eq!(e.at, Some((3, 0.003)));
+    assert_eq!(e.status.as_deref(), Some("exit status 3"));
+    assert!(msg.contains("at sample k = 3, t = 0.003 s"), "{msg}");
+    assert!(msg.contains("\"type\":\"sample\",\"k\":3,"), "{msg}");
+    assert!(
+        e.stderr_tail.iter().any(|l| l == "[ctrl] boom: the controller crashed"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_hang_times_out_within_the_timeout_and_a_margin() {
+    let timeout_s = 0.4;
+    let (e, msg, elapsed) = failing_run("hang", timeout_s);
+    assert_eq!(e.failure, ExecFailure::Timeout(timeout_s));
+    assert!(msg.contains("no reply within 0.4 s"), "{msg}");
+    assert!(msg.contains("about to hang"), "{msg}");
+    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+    // Samples 0..2 take milliseconds; the kill, the reap and the stderr drain (bounded at
+    // 0.5 s, immediate once the child is dead) a few more. 1.5 s of margin covers a loaded
+    // machine; a missing timeout would wait the 600 s sleep.
+    assert!(
+        elapsed < Duration::from_secs_f64(timeout_s + 1.5),
+        "took {elapsed:?}"
+    );
+    assert!(elapsed >= Duration::from_secs_f64(timeout_s), "took {elapsed:?}");
+}
+
+#[test]
+fn garbage_is_quoted() {
+    let (e, msg, _) = failing_run("garbage", 5.0);
+    assert!(matches!(e.failure, ExecFailure::Protocol(ref s) if s.contains("not JSON")), "{msg}");
+    assert_eq!(e.received.as_deref(), Some("tau_l = 1.0, tau_r = 2.0"));
+    assert!(msg.contains("it answered:  tau_l = 1.0, tau_r = 2.0"), "{msg}");
+    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+}
+
+#[test]
+fn non_finite_torques_are_named() {
+    let (e, msg, _) = failing_run("nan", 5.0);
+    assert!(msg.contains("non-finite torque `tau_l_nm` = NaN"), "{msg}");
+    assert_eq!(e.at, Some((3, 0.003)));
+}
+
+#[test]
+fn missing_keys_and_undeclared_channels_are_named() {
+    let (_, msg, _) = failing_run("missing", 5.0);
+    assert!(msg.contains("missing key `tau_r_nm`"), "{msg}");
+    let (_, msg, _) = failing_run("undeclared", 5.0);
+    assert!(msg.contains("trace channel `surprise` was not declared"), "{msg}");
+    assert!(msg.contains("(declared: k_echo)"), "{msg}");
+}
+
+#[test]
+fn two_replies_to_one_sample_are_caught() {
+    let (e, msg, _) = failing_run("double", 5.0);
+    // The extra line is seen before sample 4 is sent, or (if the reader thread is slow) taken
+    // as sample 4's reply, and sample 4's real reply is then seen before sample 5.
+    let k = e.at.expect("at a sample").0;
+    assert!(k == 4 || k == 5, "{msg}");
+    assert!(msg.contains("a line arrived before the sample was sent"), "{msg}");
+}
+
+#[test]
+fn handshake_failures_are_diagnosed() {
+    let h = handshake(1.0);
+    let spawn = |cmd: &str, startup_s: f64| {
+        let (mut cfg, _) = captured(cmd);
+        cfg.startup_timeout_s = startup_s;
+        ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err(cmd)
+    };
+    let e = spawn("definitely-not-a-command-skidlab", 5.0);
+    assert_eq!(e.failure, ExecFailure::Exited);
+    assert_eq!(e.at, None);
+    assert_eq!(e.status.as_deref(), Some("exit status 127"));
+    assert!(e.stderr_tail.iter().any(|l| l.contains("not found")), "{e}");
+    assert!(e.to_string().contains("during the handshake"), "{e}");
+
+    let t0 = Instant::now();
+    let e = spawn(&fixture("noready"), 0.5);
+    assert_eq!(e.failure, ExecFailure::Timeout(0.5));
+    assert!(t0.elapsed() < Duration::from_secs(3), "{:?}", t0.elapsed());
+
+    let e = spawn(&fixture("badversion"), 5.0);
+    assert!(e.to_string().contains("protocol version 2"), "{e}");
+
+    let e = spawn("echo hello; cat > /dev/null", 5.0);
+    assert!(e.to_string().contains("expected {\"type\":\"ready\""), "{e}");
+    assert_eq!(e.received.as_deref(), Some("hello"));
+
+    let (mut cfg, _) = captured("cat");
+    cfg.sample_timeout_s = 0.0;
+    let e = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err("timeout 0");
+    assert!(matches!(e.failure, ExecFailure::Config(_)), "{e}");
+}
+
+/// A child that does not read its stdin blocks a write once the pipe is full (64 KiB on
+/// Linux): the write watchdog kills it at the deadline. A 200 kB handshake fills the pipe.
+#[test]
+fn a_child_that_never_reads_is_killed_by_the_watchdog() {
+    let mut h = handshake(1.0);
+    h.scenario = "x".repeat(200_000);
+    let (mut cfg, _) = captured("exec sleep 600");
+    cfg.startup_timeout_s = 0.3;
+    let t0 = Instant::now();
+    let e = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err("blocked");
+    assert_eq!(e.failure, ExecFailure::Timeout(0.3), "{e}");
+    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+    // The watchdog polls every 20 ms.
+    assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+    assert!(e.sent.as_deref().is_some_and(|s| s.len() < 1000), "quoted in full");
+}
+
+#[test]
+fn stderr_is_passed_through_prefixed() {
+    let h = handshake(0.01);
+    let (mut cfg, lines) = captured(&fixture("stderr"));
+    cfg.stderr_prefix = "[my-ctrl] ".into();
+    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let probe = ctl.failure_probe();
+    let (out, _) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
+    assert!(out.error.is_none(), "{:?}", out.error);
+    ctl.finish();
+    drop(ctl);
+    let mut want = vec![
+        "[my-ctrl] hello from the controller".to_string(),
+        "[my-ctrl] second line".to_string(),
+    ];
+    want.extend((0..=10).map(|k| format!("[my-ctrl] sample {k}")));
+    // The stderr reader may still be draining right after the exit.
+    let t0 = Instant::now();
+    while lines.lines().len() < want.len() && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(lines.lines(), want);
+}
+
+fn alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // A zombie waiting for init to reap it is dead.
+        Ok(s) => !s.rsplit(')').next().unwrap_or("").trim_start().starts_with('Z'),
+        Err(_) => false,
+    }
+}
+
+#[test]
+fn drop_kills_the_child_and_what_it_started() {
+    let dir = std::env::temp_dir().join(format!("skidlab-exec-drop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let pidfile = dir.join("sleep.pid");
+    let h = handshake(1.0);
+    let cmd = format!(
+        "sleep 600 & echo $! > '{}'; {}",
+        pidfile.display(),
+        fixture("hang 0")
+    );
+    let (mut cfg, _) = captured(&cmd);
+    cfg.end_timeout_s = 0.2;
+    let ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let pid = ctl.pid();
+    let sleep_pid: u32 = std::fs::read_to_string(&pidfile)
+        .expect("pid file")
+        .trim()
+        .parse()
+        .expect("pid");
+    assert!(alive(pid) && alive(sleep_pid));
+    let t0 = Instant::now();
+    drop(ctl);
+    assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+    let t0 = Instant::now();
+    while (alive(pid) || alive(sleep_pid)) && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!alive(pid), "the shell survived");
+    assert!(!alive(sleep_pid), "its background sleep survived");
+    let _ = std::fs::remove_dir_all(&dir);
+}
