@@ -78,11 +78,17 @@ def main():
                           separators=(",", ":")) + "\n").encode())
     out.flush()
 
+    # Locals (attribute look-ups are slow in a loop run 100 000 times).
+    kp, kd, k_omega, tau_f = g.kp, g.kd, g.k_omega, g.tau_f
+    eta1_min, omega_max, accel_max = g.eta1_min, g.omega_max, g.accel_max
+    sin, cos, sqrt, loads = math.sin, math.cos, math.sqrt, json.loads
+    write, flush = out.write, out.flush
+
     have_prev = False
     zx_prev = zy_prev = th_prev = 0.0
     vx_f = vy_f = w_f = 0.0
     for line in inp:
-        msg = json.loads(line)
+        msg = loads(line)
         if msg["type"] == "end":
             break
         x = msg["x_m"]
@@ -93,12 +99,12 @@ def main():
         d1_ref = rf["d1_m_s"]
         d2_ref = rf["d2_m_s2"]
 
-        s = math.sin(th)
-        c = math.cos(th)
+        s = sin(th)
+        c = cos(th)
         zx = x + d0 * c
         zy = y + d0 * s
         if have_prev:
-            a = ts / (ts + g.tau_f)
+            a = ts / (ts + tau_f)
             vxr = (zx - zx_prev) / ts
             vyr = (zy - zy_prev) / ts
             wr = (th - th_prev) / ts
@@ -115,28 +121,28 @@ def main():
 
         ex = p_ref[0] - zx
         ey = p_ref[1] - zy
-        ax = d2_ref[0] + g.kp * ex + g.kd * (d1_ref[0] - vx)
-        ay = d2_ref[1] + g.kp * ey + g.kd * (d1_ref[1] - vy)
-        an = math.sqrt(ax * ax + ay * ay)
-        if an > g.accel_max:
-            f = g.accel_max / an
+        ax = d2_ref[0] + kp * ex + kd * (d1_ref[0] - vx)
+        ay = d2_ref[1] + kp * ey + kd * (d1_ref[1] - vy)
+        an = sqrt(ax * ax + ay * ay)
+        if an > accel_max:
+            f = accel_max / an
             ax = ax * f
             ay = ay * f
         eta1 = c * vx + s * vy
         a_lon = c * ax + s * ay
         a_lat = -s * ax + c * ay
-        if abs(eta1) >= g.eta1_min:
+        if abs(eta1) >= eta1_min:
             eta1_bar = eta1
         elif eta1 >= 0.0:
-            eta1_bar = g.eta1_min
+            eta1_bar = eta1_min
         else:
-            eta1_bar = -g.eta1_min
+            eta1_bar = -eta1_min
         w_des = a_lat / eta1_bar
-        if w_des < -g.omega_max:
-            w_des = -g.omega_max
-        elif w_des > g.omega_max:
-            w_des = g.omega_max
-        w_dot = g.k_omega * (w_des - w)
+        if w_des < -omega_max:
+            w_des = -omega_max
+        elif w_des > omega_max:
+            w_des = omega_max
+        w_dot = k_omega * (w_des - w)
         u1 = a_lon
         eta2 = -d0 * w
         u2 = -d0 * w_dot
@@ -160,8 +166,8 @@ def main():
                      f'"eta1_m_s":{eta1!r}}}}}\n')
         else:
             reply = f'{{"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r}}}\n'
-        out.write(reply.encode())
-        out.flush()
+        write(reply.encode())
+        flush()
     return 0
 
 

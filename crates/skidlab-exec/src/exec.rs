@@ -104,6 +104,13 @@ impl ExecConfig {
             transcript: None,
         }
     }
+
+    /// The configuration of a controller spec `exec:COMMAND` (the CLI's `--controller`
+    /// value), or `None` if the spec does not start with `exec:` or the command is empty.
+    pub fn from_spec(spec: &str) -> Option<Self> {
+        let cmd = spec.strip_prefix("exec:")?.trim();
+        (!cmd.is_empty()).then(|| Self::new(cmd))
+    }
 }
 
 /// What went wrong with an external controller.
@@ -293,14 +300,11 @@ fn stderr_reader(
     let mut raw = Vec::new();
     loop {
         raw.clear();
-        let n = match r
+        let n = r
             .by_ref()
             .take(MAX_STDERR_LINE_BYTES as u64)
             .read_until(b'\n', &mut raw)
-        {
-            Ok(n) => n,
-            Err(_) => 0,
-        };
+            .unwrap_or(0);
         if n == 0 {
             break;
         }
@@ -782,5 +786,24 @@ impl Controller for ExecController {
 
     fn channels(&self) -> &[(String, f64)] {
         &self.channels
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_and_quotes() {
+        assert_eq!(
+            ExecConfig::from_spec("exec: python3 ctrl.py").map(|c| c.command),
+            Some("python3 ctrl.py".to_string())
+        );
+        assert!(ExecConfig::from_spec("exec:  ").is_none());
+        assert!(ExecConfig::from_spec("adaptive").is_none());
+        let long = "é".repeat(300);
+        let q = quote(&long);
+        assert!(q.starts_with(&"é".repeat(QUOTE_CHARS)) && q.ends_with("(600 bytes)"), "{q}");
+        assert_eq!(quote("short\r\n"), "short");
     }
 }

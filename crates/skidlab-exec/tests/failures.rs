@@ -130,8 +130,11 @@ fn handshake_failures_are_diagnosed() {
     assert!(e.to_string().contains("protocol version 2"), "{e}");
 
     let e = spawn("echo hello; cat > /dev/null", 5.0);
-    assert!(e.to_string().contains("expected {\"type\":\"ready\""), "{e}");
+    assert!(e.to_string().contains("not JSON: expected a value, found `h` at column 1"), "{e}");
     assert_eq!(e.received.as_deref(), Some("hello"));
+
+    let e = spawn("echo '{\"tau_l_nm\":0,\"tau_r_nm\":0}'; cat > /dev/null", 5.0);
+    assert!(e.to_string().contains("expected {\"type\":\"ready\""), "{e}");
 
     let (mut cfg, _) = captured("cat");
     cfg.sample_timeout_s = 0.0;
