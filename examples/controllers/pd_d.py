@@ -161,11 +161,11 @@ def main():
 
         # repr() is the shortest decimal that reads back to the same float.
         if names:
-            reply = (f'{{"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r},"trace":{{'
+            reply = (f'{{"k":{msg["k"]},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r},"trace":{{'
                      f'"e_x_m":{ex!r},"e_y_m":{ey!r},"omega_des_rad_s":{w_des!r},'
                      f'"eta1_m_s":{eta1!r}}}}}\n')
         else:
-            reply = f'{{"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r}}}\n'
+            reply = f'{{"k":{msg["k"]},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r}}}\n'
         write(reply.encode())
         flush()
     return 0

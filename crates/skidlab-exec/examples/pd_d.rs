@@ -48,7 +48,7 @@ fn serve() -> Result<(), String> {
         };
         let p = msg.pose;
         let st = law.step(p.x_m, p.y_m, p.theta_rad, &msg.reference);
-        encode_reply(&mut reply, st.tau_l_nm, st.tau_r_nm, &st.trace());
+        encode_reply(&mut reply, p.k, st.tau_l_nm, st.tau_r_nm, &st.trace());
         reply.push('\n');
         out.write_all(reply.as_bytes()).map_err(|e| e.to_string())?;
         out.flush().map_err(|e| e.to_string())?;

@@ -492,7 +492,9 @@ impl ExecController {
         if let Err(e) = started {
             kill_group(pid);
             let _ = child.wait();
-            return Err(bare(ExecFailure::Spawn(format!("cannot start a thread: {e}"))));
+            return Err(bare(ExecFailure::Spawn(format!(
+                "cannot start a thread: {e}"
+            ))));
         }
         let mut c = Self {
             cfg: cfg.clone(),
@@ -763,11 +765,18 @@ impl Controller for ExecController {
         encode_sample(&mut self.line, pose, &r);
         let timeout = Duration::from_secs_f64(self.cfg.sample_timeout_s);
         let res = self.exchange(timeout).and_then(|()| {
-            parse_reply(&self.reply, &mut self.channels).map_err(ExecFailure::Protocol)
+            let r = parse_reply(&self.reply, &mut self.channels).map_err(ExecFailure::Protocol)?;
+            match r.k {
+                Some(k) if k != pose.k => Err(ExecFailure::Protocol(format!(
+                    "the reply is to sample k = {k}, not {} (one reply per sample)",
+                    pose.k
+                ))),
+                _ => Ok(r),
+            }
         });
         match res {
-            Ok((l, r)) => {
-                let tau = WheelTorques::new(l, r);
+            Ok(r) => {
+                let tau = WheelTorques::new(r.tau_l_nm, r.tau_r_nm);
                 (
                     tau,
                     ControlTrace {
@@ -803,7 +812,10 @@ mod tests {
         assert!(ExecConfig::from_spec("adaptive").is_none());
         let long = "é".repeat(300);
         let q = quote(&long);
-        assert!(q.starts_with(&"é".repeat(QUOTE_CHARS)) && q.ends_with("(600 bytes)"), "{q}");
+        assert!(
+            q.starts_with(&"é".repeat(QUOTE_CHARS)) && q.ends_with("(600 bytes)"),
+            "{q}"
+        );
         assert_eq!(quote("short\r\n"), "short");
     }
 }

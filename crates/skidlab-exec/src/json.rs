@@ -143,9 +143,7 @@ impl Parser<'_> {
             Some(b'n') if self.eat("null") => Ok(Value::Null),
             Some(b'n') if self.eat("nan") => Ok(Value::Num(f64::NAN, "nan".into())),
             Some(b'N') if self.eat("NaN") => Ok(Value::Num(f64::NAN, "NaN".into())),
-            Some(b'I') if self.eat("Infinity") => {
-                Ok(Value::Num(f64::INFINITY, "Infinity".into()))
-            }
+            Some(b'I') if self.eat("Infinity") => Ok(Value::Num(f64::INFINITY, "Infinity".into())),
             Some(b'i') if self.eat("inf") => Ok(Value::Num(f64::INFINITY, "inf".into())),
             Some(b'-') if self.eat("-Infinity") => {
                 Ok(Value::Num(f64::NEG_INFINITY, "-Infinity".into()))
@@ -260,7 +258,11 @@ impl Parser<'_> {
                             out.push(char::from_u32(code).unwrap_or('\u{fffd}'));
                             continue;
                         }
-                        _ => return Err(self.err("an escape (\\\" \\\\ \\/ \\b \\f \\n \\r \\t \\u)")),
+                        _ => {
+                            return Err(
+                                self.err("an escape (\\\" \\\\ \\/ \\b \\f \\n \\r \\t \\u)")
+                            );
+                        }
                     };
                     out.push(c);
                     self.i += 1;
@@ -365,8 +367,8 @@ mod tests {
 
     #[test]
     fn parses_nested_values_in_order() {
-        let v = parse(r#" {"b": [1, -2.5e-3, true, null], "a": {"x": "h\u00e9\n"}} "#)
-            .expect("valid");
+        let v =
+            parse(r#" {"b": [1, -2.5e-3, true, null], "a": {"x": "h\u00e9\n"}} "#).expect("valid");
         let Value::Obj(m) = &v else {
             panic!("object expected")
         };

@@ -19,8 +19,7 @@
 
 use skidlab_control::{RefSample, Trajectory};
 use skidlab_core::{
-    ControlTrace, Controller, GRAVITY_M_S2, PoseSample, TerrainParams, VehicleParams,
-    WheelTorques,
+    ControlTrace, Controller, GRAVITY_M_S2, PoseSample, TerrainParams, VehicleParams, WheelTorques,
 };
 
 use crate::protocol::Handshake;

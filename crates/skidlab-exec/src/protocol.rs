@@ -116,9 +116,12 @@ impl Handshake {
         )
         .map_err(|e| format!("vehicle: {e}"))?;
         let tb = obj_at(&v, "terrain_belief")?;
-        let terrain_belief =
-            TerrainParams::new(num_at(tb, "mu")?, num_at(tb, "f_r")?, num_at(tb, "eps_sgn_m_s")?)
-                .map_err(|e| format!("terrain_belief: {e}"))?;
+        let terrain_belief = TerrainParams::new(
+            num_at(tb, "mu")?,
+            num_at(tb, "f_r")?,
+            num_at(tb, "eps_sgn_m_s")?,
+        )
+        .map_err(|e| format!("terrain_belief: {e}"))?;
         let torque_limit_nm = match v.get("torque_limit_nm") {
             None | Some(Value::Null) => None,
             Some(x) => Some(
@@ -420,10 +423,11 @@ impl Ready {
     }
 }
 
-/// A reply as a controller writes it (the controller's side of [`parse_reply`]).
-pub fn encode_reply(out: &mut String, tau_l_nm: f64, tau_r_nm: f64, trace: &[(&str, f64)]) {
+/// A reply to sample `k` as a controller writes it (the controller's side of
+/// [`parse_reply`]).
+pub fn encode_reply(out: &mut String, k: u64, tau_l_nm: f64, tau_r_nm: f64, trace: &[(&str, f64)]) {
     out.clear();
-    out.push_str("{\"tau_l_nm\":");
+    let _ = write!(out, "{{\"k\":{k},\"tau_l_nm\":");
     push_f64(out, tau_l_nm);
     out.push_str(",\"tau_r_nm\":");
     push_f64(out, tau_r_nm);
@@ -442,9 +446,20 @@ pub fn encode_reply(out: &mut String, tau_l_nm: f64, tau_r_nm: f64, trace: &[(&s
     out.push('}');
 }
 
+/// A reply's torques, and the sample index it echoes if it does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reply {
+    /// τ_L [N m], finite.
+    pub tau_l_nm: f64,
+    /// τ_R [N m], finite.
+    pub tau_r_nm: f64,
+    /// The echoed sample index `k`, if the reply carries one.
+    pub k: Option<u64>,
+}
+
 /// Reads a reply into the torques and the values of the declared channels (name, value); a
 /// declared channel the reply omits, or gives as `null`, is NaN.
-pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<(f64, f64), String> {
+pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<Reply, String> {
     let v = json::parse(line).map_err(|e| e.to_string())?;
     if !matches!(v, Value::Obj(_)) {
         return Err(format!("the reply is {}, not an object", v.kind()));
@@ -464,6 +479,10 @@ pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<(f64, f
     };
     let tl = torque("tau_l_nm")?;
     let tr = torque("tau_r_nm")?;
+    let k = match v.get("k") {
+        None | Some(Value::Null) => None,
+        Some(_) => Some(uint_at(&v, "k")?),
+    };
     channels.iter_mut().for_each(|(_, x)| *x = f64::NAN);
     match v.get("trace") {
         None | Some(Value::Null) => {}
@@ -497,7 +516,11 @@ pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<(f64, f
         }
         Some(other) => return Err(format!("`trace` is {}, not an object", other.kind())),
     }
-    Ok((tl, tr))
+    Ok(Reply {
+        tau_l_nm: tl,
+        tau_r_nm: tr,
+        k,
+    })
 }
 
 #[cfg(test)]
@@ -582,16 +605,38 @@ mod tests {
     fn replies_are_checked() {
         let mut ch = vec![("a".to_string(), 0.0), ("b".to_string(), 0.0)];
         let mut s = String::new();
-        encode_reply(&mut s, 1.5, -2.0, &[("b", 3.0)]);
-        assert_eq!(parse_reply(&s, &mut ch), Ok((1.5, -2.0)));
+        encode_reply(&mut s, 12, 1.5, -2.0, &[("b", 3.0)]);
+        assert_eq!(
+            parse_reply(&s, &mut ch),
+            Ok(Reply {
+                tau_l_nm: 1.5,
+                tau_r_nm: -2.0,
+                k: Some(12)
+            })
+        );
         assert!(ch[0].1.is_nan() && ch[1].1 == 3.0);
+        assert_eq!(
+            parse_reply("{\"tau_l_nm\":1,\"tau_r_nm\":2}", &mut ch).map(|r| r.k),
+            Ok(None)
+        );
+        assert!(ch[1].1.is_nan(), "a channel not sent at a sample is NaN");
         for (bad, why) in [
             ("{\"tau_l_nm\":1}", "missing key `tau_r_nm`"),
             ("{\"tau_l_nm\":NaN,\"tau_r_nm\":1}", "non-finite"),
-            ("{\"tau_l_nm\":1,\"tau_r_nm\":\"2\"}", "a string, not a number"),
-            ("{\"tau_l_nm\":1,\"tau_r_nm\":2,\"trace\":{\"c\":1}}", "not declared"),
+            (
+                "{\"tau_l_nm\":1,\"tau_r_nm\":\"2\"}",
+                "a string, not a number",
+            ),
+            (
+                "{\"tau_l_nm\":1,\"tau_r_nm\":2,\"trace\":{\"c\":1}}",
+                "not declared",
+            ),
             ("[1,2]", "not an object"),
             ("tau 1 2", "not JSON"),
+            (
+                "{\"k\":-1,\"tau_l_nm\":1,\"tau_r_nm\":2}",
+                "not a non-negative integer",
+            ),
         ] {
             let e = parse_reply(bad, &mut ch).expect_err(bad);
             assert!(e.contains(why), "{bad}: {e}");
@@ -605,7 +650,10 @@ mod tests {
             trace: vec!["e_x_m".into()],
         };
         assert_eq!(Ready::from_json(&r.to_json()), Ok(r));
-        assert_eq!(Ready::from_json("{\"type\":\"ready\"}"), Ok(Ready::default()));
+        assert_eq!(
+            Ready::from_json("{\"type\":\"ready\"}"),
+            Ok(Ready::default())
+        );
         assert!(Ready::from_json("{\"type\":\"ready\",\"version\":2}").is_err());
         assert!(Ready::from_json("{\"tau_l_nm\":0,\"tau_r_nm\":0}").is_err());
         assert!(Ready::from_json("{\"type\":\"ready\",\"trace\":[\"a\",\"a\"]}").is_err());

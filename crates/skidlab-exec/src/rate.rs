@@ -61,7 +61,7 @@ pub fn measure_pipe_rate(
 
     // The same lines through this side's codec alone; the reply is a typical one with four
     // trace channels.
-    let reply = r#"{"tau_l_nm":1.2345678901234567,"tau_r_nm":-0.12345678901234568,"trace":{"e_x_m":0.0012345678901234567,"e_y_m":-0.0023456789012345678,"omega_des_rad_s":0.2000000000000001,"eta1_m_s":0.39999999999999997}}"#;
+    let reply = r#"{"k":12345,"tau_l_nm":1.2345678901234567,"tau_r_nm":-0.12345678901234568,"trace":{"e_x_m":0.0012345678901234567,"e_y_m":-0.0023456789012345678,"omega_des_rad_s":0.2000000000000001,"eta1_m_s":0.39999999999999997}}"#;
     let mut channels: Vec<(String, f64)> = ["e_x_m", "e_y_m", "omega_des_rad_s", "eta1_m_s"]
         .iter()
         .map(|n| (n.to_string(), 0.0))
@@ -73,8 +73,8 @@ pub fn measure_pipe_rate(
     for k in 0..n_codec {
         let p = pose_on_reference(handshake, k);
         encode_sample(&mut line, &p, &handshake.trajectory.eval(p.t_s));
-        if let Ok((l, _)) = parse_reply(reply, &mut channels) {
-            sink += l + line.len() as f64;
+        if let Ok(r) = parse_reply(reply, &mut channels) {
+            sink += r.tau_l_nm + line.len() as f64;
         }
     }
     let codec_s = t2.elapsed().as_secs_f64();

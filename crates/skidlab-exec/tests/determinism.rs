@@ -41,6 +41,10 @@ fn two_runs_give_the_same_bytes() {
     assert!(lines[0].starts_with("> {\"type\":\"handshake\""));
     assert!(lines[1].starts_with("< {\"type\":\"ready\""));
     assert!(lines[2].starts_with("> {\"type\":\"sample\",\"k\":0,\"t_s\":0.0,"));
-    assert!(lines[3].starts_with("< {\"tau_l_nm\":"));
+    assert!(
+        lines[3].starts_with("< {\"k\":0,\"tau_l_nm\":"),
+        "{}",
+        lines[3]
+    );
     assert_eq!(lines[lines.len() - 1], "> {\"type\":\"end\"}");
 }

@@ -48,7 +48,9 @@ fn a_crash_names_the_sample_status_and_stderr() {
     assert!(msg.contains("at sample k = 3, t = 0.003 s"), "{msg}");
     assert!(msg.contains("\"type\":\"sample\",\"k\":3,"), "{msg}");
     assert!(
-        e.stderr_tail.iter().any(|l| l == "[ctrl] boom: the controller crashed"),
+        e.stderr_tail
+            .iter()
+            .any(|l| l == "[ctrl] boom: the controller crashed"),
         "{msg}"
     );
 }
@@ -68,15 +70,24 @@ fn a_hang_times_out_within_the_timeout_and_a_margin() {
         elapsed < Duration::from_secs_f64(timeout_s + 1.5),
         "took {elapsed:?}"
     );
-    assert!(elapsed >= Duration::from_secs_f64(timeout_s), "took {elapsed:?}");
+    assert!(
+        elapsed >= Duration::from_secs_f64(timeout_s),
+        "took {elapsed:?}"
+    );
 }
 
 #[test]
 fn garbage_is_quoted() {
     let (e, msg, _) = failing_run("garbage", 5.0);
-    assert!(matches!(e.failure, ExecFailure::Protocol(ref s) if s.contains("not JSON")), "{msg}");
+    assert!(
+        matches!(e.failure, ExecFailure::Protocol(ref s) if s.contains("not JSON")),
+        "{msg}"
+    );
     assert_eq!(e.received.as_deref(), Some("tau_l = 1.0, tau_r = 2.0"));
-    assert!(msg.contains("it answered:  tau_l = 1.0, tau_r = 2.0"), "{msg}");
+    assert!(
+        msg.contains("it answered:  tau_l = 1.0, tau_r = 2.0"),
+        "{msg}"
+    );
     assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
 }
 
@@ -92,18 +103,24 @@ fn missing_keys_and_undeclared_channels_are_named() {
     let (_, msg, _) = failing_run("missing", 5.0);
     assert!(msg.contains("missing key `tau_r_nm`"), "{msg}");
     let (_, msg, _) = failing_run("undeclared", 5.0);
-    assert!(msg.contains("trace channel `surprise` was not declared"), "{msg}");
+    assert!(
+        msg.contains("trace channel `surprise` was not declared"),
+        "{msg}"
+    );
     assert!(msg.contains("(declared: k_echo)"), "{msg}");
 }
 
 #[test]
 fn two_replies_to_one_sample_are_caught() {
     let (e, msg, _) = failing_run("double", 5.0);
-    // The extra line is seen before sample 4 is sent, or (if the reader thread is slow) taken
-    // as sample 4's reply, and sample 4's real reply is then seen before sample 5.
-    let k = e.at.expect("at a sample").0;
-    assert!(k == 4 || k == 5, "{msg}");
-    assert!(msg.contains("a line arrived before the sample was sent"), "{msg}");
+    // The extra line is seen before sample 4 is sent, or (if the reader thread has not passed
+    // it on yet) taken as sample 4's reply, whose echoed k = 3 gives it away.
+    assert_eq!(e.at, Some((4, 0.004)), "{msg}");
+    assert!(
+        msg.contains("a line arrived before the sample was sent")
+            || msg.contains("the reply is to sample k = 3, not 4"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -130,11 +147,21 @@ fn handshake_failures_are_diagnosed() {
     assert!(e.to_string().contains("protocol version 2"), "{e}");
 
     let e = spawn("echo hello; cat > /dev/null", 5.0);
-    assert!(e.to_string().contains("not JSON: expected a value, found `h` at column 1"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("not JSON: expected a value, found `h` at column 1"),
+        "{e}"
+    );
     assert_eq!(e.received.as_deref(), Some("hello"));
 
-    let e = spawn("echo '{\"tau_l_nm\":0,\"tau_r_nm\":0}'; cat > /dev/null", 5.0);
-    assert!(e.to_string().contains("expected {\"type\":\"ready\""), "{e}");
+    let e = spawn(
+        "echo '{\"tau_l_nm\":0,\"tau_r_nm\":0}'; cat > /dev/null",
+        5.0,
+    );
+    assert!(
+        e.to_string().contains("expected {\"type\":\"ready\""),
+        "{e}"
+    );
 
     let (mut cfg, _) = captured("cat");
     cfg.sample_timeout_s = 0.0;
@@ -156,7 +183,10 @@ fn a_child_that_never_reads_is_killed_by_the_watchdog() {
     assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
     // The watchdog polls every 20 ms.
     assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
-    assert!(e.sent.as_deref().is_some_and(|s| s.len() < 1000), "quoted in full");
+    assert!(
+        e.sent.as_deref().is_some_and(|s| s.len() < 1000),
+        "quoted in full"
+    );
 }
 
 #[test]
@@ -186,7 +216,12 @@ fn stderr_is_passed_through_prefixed() {
 fn alive(pid: u32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
         // A zombie waiting for init to reap it is dead.
-        Ok(s) => !s.rsplit(')').next().unwrap_or("").trim_start().starts_with('Z'),
+        Ok(s) => !s
+            .rsplit(')')
+            .next()
+            .unwrap_or("")
+            .trim_start()
+            .starts_with('Z'),
         Err(_) => false,
     }
 }

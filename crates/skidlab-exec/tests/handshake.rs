@@ -10,9 +10,14 @@ use skidlab_exec::{ExecController, Handshake};
 fn same(a: &Value, b: &Value) -> bool {
     match (a, b) {
         (Value::Num(x, _), Value::Num(y, _)) => x.to_bits() == y.to_bits(),
-        (Value::Arr(x), Value::Arr(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q)),
+        (Value::Arr(x), Value::Arr(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
+        }
         (Value::Obj(x), Value::Obj(y)) => {
-            x.len() == y.len() && x.iter().zip(y).all(|((kp, p), (kq, q))| kp == kq && same(p, q))
+            x.len() == y.len()
+                && x.iter()
+                    .zip(y)
+                    .all(|((kp, p), (kq, q))| kp == kq && same(p, q))
         }
         _ => a == b,
     }

@@ -39,7 +39,11 @@ fn compare_open_loop(command: &str) {
     for p in poses() {
         let (a, ta) = pipe.update(&p);
         let (b, tb) = local.update(&p);
-        assert!(pipe.failure().is_none(), "{}", pipe.failure().expect("failure"));
+        assert!(
+            pipe.failure().is_none(),
+            "{}",
+            pipe.failure().expect("failure")
+        );
         assert_eq!(
             (bits(a.tau_l_nm), bits(a.tau_r_nm)),
             (bits(b.tau_l_nm), bits(b.tau_r_nm)),
@@ -63,7 +67,9 @@ fn python_pd_gives_the_in_process_torques_bit_for_bit() {
 #[test]
 fn rust_example_gives_the_in_process_torques_bit_for_bit() {
     let Some(cmd) = rust_pd() else {
-        panic!("the example pd_d is not built next to the test binary (cargo builds examples with `cargo test`)");
+        panic!(
+            "the example pd_d is not built next to the test binary (cargo builds examples with `cargo test`)"
+        );
     };
     compare_open_loop(&cmd);
 }
@@ -109,8 +115,14 @@ fn pd_law_tracks_the_circle_on_both_plants() {
         assert!(out.error.is_none(), "{kind:?}: {:?}", out.error);
         let last_10s = &rec.err_m[rec.err_m.len() - 10_000..];
         let worst = last_10s.iter().cloned().fold(0.0, f64::max);
-        eprintln!("{kind:?}: initial error {:.3} m, worst over the last 10 s {worst:.4} m", rec.err_m[0]);
+        eprintln!(
+            "{kind:?}: initial error {:.3} m, worst over the last 10 s {worst:.4} m",
+            rec.err_m[0]
+        );
         assert!(rec.err_m[0] > 1.9);
-        assert!(worst < 0.05, "{kind:?}: worst error over the last 10 s {worst} m");
+        assert!(
+            worst < 0.05,
+            "{kind:?}: worst error over the last 10 s {worst} m"
+        );
     }
 }
