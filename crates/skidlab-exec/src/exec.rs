@@ -1,22 +1,22 @@
 //! [`ExecController`]: a controller in another process, spoken to over its stdin and stdout
 //! (protocol version 1, `docs/controller-protocol.md`).
 //!
-//! Threads: the loop's thread writes each sample line and waits for the reply on a channel
-//! with `recv_timeout`; a reader thread turns the child's stdout into lines; a second one
-//! passes its stderr through, each line prefixed, and keeps a tail for diagnostics; a watchdog
-//! kills the child if a write to it blocks longer than the timeout (a child that answers
-//! without reading fills the pipe). The child runs in its own process group, so that `sh -c`
-//! and whatever it starts are killed together.
+//! I/O: the loop's thread writes each sample line and reads the reply itself, waiting with
+//! `poll(2)` up to the deadline (no thread hop on the hot path: a hop costs a context switch
+//! per sample); its end of the child's stdin is non-blocking, so a child that stops reading
+//! (a full pipe) times out too. A reader thread passes the child's stderr through, each line
+//! prefixed, and keeps a tail for diagnostics. The child runs in its own process group, so
+//! that `sh -c` and whatever it starts are killed together.
 
 use std::collections::VecDeque;
 use std::fmt;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::os::fd::{AsRawFd, RawFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::PathBuf;
-use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TryRecvError, sync_channel};
+use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
@@ -243,46 +243,160 @@ fn kill_group(pid: u32) {
     }
 }
 
-enum OutMsg {
-    Line(Vec<u8>),
-    TooLong,
-    Eof,
-    Err(String),
+/// One `poll(2)` of `fd` for `events`, waiting at most `ms` milliseconds (0: not at all).
+/// Readiness includes hang-up and error: the following read or write reports them.
+fn poll_fd(fd: RawFd, events: libc::c_short, ms: i32) -> std::io::Result<bool> {
+    let mut p = libc::pollfd {
+        fd,
+        events,
+        revents: 0,
+    };
+    // SAFETY: `p` is a valid pollfd for the duration of the call and the count is 1.
+    let r = unsafe { libc::poll(&mut p, 1, ms) };
+    if r < 0 {
+        let e = std::io::Error::last_os_error();
+        if e.kind() == std::io::ErrorKind::Interrupted {
+            return Ok(false);
+        }
+        return Err(e);
+    }
+    Ok(r > 0)
 }
 
-/// Reads lines of at most [`MAX_LINE_BYTES`] from the child's stdout into the channel.
-fn stdout_reader(out: impl Read, tx: SyncSender<OutMsg>) {
-    let mut r = BufReader::with_capacity(64 << 10, out);
+/// Waits until `fd` is ready for `events` or the deadline passes; `Ok(false)` on timeout.
+fn wait_fd(fd: RawFd, events: libc::c_short, deadline: Instant) -> std::io::Result<bool> {
     loop {
-        let mut line = Vec::new();
-        let msg = loop {
-            let buf = match r.fill_buf() {
-                Ok(b) => b,
+        let now = Instant::now();
+        if now >= deadline {
+            return Ok(false);
+        }
+        let ms = (deadline - now)
+            .as_micros()
+            .div_ceil(1000)
+            .min(i32::MAX as u128) as i32;
+        if poll_fd(fd, events, ms)? {
+            return Ok(true);
+        }
+    }
+}
+
+/// Sets O_NONBLOCK on our end of a pipe.
+fn set_nonblocking(fd: RawFd) -> std::io::Result<()> {
+    // SAFETY: fcntl on a file descriptor this process owns; no pointers.
+    let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+    // SAFETY: as above.
+    if flags < 0 || unsafe { libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) } < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+/// Why no line could be read.
+enum ReadFailure {
+    Timeout,
+    Eof,
+    TooLong,
+    Io(String),
+}
+
+/// Lines from the child's stdout, read on the caller's thread with a deadline.
+struct LineReader {
+    out: ChildStdout,
+    buf: Vec<u8>,
+    /// Start of the unread bytes in `buf`.
+    start: usize,
+    eof: bool,
+}
+
+impl LineReader {
+    fn new(out: ChildStdout) -> Self {
+        Self {
+            out,
+            buf: Vec::with_capacity(64 << 10),
+            start: 0,
+            eof: false,
+        }
+    }
+
+    /// Takes a complete line out of the buffer, if there is one.
+    fn take_line(&mut self, line: &mut Vec<u8>) -> bool {
+        match self.buf[self.start..].iter().position(|&b| b == b'\n') {
+            Some(i) => {
+                line.clear();
+                line.extend_from_slice(&self.buf[self.start..self.start + i]);
+                self.start += i + 1;
+                if self.start == self.buf.len() {
+                    self.buf.clear();
+                    self.start = 0;
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Reads what the pipe has (one read after readiness).
+    fn fill(&mut self) -> Result<(), ReadFailure> {
+        if self.start > 0 {
+            self.buf.drain(..self.start);
+            self.start = 0;
+        }
+        if self.buf.len() > MAX_LINE_BYTES {
+            return Err(ReadFailure::TooLong);
+        }
+        let old = self.buf.len();
+        self.buf.resize(old + (64 << 10), 0);
+        loop {
+            match self.out.read(&mut self.buf[old..]) {
+                Ok(n) => {
+                    self.buf.truncate(old + n);
+                    if n == 0 {
+                        self.eof = true;
+                        return Err(ReadFailure::Eof);
+                    }
+                    return Ok(());
+                }
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                Err(e) => break OutMsg::Err(e.to_string()),
-            };
-            if buf.is_empty() {
-                break OutMsg::Eof;
-            }
-            match buf.iter().position(|&b| b == b'\n') {
-                Some(i) => {
-                    line.extend_from_slice(&buf[..i]);
-                    r.consume(i + 1);
-                    break OutMsg::Line(std::mem::take(&mut line));
-                }
-                None => {
-                    let n = buf.len();
-                    line.extend_from_slice(buf);
-                    r.consume(n);
+                Err(e) => {
+                    self.buf.truncate(old);
+                    return Err(ReadFailure::Io(e.to_string()));
                 }
             }
-            if line.len() > MAX_LINE_BYTES {
-                break OutMsg::TooLong;
+        }
+    }
+
+    /// The next line (without its newline) within the deadline.
+    fn read_line(&mut self, line: &mut Vec<u8>, deadline: Instant) -> Result<(), ReadFailure> {
+        loop {
+            if self.take_line(line) {
+                return Ok(());
             }
-        };
-        let last = !matches!(msg, OutMsg::Line(_));
-        if tx.send(msg).is_err() || last {
-            return;
+            if self.eof {
+                return Err(ReadFailure::Eof);
+            }
+            match wait_fd(self.out.as_raw_fd(), libc::POLLIN, deadline) {
+                Ok(true) => self.fill()?,
+                Ok(false) => return Err(ReadFailure::Timeout),
+                Err(e) => return Err(ReadFailure::Io(e.to_string())),
+            }
+        }
+    }
+
+    /// A complete line that is already there (in the buffer or the pipe), without waiting.
+    fn unsolicited(&mut self, line: &mut Vec<u8>) -> Result<bool, ReadFailure> {
+        if self.take_line(line) {
+            return Ok(true);
+        }
+        if self.eof {
+            return Err(ReadFailure::Eof);
+        }
+        match poll_fd(self.out.as_raw_fd(), libc::POLLIN, 0) {
+            Ok(true) => {
+                self.fill()?;
+                Ok(self.take_line(line))
+            }
+            Ok(false) => Ok(false),
+            Err(e) => Err(ReadFailure::Io(e.to_string())),
         }
     }
 }
@@ -333,19 +447,6 @@ fn stderr_reader(
     let _ = done.send(());
 }
 
-/// State shared with the write watchdog.
-#[derive(Debug)]
-struct Watch {
-    /// Origin of the deadlines.
-    epoch: Instant,
-    /// Nanoseconds since `epoch` after which a write in progress is stuck; 0: no write.
-    deadline_ns: AtomicU64,
-    /// Set when the watchdog killed the child.
-    fired: AtomicBool,
-    /// Set when the controller is dropped.
-    stop: AtomicBool,
-}
-
 /// A controller in another process (protocol version 1). Built with [`ExecController::spawn`];
 /// kills the child on drop (after sending the end line and waiting
 /// [`ExecConfig::end_timeout_s`]).
@@ -358,16 +459,16 @@ pub struct ExecController {
     child: Child,
     pid: u32,
     stdin: Option<ChildStdin>,
-    rx: Receiver<OutMsg>,
+    stdout: LineReader,
     stderr_tail: Arc<Mutex<VecDeque<String>>>,
     stderr_done: Receiver<()>,
-    watch: Arc<Watch>,
     trajectory: Trajectory,
     d0_m: f64,
     ready: Ready,
     channels: Vec<(String, f64)>,
     line: String,
     reply: String,
+    reply_raw: Vec<u8>,
     transcript: Option<BufWriter<File>>,
     failure: Option<ExecError>,
     probe: FailureProbe,
@@ -456,61 +557,43 @@ impl ExecController {
             let _ = child.wait();
             return Err(bare(ExecFailure::Spawn("pipes not available".into())));
         };
-        let (tx, rx) = sync_channel(8);
-        let spawn_thread = |name: &str, f: Box<dyn FnOnce() + Send>| {
-            thread::Builder::new()
-                .name(name.to_string())
-                .spawn(f)
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        };
         let tail = Arc::new(Mutex::new(VecDeque::new()));
         let (done_tx, done_rx) = sync_channel(1);
-        let watch = Arc::new(Watch {
-            epoch: Instant::now(),
-            deadline_ns: AtomicU64::new(0),
-            fired: AtomicBool::new(false),
-            stop: AtomicBool::new(false),
-        });
-        let started = spawn_thread("ctrl-stdout", Box::new(move || stdout_reader(stdout, tx)))
-            .and_then(|_| {
+        let started = set_nonblocking(stdin.as_raw_fd())
+            .map_err(|e| format!("cannot make its stdin non-blocking: {e}"))
+            .and_then(|()| {
                 let (prefix, sink, tail, n) = (
                     cfg.stderr_prefix.clone(),
                     cfg.stderr.clone(),
                     tail.clone(),
                     cfg.stderr_tail_lines,
                 );
-                spawn_thread(
-                    "ctrl-stderr",
-                    Box::new(move || stderr_reader(stderr, prefix, sink, tail, n, done_tx)),
-                )
-            })
-            .and_then(|_| {
-                let w = watch.clone();
-                spawn_thread("ctrl-watchdog", Box::new(move || watchdog(w, pid)))
+                thread::Builder::new()
+                    .name("ctrl-stderr".into())
+                    .spawn(move || stderr_reader(stderr, prefix, sink, tail, n, done_tx))
+                    .map(|_| ())
+                    .map_err(|e| format!("cannot start a thread: {e}"))
             });
         if let Err(e) = started {
             kill_group(pid);
             let _ = child.wait();
-            return Err(bare(ExecFailure::Spawn(format!(
-                "cannot start a thread: {e}"
-            ))));
+            return Err(bare(ExecFailure::Spawn(e)));
         }
         let mut c = Self {
             cfg: cfg.clone(),
             child,
             pid,
             stdin: Some(stdin),
-            rx,
+            stdout: LineReader::new(stdout),
             stderr_tail: tail,
             stderr_done: done_rx,
-            watch,
             d0_m: handshake.d0_m,
             trajectory,
             ready: Ready::default(),
             channels: Vec::new(),
             line: handshake.to_json(),
             reply: String::new(),
+            reply_raw: Vec::new(),
             transcript,
             failure: None,
             probe: FailureProbe::default(),
@@ -563,74 +646,60 @@ impl ExecController {
             .unwrap_or_default()
     }
 
-    /// Writes `self.line` and waits for one reply line into `self.reply`.
+    /// Writes `self.line` and waits for one reply line into `self.reply`, all within
+    /// `timeout`.
     fn exchange(&mut self, timeout: Duration) -> Result<(), ExecFailure> {
+        let deadline = Instant::now() + timeout;
+        let read_failure = |f: ReadFailure| match f {
+            ReadFailure::Timeout => ExecFailure::Timeout(timeout.as_secs_f64()),
+            ReadFailure::Eof => ExecFailure::Exited,
+            ReadFailure::TooLong => {
+                ExecFailure::Protocol(format!("a line longer than {MAX_LINE_BYTES} bytes"))
+            }
+            ReadFailure::Io(e) => ExecFailure::Io(format!("reading its stdout: {e}")),
+        };
         self.reply.clear();
         // In lockstep nothing may arrive before the line is sent.
-        match self.rx.try_recv() {
-            Ok(OutMsg::Line(l)) => {
-                self.reply = String::from_utf8_lossy(&l).into_owned();
+        match self.stdout.unsolicited(&mut self.reply_raw) {
+            Ok(false) => {}
+            Ok(true) => {
+                self.reply = String::from_utf8_lossy(&self.reply_raw).into_owned();
                 return Err(ExecFailure::Protocol(
                     "a line arrived before the sample was sent (one reply per sample)".into(),
                 ));
             }
-            Ok(OutMsg::Eof) | Err(TryRecvError::Disconnected) => return Err(ExecFailure::Exited),
-            Ok(OutMsg::TooLong) => {
-                return Err(ExecFailure::Protocol(format!(
-                    "a line longer than {MAX_LINE_BYTES} bytes"
-                )));
-            }
-            Ok(OutMsg::Err(e)) => return Err(ExecFailure::Io(format!("reading its stdout: {e}"))),
-            Err(TryRecvError::Empty) => {}
+            Err(f) => return Err(read_failure(f)),
         }
         if let Some(t) = self.transcript.as_mut() {
             let _ = writeln!(t, "> {}", self.line);
         }
-        let Some(stdin) = self.stdin.as_mut() else {
-            return Err(ExecFailure::Exited);
-        };
         self.line.push('\n');
-        let deadline = self.watch.epoch.elapsed() + timeout;
-        self.watch
-            .deadline_ns
-            .store(deadline.as_nanos().max(1) as u64, Ordering::SeqCst);
-        let wrote = stdin.write_all(self.line.as_bytes());
-        self.watch.deadline_ns.store(0, Ordering::SeqCst);
+        let wrote = match self.stdin.as_mut() {
+            Some(stdin) => write_all_by(stdin, self.line.as_bytes(), deadline),
+            None => Err(ExecFailure::Exited),
+        };
         self.line.pop();
-        if let Err(e) = wrote {
-            return Err(if self.watch.fired.load(Ordering::SeqCst) {
-                ExecFailure::Timeout(timeout.as_secs_f64())
-            } else if e.kind() == std::io::ErrorKind::BrokenPipe {
-                ExecFailure::Exited
-            } else {
-                ExecFailure::Io(format!("writing its stdin: {e}"))
-            });
+        wrote.map_err(|f| match f {
+            ExecFailure::Timeout(_) => ExecFailure::Timeout(timeout.as_secs_f64()),
+            other => other,
+        })?;
+        self.stdout
+            .read_line(&mut self.reply_raw, deadline)
+            .map_err(read_failure)?;
+        if self.reply_raw.last() == Some(&b'\r') {
+            self.reply_raw.pop();
         }
-        let left = deadline.saturating_sub(self.watch.epoch.elapsed());
-        match self.rx.recv_timeout(left) {
-            Ok(OutMsg::Line(l)) => {
-                self.reply = match String::from_utf8(l) {
-                    Ok(s) => s,
-                    Err(e) => {
-                        self.reply = String::from_utf8_lossy(e.as_bytes()).into_owned();
-                        return Err(ExecFailure::Protocol("the reply is not UTF-8".into()));
-                    }
-                };
-                if self.reply.ends_with('\r') {
-                    self.reply.pop();
-                }
-                if let Some(t) = self.transcript.as_mut() {
-                    let _ = writeln!(t, "< {}", self.reply);
-                }
-                Ok(())
+        match std::str::from_utf8(&self.reply_raw) {
+            Ok(s) => self.reply.push_str(s),
+            Err(_) => {
+                self.reply = String::from_utf8_lossy(&self.reply_raw).into_owned();
+                return Err(ExecFailure::Protocol("the reply is not UTF-8".into()));
             }
-            Ok(OutMsg::Eof) | Err(RecvTimeoutError::Disconnected) => Err(ExecFailure::Exited),
-            Ok(OutMsg::TooLong) => Err(ExecFailure::Protocol(format!(
-                "a line longer than {MAX_LINE_BYTES} bytes"
-            ))),
-            Ok(OutMsg::Err(e)) => Err(ExecFailure::Io(format!("reading its stdout: {e}"))),
-            Err(RecvTimeoutError::Timeout) => Err(ExecFailure::Timeout(timeout.as_secs_f64())),
         }
+        if let Some(t) = self.transcript.as_mut() {
+            let _ = writeln!(t, "< {}", self.reply);
+        }
+        Ok(())
     }
 
     /// Waits up to `d` for the child to exit; returns its status if it did.
@@ -696,12 +765,11 @@ impl ExecController {
                     let _ = writeln!(t, "> {END_LINE}");
                 }
                 let end = Duration::from_secs_f64(self.cfg.end_timeout_s);
-                let deadline = self.watch.epoch.elapsed() + end;
-                self.watch
-                    .deadline_ns
-                    .store(deadline.as_nanos().max(1) as u64, Ordering::SeqCst);
-                let _ = stdin.write_all(format!("{END_LINE}\n").as_bytes());
-                self.watch.deadline_ns.store(0, Ordering::SeqCst);
+                let _ = write_all_by(
+                    &mut stdin,
+                    format!("{END_LINE}\n").as_bytes(),
+                    Instant::now() + end,
+                );
             }
             if self
                 .wait_exit(Duration::from_secs_f64(self.cfg.end_timeout_s))
@@ -720,22 +788,38 @@ impl ExecController {
     }
 }
 
-fn watchdog(w: Arc<Watch>, pid: u32) {
-    while !w.stop.load(Ordering::SeqCst) {
-        thread::sleep(Duration::from_millis(20));
-        let d = w.deadline_ns.load(Ordering::SeqCst);
-        if d != 0 && w.epoch.elapsed().as_nanos() as u64 > d {
-            w.fired.store(true, Ordering::SeqCst);
-            kill_group(pid);
-            return;
+/// Writes all of `bytes` to the non-blocking pipe by the deadline.
+fn write_all_by(
+    stdin: &mut ChildStdin,
+    bytes: &[u8],
+    deadline: Instant,
+) -> Result<(), ExecFailure> {
+    let mut off = 0;
+    while off < bytes.len() {
+        match stdin.write(&bytes[off..]) {
+            Ok(0) => return Err(ExecFailure::Exited),
+            Ok(n) => off += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                match wait_fd(stdin.as_raw_fd(), libc::POLLOUT, deadline) {
+                    Ok(true) => {}
+                    // The timeout's value is filled in by the caller.
+                    Ok(false) => return Err(ExecFailure::Timeout(0.0)),
+                    Err(e) => return Err(ExecFailure::Io(format!("waiting on its stdin: {e}"))),
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                return Err(ExecFailure::Exited);
+            }
+            Err(e) => return Err(ExecFailure::Io(format!("writing its stdin: {e}"))),
         }
     }
+    Ok(())
 }
 
 impl Drop for ExecController {
     fn drop(&mut self) {
         self.finish();
-        self.watch.stop.store(true, Ordering::SeqCst);
     }
 }
 

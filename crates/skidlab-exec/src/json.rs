@@ -21,8 +21,10 @@ pub enum Value {
     Null,
     /// `true` or `false`.
     Bool(bool),
-    /// A number, with the text it was read from (integers such as `k` are re-read exactly).
-    Num(f64, String),
+    /// A number with a fraction or an exponent, a negative one, or a non-finite token.
+    Num(f64),
+    /// A non-negative integer written with digits only that fits in a `u64` (`k`, `seed`).
+    Int(u64),
     /// A string.
     Str(String),
     /// An array.
@@ -43,7 +45,16 @@ impl Value {
     /// The number, if this is one.
     pub fn as_f64(&self) -> Option<f64> {
         match self {
-            Value::Num(v, _) => Some(*v),
+            Value::Num(v) => Some(*v),
+            Value::Int(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    /// The integer, if this is a non-negative integer written without fraction or exponent.
+    pub fn as_u64(&self) -> Option<u64> {
+        match self {
+            Value::Int(i) => Some(*i),
             _ => None,
         }
     }
@@ -61,7 +72,7 @@ impl Value {
         match self {
             Value::Null => "null",
             Value::Bool(_) => "a boolean",
-            Value::Num(..) => "a number",
+            Value::Num(_) | Value::Int(_) => "a number",
             Value::Str(_) => "a string",
             Value::Arr(_) => "an array",
             Value::Obj(_) => "an object",
@@ -141,14 +152,12 @@ impl Parser<'_> {
             Some(b't') if self.eat("true") => Ok(Value::Bool(true)),
             Some(b'f') if self.eat("false") => Ok(Value::Bool(false)),
             Some(b'n') if self.eat("null") => Ok(Value::Null),
-            Some(b'n') if self.eat("nan") => Ok(Value::Num(f64::NAN, "nan".into())),
-            Some(b'N') if self.eat("NaN") => Ok(Value::Num(f64::NAN, "NaN".into())),
-            Some(b'I') if self.eat("Infinity") => Ok(Value::Num(f64::INFINITY, "Infinity".into())),
-            Some(b'i') if self.eat("inf") => Ok(Value::Num(f64::INFINITY, "inf".into())),
-            Some(b'-') if self.eat("-Infinity") => {
-                Ok(Value::Num(f64::NEG_INFINITY, "-Infinity".into()))
-            }
-            Some(b'-') if self.eat("-inf") => Ok(Value::Num(f64::NEG_INFINITY, "-inf".into())),
+            Some(b'n') if self.eat("nan") => Ok(Value::Num(f64::NAN)),
+            Some(b'N') if self.eat("NaN") => Ok(Value::Num(f64::NAN)),
+            Some(b'I') if self.eat("Infinity") => Ok(Value::Num(f64::INFINITY)),
+            Some(b'i') if self.eat("inf") => Ok(Value::Num(f64::INFINITY)),
+            Some(b'-') if self.eat("-Infinity") => Ok(Value::Num(f64::NEG_INFINITY)),
+            Some(b'-') if self.eat("-inf") => Ok(Value::Num(f64::NEG_INFINITY)),
             Some(b'-' | b'0'..=b'9') => self.number(),
             _ => Err(self.err("a value")),
         }
@@ -305,8 +314,13 @@ impl Parser<'_> {
             }
         }
         let text = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
+        if text.bytes().all(|b| b.is_ascii_digit()) {
+            if let Ok(i) = text.parse::<u64>() {
+                return Ok(Value::Int(i));
+            }
+        }
         match text.parse::<f64>() {
-            Ok(v) => Ok(Value::Num(v, text.to_string())),
+            Ok(v) => Ok(Value::Num(v)),
             Err(_) => Err(JsonError {
                 what: format!("a number, found `{text}`"),
                 col: start + 1,
@@ -382,6 +396,13 @@ mod tests {
             panic!("array expected")
         };
         assert_eq!(b[1].as_f64(), Some(-2.5e-3));
+        assert_eq!(b[0], Value::Int(1));
+        assert_eq!(parse("18446744073709551615"), Ok(Value::Int(u64::MAX)));
+        assert_eq!(
+            parse("18446744073709551616"),
+            Ok(Value::Num(1.8446744073709552e19))
+        );
+        assert_eq!(parse("12.0"), Ok(Value::Num(12.0)));
     }
 
     #[test]

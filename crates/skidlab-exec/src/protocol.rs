@@ -240,9 +240,10 @@ fn num_at(v: &Value, key: &str) -> Result<f64, String> {
 
 fn uint_at(v: &Value, key: &str) -> Result<u64, String> {
     match field(v, key)? {
-        Value::Num(_, text) => text
-            .parse::<u64>()
-            .map_err(|_| format!("`{key}` = {text} is not a non-negative integer")),
+        Value::Int(i) => Ok(*i),
+        Value::Num(x) => Err(format!(
+            "`{key}` = {x} is not a non-negative integer written with digits only"
+        )),
         other => Err(format!("`{key}` is {}, not an integer", other.kind())),
     }
 }
@@ -385,7 +386,8 @@ impl Ready {
                 return Err(format!(
                     "the controller speaks protocol version {}, skidlab speaks {PROTOCOL_VERSION}",
                     match ver {
-                        Value::Num(_, t) => t.clone(),
+                        Value::Num(x) => x.to_string(),
+                        Value::Int(i) => i.to_string(),
                         other => other.kind().to_string(),
                     }
                 ));
@@ -504,7 +506,8 @@ pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<Reply, 
                 };
                 channels[i].1 = match val {
                     Value::Null => f64::NAN,
-                    Value::Num(x, _) => *x,
+                    Value::Num(x) => *x,
+                    Value::Int(i) => *i as f64,
                     other => {
                         return Err(format!(
                             "trace channel `{key}` is {}, not a number or null",

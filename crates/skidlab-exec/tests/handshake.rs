@@ -9,7 +9,7 @@ use skidlab_exec::{ExecController, Handshake};
 /// Numbers compared by their bits, everything else structurally.
 fn same(a: &Value, b: &Value) -> bool {
     match (a, b) {
-        (Value::Num(x, _), Value::Num(y, _)) => x.to_bits() == y.to_bits(),
+        (Value::Num(x), Value::Num(y)) => x.to_bits() == y.to_bits(),
         (Value::Arr(x), Value::Arr(y)) => {
             x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
         }
