@@ -145,9 +145,21 @@ impl fmt::Display for ExecFailure {
     }
 }
 
-/// An external controller's failure, with where it happened and what was on the pipes.
+/// An external controller's failure, with where it happened and what was on the pipes (the
+/// fields are those of [`ExecErrorDetails`], boxed to keep `Result`s small).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ExecError {
+pub struct ExecError(Box<ExecErrorDetails>);
+
+impl std::ops::Deref for ExecError {
+    type Target = ExecErrorDetails;
+    fn deref(&self) -> &ExecErrorDetails {
+        &self.0
+    }
+}
+
+/// What an [`ExecError`] tells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecErrorDetails {
     /// The command.
     pub command: String,
     /// Sample k and t_k [s]; `None` during the handshake.
@@ -232,13 +244,13 @@ fn render_status(s: ExitStatus) -> String {
 
 /// Kills the child's whole process group (it was started as a group leader).
 fn kill_group(pid: u32) {
-    if let Ok(pid) = i32::try_from(pid) {
-        if pid > 0 {
-            // SAFETY: kill(2) with a negative pid signals a process group; it takes no
-            // pointers and has no memory effects on this process.
-            unsafe {
-                libc::kill(-pid, libc::SIGKILL);
-            }
+    if let Ok(pid) = i32::try_from(pid)
+        && pid > 0
+    {
+        // SAFETY: kill(2) with a negative pid signals a process group; it takes no pointers
+        // and has no memory effects on this process.
+        unsafe {
+            libc::kill(-pid, libc::SIGKILL);
         }
     }
 }
@@ -503,14 +515,16 @@ impl ExecController {
         handshake: Handshake,
         trajectory: Trajectory,
     ) -> Result<Self, ExecError> {
-        let bare = |failure| ExecError {
-            command: cfg.command.clone(),
-            at: None,
-            failure,
-            sent: None,
-            received: None,
-            status: None,
-            stderr_tail: Vec::new(),
+        let bare = |failure| {
+            ExecError(Box::new(ExecErrorDetails {
+                command: cfg.command.clone(),
+                at: None,
+                failure,
+                sent: None,
+                received: None,
+                status: None,
+                stderr_tail: Vec::new(),
+            }))
         };
         if cfg.command.trim().is_empty() {
             return Err(bare(ExecFailure::Config("the command is empty".into())));
@@ -741,7 +755,7 @@ impl ExecController {
         self.stdin = None;
         // Let the stderr reader drain what the child wrote before it died.
         let _ = self.stderr_done.recv_timeout(Duration::from_millis(500));
-        let e = ExecError {
+        let e = ExecError(Box::new(ExecErrorDetails {
             command: self.cfg.command.clone(),
             at,
             failure,
@@ -749,7 +763,7 @@ impl ExecController {
             received: (!self.reply.is_empty()).then(|| quote(&self.reply)),
             status: self.exited.map(render_status),
             stderr_tail: self.stderr_tail(),
-        };
+        }));
         self.probe.set(e.to_string());
         self.failure = Some(e.clone());
         e

@@ -314,10 +314,10 @@ impl Parser<'_> {
             }
         }
         let text = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
-        if text.bytes().all(|b| b.is_ascii_digit()) {
-            if let Ok(i) = text.parse::<u64>() {
-                return Ok(Value::Int(i));
-            }
+        if text.bytes().all(|b| b.is_ascii_digit())
+            && let Ok(i) = text.parse::<u64>()
+        {
+            return Ok(Value::Int(i));
         }
         match text.parse::<f64>() {
             Ok(v) => Ok(Value::Num(v)),

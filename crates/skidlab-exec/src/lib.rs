@@ -17,7 +17,8 @@ pub mod protocol;
 pub mod rate;
 
 pub use exec::{
-    ExecConfig, ExecController, ExecError, ExecFailure, FailureProbe, SharedLines, StderrSink,
+    ExecConfig, ExecController, ExecError, ExecErrorDetails, ExecFailure, FailureProbe,
+    SharedLines, StderrSink,
 };
 pub use pd::{PD_TRACE, PdGains, PdLaw, PdOnD, PdStep};
 pub use protocol::{Handshake, PROTOCOL_VERSION, Ready};

@@ -381,17 +381,17 @@ impl Ready {
             Some("ready") => {}
             _ => return Err("expected {\"type\":\"ready\",...} first".into()),
         }
-        if let Some(ver) = v.get("version") {
-            if ver.as_f64() != Some(PROTOCOL_VERSION as f64) {
-                return Err(format!(
-                    "the controller speaks protocol version {}, skidlab speaks {PROTOCOL_VERSION}",
-                    match ver {
-                        Value::Num(x) => x.to_string(),
-                        Value::Int(i) => i.to_string(),
-                        other => other.kind().to_string(),
-                    }
-                ));
-            }
+        if let Some(ver) = v.get("version")
+            && ver.as_f64() != Some(PROTOCOL_VERSION as f64)
+        {
+            return Err(format!(
+                "the controller speaks protocol version {}, skidlab speaks {PROTOCOL_VERSION}",
+                match ver {
+                    Value::Num(x) => x.to_string(),
+                    Value::Int(i) => i.to_string(),
+                    other => other.kind().to_string(),
+                }
+            ));
         }
         let name = match v.get("name") {
             None | Some(Value::Null) => None,
@@ -466,10 +466,10 @@ pub fn parse_reply(line: &str, channels: &mut [(String, f64)]) -> Result<Reply, 
     if !matches!(v, Value::Obj(_)) {
         return Err(format!("the reply is {}, not an object", v.kind()));
     }
-    if let Some(t) = v.get("type").and_then(Value::as_str) {
-        if t != "torques" {
-            return Err(format!("reply of type `{t}`, expected torques"));
-        }
+    if let Some(t) = v.get("type").and_then(Value::as_str)
+        && t != "torques"
+    {
+        return Err(format!("reply of type `{t}`, expected torques"));
     }
     let torque = |key: &str| -> Result<f64, String> {
         let x = num_at(&v, key)?;
