@@ -24,6 +24,7 @@ give bit-identical torques: keep them in step when changing either.
 import argparse
 import json
 import math
+import struct
 import sys
 
 
@@ -37,6 +38,8 @@ def main():
     ap.add_argument("--omega-max", type=float, default=2.0, help="largest |omega_des| [rad/s]")
     ap.add_argument("--accel-max", type=float, default=2.0, help="largest |a| [m/s^2]")
     ap.add_argument("--no-trace", action="store_true", help="send no trace channels")
+    ap.add_argument("--binary", action="store_true",
+                    help="binary framing: 104-byte sample records, little-endian replies")
     g = ap.parse_args()
 
     inp = sys.stdin.buffer
@@ -74,8 +77,10 @@ def main():
         return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
     names = [] if g.no_trace else ["e_x_m", "e_y_m", "omega_des_rad_s", "eta1_m_s"]
-    out.write((json.dumps({"type": "ready", "version": 1, "name": "pd_d.py", "trace": names},
-                          separators=(",", ":")) + "\n").encode())
+    ready = {"type": "ready", "version": 1, "name": "pd_d.py", "trace": names}
+    if g.binary:
+        ready["framing"] = "binary"
+    out.write((json.dumps(ready, separators=(",", ":")) + "\n").encode())
     out.flush()
 
     # Locals (attribute look-ups are slow in a loop run 100 000 times).
@@ -87,17 +92,34 @@ def main():
     have_prev = False
     zx_prev = zy_prev = th_prev = 0.0
     vx_f = vy_f = w_f = 0.0
-    for line in inp:
-        msg = loads(line)
-        if msg["type"] == "end":
-            break
-        x = msg["x_m"]
-        y = msg["y_m"]
-        th = msg["theta_rad"]
-        rf = msg["ref"]
-        p_ref = rf["p_m"]
-        d1_ref = rf["d1_m_s"]
-        d2_ref = rf["d2_m_s2"]
+    if g.binary:
+        # k (u64), then t, x, y, theta, ref p (2), d1 (2), d2 (2), d3 (2) as f64.
+        rec = struct.Struct("<Q12d")
+        reply_rec = struct.Struct("<Q%dd" % (2 + len(names)))
+        read = inp.read
+    while True:
+        if g.binary:
+            b = read(rec.size)
+            if len(b) < rec.size:
+                break
+            (k, _t, x, y, th, px, py, d1x, d1y, d2x, d2y, _d3x, _d3y) = rec.unpack(b)
+            if k == 0xFFFFFFFFFFFFFFFF:
+                break
+        else:
+            line = inp.readline()
+            if not line:
+                break
+            msg = loads(line)
+            if msg["type"] == "end":
+                break
+            k = msg["k"]
+            x = msg["x_m"]
+            y = msg["y_m"]
+            th = msg["theta_rad"]
+            rf = msg["ref"]
+            px, py = rf["p_m"]
+            d1x, d1y = rf["d1_m_s"]
+            d2x, d2y = rf["d2_m_s2"]
 
         s = sin(th)
         c = cos(th)
@@ -119,10 +141,10 @@ def main():
         vy = vy_f
         w = w_f
 
-        ex = p_ref[0] - zx
-        ey = p_ref[1] - zy
-        ax = d2_ref[0] + kp * ex + kd * (d1_ref[0] - vx)
-        ay = d2_ref[1] + kp * ey + kd * (d1_ref[1] - vy)
+        ex = px - zx
+        ey = py - zy
+        ax = d2x + kp * ex + kd * (d1x - vx)
+        ay = d2y + kp * ey + kd * (d1y - vy)
         an = sqrt(ax * ax + ay * ay)
         if an > accel_max:
             f = accel_max / an
@@ -159,13 +181,20 @@ def main():
         tau_l = 0.5 * r_wheel * (a1 + k_ratio * a2)
         tau_r = 0.5 * r_wheel * (a1 - k_ratio * a2)
 
+        if g.binary:
+            if names:
+                write(reply_rec.pack(k, tau_l, tau_r, ex, ey, w_des, eta1))
+            else:
+                write(reply_rec.pack(k, tau_l, tau_r))
+            flush()
+            continue
         # repr() is the shortest decimal that reads back to the same float.
         if names:
-            reply = (f'{{"k":{msg["k"]},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r},"trace":{{'
+            reply = (f'{{"k":{k},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r},"trace":{{'
                      f'"e_x_m":{ex!r},"e_y_m":{ey!r},"omega_des_rad_s":{w_des!r},'
                      f'"eta1_m_s":{eta1!r}}}}}\n')
         else:
-            reply = f'{{"k":{msg["k"]},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r}}}\n'
+            reply = f'{{"k":{k},"tau_l_nm":{tau_l!r},"tau_r_nm":{tau_r!r}}}\n'
         write(reply.encode())
         flush()
     return 0

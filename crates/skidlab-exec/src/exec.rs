@@ -10,6 +10,7 @@
 
 use std::collections::VecDeque;
 use std::fmt;
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::os::fd::{AsRawFd, RawFd};
@@ -24,7 +25,10 @@ use std::time::{Duration, Instant};
 use skidlab_control::Trajectory;
 use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 
-use crate::protocol::{END_LINE, Handshake, Ready, encode_sample, parse_reply};
+use crate::protocol::{
+    END_LINE, Framing, Handshake, Ready, encode_sample, encode_sample_binary, end_record_binary,
+    parse_reply, parse_reply_binary, reply_record_bytes,
+};
 
 /// Longest line accepted from the controller's stdout [bytes]; beyond it the run stops.
 pub const MAX_LINE_BYTES: usize = 1 << 20;
@@ -394,6 +398,80 @@ impl LineReader {
         }
     }
 
+    /// Takes `n` bytes out of the buffer, if it has them.
+    fn take_exact(&mut self, n: usize, out: &mut Vec<u8>) -> bool {
+        if self.buf.len() - self.start < n {
+            return false;
+        }
+        out.clear();
+        out.extend_from_slice(&self.buf[self.start..self.start + n]);
+        self.start += n;
+        if self.start == self.buf.len() {
+            self.buf.clear();
+            self.start = 0;
+        }
+        true
+    }
+
+    /// The next `n` bytes within the deadline (binary framing). On EOF, `out` holds the
+    /// partial record.
+    fn read_exact_by(
+        &mut self,
+        n: usize,
+        out: &mut Vec<u8>,
+        deadline: Instant,
+    ) -> Result<(), ReadFailure> {
+        loop {
+            if self.take_exact(n, out) {
+                return Ok(());
+            }
+            if self.eof {
+                out.clear();
+                out.extend_from_slice(&self.buf[self.start..]);
+                return Err(ReadFailure::Eof);
+            }
+            match wait_fd(self.out.as_raw_fd(), libc::POLLIN, deadline) {
+                Ok(true) => {
+                    if let Err(f) = self.fill() {
+                        if matches!(f, ReadFailure::Eof) {
+                            continue;
+                        }
+                        return Err(f);
+                    }
+                }
+                Ok(false) => {
+                    out.clear();
+                    out.extend_from_slice(&self.buf[self.start..]);
+                    return Err(ReadFailure::Timeout);
+                }
+                Err(e) => return Err(ReadFailure::Io(e.to_string())),
+            }
+        }
+    }
+
+    /// Any byte that is already there (binary framing), copied into `out`, without waiting.
+    fn pending(&mut self, out: &mut Vec<u8>) -> Result<bool, ReadFailure> {
+        if self.buf.len() == self.start && !self.eof {
+            match poll_fd(self.out.as_raw_fd(), libc::POLLIN, 0) {
+                Ok(true) => match self.fill() {
+                    Ok(()) | Err(ReadFailure::Eof) => {}
+                    Err(f) => return Err(f),
+                },
+                Ok(false) => {}
+                Err(e) => return Err(ReadFailure::Io(e.to_string())),
+            }
+        }
+        if self.buf.len() > self.start {
+            out.clear();
+            out.extend_from_slice(&self.buf[self.start..]);
+            return Ok(true);
+        }
+        if self.eof {
+            return Err(ReadFailure::Eof);
+        }
+        Ok(false)
+    }
+
     /// A complete line that is already there (in the buffer or the pipe), without waiting.
     fn unsolicited(&mut self, line: &mut Vec<u8>) -> Result<bool, ReadFailure> {
         if self.take_line(line) {
@@ -481,6 +559,7 @@ pub struct ExecController {
     line: String,
     reply: String,
     reply_raw: Vec<u8>,
+    bin_out: Vec<u8>,
     transcript: Option<BufWriter<File>>,
     failure: Option<ExecError>,
     probe: FailureProbe,
@@ -608,6 +687,7 @@ impl ExecController {
             line: handshake.to_json(),
             reply: String::new(),
             reply_raw: Vec::new(),
+            bin_out: Vec::new(),
             transcript,
             failure: None,
             probe: FailureProbe::default(),
@@ -716,6 +796,47 @@ impl ExecController {
         Ok(())
     }
 
+    /// Writes `self.bin_out` and waits for one binary reply of `n` bytes into
+    /// `self.reply_raw`, all within `timeout`.
+    fn exchange_binary(&mut self, timeout: Duration, n: usize) -> Result<(), ExecFailure> {
+        let deadline = Instant::now() + timeout;
+        let read_failure = |f: ReadFailure| match f {
+            ReadFailure::Timeout => ExecFailure::Timeout(timeout.as_secs_f64()),
+            ReadFailure::Eof => ExecFailure::Exited,
+            ReadFailure::TooLong => ExecFailure::Protocol("a record too long".into()),
+            ReadFailure::Io(e) => ExecFailure::Io(format!("reading its stdout: {e}")),
+        };
+        self.reply.clear();
+        self.reply_raw.clear();
+        match self.stdout.pending(&mut self.reply_raw) {
+            Ok(false) => {}
+            Ok(true) => {
+                return Err(ExecFailure::Protocol(
+                    "bytes arrived before the sample was sent (one reply per sample)".into(),
+                ));
+            }
+            Err(f) => return Err(read_failure(f)),
+        }
+        if let Some(t) = self.transcript.as_mut() {
+            let _ = writeln!(t, "> {}", hex(&self.bin_out));
+        }
+        match self.stdin.as_mut() {
+            Some(stdin) => write_all_by(stdin, &self.bin_out, deadline),
+            None => Err(ExecFailure::Exited),
+        }
+        .map_err(|f| match f {
+            ExecFailure::Timeout(_) => ExecFailure::Timeout(timeout.as_secs_f64()),
+            other => other,
+        })?;
+        self.stdout
+            .read_exact_by(n, &mut self.reply_raw, deadline)
+            .map_err(read_failure)?;
+        if let Some(t) = self.transcript.as_mut() {
+            let _ = writeln!(t, "< {}", hex(&self.reply_raw));
+        }
+        Ok(())
+    }
+
     /// Waits up to `d` for the child to exit; returns its status if it did.
     fn wait_exit(&mut self, d: Duration) -> Option<ExitStatus> {
         if let Some(s) = self.exited {
@@ -760,7 +881,11 @@ impl ExecController {
             at,
             failure,
             sent: Some(quote(&self.line)),
-            received: (!self.reply.is_empty()).then(|| quote(&self.reply)),
+            received: if self.ready.framing == Framing::Binary && at.is_some() {
+                (!self.reply_raw.is_empty()).then(|| describe_binary_reply(&self.reply_raw))
+            } else {
+                (!self.reply.is_empty()).then(|| quote(&self.reply))
+            },
             status: self.exited.map(render_status),
             stderr_tail: self.stderr_tail(),
         }));
@@ -779,11 +904,11 @@ impl ExecController {
                     let _ = writeln!(t, "> {END_LINE}");
                 }
                 let end = Duration::from_secs_f64(self.cfg.end_timeout_s);
-                let _ = write_all_by(
-                    &mut stdin,
-                    format!("{END_LINE}\n").as_bytes(),
-                    Instant::now() + end,
-                );
+                let bytes = match self.ready.framing {
+                    Framing::Json => format!("{END_LINE}\n").into_bytes(),
+                    Framing::Binary => end_record_binary(),
+                };
+                let _ = write_all_by(&mut stdin, &bytes, Instant::now() + end);
             }
             if self
                 .wait_exit(Duration::from_secs_f64(self.cfg.end_timeout_s))
@@ -800,6 +925,37 @@ impl ExecController {
         }
         self.exited
     }
+}
+
+/// Lower-case hex of bytes.
+fn hex(b: &[u8]) -> String {
+    let mut s = String::with_capacity(2 * b.len());
+    for x in b {
+        let _ = write!(s, "{x:02x}");
+    }
+    s
+}
+
+/// A binary reply for a diagnostic: its values if it has the size of one, and its bytes.
+fn describe_binary_reply(b: &[u8]) -> String {
+    let shown = &b[..b.len().min(64)];
+    let more = if b.len() > shown.len() { "…" } else { "" };
+    let mut s = format!("{} bytes {}{more}", b.len(), hex(shown));
+    if b.len() >= 24 && b.len() % 8 == 0 {
+        let f = |i: usize| {
+            let mut a = [0; 8];
+            a.copy_from_slice(&b[8 * i..8 * i + 8]);
+            a
+        };
+        let _ = write!(
+            s,
+            " (k = {}, tau_l_nm = {}, tau_r_nm = {})",
+            u64::from_le_bytes(f(0)),
+            f64::from_le_bytes(f(1)),
+            f64::from_le_bytes(f(2))
+        );
+    }
+    s
 }
 
 /// Writes all of `bytes` to the non-blocking pipe by the deadline.
@@ -860,17 +1016,26 @@ impl Controller for ExecController {
         if self.failure.is_some() {
             return (nan, trace);
         }
-        encode_sample(&mut self.line, pose, &r);
         let timeout = Duration::from_secs_f64(self.cfg.sample_timeout_s);
-        let res = self.exchange(timeout).and_then(|()| {
-            let r = parse_reply(&self.reply, &mut self.channels).map_err(ExecFailure::Protocol)?;
-            match r.k {
-                Some(k) if k != pose.k => Err(ExecFailure::Protocol(format!(
-                    "the reply is to sample k = {k}, not {} (one reply per sample)",
-                    pose.k
-                ))),
-                _ => Ok(r),
-            }
+        let res = if self.ready.framing == Framing::Binary {
+            encode_sample_binary(&mut self.bin_out, pose, &r);
+            let n = reply_record_bytes(self.channels.len());
+            self.exchange_binary(timeout, n).and_then(|()| {
+                parse_reply_binary(&self.reply_raw, &mut self.channels)
+                    .map_err(ExecFailure::Protocol)
+            })
+        } else {
+            encode_sample(&mut self.line, pose, &r);
+            self.exchange(timeout).and_then(|()| {
+                parse_reply(&self.reply, &mut self.channels).map_err(ExecFailure::Protocol)
+            })
+        }
+        .and_then(|r| match r.k {
+            Some(k) if k != pose.k => Err(ExecFailure::Protocol(format!(
+                "the reply is to sample k = {k}, not {} (one reply per sample)",
+                pose.k
+            ))),
+            _ => Ok(r),
         });
         match res {
             Ok(r) => {
@@ -884,6 +1049,10 @@ impl Controller for ExecController {
                 )
             }
             Err(f) => {
+                if self.ready.framing == Framing::Binary {
+                    encode_sample(&mut self.line, pose, &r);
+                    self.line.insert_str(0, "(as a binary record) ");
+                }
                 self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
                 self.fail(Some((pose.k, pose.t_s)), f);
                 (nan, trace)

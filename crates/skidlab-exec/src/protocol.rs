@@ -343,6 +343,136 @@ impl SampleMsg {
     }
 }
 
+/// How samples and replies are framed after the ready line (the handshake and the ready
+/// line are always JSON lines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Framing {
+    /// One JSON object per line (the default).
+    #[default]
+    Json,
+    /// Fixed-size little-endian records ([`SAMPLE_RECORD_BYTES`], [`reply_record_bytes`]).
+    Binary,
+}
+
+/// Size of a binary sample record: k as u64, then t_s, x_m, y_m, theta_rad, ζ_ref (2),
+/// ζ_ref' (2), ζ_ref'' (2), ζ_ref''' (2) as f64, all little-endian [bytes].
+pub const SAMPLE_RECORD_BYTES: usize = 8 + 12 * 8;
+
+/// k of the binary end record (the rest of it is zeros).
+pub const END_K: u64 = u64::MAX;
+
+/// Size of a binary reply with `n_trace` declared channels: k as u64, τ_L, τ_R, then one f64
+/// per channel (NaN for no value), little-endian [bytes].
+pub fn reply_record_bytes(n_trace: usize) -> usize {
+    8 + 16 + 8 * n_trace
+}
+
+/// Writes the binary sample record of sample k into `out` (cleared first).
+pub fn encode_sample_binary(out: &mut Vec<u8>, pose: &PoseSample, r: &RefSample) {
+    out.clear();
+    out.extend_from_slice(&pose.k.to_le_bytes());
+    for v in [
+        pose.t_s,
+        pose.x_m,
+        pose.y_m,
+        pose.theta_rad,
+        r.p_m[0],
+        r.p_m[1],
+        r.d1_m_s[0],
+        r.d1_m_s[1],
+        r.d2_m_s2[0],
+        r.d2_m_s2[1],
+        r.d3_m_s3[0],
+        r.d3_m_s3[1],
+    ] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// The binary end record.
+pub fn end_record_binary() -> Vec<u8> {
+    let mut out = vec![0; SAMPLE_RECORD_BYTES];
+    out[..8].copy_from_slice(&END_K.to_le_bytes());
+    out
+}
+
+fn f64_at(b: &[u8], i: usize) -> f64 {
+    let mut a = [0; 8];
+    a.copy_from_slice(&b[8 * i..8 * i + 8]);
+    f64::from_le_bytes(a)
+}
+
+fn u64_at(b: &[u8], i: usize) -> u64 {
+    let mut a = [0; 8];
+    a.copy_from_slice(&b[8 * i..8 * i + 8]);
+    u64::from_le_bytes(a)
+}
+
+/// Reads a binary sample or end record (the controller's side).
+pub fn decode_sample_binary(b: &[u8]) -> Result<Incoming, String> {
+    if b.len() != SAMPLE_RECORD_BYTES {
+        return Err(format!(
+            "a sample record has {SAMPLE_RECORD_BYTES} bytes, not {}",
+            b.len()
+        ));
+    }
+    let k = u64_at(b, 0);
+    if k == END_K {
+        return Ok(Incoming::End);
+    }
+    let f = |i: usize| f64_at(b, i);
+    Ok(Incoming::Sample(SampleMsg {
+        pose: PoseSample {
+            k,
+            t_s: f(1),
+            x_m: f(2),
+            y_m: f(3),
+            theta_rad: f(4),
+        },
+        reference: RefSample {
+            p_m: [f(5), f(6)],
+            d1_m_s: [f(7), f(8)],
+            d2_m_s2: [f(9), f(10)],
+            d3_m_s3: [f(11), f(12)],
+        },
+    }))
+}
+
+/// Writes a binary reply (the controller's side); `trace` holds one value per declared
+/// channel, in order.
+pub fn encode_reply_binary(out: &mut Vec<u8>, k: u64, tau_l_nm: f64, tau_r_nm: f64, trace: &[f64]) {
+    out.clear();
+    out.extend_from_slice(&k.to_le_bytes());
+    out.extend_from_slice(&tau_l_nm.to_le_bytes());
+    out.extend_from_slice(&tau_r_nm.to_le_bytes());
+    for v in trace {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Reads a binary reply of `reply_record_bytes(channels.len())` bytes into the torques and
+/// the channels' values.
+pub fn parse_reply_binary(b: &[u8], channels: &mut [(String, f64)]) -> Result<Reply, String> {
+    let want = reply_record_bytes(channels.len());
+    if b.len() != want {
+        return Err(format!("a reply record has {want} bytes, not {}", b.len()));
+    }
+    let (tl, tr) = (f64_at(b, 1), f64_at(b, 2));
+    for (key, x) in [("tau_l_nm", tl), ("tau_r_nm", tr)] {
+        if !x.is_finite() {
+            return Err(format!("non-finite torque `{key}` = {x}"));
+        }
+    }
+    for (i, (_, v)) in channels.iter_mut().enumerate() {
+        *v = f64_at(b, 3 + i);
+    }
+    Ok(Reply {
+        tau_l_nm: tl,
+        tau_r_nm: tr,
+        k: Some(u64_at(b, 0)),
+    })
+}
+
 /// The ready line a controller sends after the handshake.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Ready {
@@ -350,6 +480,8 @@ pub struct Ready {
     pub name: Option<String>,
     /// The trace channels it declares, in order.
     pub trace: Vec<String>,
+    /// The framing of samples and replies it asks for.
+    pub framing: Framing,
 }
 
 impl Ready {
@@ -359,6 +491,9 @@ impl Ready {
         if let Some(n) = &self.name {
             s.push_str(",\"name\":");
             push_str(&mut s, n);
+        }
+        if self.framing == Framing::Binary {
+            s.push_str(",\"framing\":\"binary\"");
         }
         s.push_str(",\"trace\":[");
         for (i, t) in self.trace.iter().enumerate() {
@@ -421,7 +556,25 @@ impl Ready {
             }
             Some(other) => return Err(format!("`trace` is {}, not an array", other.kind())),
         }
-        Ok(Self { name, trace })
+        let framing = match v.get("framing") {
+            None | Some(Value::Null) => Framing::Json,
+            Some(Value::Str(f)) if f == "json" => Framing::Json,
+            Some(Value::Str(f)) if f == "binary" => Framing::Binary,
+            Some(other) => {
+                return Err(format!(
+                    "`framing` must be \"json\" or \"binary\", found {}",
+                    match other {
+                        Value::Str(f) => format!("\"{f}\""),
+                        o => o.kind().to_string(),
+                    }
+                ));
+            }
+        };
+        Ok(Self {
+            name,
+            trace,
+            framing,
+        })
     }
 }
 
@@ -647,12 +800,57 @@ mod tests {
     }
 
     #[test]
+    fn binary_records_round_trip() {
+        let pose = PoseSample {
+            k: 7,
+            t_s: 0.007,
+            x_m: -0.1,
+            y_m: 1e-300,
+            theta_rad: -3.5,
+        };
+        let r = Trajectory::Circle {
+            centre_m: [0.0, 0.0],
+            radius_m: 2.0,
+            omega_rad_s: 0.2,
+            phase_rad: 0.0,
+        }
+        .eval(0.007);
+        let mut b = Vec::new();
+        encode_sample_binary(&mut b, &pose, &r);
+        assert_eq!(b.len(), SAMPLE_RECORD_BYTES);
+        assert_eq!(
+            decode_sample_binary(&b),
+            Ok(Incoming::Sample(SampleMsg { pose, reference: r }))
+        );
+        assert_eq!(
+            decode_sample_binary(&end_record_binary()),
+            Ok(Incoming::End)
+        );
+        let mut ch = vec![("a".to_string(), 0.0)];
+        encode_reply_binary(&mut b, 7, 1.5, -2.0, &[4.0]);
+        assert_eq!(
+            parse_reply_binary(&b, &mut ch),
+            Ok(Reply {
+                tau_l_nm: 1.5,
+                tau_r_nm: -2.0,
+                k: Some(7)
+            })
+        );
+        assert_eq!(ch[0].1, 4.0);
+        encode_reply_binary(&mut b, 7, f64::INFINITY, -2.0, &[4.0]);
+        assert!(parse_reply_binary(&b, &mut ch).is_err());
+        assert!(parse_reply_binary(&b[..20], &mut ch).is_err());
+    }
+
+    #[test]
     fn ready_lines() {
         let r = Ready {
             name: Some("pd".into()),
             trace: vec!["e_x_m".into()],
+            framing: Framing::Binary,
         };
         assert_eq!(Ready::from_json(&r.to_json()), Ok(r));
+        assert!(Ready::from_json("{\"type\":\"ready\",\"framing\":\"xml\"}").is_err());
         assert_eq!(
             Ready::from_json("{\"type\":\"ready\"}"),
             Ok(Ready::default())

@@ -258,3 +258,27 @@ fn drop_kills_the_child_and_what_it_started() {
     assert!(!alive(sleep_pid), "its background sleep survived");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn binary_framing_failures_are_diagnosed() {
+    let (e, msg, _) = failing_run("binary-nan", 5.0);
+    assert!(msg.contains("non-finite torque `tau_l_nm` = NaN"), "{msg}");
+    assert!(
+        msg.contains("skidlab sent: (as a binary record) {\"type\":\"sample\",\"k\":3,"),
+        "{msg}"
+    );
+    assert!(
+        e.received
+            .as_deref()
+            .is_some_and(|r| r.starts_with("32 bytes 0300000000000000")),
+        "{msg}"
+    );
+    let (e, msg, _) = failing_run("binary-short", 5.0);
+    assert_eq!(e.failure, ExecFailure::Exited, "{msg}");
+    assert_eq!(e.status.as_deref(), Some("exit status 4"));
+    assert_eq!(
+        e.received.as_deref(),
+        Some("10 bytes 30313233343536373839"),
+        "{msg}"
+    );
+}

@@ -65,6 +65,17 @@ fn python_pd_gives_the_in_process_torques_bit_for_bit() {
 }
 
 #[test]
+fn python_pd_binary_framing_gives_the_in_process_torques_bit_for_bit() {
+    compare_open_loop(&format!("{} --binary", python_pd()));
+}
+
+#[test]
+fn rust_example_binary_framing_gives_the_in_process_torques_bit_for_bit() {
+    let cmd = rust_pd().expect("the example pd_d is built next to the test binary");
+    compare_open_loop(&format!("{cmd} --binary"));
+}
+
+#[test]
 fn rust_example_gives_the_in_process_torques_bit_for_bit() {
     let Some(cmd) = rust_pd() else {
         panic!(
