@@ -941,7 +941,7 @@ fn describe_binary_reply(b: &[u8]) -> String {
     let shown = &b[..b.len().min(64)];
     let more = if b.len() > shown.len() { "…" } else { "" };
     let mut s = format!("{} bytes {}{more}", b.len(), hex(shown));
-    if b.len() >= 24 && b.len() % 8 == 0 {
+    if b.len() >= 24 && b.len().is_multiple_of(8) {
         let f = |i: usize| {
             let mut a = [0; 8];
             a.copy_from_slice(&b[8 * i..8 * i + 8]);
