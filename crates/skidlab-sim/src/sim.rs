@@ -37,6 +37,9 @@ pub struct SampleRecord<'a> {
     pub tau: &'a WheelTorques,
     /// True if the saturation acted at this sample.
     pub saturated: bool,
+    /// The controller's named trace values of this sample (`Controller::channels`), in the
+    /// same order at every sample; empty for the built-in controllers.
+    pub channels: &'a [(String, f64)],
 }
 
 /// An observer's verdict after a sample.
@@ -228,6 +231,7 @@ pub fn run_checked(
             trace: &trace,
             tau: &tau,
             saturated,
+            channels: controller.channels(),
         };
         outcome.samples = k + 1;
         outcome.t_end_s = t_k;

@@ -93,6 +93,7 @@ fn drive(rec: &mut RerunRecorder, n: u64, physics: bool) {
             trace: &trace,
             tau: &tau,
             saturated: false,
+            channels: &[],
         };
         rec.on_sample(&s);
     }

@@ -150,7 +150,12 @@ impl Observer for Rec<'_> {
         let z = [r.truth.x_m + D0_M * c, r.truth.y_m + D0_M * s];
         let e = [z[0] - r.trace.zeta_ref_m[0], z[1] - r.trace.zeta_ref_m[1]];
         self.out.err_m.push((e[0] * e[0] + e[1] * e[1]).sqrt());
-        self.out.channels.push((self.channels)());
+        // The loop passes the channels with the sample; the wrapper's copy must agree.
+        let bits = |c: &[(String, f64)]| -> Vec<(String, u64)> {
+            c.iter().map(|(n, v)| (n.clone(), v.to_bits())).collect()
+        };
+        assert_eq!(bits(r.channels), bits(&(self.channels)()));
+        self.out.channels.push(r.channels.to_vec());
         Flow::Continue
     }
 
