@@ -17,6 +17,10 @@ The law (docs/controller-protocol.md, "The example PD law"), from the pose alone
    so eta2' = -d0 omega';
 5. torques from the reduced model's torque law (spec sec. 3) with the believed terrain.
 
+Options: the gains (--kp, --kd, --k-omega, --tau-f, --eta1-min, --omega-max, --accel-max),
+--no-trace (no trace channels) and --binary (the binary framing of protocol section 6, about
+three times faster than JSON in Python).
+
 The arithmetic is written in the same order as `skidlab_exec::PdLaw` (Rust), so that the two
 give bit-identical torques: keep them in step when changing either.
 """
