@@ -398,6 +398,16 @@ impl LineReader {
         }
     }
 
+    /// Puts a line taken by [`LineReader::unsolicited`] back in front of the buffer.
+    fn unread(&mut self, line: &[u8]) {
+        let mut v = Vec::with_capacity(line.len() + 1 + self.buf.len() - self.start);
+        v.extend_from_slice(line);
+        v.push(b'\n');
+        v.extend_from_slice(&self.buf[self.start..]);
+        self.buf = v;
+        self.start = 0;
+    }
+
     /// Takes `n` bytes out of the buffer, if it has them.
     fn take_exact(&mut self, n: usize, out: &mut Vec<u8>) -> bool {
         if self.buf.len() - self.start < n {
@@ -695,7 +705,7 @@ impl ExecController {
         };
         let timeout = Duration::from_secs_f64(cfg.startup_timeout_s);
         let ready = c
-            .exchange(timeout)
+            .exchange(timeout, false)
             .and_then(|()| Ready::from_json(&c.reply).map_err(ExecFailure::Protocol));
         match ready {
             Ok(r) => {
@@ -741,8 +751,9 @@ impl ExecController {
     }
 
     /// Writes `self.line` and waits for one reply line into `self.reply`, all within
-    /// `timeout`.
-    fn exchange(&mut self, timeout: Duration) -> Result<(), ExecFailure> {
+    /// `timeout`. `lockstep`: a line already waiting is an error (not so for the handshake:
+    /// a controller may write its ready line before it reads the handshake).
+    fn exchange(&mut self, timeout: Duration, lockstep: bool) -> Result<(), ExecFailure> {
         let deadline = Instant::now() + timeout;
         let read_failure = |f: ReadFailure| match f {
             ReadFailure::Timeout => ExecFailure::Timeout(timeout.as_secs_f64()),
@@ -756,6 +767,9 @@ impl ExecController {
         // In lockstep nothing may arrive before the line is sent.
         match self.stdout.unsolicited(&mut self.reply_raw) {
             Ok(false) => {}
+            Ok(true) if !lockstep => {
+                self.stdout.unread(&self.reply_raw);
+            }
             Ok(true) => {
                 self.reply = String::from_utf8_lossy(&self.reply_raw).into_owned();
                 return Err(ExecFailure::Protocol(
@@ -1026,7 +1040,7 @@ impl Controller for ExecController {
             })
         } else {
             encode_sample(&mut self.line, pose, &r);
-            self.exchange(timeout).and_then(|()| {
+            self.exchange(timeout, true).and_then(|()| {
                 parse_reply(&self.reply, &mut self.channels).map_err(ExecFailure::Protocol)
             })
         }

@@ -282,3 +282,19 @@ fn binary_framing_failures_are_diagnosed() {
         "{msg}"
     );
 }
+
+/// The non-blocking write waits for a slow reader: a 200 kB handshake (three pipe buffers) to
+/// a child that starts reading after 0.3 s gets through within the startup timeout.
+#[test]
+fn a_large_handshake_reaches_a_slow_reader() {
+    let mut h = handshake(0.01);
+    h.scenario = "y".repeat(200_000);
+    let (mut cfg, _) = captured(&format!("sleep 0.3; {}", fixture("zeros")));
+    cfg.startup_timeout_s = 10.0;
+    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let probe = ctl.failure_probe();
+    let (out, rec) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
+    assert!(out.error.is_none(), "{:?}", out.error);
+    assert_eq!(rec.tau.len(), 11);
+    assert_eq!(rec.channels[10], vec![("k_echo".to_string(), 10.0)]);
+}
