@@ -113,8 +113,8 @@ fn missing_keys_and_undeclared_channels_are_named() {
 #[test]
 fn two_replies_to_one_sample_are_caught() {
     let (e, msg, _) = failing_run("double", 5.0);
-    // The extra line is seen before sample 4 is sent, or (if the reader thread has not passed
-    // it on yet) taken as sample 4's reply, whose echoed k = 3 gives it away.
+    // The extra line is seen before sample 4 is sent, or (if it has not reached the pipe by
+    // then) taken as sample 4's reply, whose echoed k = 3 gives it away.
     assert_eq!(e.at, Some((4, 0.004)), "{msg}");
     assert!(
         msg.contains("a line arrived before the sample was sent")
@@ -170,9 +170,10 @@ fn handshake_failures_are_diagnosed() {
 }
 
 /// A child that does not read its stdin blocks a write once the pipe is full (64 KiB on
-/// Linux): the write watchdog kills it at the deadline. A 200 kB handshake fills the pipe.
+/// Linux): the non-blocking write times out at the deadline and the child is killed. A 200 kB
+/// handshake fills the pipe.
 #[test]
-fn a_child_that_never_reads_is_killed_by_the_watchdog() {
+fn a_child_that_never_reads_times_out() {
     let mut h = handshake(1.0);
     h.scenario = "x".repeat(200_000);
     let (mut cfg, _) = captured("exec sleep 600");
@@ -181,7 +182,7 @@ fn a_child_that_never_reads_is_killed_by_the_watchdog() {
     let e = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err("blocked");
     assert_eq!(e.failure, ExecFailure::Timeout(0.3), "{e}");
     assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
-    // The watchdog polls every 20 ms.
+    // poll(2) wakes at the deadline; the kill and reap take milliseconds.
     assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
     assert!(
         e.sent.as_deref().is_some_and(|s| s.len() < 1000),
