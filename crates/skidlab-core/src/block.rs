@@ -233,10 +233,16 @@ pub trait Controller {
     fn estimator_name(&self) -> &str;
     /// One control sample: pose in, torques and trace out. Never returns non-finite torques.
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace);
-    /// Named trace values of the latest sample beyond [`ControlTrace`]'s fields (an external
-    /// controller's `trace`, a remedy's internal estimates); recorded beside the built-in
-    /// channels.
+    /// Named trace values of the latest sample (name, value), beyond [`ControlTrace`]: the
+    /// same names in the same order at every sample (an external controller's declared
+    /// channels, a remedy's internal estimates). None by default.
     fn channels(&self) -> &[(String, f64)] {
         &[]
+    }
+    /// A failure the controller could not return from `update` (an external process that
+    /// exited, hung or wrote garbage): the loop checks it after every update and stops the run
+    /// with this diagnostic. `None` by default.
+    fn failure(&self) -> Option<String> {
+        None
     }
 }

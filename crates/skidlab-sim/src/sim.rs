@@ -36,7 +36,8 @@ pub struct SampleRecord<'a> {
     pub reference: &'a RefSample,
     /// The controller's trace.
     pub trace: &'a ControlTrace,
-    /// The controller's named channels of this sample ([`Controller::channels`]).
+    /// The controller's named trace values of this sample ([`Controller::channels`]), the same
+    /// names in the same order at every sample.
     pub channels: &'a [(String, f64)],
     /// Torques applied over [t_k, t_k+1) after saturation.
     pub tau: &'a WheelTorques,
@@ -88,6 +89,19 @@ pub enum SimError {
         state: String,
         /// Last torques applied.
         last_tau: WheelTorques,
+    },
+    /// The controller reported a failure of its own (an external process that exited, hung or
+    /// wrote garbage); the message names the sample and what went wrong.
+    #[error("{message}")]
+    ControllerFailed {
+        /// Sample index k.
+        k: u64,
+        /// Time [s].
+        t_s: f64,
+        /// Controller name.
+        controller: String,
+        /// The controller's diagnostic.
+        message: String,
     },
     /// The controller produced a non-finite torque.
     #[error(
@@ -176,6 +190,17 @@ pub fn run(
         }
         let pose = sensor.sample(&truth, k, t_k);
         let (raw, trace) = controller.update(&pose);
+        // A controller that can fail without a `Result` from `update` (an external process
+        // that exited, hung or wrote garbage) says so here; the sample is not recorded.
+        if let Some(message) = controller.failure() {
+            outcome.error = Some(SimError::ControllerFailed {
+                k,
+                t_s: t_k,
+                controller: controller.name().to_string(),
+                message,
+            });
+            break;
+        }
         if !raw.is_finite() {
             outcome.error = Some(SimError::ControllerNonFinite {
                 t_s: t_k,

@@ -93,10 +93,10 @@ fn drive(rec: &mut RerunRecorder, n: u64, physics: bool) {
             truth: &truth,
             pose: &pose,
             reference: &reference,
-            channels: &[],
             trace: &trace,
             tau: &tau,
             saturated: false,
+            channels: &[],
         };
         rec.on_sample(&s);
     }

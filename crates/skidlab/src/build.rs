@@ -65,9 +65,42 @@ impl RunSpec {
                 skidlab_control::build(*kind, &self.control_context())
                     .map_err(|e| Failure::Input(format!("error: controller `{kind}`: {e}")))
             }
-            ControllerChoice::Exec(cmd) => Err(Failure::Input(format!(
-                "error: external controller `exec:{cmd}`: not available in this build"
-            ))),
+            ControllerChoice::Exec(cmd) => {
+                let mut cfg = skidlab_exec::ExecConfig::new(cmd.clone());
+                cfg.name = c.name();
+                let c = skidlab_exec::ExecController::spawn(
+                    &cfg,
+                    self.handshake(),
+                    self.trajectory.clone(),
+                )
+                .map_err(|e| match e.failure {
+                    skidlab_exec::ExecFailure::Config(_) => Failure::Input(format!("error: {e}")),
+                    _ => Failure::Runtime(format!("error: {e}")),
+                })?;
+                Ok(Box::new(c))
+            }
+        }
+    }
+
+    /// What an external controller is told at the start (docs/controller-protocol.md): the
+    /// clock, the vehicle as its designer may know it, d0, the torque limit, the believed
+    /// terrain and the reference.
+    pub fn handshake(&self) -> skidlab_exec::Handshake {
+        let (ts, dur) = (self.sim.sample_period_s, self.sim.duration_s);
+        skidlab_exec::Handshake {
+            scenario: self
+                .scenario_name
+                .clone()
+                .unwrap_or_else(|| self.scenario_path.display().to_string()),
+            sample_period_s: ts,
+            duration_s: dur,
+            n_samples: skidlab_exec::Handshake::samples_of(dur, ts),
+            seed: self.seed,
+            params: self.vehicle.params,
+            d0_m: self.d0_m,
+            torque_limit_nm: self.sim.torque_limit_nm,
+            terrain_belief: self.nominal,
+            trajectory: self.trajectory.clone(),
         }
     }
 
