@@ -10,7 +10,12 @@ use skidlab_validate::Verdict;
 
 fn run(scenario: &str, ov: &Overrides) -> ValidatedRun {
     let s = setup(scenario, ov);
-    validate(&s, "rapier", "robust").expect("validated run")
+    validate(
+        &s,
+        skidlab::Plant::Rapier,
+        &skidlab_core::ControllerKind::Robust.into(),
+    )
+    .expect("validated run")
 }
 
 fn verdict(v: &ValidatedRun, name: &str) -> Verdict {

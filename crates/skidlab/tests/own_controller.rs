@@ -1,0 +1,130 @@
+//! Issue 15: a controller skidlab did not write, through the library (`Testbed`) and through
+//! the pipe (`--controller exec:...`), gives the same metrics as the same law would anywhere:
+//! the PD law on D in Rust (`skidlab_exec::PdOnD`, the law of `examples/pd_on_d.rs`) and in
+//! Python (`examples/controllers/pd_d.py`), on each analytic plant.
+
+mod common;
+
+use skidlab::{Overrides, Plant, Testbed};
+use skidlab_exec::{PdGains, PdOnD};
+
+fn metrics_of(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).expect("metrics.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let mut run = v["runs"][0].clone();
+    // Everything but the names is the run's result.
+    for k in ["controller", "estimator"] {
+        run.as_object_mut().expect("run object").remove(k);
+    }
+    run
+}
+
+fn temp(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("skidlab-own-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The same law in-process (library) and over the pipe (Python) gives the same metrics.json
+/// to the bit: the pipe carries shortest round-trip decimals both ways and the two laws do
+/// the same arithmetic in the same order (docs/controller-protocol.md).
+#[test]
+fn pd_law_in_rust_and_over_the_pipe_gives_the_same_metrics() {
+    let root = common::root();
+    let scenario = root.join("scenarios/paper-circle.toml");
+    for plant in [Plant::Reduced, Plant::Planar] {
+        let ov = Overrides {
+            duration_s: Some(5.0),
+            ..Default::default()
+        };
+        let dir_a = temp(&format!("lib-{plant}"));
+        let tb = Testbed::with_overrides(&scenario, &ov)
+            .expect("scenario")
+            .plant(plant)
+            .out(&dir_a);
+        let s = tb.spec();
+        let ctl = PdOnD::new(
+            &s.vehicle.params,
+            &s.nominal,
+            s.d0_m,
+            s.trajectory.clone(),
+            s.sim.sample_period_s,
+            PdGains::default(),
+        );
+        let report = tb.run(ctl).expect("library run");
+        assert!(report.runs[0].metrics.completed, "{:?}", report.runs[0]);
+
+        let dir_b = temp(&format!("pipe-{plant}"));
+        let (code, out) = common::skidlab(&[
+            "run",
+            "scenarios/paper-circle.toml",
+            "--plant",
+            plant.name(),
+            "--controller",
+            "exec:python3 examples/controllers/pd_d.py",
+            "--duration",
+            "5",
+            "--out",
+            dir_b.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 0, "{out}");
+        let a = metrics_of(&dir_a.join("metrics.json"));
+        let b = metrics_of(&dir_b.join("metrics.json"));
+        assert_eq!(a, b, "{plant}: library and pipe differ");
+        // The trace channels the Python law declares reach the time series.
+        let ts = std::fs::read_to_string(dir_b.join("timeseries.csv")).expect("csv");
+        let row = ts.lines().nth(2).expect("a row");
+        assert!(
+            row.contains("e_x_m=") && row.contains("omega_des_rad_s="),
+            "{row}"
+        );
+        let _ = std::fs::remove_dir_all(&dir_a);
+        let _ = std::fs::remove_dir_all(&dir_b);
+    }
+}
+
+/// A controller that crashes, hangs or writes garbage stops the run with exit 1 and a
+/// diagnostic naming the sample, and the outputs written so far stay complete.
+#[test]
+fn a_failing_external_controller_stops_the_run_with_a_diagnostic() {
+    for (tag, script, want) in [
+        (
+            "crash",
+            "import sys,json; print(json.dumps({'type':'ready'}),flush=True); sys.stdin.readline(); sys.stdin.readline(); sys.exit(3)",
+            "exit",
+        ),
+        (
+            "garbage",
+            "import sys,json; print(json.dumps({'type':'ready'}),flush=True); sys.stdin.readline(); sys.stdin.readline(); print('hello', flush=True); sys.stdin.readline()",
+            "hello",
+        ),
+    ] {
+        let dir = temp(tag);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let py = dir.join("ctrl.py");
+        std::fs::write(&py, script).expect("script");
+        let cmd = format!("exec:python3 {}", py.display());
+        let out_dir = dir.join("out");
+        let (code, out) = common::skidlab(&[
+            "run",
+            "scenarios/paper-circle.toml",
+            "--plant",
+            "reduced",
+            "--controller",
+            &cmd,
+            "--duration",
+            "2",
+            "--out",
+            out_dir.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 1, "{tag}: {out}");
+        assert!(out.contains(want), "{tag}: {out}");
+        assert!(
+            out.contains("k = ") || out.contains("sample"),
+            "{tag}: {out}"
+        );
+        let m = std::fs::read_to_string(out_dir.join("metrics.json")).expect("metrics.json");
+        assert!(m.contains("\"completed\": false"), "{tag}: {m}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
