@@ -12,8 +12,15 @@ fn metrics_of(path: &std::path::Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).expect("metrics.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     let mut run = v["runs"][0].clone();
-    // Everything but the names is the run's result.
-    for k in ["controller", "estimator"] {
+    // Everything but the names and the estimator errors is the run's result (the estimator
+    // errors compare the controller's own ζ̂, ζ̂' in its trace with the truth, and an external
+    // controller's estimates are its own business: its trace reports none).
+    for k in [
+        "controller",
+        "estimator",
+        "estimator_rms_m",
+        "estimator_rms_d1_m_s",
+    ] {
         run.as_object_mut().expect("run object").remove(k);
     }
     run
