@@ -7,6 +7,7 @@ pub mod compare;
 pub mod drive;
 pub mod error;
 pub mod output;
+pub mod params;
 pub mod runner;
 pub mod setup;
 pub mod sweep;

@@ -33,6 +33,9 @@ pub struct Overrides {
     /// Reference speed [m/s]: a circle's rate becomes speed / radius, a figure-eight's rate is
     /// scaled to this peak speed, a lane change drives at it.
     pub speed_m_s: Option<f64>,
+    /// URDF reading flags (`--package-path`, `--wheel-radius`, `--lock-joint`), on top of the
+    /// scenario's `[vehicle]` keys.
+    pub urdf: crate::params::UrdfArgs,
 }
 
 /// Every controller name skidlab has, in `all` order.
@@ -148,7 +151,13 @@ impl Setup {
     pub fn from_scenario(sc: Scenario, ov: &Overrides) -> Result<Self, Failure> {
         let s = &sc.spec;
         let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
-        let (robot, vehicle) = match skidlab_urdf::load_vehicle(&robot_path) {
+        let urdf_opts = ov.urdf.over(skidlab_urdf::LoadOptions {
+            package_paths: sc.package_paths(),
+            wheel_radius_m: s.vehicle.wheel_radius_m,
+            lock_joints: s.vehicle.lock_joints.clone(),
+            ..skidlab_urdf::LoadOptions::default()
+        })?;
+        let (robot, vehicle) = match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {
             Ok(v) => v,
             Err(e) if ov.robot.is_none() => {
                 return Err(sc
@@ -258,7 +267,11 @@ impl Setup {
         let sim = SimConfig {
             sample_period_s: s.sim.sample_period_s,
             duration_s,
-            torque_limit_nm: s.sim.torque_limit_nm,
+            // Where the scenario sets none, the URDF wheel joints' effort limits do (the
+            // scaled estimate of a file without them is only reported by `params`).
+            torque_limit_nm: s.sim.torque_limit_nm.or(
+                (vehicle.torque_limit.source == "urdf effort").then_some(vehicle.torque_limit.side_nm),
+            ),
             max_speed_m_s: s.sim.max_speed_m_s,
         };
         let sensor = SensorConfig {
@@ -414,15 +427,8 @@ impl Setup {
         let mut o = self.rapier_options();
         o.drive = drive;
         let pose = self.initial_pose();
-        let mesh_dir = self
-            .robot_path
-            .parent()
-            .unwrap_or(Path::new("."))
-            .to_path_buf();
-        skidlab_physics::RapierPlant::from_robot(
-            &self.robot,
-            &self.robot_path.display().to_string(),
-            &mesh_dir,
+        skidlab_physics::RapierPlant::from_vehicle(
+            &self.vehicle,
             self.terrain_map.clone(),
             skidlab_physics::PlanarPose::new(pose[0], pose[1], pose[2]),
             o,

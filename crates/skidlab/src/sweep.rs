@@ -193,6 +193,7 @@ fn run_case(base: &Setup, plan: &SweepPlan, c: &Case) -> Result<Vec<String>, Fai
         mu_belief_scale: None,
         speed_m_s: c.speed_m_s,
         terrain: None,
+        ..Overrides::default()
     };
     let setup = Setup::from_scenario(base.scenario.clone(), &ov)?;
     let v = validate(&setup, &plan.plant, &plan.validate_with)?;
