@@ -9,14 +9,14 @@ use urdf_rs::{Geometry, JointType, Robot};
 
 use crate::UrdfError;
 use crate::frame::{
-    IDENTITY, Mat3, Pose, Vec3, add, apply, dot, leading_minors, norm, parallel_axis,
-    rotate_tensor, rpy_to_matrix, sub,
+    IDENTITY, Mat3, Pose, Vec3, add, leading_minors, parallel_axis, rotate_tensor,
+    rpy_to_matrix, sub,
 };
 use crate::mesh::{MeshResolver, ros_package_path};
 use crate::tree::Tree;
 use crate::vehicle::{
     LoadOptions, LockedJoint, Placement, RADIUS_TOLERANCE_M, RigidPart, Shape, ShapeKind,
-    TorqueLimit, Vehicle, Warning, WheelInfo, static_loads_n, wheel_key,
+    TorqueLimit, Vehicle, Warning, WheelInfo, static_loads_n,
 };
 use crate::xml::{Pos, Scan};
 
@@ -57,7 +57,7 @@ fn placement(p: &Pose) -> Placement {
 }
 
 /// The state of one derivation.
-struct Ctx<'a> {
+pub(crate) struct Ctx<'a> {
     robot: &'a Robot,
     tree: Tree<'a>,
     scan: Option<&'a Scan>,
@@ -71,11 +71,11 @@ struct Ctx<'a> {
 
 /// Mass properties of one link in some frame.
 #[derive(Clone, Copy)]
-struct Lump {
-    m: f64,
-    com: Vec3,
+pub(crate) struct Lump {
+    pub m: f64,
+    pub com: Vec3,
     /// About the link's own CoM, in the outer frame's axes.
-    inertia: Mat3,
+    pub inertia: Mat3,
 }
 
 fn combine(parts: &[Lump]) -> Lump {
@@ -439,7 +439,8 @@ pub(crate) fn link_shapes(
     l: usize,
     pose: &Pose,
 ) -> Result<Vec<Shape>, UrdfError> {
-    let Some(link) = cx.robot.links.get(l) else {
+    let robot = cx.robot;
+    let Some(link) = robot.links.get(l) else {
         return Ok(Vec::new());
     };
     let mut out = Vec::new();

@@ -74,7 +74,6 @@ impl MeshResolver {
             ));
         }
         let scene = mesh_loader::Loader::default()
-            .merge_meshes(true)
             .load(&path)
             .map_err(|e| format!("could not be read from {}: {e}", path.display()))?;
         let v: Vertices = scene

@@ -12,6 +12,7 @@ use crate::derive::{RPY, XYZ, check_finite};
 pub(crate) struct Tree<'a> {
     pub robot: &'a Robot,
     /// Per link: index of the joint whose child it is.
+    #[allow(dead_code)]
     pub parent_joint: Vec<Option<usize>>,
     /// Per link: indices of its child joints.
     pub child_joints: Vec<Vec<usize>>,
@@ -20,8 +21,6 @@ pub(crate) struct Tree<'a> {
     /// Per link: pose in the root frame.
     pub pose_root: Vec<Pose>,
     pub root: usize,
-    /// Links in breadth-first order from the root (parents before children).
-    pub order: Vec<usize>,
 }
 
 impl<'a> Tree<'a> {
@@ -118,7 +117,6 @@ impl<'a> Tree<'a> {
         let mut seen = vec![false; n];
         seen[root] = true;
         let mut queue = VecDeque::from([root]);
-        let mut order = vec![root];
         while let Some(l) = queue.pop_front() {
             for &ji in &child_joints[l] {
                 let (Some(j), Some(&(_, c))) = (robot.joints.get(ji), ends.get(ji)) else {
@@ -131,7 +129,6 @@ impl<'a> Tree<'a> {
                 pose_root[c] =
                     pose_root[l].compose(&Pose::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
                 queue.push_back(c);
-                order.push(c);
             }
         }
         if let Some(i) = seen.iter().position(|s| !s) {
@@ -148,7 +145,6 @@ impl<'a> Tree<'a> {
             ends,
             pose_root,
             root,
-            order,
         })
     }
 

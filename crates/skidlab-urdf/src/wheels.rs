@@ -163,7 +163,7 @@ fn too_few(
         j.joint_type != JointType::Continuous
             && !wheels.contains(i)
             && j.name.to_ascii_lowercase().contains("wheel")
-            && collision_kind(tree, *i).1
+            && collision_kind(tree, *i).0
     }) {
         return UrdfError::WheelJointType {
             path: v.path.to_owned(),

@@ -162,6 +162,7 @@ const JOINT_TYPES: &[&str] = &[
 struct Frame {
     name: String,
     urdf: bool,
+    pos: Pos,
 }
 
 /// Runs the pass over `text`; `path` labels errors.
@@ -228,7 +229,7 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
                         .map_err(|m| err(pos, &name, m))?;
                 }
                 if !is_empty {
-                    stack.push(Frame { name, urdf });
+                    stack.push(Frame { name, urdf, pos });
                 } else if name == "link" && parent_name == "robot" {
                     current_link = None;
                 }
@@ -241,7 +242,7 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
                 }
             }
             Event::Text(t) => {
-                let raw = String::from_utf8_lossy(t.as_ref()).into_owned();
+                let raw = String::from_utf8_lossy(&t).into_owned();
                 if let Some(top) = stack.last()
                     && top.urdf
                     && !raw.trim().is_empty()
@@ -262,7 +263,19 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
                     ));
                 }
             }
-            Event::Eof => break,
+            Event::Eof => {
+                if let Some(open) = stack.last() {
+                    return Err(err(
+                        lines.pos(text.len() as u64),
+                        &open.name,
+                        format!(
+                            "the file ends inside <{}> opened at line {} (truncated?)",
+                            open.name, open.pos
+                        ),
+                    ));
+                }
+                break;
+            }
             _ => {}
         }
     }
@@ -397,7 +410,7 @@ mod tests {
         let text = "<robot name=\"r\">\n <link name=\"a\"><collision><geometry>0\n<box size=\"1 1 1\"/></geometry></collision></link></robot>";
         let s = scan(text, "t").expect("scan");
         assert_eq!(s.ignored_text.len(), 1);
-        assert_eq!(s.ignored_text[0].0, Pos { line: 2, column: 37 });
+        assert_eq!(s.ignored_text[0].0, Pos { line: 2, column: 38 });
         assert!(!s.cleaned.contains(">0"));
         assert_eq!(s.links["a"].pos, Some(Pos { line: 2, column: 2 }));
     }

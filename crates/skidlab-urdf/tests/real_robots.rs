@@ -27,13 +27,15 @@ fn real_dir() -> Option<PathBuf> {
 /// from the tyre centres is 2 (0.14167 + 0.08214 − 0.04485) = 0.35792 m (the joint origins
 /// would give 0.44762, +25 %). The Scout Mini's wheels are mesh-only and the mesh is not in
 /// the folder: its radius is the override 0.08 (README: the tyre in the mesh measures 0.080),
-/// and its track the joint origins' 0.4165.
+/// and its track the joint origins' 0.4165. Leo's mass is the exact sum of the file's values,
+/// 1.584994 + 2 × 1.387336 + 4 × 0.283642 + 0.001237 = 5.495471 kg (the README rounds it to
+/// 5.4955).
 const FIGURES: &[(&str, f64, f64, f64, f64, Option<f64>)] = &[
     ("husky.urdf", 56.582, 0.1651, 0.5708, 0.512, None),
     ("jackal.urdf", 18.432, 0.098, 0.37559, 0.262, None),
     ("pioneer3at.urdf", 27.4, 0.111, 0.394, 0.269, None),
     ("scout_mini.urdf", 72.0, 0.08, 0.4165, 0.46395, Some(0.08)),
-    ("leo_sim.urdf", 5.4955, 0.0625, 0.35792, 0.30512, None),
+    ("leo_sim.urdf", 5.495471, 0.0625, 0.35792, 0.30512, None),
 ];
 
 fn load(dir: &std::path::Path, file: &str, radius: Option<f64>) -> Vehicle {
