@@ -695,7 +695,12 @@ impl Scenario {
             ));
         }
         if let Some(r) = s.vehicle.wheel_radius_m {
-            pos(&["vehicle", "wheel_radius_m"], "vehicle.wheel_radius_m", r, &mut d);
+            pos(
+                &["vehicle", "wheel_radius_m"],
+                "vehicle.wheel_radius_m",
+                r,
+                &mut d,
+            );
         }
         if s.vehicle.initial_pose.iter().any(|v| !v.is_finite()) {
             d.push(self.diag_at(

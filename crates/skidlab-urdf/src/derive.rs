@@ -9,8 +9,8 @@ use urdf_rs::{Geometry, JointType, Robot};
 
 use crate::UrdfError;
 use crate::frame::{
-    IDENTITY, Mat3, Pose, Vec3, add, leading_minors, parallel_axis, rotate_tensor,
-    rpy_to_matrix, sub,
+    IDENTITY, Mat3, Pose, Vec3, add, leading_minors, parallel_axis, rotate_tensor, rpy_to_matrix,
+    sub,
 };
 use crate::mesh::{MeshResolver, ros_package_path};
 use crate::tree::Tree;
@@ -95,7 +95,10 @@ fn combine(parts: &[Lump]) -> Lump {
     }
     let mut inertia = [[0.0; 3]; 3];
     for p in parts {
-        inertia = add(&inertia, &add(&p.inertia, &parallel_axis(p.m, sub(p.com, com))));
+        inertia = add(
+            &inertia,
+            &add(&p.inertia, &parallel_axis(p.m, sub(p.com, com))),
+        );
     }
     Lump { m, com, inertia }
 }
@@ -254,7 +257,11 @@ pub(crate) fn derive(
                 path,
                 message: format!(
                     "--lock-joint `{name}`: no such joint; joints in the file: {:?}",
-                    robot.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>()
+                    robot
+                        .joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
                 ),
             });
         }
@@ -423,7 +430,10 @@ fn rigid_part(
     let total = combine(&parts);
     Ok(RigidPart {
         frame_link: cx.link_name(frame).to_owned(),
-        links: ordered.iter().map(|&l| cx.link_name(l).to_owned()).collect(),
+        links: ordered
+            .iter()
+            .map(|&l| cx.link_name(l).to_owned())
+            .collect(),
         mass_kg: total.m,
         com_m: total.com,
         inertia_kgm2: total.inertia,
@@ -582,7 +592,7 @@ fn finish(
         ("l_r", "ahead of the rear", x_rear, rl, rr),
     ] {
         let v = if l == "l_f" { l_f } else { l_r };
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return Err(UrdfError::NotSkidSteer {
                 path,
                 reason: format!(
@@ -618,7 +628,11 @@ fn finish(
                  the Caracciolo model assumes the CoM on the centre line (its static loads \
                  differ by up to {worst:.1} N per wheel)",
                 lateral_offset_m.abs(),
-                if lateral_offset_m > 0.0 { "left" } else { "right" },
+                if lateral_offset_m > 0.0 {
+                    "left"
+                } else {
+                    "right"
+                },
                 100.0 * lateral_offset_m.abs() / track,
                 track,
                 loads[0] + loads[2],
@@ -716,4 +730,3 @@ impl Ctx<'_> {
         part_links(&self.tree, start, wheel_joints)
     }
 }
-

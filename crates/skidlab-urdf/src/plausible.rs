@@ -32,7 +32,12 @@ fn link_size_m(link: &urdf_rs::Link) -> Option<f64> {
 }
 
 /// Adds the plausibility warnings to the context.
-pub(crate) fn check(cx: &mut Context<'_>, _chassis: &RigidPart, wheels: &[WheelInfo; 4], radius_m: f64) {
+pub(crate) fn check(
+    cx: &mut Context<'_>,
+    _chassis: &RigidPart,
+    wheels: &[WheelInfo; 4],
+    radius_m: f64,
+) {
     let mut out = Vec::new();
     // Vehicle size: the farthest wheel contact from the chassis origin, plus the radius.
     let vehicle_size = wheels

@@ -137,11 +137,11 @@ fn fixed_joints_rpy_and_mirrored_wheels() {
     assert!((p.c() - 0.25).abs() < TOL);
     assert!((p.r() - 0.1).abs() < TOL);
     // Everything but the wheels is the chassis: footprint, base, payload, axle mount.
-assert!((v.chassis_mass_kg - 6.6).abs() < TOL);
-assert_eq!(
-    v.chassis.links,
-    ["base_link", "base_footprint", "payload", "axle_mount"]
-);
+    assert!((v.chassis_mass_kg - 6.6).abs() < TOL);
+    assert_eq!(
+        v.chassis.links,
+        ["base_link", "base_footprint", "payload", "axle_mount"]
+    );
     for w in &v.wheels {
         assert!(
             (w.axis[1] - 1.0).abs() < TOL,
@@ -237,4 +237,3 @@ fn messages_name_source_link_and_value() {
         "{msg}"
     );
 }
-

@@ -5,8 +5,8 @@ use std::collections::{HashMap, VecDeque};
 use urdf_rs::Robot;
 
 use crate::UrdfError;
-use crate::frame::Pose;
 use crate::derive::{RPY, XYZ, check_finite};
+use crate::frame::Pose;
 
 /// The link/joint tree of a robot, by index.
 pub(crate) struct Tree<'a> {

@@ -409,7 +409,10 @@ pub fn read_limited(path: &Path) -> Result<String, UrdfError> {
         .map_err(io)?;
     String::from_utf8(buf).map_err(|e| UrdfError::Parse {
         path: label.clone(),
-        message: format!("the file is not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        message: format!(
+            "the file is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
     })
 }
 

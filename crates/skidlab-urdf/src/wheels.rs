@@ -202,14 +202,27 @@ fn name_quadrant(name: &str) -> (Option<bool>, Option<bool>) {
     let has = |w: &str| tokens.contains(&w) || n.contains(w);
     let front = if has("front") || tokens.iter().any(|t| matches!(*t, "fl" | "fr")) {
         Some(true)
-    } else if has("rear") || has("back") || tokens.iter().any(|t| matches!(*t, "rl" | "rr" | "bl" | "br")) {
+    } else if has("rear")
+        || has("back")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "rl" | "rr" | "bl" | "br"))
+    {
         Some(false)
     } else {
         None
     };
-    let left = if has("left") || tokens.iter().any(|t| matches!(*t, "fl" | "rl" | "bl" | "l")) {
+    let left = if has("left")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "fl" | "rl" | "bl" | "l"))
+    {
         Some(true)
-    } else if has("right") || tokens.iter().any(|t| matches!(*t, "fr" | "rr" | "br" | "r")) {
+    } else if has("right")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "fr" | "rr" | "br" | "r"))
+    {
         Some(false)
     } else {
         None
@@ -231,7 +244,13 @@ fn classify(
     let mut ok = true;
     for (k, &j) in wheels.iter().enumerate() {
         let p = ps[k];
-        let (nf, nl) = name_quadrant(&v.robot.joints.get(j).map(|x| x.name.clone()).unwrap_or_default());
+        let (nf, nl) = name_quadrant(
+            &v.robot
+                .joints
+                .get(j)
+                .map(|x| x.name.clone())
+                .unwrap_or_default(),
+        );
         let front = if (p[0] - mx).abs() > tol {
             Some(p[0] > mx)
         } else {
@@ -280,7 +299,10 @@ struct Rolling {
 }
 
 /// The largest cylinder along the axle or sphere on it, among the wheel part's shapes.
-fn rolling_primitive(shapes: &[crate::vehicle::Shape], axis: Vec3) -> (Option<Rolling>, Option<String>) {
+fn rolling_primitive(
+    shapes: &[crate::vehicle::Shape],
+    axis: Vec3,
+) -> (Option<Rolling>, Option<String>) {
     let mut best: Option<Rolling> = None;
     let mut rejected = None;
     for s in shapes {
@@ -335,7 +357,7 @@ fn rolling_mesh(vertices: &[[f64; 3]], axis: Vec3, mesh: &str) -> Option<Rolling
             (t, perp)
         })
         .collect();
-    if !(r > 0.0) {
+    if r.is_nan() || r <= 0.0 {
         return None;
     }
     // The tread: vertices within 10 % of the largest radius.
@@ -404,10 +426,14 @@ pub(crate) fn wheel_info(
         |k| format!("axis {} of joint `{}`", XYZ[k % 3], joint.name),
         &path,
     )?;
-    let a_link = unit_axis(&joint)
-        .ok_or_else(|| geometry_err(format!("joint `{}` has a zero axis {:?}", joint.name, joint.axis.xyz.0)))?;
+    let a_link = unit_axis(&joint).ok_or_else(|| {
+        geometry_err(format!(
+            "joint `{}` has a zero axis {:?}",
+            joint.name, joint.axis.xyz.0
+        ))
+    })?;
     let a_base = apply(&frame_in_base.rot, a_link);
-    if !(a_base[1].abs() > AXIS_ALIGNMENT_COS) {
+    if a_base[1].is_nan() || a_base[1].abs() <= AXIS_ALIGNMENT_COS {
         return Err(UrdfError::NotSkidSteer {
             path,
             reason: format!(

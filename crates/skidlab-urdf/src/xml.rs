@@ -67,7 +67,9 @@ impl<'a> Lines<'a> {
     }
 
     fn pos(&self, offset: u64) -> Pos {
-        let off = usize::try_from(offset).unwrap_or(usize::MAX).min(self.text.len());
+        let off = usize::try_from(offset)
+            .unwrap_or(usize::MAX)
+            .min(self.text.len());
         let line = self.starts.partition_point(|&s| s <= off).max(1);
         let start = self.starts.get(line - 1).copied().unwrap_or(0);
         let column = self
@@ -410,7 +412,13 @@ mod tests {
         let text = "<robot name=\"r\">\n <link name=\"a\"><collision><geometry>0\n<box size=\"1 1 1\"/></geometry></collision></link></robot>";
         let s = scan(text, "t").expect("scan");
         assert_eq!(s.ignored_text.len(), 1);
-        assert_eq!(s.ignored_text[0].0, Pos { line: 2, column: 38 });
+        assert_eq!(
+            s.ignored_text[0].0,
+            Pos {
+                line: 2,
+                column: 38
+            }
+        );
         assert!(!s.cleaned.contains(">0"));
         assert_eq!(s.links["a"].pos, Some(Pos { line: 2, column: 2 }));
     }
@@ -421,7 +429,10 @@ mod tests {
         match scan(text, "t.urdf") {
             Err(e @ UrdfError::Syntax { .. }) => {
                 let m = e.to_string();
-                assert!(m.contains("t.urdf:3:13") && m.contains("<mass>") && m.contains("heavy"), "{m}");
+                assert!(
+                    m.contains("t.urdf:3:13") && m.contains("<mass>") && m.contains("heavy"),
+                    "{m}"
+                );
             }
             other => panic!("{other:?}"),
         }

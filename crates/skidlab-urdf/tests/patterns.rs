@@ -34,7 +34,10 @@ fn load(name: &str, opts: &LoadOptions) -> Vehicle {
 }
 
 fn close(what: &str, got: f64, want: f64) {
-    assert!((got - want).abs() < TOL, "{what}: got {got}, by hand {want}");
+    assert!(
+        (got - want).abs() < TOL,
+        "{what}: got {got}, by hand {want}"
+    );
 }
 
 fn warned(v: &Vehicle, needles: &[&str]) -> bool {
@@ -92,12 +95,20 @@ fn fixed_children_are_merged_with_their_full_inertia_tensor() {
     close("c", p.c(), 0.25);
     // Lateral offset y = 0.0357 m > 1 % of the 0.5 m track: warned, and in the loads.
     close("lateral offset", v.lateral_offset_m, y);
-    assert!(warned(&v, &["left of the middle", "1 %"]), "{:?}", v.warnings);
+    assert!(
+        warned(&v, &["left of the middle", "1 %"]),
+        "{:?}",
+        v.warnings
+    );
     let w = m * GRAVITY_M_S2;
     let front = (x + 0.2) / 0.4;
     let left = (y + 0.25) / 0.5;
     close("N_FL", v.static_loads_n[0], w * front * left);
-    close("N_RR", v.static_loads_n[3], w * (1.0 - front) * (1.0 - left));
+    close(
+        "N_RR",
+        v.static_loads_n[3],
+        w * (1.0 - front) * (1.0 - left),
+    );
     // No effort limits: the torque limit is the scaled m g R.
     assert_eq!(v.torque_limit.source, "scaled");
     close("limit", v.torque_limit.side_nm, w * 0.1);
@@ -154,9 +165,15 @@ fn rockers_are_locked_and_the_tyre_sets_radius_and_track() {
         .collect();
     assert_eq!(
         locked,
-        [("rocker_L_joint", None), ("rocker_R_joint", Some("rocker_L_joint"))]
+        [
+            ("rocker_L_joint", None),
+            ("rocker_R_joint", Some("rocker_L_joint"))
+        ]
     );
-    assert!(warned(&v, &["revolute joint `rocker_L_joint`", "locked at 0"]));
+    assert!(warned(
+        &v,
+        &["revolute joint `rocker_L_joint`", "locked at 0"]
+    ));
     assert!(warned(&v, &["rocker_R_joint", "mimics `rocker_L_joint`"]));
     // The base link is the reference although the footprint is the root.
     assert_eq!(v.base_link, "base_link");
@@ -186,7 +203,12 @@ fn mesh_only_wheels_need_the_mesh_or_a_radius() {
     match load_vehicle_with(&fixture("mesh_wheels.urdf"), &quiet()) {
         Err(e @ UrdfError::MeshWheel { .. }) => {
             let m = e.to_string();
-            for n in ["mesh_wheels.urdf", "wheel.stl", "--wheel-radius", "--package-path"] {
+            for n in [
+                "mesh_wheels.urdf",
+                "wheel.stl",
+                "--wheel-radius",
+                "--package-path",
+            ] {
                 assert!(m.contains(n), "`{n}` missing: {m}");
             }
         }
@@ -230,7 +252,11 @@ fn mesh_only_wheels_need_the_mesh_or_a_radius() {
 #[test]
 fn implausible_values_and_stray_text_are_warned_not_fatal() {
     let v = load("implausible.urdf", &quiet());
-    assert!(warned(&v, &["sonar", "radius of gyration"]), "{:?}", v.warnings);
+    assert!(
+        warned(&v, &["sonar", "radius of gyration"]),
+        "{:?}",
+        v.warnings
+    );
     assert!(warned(&v, &["front_left_wheel_link", "above m r^2"]));
     let stray = v
         .warnings
@@ -253,7 +279,10 @@ fn locking_a_joint_on_request_keeps_it_from_being_a_wheel() {
     match parse_vehicle(&text, "five.urdf") {
         Err(e @ UrdfError::NotSkidSteer { .. }) => {
             let m = e.to_string();
-            assert!(m.contains("spinner_joint") && m.contains("--lock-joint"), "{m}");
+            assert!(
+                m.contains("spinner_joint") && m.contains("--lock-joint"),
+                "{m}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -279,7 +308,8 @@ fn locking_a_joint_on_request_keeps_it_from_being_a_wheel() {
 
 #[test]
 fn not_positive_definite_inertia_names_link_and_line() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad_inputs/urdf/bad_inertia.urdf");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad_inputs/urdf/bad_inertia.urdf");
     let err = load_vehicle(&path).expect_err("not PD");
     let m = err.to_string();
     let UrdfError::InertiaNotPositiveDefinite { at, .. } = &err else {
@@ -293,14 +323,20 @@ fn not_positive_definite_inertia_names_link_and_line() {
 #[test]
 fn parse_errors_give_line_column_and_element() {
     let text = "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n  <link name=\"a\">\n    <inertial><origin xyz=\"0 0\"/></inertial>\n  </link>\n</robot>\n";
-    let m = parse_vehicle(text, "short.urdf").expect_err("bad xyz").to_string();
+    let m = parse_vehicle(text, "short.urdf")
+        .expect_err("bad xyz")
+        .to_string();
     assert!(m.starts_with("short.urdf:4:15: in <origin>"), "{m}");
     assert!(m.contains("xyz=\"0 0\""), "{m}");
     let text = "<robot name=\"r\">\n  <link name=\"a\">\n  </joint>\n</robot>";
-    let m = parse_vehicle(text, "tags.urdf").expect_err("mismatch").to_string();
+    let m = parse_vehicle(text, "tags.urdf")
+        .expect_err("mismatch")
+        .to_string();
     assert!(m.starts_with("tags.urdf:3:"), "{m}");
     let text = "<robot name=\"r\">\n<joint name=\"j\" type=\"hinge\"/></robot>";
-    let m = parse_vehicle(text, "type.urdf").expect_err("type").to_string();
+    let m = parse_vehicle(text, "type.urdf")
+        .expect_err("type")
+        .to_string();
     assert!(m.contains("type.urdf:2:1") && m.contains("hinge"), "{m}");
 }
 
@@ -313,8 +349,13 @@ fn input_limits() {
         "<gazebo>".repeat(n),
         "</gazebo>".repeat(n)
     );
-    let m = parse_vehicle(&text, "deep.urdf").expect_err("deep").to_string();
-    assert!(m.contains("deep.urdf:1:") && m.contains("nested deeper"), "{m}");
+    let m = parse_vehicle(&text, "deep.urdf")
+        .expect_err("deep")
+        .to_string();
+    assert!(
+        m.contains("deep.urdf:1:") && m.contains("nested deeper"),
+        "{m}"
+    );
     // Above the size limit, and not a regular file.
     let dir = std::env::temp_dir().join(format!("skidlab-urdf-limits-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
@@ -326,7 +367,10 @@ fn input_limits() {
     }
     s.push_str("</robot>");
     std::fs::write(&big, s).expect("write");
-    assert!(matches!(load_vehicle(&big), Err(UrdfError::TooLarge { .. })));
+    assert!(matches!(
+        load_vehicle(&big),
+        Err(UrdfError::TooLarge { .. })
+    ));
     assert!(matches!(
         load_vehicle(&dir),
         Err(UrdfError::NotRegularFile { .. })

@@ -7,7 +7,10 @@ use std::path::PathBuf;
 use skidlab_urdf::{LoadOptions, UrdfError, Vehicle, load_vehicle, load_vehicle_with};
 
 fn real_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/robots-real"));
+    let d = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/robots-real"
+    ));
     if d.is_dir() {
         Some(d)
     } else {
@@ -67,7 +70,12 @@ fn params_agree_with_the_readme() {
         within(&format!("{file} mass"), p.m(), m, 1e-9);
         within(&format!("{file} radius"), p.r(), r, 0.01);
         within(&format!("{file} track"), 2.0 * p.c(), track, 0.01);
-        within(&format!("{file} wheelbase"), v.wheelbase_m(), wheelbase, 0.01);
+        within(
+            &format!("{file} wheelbase"),
+            v.wheelbase_m(),
+            wheelbase,
+            0.01,
+        );
         let sum: f64 = v.static_loads_n.iter().sum();
         within(&format!("{file} loads"), sum, m * 9.81, 1e-9);
         println!(
@@ -97,7 +105,11 @@ fn each_file_draws_the_warnings_its_quirks_deserve() {
     // Husky: the mass is on inertial_link, 8.5 cm right of base_link's origin; 46 of 56.6 kg
     // gives -0.0692 m, 12 % of the track.
     let v = load(&dir, "husky.urdf", None);
-    assert!((v.lateral_offset_m + 0.0692).abs() < 5e-4, "{}", v.lateral_offset_m);
+    assert!(
+        (v.lateral_offset_m + 0.0692).abs() < 5e-4,
+        "{}",
+        v.lateral_offset_m
+    );
     assert!(has(&v, &["right of the middle", "1 %"]), "{:?}", v.warnings);
     assert!(v.chassis.links.iter().any(|l| l == "inertial_link"));
     assert!(has(&v, &["top_plate.stl", "no collision shape"]));
@@ -117,16 +129,26 @@ fn each_file_draws_the_warnings_its_quirks_deserve() {
     let v = load(&dir, "leo_sim.urdf", None);
     let locked: Vec<&str> = v.locked_joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(locked, ["rocker_L_joint", "rocker_R_joint"]);
-    assert!(has(&v, &["rocker_R_joint", "mimics `rocker_L_joint`", "locked at 0"]));
+    assert!(has(
+        &v,
+        &["rocker_R_joint", "mimics `rocker_L_joint`", "locked at 0"]
+    ));
     assert!(v.wheels.iter().all(|w| w.radius_source == "cylinder"));
     // Scout Mini: mixed axis signs with a 0.8 mrad tilt, spin inertia 7 m r^2.
     let v = load(&dir, "scout_mini.urdf", Some(0.08));
     let signs: Vec<f64> = v.wheels.iter().map(|w| w.axis_sign).collect();
     assert_eq!(signs, [-1.0, 1.0, -1.0, 1.0]);
     for w in &v.wheels {
-        assert!((w.axle_misalignment_rad - 7.96e-4).abs() < 1e-5, "{}", w.axle_misalignment_rad);
+        assert!(
+            (w.axle_misalignment_rad - 7.96e-4).abs() < 1e-5,
+            "{}",
+            w.axle_misalignment_rad
+        );
     }
-    assert!(has(&v, &["front_left_wheel", "mrad off the chassis y axis"]));
+    assert!(has(
+        &v,
+        &["front_left_wheel", "mrad off the chassis y axis"]
+    ));
     assert!(has(&v, &["front_left_wheel_link", "above m r^2"]));
 }
 

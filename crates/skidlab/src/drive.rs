@@ -168,7 +168,14 @@ pub fn drive(
     duration_s: f64,
     eps_sgn_m_s: f64,
 ) -> Result<DriveReport, Failure> {
-    drive_with(robot, &LoadOptions::default(), material, input, duration_s, eps_sgn_m_s)
+    drive_with(
+        robot,
+        &LoadOptions::default(),
+        material,
+        input,
+        duration_s,
+        eps_sgn_m_s,
+    )
 }
 
 /// Runs the experiment on a URDF read with `opts` (mesh folders, radius override, locks).

@@ -335,8 +335,7 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
             ));
         }
     };
-    let (_, vehicle) =
-        skidlab_urdf::load_vehicle_with(&a.robot, &a.urdf_args.load_options()?)?;
+    let (_, vehicle) = skidlab_urdf::load_vehicle_with(&a.robot, &a.urdf_args.load_options()?)?;
     skidlab::params::print_warnings(&vehicle);
     let r = drive_vehicle(&vehicle, m, input, a.duration, 1e-3)?;
     if a.json {

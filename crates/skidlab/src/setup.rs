@@ -269,9 +269,11 @@ impl Setup {
             duration_s,
             // Where the scenario sets none, the URDF wheel joints' effort limits do (the
             // scaled estimate of a file without them is only reported by `params`).
-            torque_limit_nm: s.sim.torque_limit_nm.or(
-                (vehicle.torque_limit.source == "urdf effort").then_some(vehicle.torque_limit.side_nm),
-            ),
+            torque_limit_nm: s
+                .sim
+                .torque_limit_nm
+                .or((vehicle.torque_limit.source == "urdf effort")
+                    .then_some(vehicle.torque_limit.side_nm)),
             max_speed_m_s: s.sim.max_speed_m_s,
         };
         let sensor = SensorConfig {

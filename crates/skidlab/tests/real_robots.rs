@@ -45,7 +45,14 @@ fn params_shows_tree_wheels_locks_and_warnings() {
         let (code, out, err) = skidlab(&args);
         assert_eq!(code, 0, "{name}: {err}");
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-        for k in ["mass_kg", "tree", "wheels", "locked_joints", "warnings", "lateral_offset_m"] {
+        for k in [
+            "mass_kg",
+            "tree",
+            "wheels",
+            "locked_joints",
+            "warnings",
+            "lateral_offset_m",
+        ] {
             assert!(v.get(k).is_some(), "{name}: no {k}");
         }
         let wheels = v["wheels"].as_array().expect("wheels");
@@ -117,8 +124,14 @@ fn drive_yaw_rate_agrees_with_coulomb() {
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
         let w = v["rapier"]["omega_rad_s"].as_f64().expect("w");
         let wc = v["coulomb"]["omega_rad_s"].as_f64().expect("wc");
-        println!("{name}: rapier {w:.5} rad/s, coulomb {wc:.5} rad/s, {:+.2} %", 100.0 * (w / wc - 1.0));
-        assert!((w / wc - 1.0).abs() < 0.05, "{name}: rapier {w} vs coulomb {wc}");
+        println!(
+            "{name}: rapier {w:.5} rad/s, coulomb {wc:.5} rad/s, {:+.2} %",
+            100.0 * (w / wc - 1.0)
+        );
+        assert!(
+            (w / wc - 1.0).abs() < 0.05,
+            "{name}: rapier {w} vs coulomb {wc}"
+        );
     }
 }
 

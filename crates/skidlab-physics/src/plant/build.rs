@@ -11,8 +11,8 @@ use skidlab_core::{GRAVITY_M_S2, PlantTruth, TerrainMap, WheelTorques};
 use skidlab_urdf::{Placement, RigidPart, ShapeKind, Vehicle, urdf_rs, vehicle_from_robot};
 
 use super::{
-    BuildError, JointHandle, PlanarPose, RapierPlant, WheelContact, WheelHandles, validate, wrap,
-    wheel_collider_builder,
+    BuildError, JointHandle, PlanarPose, RapierPlant, WheelContact, WheelHandles, validate,
+    wheel_collider_builder, wrap,
 };
 use crate::hooks::TerrainHook;
 use crate::options::{
@@ -31,7 +31,10 @@ fn mat32(m: &M3) -> Matrix {
 }
 
 fn pose32(p: &Placement) -> Pose {
-    Pose::from_parts(vec32(p.xyz_m), Rotation::from_mat3(&mat32(&p.rotation)).normalize())
+    Pose::from_parts(
+        vec32(p.xyz_m),
+        Rotation::from_mat3(&mat32(&p.rotation)).normalize(),
+    )
 }
 
 fn quad(a: [f64; 3], m: &M3) -> f64 {
@@ -67,9 +70,11 @@ impl MassSplit {
             let p = &w.part;
             let com = vec32(p.com_m);
             match o.wheel_inertia {
-                WheelInertia::Urdf => {
-                    MassProperties::with_inertia_matrix(com, p.mass_kg as Real, mat32(&p.inertia_kgm2))
-                }
+                WheelInertia::Urdf => MassProperties::with_inertia_matrix(
+                    com,
+                    p.mass_kg as Real,
+                    mat32(&p.inertia_kgm2),
+                ),
                 WheelInertia::Isotropic => {
                     let i_axle = quad(w.forward_axis_in_wheel, &p.inertia_kgm2);
                     let mut rest = p.inertia_kgm2;
@@ -94,7 +99,11 @@ impl MassSplit {
             }
         }
         Self {
-            chassis: MassProperties::with_inertia_matrix(vec32(c.com_m), c.mass_kg as Real, mat32(&i)),
+            chassis: MassProperties::with_inertia_matrix(
+                vec32(c.com_m),
+                c.mass_kg as Real,
+                mat32(&i),
+            ),
             wheels,
         }
     }
@@ -160,7 +169,11 @@ fn new_world(o: &RapierOptions) -> PhysicsWorld {
 }
 
 /// Ground: a fixed cuboid whose top face is z = 0.
-fn insert_ground(world: &mut PhysicsWorld, terrain: &TerrainMap, o: &RapierOptions) -> ColliderHandle {
+fn insert_ground(
+    world: &mut PhysicsWorld,
+    terrain: &TerrainMap,
+    o: &RapierOptions,
+) -> ColliderHandle {
     let body = world
         .bodies
         .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.5)));
@@ -236,10 +249,11 @@ fn insert_wheels(
                 ))
             }
         };
-        let collider =
-            world
-                .colliders
-                .insert_with_parent(wheel_collider_builder(shape), body, &mut world.bodies);
+        let collider = world.colliders.insert_with_parent(
+            wheel_collider_builder(shape),
+            body,
+            &mut world.bodies,
+        );
         let basis = Pose::from_rotation(GenericJoint::complete_ang_frame(axis));
         let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(in_chassis * basis)
