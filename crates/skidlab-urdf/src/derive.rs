@@ -640,18 +640,7 @@ fn finish(
             ),
         );
     }
-    let efforts: Vec<f64> = wheels.iter().filter_map(|w| w.effort_limit_nm).collect();
-    let torque_limit = if efforts.len() == 4 {
-        TorqueLimit {
-            side_nm: 2.0 * efforts.iter().copied().fold(f64::INFINITY, f64::min),
-            source: "urdf effort".into(),
-        }
-    } else {
-        TorqueLimit {
-            side_nm: m * GRAVITY_M_S2 * radius,
-            source: "scaled".into(),
-        }
-    };
+    let torque_limit = torque_limit(&wheels, m, radius);
     crate::plausible::check(&mut cx, &chassis, &wheels, radius);
     Ok(Vehicle {
         name: cx.robot.name.clone(),
@@ -668,6 +657,22 @@ fn finish(
         torque_limit,
         warnings: cx.warnings,
     })
+}
+
+/// Twice the smallest wheel-joint effort per side when all four give one, else m g R.
+fn torque_limit(wheels: &[WheelInfo; 4], mass_kg: f64, radius_m: f64) -> TorqueLimit {
+    let efforts: Vec<f64> = wheels.iter().filter_map(|w| w.effort_limit_nm).collect();
+    if efforts.len() == 4 {
+        TorqueLimit {
+            side_nm: 2.0 * efforts.iter().copied().fold(f64::INFINITY, f64::min),
+            source: "urdf effort".into(),
+        }
+    } else {
+        TorqueLimit {
+            side_nm: mass_kg * GRAVITY_M_S2 * radius_m,
+            source: "scaled".into(),
+        }
+    }
 }
 
 /// A part's mass properties in the base frame.

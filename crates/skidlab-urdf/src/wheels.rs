@@ -443,23 +443,7 @@ pub(crate) fn wheel_info(
             ),
         });
     }
-    let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
-    let misalignment = a_base[1].abs().min(1.0).acos();
-    if misalignment > MISALIGNMENT_WARN_RAD {
-        let at = cx.pos_of_joint(&joint.name);
-        cx.push_warning(
-            at,
-            format!(
-                "axle of wheel joint `{}` is {:.3} mrad off the chassis y axis (origin rpy {:?}, \
-                 axis {:?}: near-π/2 or near-π angles are not exact); the wheel is simulated \
-                 with it",
-                joint.name,
-                1e3 * misalignment,
-                joint.origin.rpy.0,
-                joint.axis.xyz.0
-            ),
-        );
-    }
+    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, a_base);
     let rolling = rolling_of(cx, &part, child, &a_link, &link_name, &joint.name)?;
     let Rolling {
         radius_m,
@@ -504,6 +488,33 @@ pub(crate) fn wheel_info(
         effort_limit_nm: (effort.is_finite() && effort > 0.0).then_some(effort),
         part,
     })
+}
+
+/// The sign that makes the axis point along +y in the base frame, and the angle between them
+/// (warned above [`MISALIGNMENT_WARN_RAD`]).
+fn axis_sign_and_misalignment(
+    cx: &mut Context<'_>,
+    joint: &urdf_rs::Joint,
+    a_base: Vec3,
+) -> (f64, f64) {
+    let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
+    let misalignment = a_base[1].abs().min(1.0).acos();
+    if misalignment > MISALIGNMENT_WARN_RAD {
+        let at = cx.pos_of_joint(&joint.name);
+        cx.push_warning(
+            at,
+            format!(
+                "axle of wheel joint `{}` is {:.3} mrad off the chassis y axis (origin rpy {:?}, \
+                 axis {:?}: near-π/2 or near-π angles are not exact); the wheel is simulated \
+                 with it",
+                joint.name,
+                1e3 * misalignment,
+                joint.origin.rpy.0,
+                joint.axis.xyz.0
+            ),
+        );
+    }
+    (axis_sign, misalignment)
 }
 
 /// The rolling radius, width and centre of one wheel (wheel frame).

@@ -244,25 +244,11 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
                 }
             }
             Event::Text(t) => {
-                let raw = String::from_utf8_lossy(&t).into_owned();
                 if let Some(top) = stack.last()
                     && top.urdf
-                    && !raw.trim().is_empty()
                 {
-                    let end = usize::try_from(reader.buffer_position()).unwrap_or(0);
-                    let begin = usize::try_from(start).unwrap_or(0);
-                    blank.push((begin, end));
-                    let at = raw.find(|c: char| !c.is_whitespace()).unwrap_or(0);
-                    let text_pos = lines.pos(start + at as u64);
-                    out.ignored_text.push((
-                        text_pos,
-                        format!(
-                            "text `{}` inside <{}> ignored (URDF elements carry no text; ROS's \
-                             parser ignores it too)",
-                            raw.trim().chars().take(40).collect::<String>(),
-                            top.name
-                        ),
-                    ));
+                    let end = reader.buffer_position();
+                    ignore_text(&t, &top.name, (start, end), &lines, &mut blank, &mut out);
                 }
             }
             Event::Eof => {
@@ -301,6 +287,34 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
     }
     out.cleaned = cleaned;
     Ok(out)
+}
+
+/// Records non-blank text inside a URDF element: blanked in the cleaned text, warned.
+fn ignore_text(
+    t: &[u8],
+    element: &str,
+    (start, end): (u64, u64),
+    lines: &Lines<'_>,
+    blank: &mut Vec<(usize, usize)>,
+    out: &mut Scan,
+) {
+    let raw = String::from_utf8_lossy(t);
+    if raw.trim().is_empty() {
+        return;
+    }
+    blank.push((
+        usize::try_from(start).unwrap_or(0),
+        usize::try_from(end).unwrap_or(0),
+    ));
+    let at = raw.find(|c: char| !c.is_whitespace()).unwrap_or(0);
+    out.ignored_text.push((
+        lines.pos(start + at as u64),
+        format!(
+            "text `{}` inside <{element}> ignored (URDF elements carry no text; ROS's parser \
+             ignores it too)",
+            raw.trim().chars().take(40).collect::<String>()
+        ),
+    ));
 }
 
 fn attr(e: &BytesStart<'_>, key: &str) -> Result<Option<String>, String> {
