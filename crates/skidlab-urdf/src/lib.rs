@@ -19,6 +19,10 @@
 //! # Ok::<(), skidlab_urdf::UrdfError>(())
 //! ```
 
+// `UrdfError` carries every value its message names (the six inertia entries, the position):
+// it is built once per failed load, so its size does not matter.
+#![allow(clippy::result_large_err)]
+
 mod derive;
 mod error;
 mod frame;

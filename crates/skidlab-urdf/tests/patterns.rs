@@ -115,6 +115,8 @@ fn fixed_children_are_merged_with_their_full_inertia_tensor() {
 }
 
 #[test]
+// 3.14 and 1.57 are the fixture's deliberately inexact angles.
+#[allow(clippy::approx_constant)]
 fn deep_wheels_with_mixed_axes_are_normalised() {
     let v = load("deep_mixed_axes.urdf", &quiet());
     assert_eq!(v.base_link, "rover_base_link");

@@ -33,7 +33,10 @@ fn real_dir() -> Option<PathBuf> {
 /// and its track the joint origins' 0.4165. Leo's mass is the exact sum of the file's values,
 /// 1.584994 + 2 × 1.387336 + 4 × 0.283642 + 0.001237 = 5.495471 kg (the README rounds it to
 /// 5.4955).
-const FIGURES: &[(&str, f64, f64, f64, f64, Option<f64>)] = &[
+/// (file, mass kg, radius m, track m, wheelbase m, radius override m).
+type Figures = (&'static str, f64, f64, f64, f64, Option<f64>);
+
+const FIGURES: &[Figures] = &[
     ("husky.urdf", 56.582, 0.1651, 0.5708, 0.512, None),
     ("jackal.urdf", 18.432, 0.098, 0.37559, 0.262, None),
     ("pioneer3at.urdf", 27.4, 0.111, 0.394, 0.269, None),
