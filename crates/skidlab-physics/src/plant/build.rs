@@ -207,7 +207,7 @@ fn insert_chassis(
         };
         let mut p = pose32(&s.pose);
         if along_z {
-            p = p * Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
+            p *= Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
         }
         world.colliders.insert_with_parent(
             wheel_collider_builder(b).position(p),
