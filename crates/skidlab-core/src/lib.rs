@@ -5,6 +5,8 @@
 //! Symbols follow the spec; every field carries its unit in its name.
 
 pub mod block;
+pub mod io;
+pub mod num;
 pub mod params;
 pub mod sgn;
 pub mod style;
