@@ -3,6 +3,7 @@
 //! binary is a thin clap layer over this library; integration tests use it directly.
 
 pub mod bench;
+pub mod bounds;
 pub mod compare;
 pub mod drive;
 pub mod error;

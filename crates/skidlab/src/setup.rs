@@ -85,7 +85,8 @@ fn check_override(name: &str, v: f64, positive: bool) -> Result<f64, Failure> {
     } else {
         let want = if positive { "> 0" } else { ">= 0" };
         Err(Failure::Input(format!(
-            "error: invalid value `{v}` for `{name}`: expected a finite number {want}"
+            "error: invalid value `{}` for `{name}`: expected a finite number {want}",
+            skidlab_core::num::short(v)
         )))
     }
 }
@@ -171,6 +172,7 @@ impl Setup {
             base.mu = check_override("--mu", mu, false)?;
             base.name = format!("{} (mu {mu})", base.name);
         }
+        crate::bounds::check_mu(&sc, base.mu, ov.mu.is_some())?;
         let regions = s
             .terrain
             .regions
@@ -261,6 +263,7 @@ impl Setup {
             torque_limit_nm: s.sim.torque_limit_nm,
             max_speed_m_s: s.sim.max_speed_m_s,
         };
+        crate::bounds::check_work(&sc, &sim, ov.duration_s.is_some())?;
         let sensor = SensorConfig {
             sigma_pos_m: s.sensor.sigma_pos_m,
             sigma_theta_rad: s.sensor.sigma_theta_rad,
@@ -455,11 +458,13 @@ impl Setup {
         }
     }
 
-    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it.
+    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it
+    /// (at most 100 000 points: a longer run is sampled more coarsely).
     pub fn reference_polyline_m(&self) -> Vec<[f64; 2]> {
-        let n = (self.sim.duration_s / 0.05).ceil() as usize;
+        let step = (self.sim.duration_s / 100_000.0).max(0.05);
+        let n = (self.sim.duration_s / step).ceil().min(100_000.0) as usize;
         (0..=n)
-            .map(|i| self.trajectory.eval(i as f64 * 0.05).p_m)
+            .map(|i| self.trajectory.eval(i as f64 * step).p_m)
             .collect()
     }
 
