@@ -619,17 +619,18 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(PathBuf, usize), Failure> 
                 d.display()
             ))
         })?;
-        match &first {
-            None => first = Some((d.clone(), m.clone())),
-            Some((d0, m0)) if m0.fingerprint != m.fingerprint => {
-                return Err(Failure::Input(format!(
-                    "error: cannot merge `{}` with `{}`: they are shards of different sweeps ({})",
-                    d.display(),
-                    d0.display(),
-                    m0.differences(&m).join("; ")
-                )));
-            }
-            _ => {}
+        if let Some((d0, m0)) = &first
+            && m0.fingerprint != m.fingerprint
+        {
+            return Err(Failure::Input(format!(
+                "error: cannot merge `{}` with `{}`: they are shards of different sweeps ({})",
+                d.display(),
+                d0.display(),
+                m0.differences(&m).join("; ")
+            )));
+        }
+        if first.is_none() {
+            first = Some((d.clone(), m));
         }
         let p = d.join("sweep.csv");
         let (h, rows) = read_csv(&p)?;
