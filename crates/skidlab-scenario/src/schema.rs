@@ -545,10 +545,9 @@ impl Scenario {
     /// Reads, parses and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let shown = path.display().to_string();
-        let source =
-            skidlab_core::io::read_input_text(path, MAX_SCENARIO_BYTES).map_err(|e| {
-                ScenarioError::plain(&shown, format!("cannot read scenario file `{shown}`: {e}"))
-            })?;
+        let source = skidlab_core::io::read_input_text(path, MAX_SCENARIO_BYTES).map_err(|e| {
+            ScenarioError::plain(&shown, format!("cannot read scenario file `{shown}`: {e}"))
+        })?;
         Self::parse(path, source)
     }
 
@@ -893,14 +892,24 @@ impl Scenario {
             "sim.sample_period_s",
             m.sample_period_s,
         );
-        self.pos(d, &["sim", "plant_step_s"], "sim.plant_step_s", m.plant_step_s);
+        self.pos(
+            d,
+            &["sim", "plant_step_s"],
+            "sim.plant_step_s",
+            m.plant_step_s,
+        );
         self.pos(
             d,
             &["sim", "max_speed_m_s"],
             "sim.max_speed_m_s",
             m.max_speed_m_s,
         );
-        self.check_substeps(d, &["sim", "plant_step_s"], "sim.plant_step_s", m.plant_step_s);
+        self.check_substeps(
+            d,
+            &["sim", "plant_step_s"],
+            "sim.plant_step_s",
+            m.plant_step_s,
+        );
         let (dur, ts) = (m.duration_s, m.sample_period_s);
         if dur.is_finite() && dur > 0.0 && ts.is_finite() && ts > 0.0 {
             if dur / ts + 1e-9 < 1.0 {
@@ -1141,7 +1150,12 @@ impl Scenario {
             self.pos(d, &["estimator", "k"], "estimator.k entry", v);
         }
         for v in e.lipschitz {
-            self.pos(d, &["estimator", "lipschitz"], "estimator.lipschitz entry", v);
+            self.pos(
+                d,
+                &["estimator", "lipschitz"],
+                "estimator.lipschitz entry",
+                v,
+            );
         }
         self.nonneg(
             d,

@@ -134,6 +134,8 @@ pub fn check_mu(sc: &Scenario, mu: f64, mu_flag: bool) -> Result<(), Failure> {
             short(mu)
         )))
     } else {
-        Err(sc.error_at(&["terrain", "mu"], format!("terrain.mu: {msg}")).into())
+        Err(sc
+            .error_at(&["terrain", "mu"], format!("terrain.mu: {msg}"))
+            .into())
     }
 }

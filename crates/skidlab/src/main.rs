@@ -476,7 +476,9 @@ fn parse_plants(arg: Option<&str>, setup: &Setup) -> Result<Vec<String>, Failure
     for p in &list {
         if !skidlab_scenario::PLANTS.contains(&p.as_str()) {
             if arg.is_none() {
-                let msg = format!("sim.plants: \"{p}\" is not a plant; expected reduced, planar or rapier");
+                let msg = format!(
+                    "sim.plants: \"{p}\" is not a plant; expected reduced, planar or rapier"
+                );
                 return Err(setup.scenario.error_at(&["sim", "plants"], msg).into());
             }
             return Err(Failure::Input(format!(
@@ -501,7 +503,10 @@ fn parse_controllers(arg: Option<&str>, setup: &Setup) -> Result<Vec<String>, Fa
                     "controller.names: \"{c}\" is not a controller; expected one of {}",
                     CONTROLLERS.join(", ")
                 );
-                return Err(setup.scenario.error_at(&["controller", "names"], msg).into());
+                return Err(setup
+                    .scenario
+                    .error_at(&["controller", "names"], msg)
+                    .into());
             }
             return Err(Failure::Input(format!(
                 "error: invalid value `{c}` for `--controller`: expected one of {}, both, all (or a comma-separated list)",
@@ -567,7 +572,10 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     let mut ts = match &out {
         Some(dir) => {
             dir.check_files("--out", &["metrics.json"])?;
-            Some(AtomicFile::create_for("--out", &dir.join("timeseries.csv"))?)
+            Some(AtomicFile::create_for(
+                "--out",
+                &dir.join("timeseries.csv"),
+            )?)
         }
         None => None,
     };
@@ -772,7 +780,10 @@ fn cmd_params(urdf: &std::path::Path, json: bool) -> Result<(), Failure> {
         let n = r.static_normal_load_n;
         skidlab::outln!(
             "static_load_n      FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}",
-            n.front_left, n.front_right, n.rear_left, n.rear_right
+            n.front_left,
+            n.front_right,
+            n.rear_left,
+            n.rear_right
         );
     }
     Ok(())
@@ -814,9 +825,8 @@ fn main() -> ExitCode {
     };
     // A closed pipe (`| head`) is not an error; a full standard output is, after the files.
     let res = res.and_then(|()| {
-        skidlab::output::finish_stdout().map_err(|e| {
-            Failure::Runtime(format!("error: cannot write to standard output: {e}"))
-        })
+        skidlab::output::finish_stdout()
+            .map_err(|e| Failure::Runtime(format!("error: cannot write to standard output: {e}")))
     });
     let _ = skidlab::output::finish_stdout();
     match res {

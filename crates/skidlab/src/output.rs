@@ -557,7 +557,10 @@ mod tests {
         let e = OutputDir::acquire("--out", &d).expect_err("second");
         assert_eq!(e.exit_code(), 2);
         let msg = e.to_string();
-        assert!(msg.contains(&format!("pid {}", std::process::id())), "{msg}");
+        assert!(
+            msg.contains(&format!("pid {}", std::process::id())),
+            "{msg}"
+        );
         drop(held);
         OutputDir::acquire("--out", &d).expect("after release");
         let _ = std::fs::remove_dir_all(&d);

@@ -258,21 +258,24 @@ fn range_text(v: impl Iterator<Item = f64>) -> String {
 impl SweepMeta {
     /// The fingerprint of a sweep of `cases` of `base` with `plan`.
     pub fn new(base: &Setup, cases: &[Case], plan: &SweepPlan) -> Result<Self, Failure> {
-        let robot = skidlab_core::io::read_input(
-            &base.robot_path,
-            skidlab_core::io::MAX_INPUT_BYTES,
-        )
-        .map_err(|e| {
-            Failure::Input(format!(
-                "error: cannot read `{}`: {e}",
-                base.robot_path.display()
-            ))
-        })?;
+        let robot =
+            skidlab_core::io::read_input(&base.robot_path, skidlab_core::io::MAX_INPUT_BYTES)
+                .map_err(|e| {
+                    Failure::Input(format!(
+                        "error: cannot read `{}`: {e}",
+                        base.robot_path.display()
+                    ))
+                })?;
         let mut grid = Sha256::new();
         for c in cases {
             grid.update((c.index as u64).to_le_bytes());
             grid.update(c.mu.to_bits().to_le_bytes());
-            grid.update(c.speed_m_s.map(f64::to_bits).unwrap_or(u64::MAX).to_le_bytes());
+            grid.update(
+                c.speed_m_s
+                    .map(f64::to_bits)
+                    .unwrap_or(u64::MAX)
+                    .to_le_bytes(),
+            );
         }
         let mut mus: Vec<f64> = cases.iter().map(|c| c.mu).collect();
         mus.dedup();
@@ -574,7 +577,9 @@ fn resume_rows(
 ) -> Result<Rows, Failure> {
     let old = read_meta(dir.path())?;
     let has_csv = path.exists();
-    let same = old.as_ref().is_some_and(|m| m.fingerprint == meta.fingerprint);
+    let same = old
+        .as_ref()
+        .is_some_and(|m| m.fingerprint == meta.fingerprint);
     if has_csv && !same && !restart {
         let why = match &old {
             Some(m) => format!(

@@ -117,7 +117,12 @@ fn output_paths_that_are_not_regular_files_are_refused() {
         text.contains("`--json`") && text.contains("symbolic link"),
         "{text}"
     );
-    assert!(std::fs::symlink_metadata(&link).expect("link").file_type().is_symlink());
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .expect("link")
+            .file_type()
+            .is_symlink()
+    );
     assert_eq!(
         std::fs::read_to_string(&real).expect("real"),
         "{\"previous\": true}"
@@ -125,10 +130,18 @@ fn output_paths_that_are_not_regular_files_are_refused() {
     // Through the link: the file it points to is replaced, the link kept.
     let (code, text) = validate(&link, &["--follow-symlinks"]);
     assert_eq!(code, 0, "{text}");
-    assert!(std::fs::symlink_metadata(&link).expect("link").file_type().is_symlink());
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .expect("link")
+            .file_type()
+            .is_symlink()
+    );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&real).expect("real")).expect("json");
-    assert!(v.get("validation").is_some() || v.get("run").is_some(), "{v}");
+    assert!(
+        v.get("validation").is_some() || v.get("run").is_some(),
+        "{v}"
+    );
     // A FIFO must be refused, not opened (opening it for writing would block).
     let fifo = d.join("fifo.json");
     let st = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
@@ -194,7 +207,10 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
     let t0 = Instant::now();
     let pid = first.id().to_string();
     while !std::fs::read_to_string(&lock).is_ok_and(|t| t.contains(&pid)) {
-        assert!(t0.elapsed() < Duration::from_secs(20), "the lock never appeared");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "the lock never appeared"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     let t1 = Instant::now();
@@ -215,9 +231,18 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
     let waited = t1.elapsed();
     let still_running = first.try_wait().expect("try_wait").is_none();
     assert_eq!(code, 2, "{text}");
-    assert!(text.contains(&o) && text.contains(&format!("pid {pid}")), "{text}");
-    assert!(still_running, "the first run ended before the second was refused: no overlap");
-    assert!(waited < Duration::from_secs(10), "refused only after {waited:?}");
+    assert!(
+        text.contains(&o) && text.contains(&format!("pid {pid}")),
+        "{text}"
+    );
+    assert!(
+        still_running,
+        "the first run ended before the second was refused: no overlap"
+    );
+    assert!(
+        waited < Duration::from_secs(10),
+        "refused only after {waited:?}"
+    );
     let code = wait_at_most(&mut first, Duration::from_secs(300));
     assert_eq!(code, Some(0));
     let m: serde_json::Value =
@@ -364,7 +389,11 @@ fn unbounded_work_is_refused_before_it_starts() {
         let (code, text) = skidlab(args);
         assert_eq!(code, 2, "{args:?}: {text}");
         assert!(!text.contains("panicked"), "{text}");
-        assert!(t0.elapsed() < Duration::from_secs(10), "{args:?} took {:?}", t0.elapsed());
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "{args:?} took {:?}",
+            t0.elapsed()
+        );
     }
     assert!(!Path::new("/tmp/skidlab-never.rrd").exists());
 }
@@ -490,7 +519,10 @@ fn stale_partials_are_cleaned_by_the_next_run() {
     std::thread::sleep(Duration::from_millis(1500));
     let _ = child.kill();
     let _ = child.wait();
-    assert!(!d.join("timeseries.csv").exists(), "a killed run published a file");
+    assert!(
+        !d.join("timeseries.csv").exists(),
+        "a killed run published a file"
+    );
     assert!(!d.join("metrics.json").exists());
     let (code, text) = quick_run(&d, &[]);
     assert_eq!(code, 0, "{text}");
@@ -507,7 +539,14 @@ fn small_disk(name: &str, size: &str) -> Option<PathBuf> {
     }
     let d = tmp(name);
     let st = Command::new("mount")
-        .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs", &s(&d)])
+        .args([
+            "-t",
+            "tmpfs",
+            "-o",
+            &format!("size={size}"),
+            "tmpfs",
+            &s(&d),
+        ])
         .status();
     if !st.is_ok_and(|s| s.success()) {
         eprintln!("skipped the full-disk test: cannot mount a tmpfs here");
@@ -576,7 +615,8 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
         while f.write_all(&[0u8; 4096]).is_ok() {}
         let _ = f.flush();
         let len = f.metadata().expect("len").len();
-        f.set_len(len.saturating_sub(24 * 1024)).expect("free 24 kB");
+        f.set_len(len.saturating_sub(24 * 1024))
+            .expect("free 24 kB");
     }
     let (code, text) = skidlab(&sweep_args(&s(&sw), "0.5", "0.5"));
     assert_eq!(code, 1, "{text}");
