@@ -325,17 +325,37 @@ impl SweepMeta {
 
     /// What differs between two sweeps, in words (`μ grid 0.1..0.9 (5 values) vs 0.5`).
     pub fn differences(&self, other: &SweepMeta) -> Vec<String> {
+        let n = skidlab_core::num::short;
         let mut d = Vec::new();
-        let mut diff = |what: &str, a: String, b: String| {
+        let pairs = [
+            (
+                "skidlab version",
+                self.skidlab_version.clone(),
+                other.skidlab_version.clone(),
+            ),
+            ("plant", self.plant.clone(), other.plant.clone()),
+            (
+                "validated with",
+                self.validate_with.clone(),
+                other.validate_with.clone(),
+            ),
+            (
+                "controllers",
+                self.controllers.join(","),
+                other.controllers.join(","),
+            ),
+            (
+                "duration",
+                format!("{} s", n(self.duration_s)),
+                format!("{} s", n(other.duration_s)),
+            ),
+            ("seed", self.seed.to_string(), other.seed.to_string()),
+        ];
+        for (what, a, b) in pairs {
             if a != b {
                 d.push(format!("{what} {a} vs {b}"));
             }
-        };
-        diff(
-            "skidlab version",
-            self.skidlab_version.clone(),
-            other.skidlab_version.clone(),
-        );
+        }
         if self.scenario_sha256 != other.scenario_sha256 {
             d.push(format!(
                 "scenario `{}` vs `{}` (other bytes)",
@@ -348,23 +368,6 @@ impl SweepMeta {
                 self.robot, other.robot
             ));
         }
-        diff("plant", self.plant.clone(), other.plant.clone());
-        diff(
-            "validated with",
-            self.validate_with.clone(),
-            other.validate_with.clone(),
-        );
-        diff(
-            "controllers",
-            self.controllers.join(","),
-            other.controllers.join(","),
-        );
-        diff(
-            "duration",
-            format!("{} s", skidlab_core::num::short(self.duration_s)),
-            format!("{} s", skidlab_core::num::short(other.duration_s)),
-        );
-        diff("seed", self.seed.to_string(), other.seed.to_string());
         if self.grid_sha256 != other.grid_sha256 {
             d.push(format!(
                 "grid μ {} × speed {} ({} cases) vs μ {} × speed {} ({} cases)",
