@@ -188,18 +188,18 @@ fn output_paths_that_are_not_regular_files_are_refused() {
 fn a_second_run_into_a_busy_folder_is_refused_at_once() {
     let d = tmp("lock");
     let o = s(&d);
-    // A long first run (μ 0.8, planar, 60 s with every sample written).
+    // A long first run (μ 0.8, rapier at about 90x real time: 300 s take a few seconds).
     let mut first = spawn(&[
         "run",
         "scenarios/paper-circle.toml",
         "--plant",
-        "planar",
+        "rapier",
         "--controller",
         "robust",
         "--mu",
         "0.8",
         "--duration",
-        "60",
+        "300",
         "--out",
         &o,
     ]);
@@ -218,13 +218,13 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
         "run",
         "scenarios/paper-circle.toml",
         "--plant",
-        "planar",
+        "rapier",
         "--controller",
         "robust",
         "--mu",
         "0.5",
         "--duration",
-        "60",
+        "300",
         "--out",
         &o,
     ]);
@@ -253,7 +253,7 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
     let n = r.headers().expect("header").len();
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.expect("row parses")).collect();
     assert!(rows.iter().all(|x| x.len() == n));
-    assert_eq!(rows.len(), 6001, "one run's rows, every 10 ms over 60 s");
+    assert_eq!(rows.len(), 30001, "one run's rows, every 10 ms over 300 s");
     assert!(partials(&d).is_empty(), "{:?}", partials(&d));
     let _ = std::fs::remove_dir_all(&d);
 }
@@ -516,7 +516,7 @@ fn stale_partials_are_cleaned_by_the_next_run() {
         "--out",
         &o,
     ]);
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_millis(1000));
     let _ = child.kill();
     let _ = child.wait();
     assert!(
