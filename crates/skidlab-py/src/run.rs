@@ -5,6 +5,7 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict, PyString, PyTuple};
 use skidlab_core::{Controller, ControllerChoice};
+use skidlab_sim::Observer;
 
 use crate::control::{FailureSlot, PyController};
 use crate::observe::{ArrayObserver, SignalObserver, numeric_columns};
@@ -51,9 +52,9 @@ pub fn run<'py>(
         let spec = args::load(py, scenario, overrides)?;
         let kind = args::plant(py, plant)?;
         let (ctl, ctl_name, slot): (Box<dyn Controller>, String, Option<FailureSlot>) =
-            if let Ok(s) = controller.cast::<PyString>() {
-                let choice: ControllerChoice = s
-                    .to_str()?
+            if controller.is_instance_of::<PyString>() {
+                let choice: ControllerChoice = controller
+                    .extract::<String>()?
                     .parse()
                     .map_err(|e| errors::input(py, format!("error: {e}")))?;
                 let c = spec
@@ -76,7 +77,7 @@ pub fn run<'py>(
                 }
                 let (c, slot) =
                     PyController::new(py, controller, n.clone(), spec.trajectory.clone(), spec.d0_m)?;
-                (Box::new(c), n, Some(slot))
+                (Box::new(c) as Box<dyn Controller>, n, Some(slot))
             } else {
                 return Err(pyo3::exceptions::PyTypeError::new_err(format!(
                     "controller must be a built-in controller name or a callable, not {}",
@@ -93,13 +94,13 @@ pub fn run<'py>(
             plant_box.as_mut(),
             ctl,
             &ctl_name,
-            &mut [&mut arrays, &mut signals],
+            &mut [&mut arrays as &mut dyn Observer, &mut signals],
         )
         .map_err(|f| errors::failure(py, f))?;
         if let Some(e) = signals.raised {
             return Err(e);
         }
-        let failure = slot.and_then(|s| s.borrow_mut().take());
+        let failure = slot.and_then(|s| s.take());
         if let Some(f) = &failure {
             rec.error = Some(f.message.clone());
         }
@@ -122,7 +123,7 @@ pub fn run<'py>(
             None => out.set_item("failure", py.None())?,
             Some(f) => {
                 let cause = match f.cause {
-                    Some(e) => e.into_value(py).into_any(),
+                    Some(e) => e.into_value(py).into_bound(py).into_any(),
                     None => py.None().into_bound(py),
                 };
                 out.set_item("failure", PyTuple::new(py, [f.message.into_pyobject(py)?.into_any(), cause])?)?
