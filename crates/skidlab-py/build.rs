@@ -21,13 +21,20 @@ fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default());
     let root = manifest.join("../..");
-    let mut src = String::from("/// (relative path, contents) of the embedded data files.\npub static FILES: &[(&str, &str)] = &[\n");
+    let mut src = String::from(
+        "/// (relative path, contents) of the embedded data files.\npub static FILES: &[(&str, &str)] = &[\n",
+    );
     for (sub, ext) in [("scenarios", "toml"), ("robots", "urdf")] {
         for p in files(&root.join(sub), ext) {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
             println!("cargo:rerun-if-changed={}", p.display());
             let abs = p.canonicalize().unwrap_or(p.clone());
-            let _ = writeln!(src, "    ({:?}, include_str!({:?})),", format!("{sub}/{name}"), abs.display().to_string());
+            let _ = writeln!(
+                src,
+                "    ({:?}, include_str!({:?})),",
+                format!("{sub}/{name}"),
+                abs.display().to_string()
+            );
         }
     }
     src.push_str("];\n");

@@ -107,9 +107,9 @@ impl PyController {
 
     fn torque(d: &Bound<'_, PyDict>, key: &str) -> Result<f64, CallError> {
         match d.get_item(key) {
-            Ok(Some(v)) => {
-                number(&v).ok_or_else(|| CallError::BadReply(format!("`{key}` is not a number: {}", shown(&v))))
-            }
+            Ok(Some(v)) => number(&v).ok_or_else(|| {
+                CallError::BadReply(format!("`{key}` is not a number: {}", shown(&v)))
+            }),
             _ => Err(CallError::BadReply(format!("missing key `{key}`"))),
         }
     }
@@ -142,7 +142,10 @@ impl PyController {
             };
             if !v.is_none() {
                 slot.1 = number(&v).ok_or_else(|| {
-                    CallError::BadReply(format!("trace channel `{n}` is not a number: {}", shown(&v)))
+                    CallError::BadReply(format!(
+                        "trace channel `{n}` is not a number: {}",
+                        shown(&v)
+                    ))
                 })?;
             }
         }
@@ -197,13 +200,20 @@ impl PyController {
         };
         for (key, v) in [("tau_l_nm", tau.tau_l_nm), ("tau_r_nm", tau.tau_r_nm)] {
             if !v.is_finite() {
-                return Err(CallError::BadReply(format!("non-finite torque `{key}` = {v}")));
+                return Err(CallError::BadReply(format!(
+                    "non-finite torque `{key}` = {v}"
+                )));
             }
         }
         Ok(tau)
     }
 
-    fn call(&mut self, py: Python<'_>, pose: &PoseSample, r: &RefSample) -> Result<WheelTorques, CallError> {
+    fn call(
+        &mut self,
+        py: Python<'_>,
+        pose: &PoseSample,
+        r: &RefSample,
+    ) -> Result<WheelTorques, CallError> {
         let obs = dicts::obs(py, pose, r).map_err(CallError::Raised)?;
         let out = self.f.bind(py).call1((obs,)).map_err(CallError::Raised)?;
         self.reply(&out, pose.k)

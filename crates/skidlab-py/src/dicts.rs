@@ -2,9 +2,9 @@
 //! controller protocol (`docs/controller-protocol.md`): the handshake and, once per sample,
 //! the measured pose with the reference at t_k.
 
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use pyo3::intern;
 use skidlab::RunSpec;
 use skidlab_control::{RefSample, Trajectory};
 use skidlab_core::{GRAVITY_M_S2, PoseSample};

@@ -66,17 +66,24 @@ pub fn run<'py>(
                 if let Some(start) = controller.getattr_opt(intern!(py, "start"))?
                     && start.is_callable()
                 {
-                    start.call1((dicts::handshake_of(py, &spec)?,)).map_err(|e| {
-                        let err = errors::controller(
-                            py,
-                            format!("Python controller `{n}` failed in start(handshake): {e}"),
-                        );
-                        err.set_cause(py, Some(e));
-                        err
-                    })?;
+                    start
+                        .call1((dicts::handshake_of(py, &spec)?,))
+                        .map_err(|e| {
+                            let err = errors::controller(
+                                py,
+                                format!("Python controller `{n}` failed in start(handshake): {e}"),
+                            );
+                            err.set_cause(py, Some(e));
+                            err
+                        })?;
                 }
-                let (c, slot) =
-                    PyController::new(py, controller, n.clone(), spec.trajectory.clone(), spec.d0_m)?;
+                let (c, slot) = PyController::new(
+                    py,
+                    controller,
+                    n.clone(),
+                    spec.trajectory.clone(),
+                    spec.d0_m,
+                )?;
                 (Box::new(c) as Box<dyn Controller>, n, Some(slot))
             } else {
                 return Err(pyo3::exceptions::PyTypeError::new_err(format!(
@@ -126,7 +133,10 @@ pub fn run<'py>(
                     Some(e) => e.into_value(py).into_bound(py).into_any(),
                     None => py.None().into_bound(py),
                 };
-                out.set_item("failure", PyTuple::new(py, [f.message.into_pyobject(py)?.into_any(), cause])?)?
+                out.set_item(
+                    "failure",
+                    PyTuple::new(py, [f.message.into_pyobject(py)?.into_any(), cause])?,
+                )?
             }
         }
         Ok(out)

@@ -269,11 +269,7 @@ impl Sim {
     /// `reset_array(seed=None) -> tuple`: `reset` with the observation as a tuple of the 11
     /// `OBS_FIELDS`.
     #[pyo3(signature = (seed=None))]
-    fn reset_array(
-        &mut self,
-        py: Python<'_>,
-        seed: Option<u64>,
-    ) -> PyResult<[f64; 11]> {
+    fn reset_array(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<[f64; 11]> {
         errors::guard(py, || {
             self.do_reset(py, seed)?;
             Ok(self.obs_array())
