@@ -105,7 +105,8 @@ def test_exception_in_callable():
         return 0.0, 0.0
 
     with pytest.raises(skidlab.ControllerError) as ei:
-        skidlab.run(str(SCENARIO), plant="reduced", controller=bad, duration_s=1)
+        skidlab.run(str(SCENARIO), plant="reduced", controller=bad, duration_s=1,
+                    timeseries_every=1)
     e = ei.value
     assert "sample k = 5" in str(e) and "t = 0.005 s" in str(e)
     assert "ZeroDivisionError" in str(e)
