@@ -30,10 +30,13 @@ impl Observer for Watch {
             rec.trace.zeta_d1_hat_m_s[0],
             rec.trace.zeta_d1_hat_m_s[1],
             rec.trace.eta1_m_s,
-            rec.trace.eta2_m_s,
         ];
-        if self.non_finite.is_none() && vals.iter().any(|v| !v.is_finite()) {
-            self.non_finite = Some(format!("t = {} s: {vals:?}", rec.t_s));
+        // The cascade's v̂_y, ω̂, disturbance and x̂_ICR estimates are named channels.
+        let channels_finite = rec.channels.iter().all(|(_, v)| v.is_finite());
+        if self.non_finite.is_none()
+            && (vals.iter().any(|v| !v.is_finite()) || !channels_finite || rec.channels.len() != 5)
+        {
+            self.non_finite = Some(format!("t = {} s: {vals:?} {:?}", rec.t_s, rec.channels));
         }
         self.max_raw_nm = self
             .max_raw_nm

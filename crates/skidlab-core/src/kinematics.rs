@@ -92,7 +92,8 @@ mod tests {
 
     #[test]
     fn x_icr_is_none_below_the_rate_floor() {
-        assert_eq!(x_icr_m(-0.01, 0.2, 0.05), Some(0.05));
+        let x = x_icr_m(-0.01, 0.2, 0.05).expect("turning");
+        assert!((x - 0.05).abs() < 1e-15, "{x}");
         assert_eq!(x_icr_m(-0.01, 0.01, 0.05), None);
         assert_eq!(x_icr_m(f64::NAN, 0.2, 0.05), None);
     }

@@ -35,14 +35,30 @@ fn divergence_stops_with_a_diagnostic_and_readable_outputs() {
         &d,
     ]);
     assert_eq!(code, 1, "{text}");
-    for needle in ["left its envelope at t = ", "rapier", "state", "x_m"] {
+    // One human line per stopped run on the terminal; the full state is in metrics.json.
+    for needle in [
+        "rapier / adaptive stopped at ",
+        "left its envelope at t = ",
+        "metrics.json",
+    ] {
         assert!(text.contains(needle), "diagnostic lacks `{needle}`: {text}");
     }
+    assert!(
+        !text.contains("PlantTruth"),
+        "debug dump on the terminal: {text}"
+    );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).expect("metrics"))
             .expect("valid json");
     let run = &m["runs"][0];
     assert_eq!(run["completed"], serde_json::Value::Bool(false));
+    let err = run["error"].as_str().expect("the diagnostic");
+    for needle in ["left its envelope at t = ", "state", "x_m"] {
+        assert!(
+            err.contains(needle),
+            "metrics.json error lacks `{needle}`: {err}"
+        );
+    }
     let t_end = run["t_end_s"].as_f64().expect("t_end");
     assert!(t_end > 1.0 && t_end < 30.0, "t_end {t_end}");
     let mut r = csv::Reader::from_path(dir.join("timeseries.csv")).expect("csv");
