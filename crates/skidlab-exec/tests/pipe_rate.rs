@@ -1,5 +1,7 @@
 //! Speed of the pipe with the Python PD (issue 15: ≥ 20 000 samples/s, a 100 s run at 1 ms in
-//! ≤ 5 s), in both framings. Printed with `--nocapture`.
+//! ≤ 5 s), in both framings. A measurement, not a check of the suite (speed is measured by
+//! benchmarks, never by timed tests on a shared machine): run it with
+//! `cargo test --release -p skidlab-exec --test pipe_rate -- --ignored --nocapture`.
 
 mod common;
 
@@ -7,6 +9,7 @@ use common::*;
 use skidlab_exec::measure_pipe_rate;
 
 #[test]
+#[ignore = "speed measurement; run with --ignored --nocapture"]
 fn pipe_rate_with_the_python_pd() {
     let h = handshake(100.0);
     let mut rates = Vec::new();
