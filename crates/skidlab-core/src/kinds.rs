@@ -303,6 +303,7 @@ fn non_empty_unique<T: PartialEq>(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 mod tests {
     use super::*;
 

@@ -91,7 +91,7 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
         for t in &plan.terrains {
             for p in &plan.plants {
                 for c in &plan.controllers {
-                    combos.push((r.clone(), t.clone(), p.clone(), c.clone()));
+                    combos.push((r.clone(), t.clone(), *p, c.clone()));
                 }
             }
         }

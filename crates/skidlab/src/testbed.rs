@@ -130,7 +130,6 @@ impl Testbed {
             let name = c.name().to_string();
             runs.push(run_one(spec, p, Box::new(c), &name, &mut out, &reference)?);
         }
-        drop(out);
         if let Some(r) = rec {
             r.finish().map_err(|e| {
                 Failure::Runtime(format!("error: cannot finish the recording: {e}"))
