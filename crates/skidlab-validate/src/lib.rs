@@ -20,12 +20,6 @@ use skidlab_models::planar::PlanarModel;
 use skidlab_models::{Integrator, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
 
-/// Longitudinal slip of each wheel (spec sec. 8), FL FR RL RR:
-/// s_i = (R ω_wheel,i − v_ix) / max(|R ω_wheel,i|, |v_ix|, v_min); `None` without wheel speeds.
-pub fn wheel_slip(p: &VehicleParams, t: &PlantTruth, v_min_m_s: f64) -> Option<[f64; 4]> {
-    t.wheel_slip(p, v_min_m_s)
-}
-
 /// Prediction horizons [s] (issue 5).
 pub const HORIZONS_S: [f64; 4] = [0.1, 0.5, 1.0, 2.0];
 
@@ -400,7 +394,7 @@ impl Observer for Validator {
             self.icr_d0.push(ts, dev, dev > self.th.icr_d0_tol_m);
         }
         // Slip and loads (physics plants only).
-        if let Some(s) = wheel_slip(&self.p, &t, self.th.v_min_m_s) {
+        if let Some(s) = t.wheel_slip(&self.p, self.th.v_min_m_s) {
             sample.slip = s;
             let worst = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             self.slip.push(ts, worst, worst > self.th.slip_tol);

@@ -12,7 +12,6 @@ use skidlab_core::{
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, resistance};
 use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
 use skidlab_urdf::PerWheel;
-use skidlab_validate::wheel_slip;
 
 use crate::error::Failure;
 
@@ -104,7 +103,7 @@ impl Acc {
         self.vx += t.vx_m_s;
         self.vy += t.vy_m_s;
         self.w += t.omega_rad_s;
-        let s = wheel_slip(p, t, 0.05).unwrap_or([0.0; 4]);
+        let s = t.wheel_slip(p, 0.05).unwrap_or([0.0; 4]);
         let l = t.normal_load_n.unwrap_or(p.static_loads_n());
         for i in 0..4 {
             self.slip[i] += s[i];
