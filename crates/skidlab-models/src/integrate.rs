@@ -69,11 +69,25 @@ impl Integrator {
     /// The fixed-step method of a scenario name (`ode3`, `rk4`, `ros2`) at sub-step `h_s` [s];
     /// `None` for any other name.
     pub fn fixed_step(name: &str, h_s: f64) -> Option<Self> {
-        match name {
-            "ode3" => Some(Integrator::Ode3 { h_s }),
-            "rk4" => Some(Integrator::Rk4 { h_s }),
-            "ros2" => Some(Integrator::Ros2 { h_s }),
-            _ => None,
+        match name.parse().ok()? {
+            skidlab_core::IntegratorKind::Dopri5 => None,
+            kind => Some(Self::of_kind(kind, h_s, f64::NAN, f64::NAN)),
+        }
+    }
+
+    /// The integrator of a scenario's `sim.integrator`: the fixed-step methods at sub-step
+    /// `h_s` [s], Dormand–Prince with tolerances `rtol`, `atol` and largest step `h_s`.
+    pub fn of_kind(kind: skidlab_core::IntegratorKind, h_s: f64, rtol: f64, atol: f64) -> Self {
+        use skidlab_core::IntegratorKind as K;
+        match kind {
+            K::Ode3 => Integrator::Ode3 { h_s },
+            K::Rk4 => Integrator::Rk4 { h_s },
+            K::Ros2 => Integrator::Ros2 { h_s },
+            K::Dopri5 => Integrator::Adaptive {
+                rtol,
+                atol,
+                h_max_s: h_s,
+            },
         }
     }
 

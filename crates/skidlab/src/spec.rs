@@ -330,17 +330,13 @@ fn resolve_control(s: &ScenarioSpec) -> ControlSettings {
 
 /// The analytic plants' integrator of `[sim]`.
 fn resolve_integrator(s: &ScenarioSpec) -> Integrator {
-    let (m, h) = (&s.sim, s.sim.plant_step_s);
-    match m.integrator {
-        IntegratorKind::Dopri5 => Integrator::Adaptive {
-            rtol: m.rtol,
-            atol: m.atol,
-            h_max_s: h.max(m.sample_period_s),
-        },
-        IntegratorKind::Ode3 => Integrator::Ode3 { h_s: h },
-        IntegratorKind::Rk4 => Integrator::Rk4 { h_s: h },
-        IntegratorKind::Ros2 => Integrator::Ros2 { h_s: h },
-    }
+    let m = &s.sim;
+    // Dormand–Prince's largest step is the longer of the sub-step and the sample.
+    let h = match m.integrator {
+        IntegratorKind::Dopri5 => m.plant_step_s.max(m.sample_period_s),
+        _ => m.plant_step_s,
+    };
+    Integrator::of_kind(m.integrator, h, m.rtol, m.atol)
 }
 
 /// The rapier options of `[physics]` (defaults otherwise).
