@@ -19,7 +19,7 @@ pub enum JointKind {
 /// Collision geometry of the wheels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WheelGeometry {
-    /// The URDF collision shapes, as converted by rapier3d-urdf (cylinders: a line contact,
+    /// The wheel's rolling collision as a cylinder along the axle (a line contact,
     /// up to two points per wheel).
     UrdfCollision,
     /// The URDF collision cylinders, with each wheel's ground contact collapsed to one point

@@ -72,6 +72,17 @@ pub struct VehicleSpec {
     /// Initial pose (X [m], Y [m], θ [rad]) of the CoM, at rest.
     #[serde(default)]
     pub initial_pose: [f64; 3],
+    /// Wheel radius [m] instead of the one measured from the URDF's wheel collision (for a
+    /// wheel whose only collision is a mesh that is not at hand).
+    #[serde(default)]
+    pub wheel_radius_m: Option<f64>,
+    /// Folders for `package://PKG/...` meshes, relative to the scenario file (searched before
+    /// `ROS_PACKAGE_PATH`).
+    #[serde(default)]
+    pub package_paths: Vec<String>,
+    /// Movable joints to lock at zero (a continuous joint named here is never a wheel).
+    #[serde(default)]
+    pub lock_joints: Vec<String>,
 }
 
 /// `[terrain]`: a preset, optional μ / f_r overrides, ε of sgn, and regions.
@@ -617,6 +628,24 @@ impl Scenario {
         }
     }
 
+    /// The `[vehicle]` package folders, resolved against the scenario's folder.
+    pub fn package_paths(&self) -> Vec<PathBuf> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        self.spec
+            .vehicle
+            .package_paths
+            .iter()
+            .map(|p| {
+                let p = Path::new(p);
+                if p.is_absolute() {
+                    p.to_path_buf()
+                } else {
+                    dir.join(p)
+                }
+            })
+            .collect()
+    }
+
     /// The base material of the terrain (preset with overrides).
     pub fn base_material(&self) -> Material {
         let t = &self.spec.terrain;
@@ -665,6 +694,14 @@ impl Scenario {
                     self.robot_path().display()
                 ),
             ));
+        }
+        if let Some(r) = s.vehicle.wheel_radius_m {
+            pos(
+                &["vehicle", "wheel_radius_m"],
+                "vehicle.wheel_radius_m",
+                r,
+                &mut d,
+            );
         }
         if s.vehicle.initial_pose.iter().any(|v| !v.is_finite()) {
             d.push(self.diag_at(

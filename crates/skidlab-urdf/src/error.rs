@@ -18,6 +18,38 @@ pub enum UrdfError {
         /// Underlying I/O error.
         source: std::io::Error,
     },
+    /// The file is larger than [`MAX_FILE_BYTES`](crate::MAX_FILE_BYTES).
+    #[error("{path}: the file has {bytes} bytes; a URDF is read only up to {limit_bytes} bytes")]
+    TooLarge {
+        /// File name.
+        path: String,
+        /// Its size [bytes].
+        bytes: u64,
+        /// The limit [bytes].
+        limit_bytes: u64,
+    },
+    /// The path is not a regular file (a directory, a device, a FIFO).
+    #[error("{path}: not a regular file ({kind}); give the path of a .urdf file")]
+    NotRegularFile {
+        /// File name.
+        path: String,
+        /// What it is instead.
+        kind: String,
+    },
+    /// The positioned XML pass found malformed XML or a malformed URDF element.
+    #[error("{path}:{line}:{column}: in <{element}>: {message}")]
+    Syntax {
+        /// File or source label.
+        path: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// The element being read.
+        element: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// The text is not XML, or not a URDF robot (message from urdf-rs, or ours).
     #[error("{path}: not a valid URDF document: {message}")]
     Parse {
@@ -37,14 +69,17 @@ pub enum UrdfError {
     },
     /// No joint was found for one of the four wheels.
     #[error(
-        "{path}: no joint found for the {wheel} wheel (expected a joint named like \
-         `{wheel}_wheel_joint` or `{wheel}_wheel`); joints in the file: {found_joints:?}"
+        "{path}: no {wheel} wheel: a wheel is a continuous joint whose child link carries a \
+         collision, placed by the sign of its position in the chassis frame; {found}; joints \
+         in the file: {found_joints:?}"
     )]
     MissingWheel {
         /// File or source label.
         path: String,
         /// Which wheel: `front_left`, `front_right`, `rear_left` or `rear_right`.
         wheel: &'static str,
+        /// The wheels that were found, with their positions.
+        found: String,
         /// Names of all joints in the file.
         found_joints: Vec<String>,
     },
@@ -68,23 +103,29 @@ pub enum UrdfError {
         /// The type found.
         joint_type: String,
     },
-    /// A link has no `<inertial>` element (urdf-rs reads a missing `<inertial>` as all zeros, so
-    /// an all-zero `<inertial>` is reported the same way).
+    /// A body that must move (a wheel, or the chassis with everything merged into it) has no
+    /// mass: none of its links carries an `<inertial>`.
     #[error(
-        "{path}: link `{link}` has no <inertial> (or an all-zero one); every link needs a mass \
-         and an inertia tensor"
+        "{path}: {what} has no mass: none of its links ({links}) carries an <inertial> with \
+         a mass > 0; a simulated body needs a mass and an inertia tensor"
     )]
     MissingInertial {
         /// File or source label.
         path: String,
-        /// Link name.
+        /// The body's frame link (the wheel link, or the chassis reference link).
         link: String,
+        /// "wheel link `x`" or "the chassis".
+        what: String,
+        /// The links merged into the body.
+        links: String,
     },
     /// A link mass is zero, negative or not finite.
-    #[error("{path}: link `{link}` has mass {value} kg; it must be finite and > 0")]
+    #[error("{path}{at}: link `{link}` has mass {value} kg; it must be finite and > 0")]
     NonPositiveMass {
         /// File or source label.
         path: String,
+        /// `:line:column` of the link, or empty when unknown.
+        at: String,
         /// Link name.
         link: String,
         /// The mass found [kg].
@@ -92,13 +133,15 @@ pub enum UrdfError {
     },
     /// A link inertia tensor is not symmetric positive definite (or not finite).
     #[error(
-        "{path}: inertia tensor of link `{link}` is not positive definite: ixx = {ixx}, \
+        "{path}{at}: inertia tensor of link `{link}` is not positive definite: ixx = {ixx}, \
          iyy = {iyy}, izz = {izz}, ixy = {ixy}, ixz = {ixz}, iyz = {iyz} kg m^2 \
-         (leading minors {minors:?})"
+         (leading minors {minors:?}); a body with it cannot be simulated"
     )]
     InertiaNotPositiveDefinite {
         /// File or source label.
         path: String,
+        /// `:line:column` of the `<inertia>` element, or empty when unknown.
+        at: String,
         /// Link name.
         link: String,
         /// ixx [kg m²].
@@ -159,6 +202,32 @@ pub enum UrdfError {
         link: String,
         /// What is wrong, with values.
         reason: String,
+    },
+    /// A wheel's only collision is a mesh that could not be read, and no radius was given.
+    #[error(
+        "{path}: wheel link `{link}` has only a mesh collision, `{mesh}`, which {reason}; \
+         its radius cannot be measured: give the mesh's package folder with \
+         `--package-path DIR` (or ROS_PACKAGE_PATH), or the radius with `--wheel-radius R` \
+         (scenario key `[vehicle] wheel_radius_m`)"
+    )]
+    MeshWheel {
+        /// File or source label.
+        path: String,
+        /// Wheel link name.
+        link: String,
+        /// The mesh file name as written in the URDF.
+        mesh: String,
+        /// Why it could not be read (not found, where searched; or the loader's message).
+        reason: String,
+    },
+    /// An option passed with the file is invalid (a negative radius override, an unknown
+    /// joint to lock).
+    #[error("{path}: {message}")]
+    Option {
+        /// File or source label.
+        path: String,
+        /// What is wrong.
+        message: String,
     },
     /// The four wheel radii differ by more than 1 mm.
     #[error("{path}: wheel radii differ by more than 1 mm: {links:?} have radii {radii_m:?} m")]

@@ -117,6 +117,40 @@ impl Pose {
     }
 }
 
+/// a + b.
+pub(crate) fn add(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut out = *a;
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v += b[i][j];
+        }
+    }
+    out
+}
+
+/// R I Rᵀ: a tensor given in a rotated frame, expressed in the outer frame.
+pub(crate) fn rotate_tensor(r: &Mat3, i: &Mat3) -> Mat3 {
+    mul(&mul(r, i), &transpose(r))
+}
+
+/// Parallel-axis term m (|d|² E − d dᵀ) of a point mass m at offset d.
+pub(crate) fn parallel_axis(m: f64, d: Vec3) -> Mat3 {
+    let dd = dot(d, d);
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            let e = if i == j { dd } else { 0.0 };
+            *v = m * (e - d[i] * d[j]);
+        }
+    }
+    out
+}
+
+/// a − b.
+pub(crate) fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
 /// Leading principal minors of a symmetric 3x3 matrix (Sylvester's criterion: positive
 /// definite iff all three are > 0).
 pub(crate) fn leading_minors(a: &Mat3) -> [f64; 3] {

@@ -1,42 +1,194 @@
-//! From a parsed URDF robot to the skid-steer parameters of spec sec. 1.
+//! What skidlab derives from a URDF, and the entry points that read one.
 
-use std::collections::{HashMap, VecDeque};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use skidlab_core::{VehicleParams, WheelId};
-use urdf_rs::{Geometry, JointType, Robot};
+use skidlab_core::{GRAVITY_M_S2, VehicleParams, WheelId};
+use urdf_rs::Robot;
 
 use crate::UrdfError;
-use crate::frame::{Mat3, Pose, Vec3, apply, dot, leading_minors, mul, norm};
+use crate::xml::{MAX_FILE_BYTES, Pos, Scan};
 
 /// Two wheel radii closer than this are "the same" [m].
 pub const RADIUS_TOLERANCE_M: f64 = 1e-3;
 
-/// Largest angle between a wheel's joint axis and the body y axis, and between the joint axis
-/// and the wheel's collision cylinder axis, as the cosine that must be exceeded (about 1.1°).
-const AXIS_ALIGNMENT_COS: f64 = 0.9998;
+/// How a URDF is read: where meshes are, and what the file does not say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadOptions {
+    /// Package folders for `package://PKG/...` mesh names, searched before `ROS_PACKAGE_PATH`
+    /// (each is the package itself, or holds packages up to two levels down).
+    pub package_paths: Vec<PathBuf>,
+    /// Also search the folders of `ROS_PACKAGE_PATH` (default true).
+    pub use_ros_package_path: bool,
+    /// Wheel radius to use instead of the one measured from the collision [m].
+    pub wheel_radius_m: Option<f64>,
+    /// Movable joints to lock at zero on request (a continuous joint named here is never
+    /// taken for a wheel).
+    pub lock_joints: Vec<String>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            package_paths: Vec::new(),
+            use_ros_package_path: true,
+            wheel_radius_m: None,
+            lock_joints: Vec::new(),
+        }
+    }
+}
+
+/// A rigid transform: a point p of the inner frame is `rotation · p + xyz_m` outside.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Placement {
+    /// Translation [m].
+    pub xyz_m: [f64; 3],
+    /// Rotation matrix, row-major.
+    pub rotation: [[f64; 3]; 3],
+}
+
+/// A collision primitive of a rigid part, in the part's frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum ShapeKind {
+    /// A box of the given full sizes [m].
+    Box {
+        /// Sizes along x, y, z [m].
+        size_m: [f64; 3],
+    },
+    /// A cylinder along its local z axis.
+    Cylinder {
+        /// Radius [m].
+        radius_m: f64,
+        /// Length [m].
+        length_m: f64,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius [m].
+        radius_m: f64,
+    },
+    /// The bounding box of a mesh that was found and read (a stand-in for the mesh).
+    MeshBounds {
+        /// Sizes along x, y, z of the mesh frame [m].
+        size_m: [f64; 3],
+        /// The mesh file name as written in the URDF.
+        mesh: String,
+    },
+}
+
+/// One collision shape of a rigid part.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Shape {
+    /// The URDF link it came from.
+    pub link: String,
+    /// Its geometry.
+    pub kind: ShapeKind,
+    /// Its frame (the shape's centre) in the part's frame.
+    pub pose: Placement,
+}
+
+/// One rigid body after merging: a link and everything fixed (or locked) to it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RigidPart {
+    /// The link whose frame is the part's frame.
+    pub frame_link: String,
+    /// Every link merged into the part (the frame link first).
+    pub links: Vec<String>,
+    /// Total mass [kg].
+    pub mass_kg: f64,
+    /// Centre of mass in the part's frame [m].
+    pub com_m: [f64; 3],
+    /// Inertia tensor about the centre of mass, part axes [kg m²].
+    pub inertia_kgm2: [[f64; 3]; 3],
+    /// The part's frame in the vehicle's reference (base) frame at zero joint angles.
+    pub pose_in_base: Placement,
+    /// Collision primitives (meshes found on disk as their bounding boxes; meshes not found
+    /// are left out with a warning).
+    pub shapes: Vec<Shape>,
+}
 
 /// One wheel as found in the URDF.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WheelInfo {
     /// Which wheel this is.
     pub id: WheelId,
-    /// Name of its joint (continuous or revolute).
+    /// Name of its joint (continuous).
     pub joint_name: String,
     /// Name of its (child) link.
     pub link_name: String,
-    /// joint origin in the base_link frame [m]
+    /// Joint origin in the base frame [m].
     pub origin_in_base_m: [f64; 3],
-    /// Unit joint axis expressed in the base_link frame (at zero joint angles). A positive joint
-    /// velocity rolls the wheel forward (towards +x) when this is +y.
+    /// Unit joint axis expressed in the base frame, as written (before sign normalisation).
     pub axis: [f64; 3],
-    /// Collision radius [m] (cylinder or sphere).
+    /// +1 if a positive joint velocity rolls the wheel forward (axis along +y), −1 if the
+    /// file's axis points along −y.
+    pub axis_sign: f64,
+    /// Angle between the joint axis and the chassis y axis [rad] (near-π/2 angles written as
+    /// 1.57 leave some).
+    pub axle_misalignment_rad: f64,
+    /// Unit joint axis in the wheel's own frame, times `axis_sign` (positive spin about it
+    /// drives forward).
+    pub forward_axis_in_wheel: [f64; 3],
+    /// Rolling radius [m].
     pub radius_m: f64,
-    /// Collision width [m]: cylinder length, or the diameter for a sphere.
+    /// Where the radius came from: `cylinder`, `sphere`, `mesh bounds`, `override`.
+    pub radius_source: String,
+    /// Rolling width [m]: cylinder length, sphere diameter, or the mesh's tread width.
     pub width_m: f64,
+    /// Centre of the rolling collision in the base frame [m].
+    pub centre_in_base_m: [f64; 3],
+    /// Centre of the rolling collision in the wheel's frame [m].
+    pub centre_in_wheel_m: [f64; 3],
+    /// Ground contact point in the base frame at rest: the centre, R below [m].
+    pub contact_in_base_m: [f64; 3],
     /// Mass of the wheel link plus any links fixed to it [kg].
     pub mass_kg: f64,
+    /// `effort` of the joint's `<limit>` [N m], when the file gives one > 0.
+    pub effort_limit_nm: Option<f64>,
+    /// The wheel as a rigid part.
+    pub part: RigidPart,
+}
+
+/// A movable joint held at zero.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LockedJoint {
+    /// Joint name.
+    pub name: String,
+    /// Its URDF type.
+    pub joint_type: String,
+    /// The joint it mimics, if any.
+    pub mimics: Option<String>,
+    /// True when locked on request (`--lock-joint`), false when locked because it is not a
+    /// wheel.
+    pub on_request: bool,
+}
+
+/// Something suspicious about the file that did not stop the derivation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Warning {
+    /// Where in the file, when known.
+    pub at: Option<Pos>,
+    /// What, naming the link or joint and the values.
+    pub message: String,
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.at {
+            Some(p) => write!(f, "line {p}: {}", self.message),
+            None => f.write_str(&self.message),
+        }
+    }
+}
+
+/// The torque limit per side that the file implies [N m].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TorqueLimit {
+    /// Limit of each side (two wheels) [N m].
+    pub side_nm: f64,
+    /// `urdf effort` (twice the smallest wheel-joint `effort`) or `scaled` (m g R: the side
+    /// torque that would slide all four wheels at μ = 1).
+    pub source: String,
 }
 
 /// Everything skidlab derives from a URDF.
@@ -44,16 +196,32 @@ pub struct WheelInfo {
 pub struct Vehicle {
     /// The `<robot name=...>`.
     pub name: String,
-    /// m, I, l_f, l_r, c, R (spec sec. 1).
+    /// The file (or source label) it came from.
+    pub source: String,
+    /// m, I, l_f, l_r, c, R (spec sec. 1), about the full CoM.
     pub params: VehicleParams,
     /// The four wheels in [`WheelId::ALL`] order: FL, FR, RL, RR.
     pub wheels: [WheelInfo; 4],
-    /// Name of the reference link: `base_link` if the file has one, else the root link.
+    /// Name of the reference link: `base_link` (or `*base_link`) if the chassis has one,
+    /// else the root link.
     pub base_link: String,
-    /// combined CoM in the base_link frame [m]
+    /// Combined CoM in the base frame [m].
     pub com_in_base_m: [f64; 3],
-    /// chassis (base_link only) mass [kg]: the `<inertial>` mass of the base link alone.
+    /// Mass of the chassis: every link that is not a wheel [kg].
     pub chassis_mass_kg: f64,
+    /// The chassis as a rigid part (every link not on a wheel, fixed and locked joints
+    /// merged).
+    pub chassis: RigidPart,
+    /// Movable joints held at zero.
+    pub locked_joints: Vec<LockedJoint>,
+    /// Lateral CoM offset from the middle of the left and right wheel contacts [m].
+    pub lateral_offset_m: f64,
+    /// Static normal loads of FL, FR, RL, RR from the full CoM (x and y) [N].
+    pub static_loads_n: [f64; 4],
+    /// Torque limit implied by the file.
+    pub torque_limit: TorqueLimit,
+    /// Every warning.
+    pub warnings: Vec<Warning>,
 }
 
 /// One value per wheel, keyed by wheel name (for reports).
@@ -99,16 +267,24 @@ pub struct ParamsReport {
     pub half_track_m: f64,
     /// R [m].
     pub wheel_radius_m: f64,
-    /// Static normal load of each wheel (spec sec. 1) [N].
+    /// Static normal load of each wheel from the full CoM (x and y) [N].
     pub static_normal_load_n: PerWheel,
+    /// The model's static loads (spec sec. 1: CoM on the centre line) [N].
+    pub model_static_normal_load_n: PerWheel,
+    /// Lateral CoM offset from the middle of the wheel contacts [m].
+    pub lateral_offset_m: f64,
     /// l_f + l_r [m].
     pub wheelbase_m: f64,
-    /// Combined CoM in the base_link frame [m].
+    /// 2 c [m].
+    pub track_m: f64,
+    /// Combined CoM in the base frame [m].
     pub com_in_base_m: [f64; 3],
-    /// Base link mass [kg].
+    /// Chassis mass [kg].
     pub chassis_mass_kg: f64,
     /// Wheel masses [kg].
     pub wheel_mass_kg: PerWheel,
+    /// Torque limit per side and where it comes from.
+    pub torque_limit: TorqueLimit,
 }
 
 impl Vehicle {
@@ -138,13 +314,39 @@ impl Vehicle {
             l_rear_m: p.l_r(),
             half_track_m: p.c(),
             wheel_radius_m: p.r(),
-            static_normal_load_n: PerWheel::from_array(p.static_loads_n()),
+            static_normal_load_n: PerWheel::from_array(self.static_loads_n),
+            model_static_normal_load_n: PerWheel::from_array(p.static_loads_n()),
+            lateral_offset_m: self.lateral_offset_m,
             wheelbase_m: self.wheelbase_m(),
+            track_m: 2.0 * p.c(),
             com_in_base_m: self.com_in_base_m,
             chassis_mass_kg: self.chassis_mass_kg,
             wheel_mass_kg: PerWheel::from_array(self.wheels.clone().map(|w| w.mass_kg)),
+            torque_limit: self.torque_limit.clone(),
         }
     }
+}
+
+/// Static loads of FL, FR, RL, RR [N] of a rigid vehicle of mass m whose CoM is at (x, y) in
+/// the frame where the front axle is at x_front, the rear at x_rear, the left wheels at y_left
+/// and the right ones at y_right: the axle split from the moment about y, the side split from
+/// the moment about x (the product form satisfies all three equilibrium equations).
+pub fn static_loads_n(
+    mass_kg: f64,
+    com_xy_m: [f64; 2],
+    x_front_m: f64,
+    x_rear_m: f64,
+    y_left_m: f64,
+    y_right_m: f64,
+) -> [f64; 4] {
+    let w = mass_kg * GRAVITY_M_S2;
+    let front = (com_xy_m[0] - x_rear_m) / (x_front_m - x_rear_m);
+    let left = (com_xy_m[1] - y_right_m) / (y_left_m - y_right_m);
+    WheelId::ALL.map(|id| {
+        let a = if id.is_front() { front } else { 1.0 - front };
+        let s = if id.is_left() { left } else { 1.0 - left };
+        w * a * s
+    })
 }
 
 /// The key of a wheel in joint names and messages: `front_left`, ...
@@ -157,967 +359,95 @@ pub fn wheel_key(id: WheelId) -> &'static str {
     }
 }
 
-/// Reads a URDF file, parses it with urdf-rs and derives the vehicle.
+/// Reads a URDF file with the default [`LoadOptions`] and derives the vehicle.
 ///
-/// Errors name the file: [`UrdfError::Io`] if it cannot be read, [`UrdfError::Parse`] if it is
-/// not a URDF, and any error of [`vehicle_from_robot`].
+/// Errors name the file: [`UrdfError::Io`], [`UrdfError::TooLarge`] or
+/// [`UrdfError::NotRegularFile`] if it cannot be read, [`UrdfError::Syntax`] (with line and
+/// column) or [`UrdfError::Parse`] if it is not a URDF, and any error of the derivation.
 pub fn load_vehicle(path: &Path) -> Result<(Robot, Vehicle), UrdfError> {
-    let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| UrdfError::Io {
-        path: label.clone(),
-        source,
-    })?;
-    parse_vehicle(&text, &label)
+    load_vehicle_with(path, &LoadOptions::default())
 }
 
-/// Parses URDF text and derives the vehicle; `source` names the text in error messages.
+/// Reads a URDF file and derives the vehicle with the given options.
+pub fn load_vehicle_with(path: &Path, opts: &LoadOptions) -> Result<(Robot, Vehicle), UrdfError> {
+    let text = read_limited(path)?;
+    parse_vehicle_with(&text, &path.display().to_string(), path.parent(), opts)
+}
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything but a regular file.
+pub fn read_limited(path: &Path) -> Result<String, UrdfError> {
+    let label = path.display().to_string();
+    let io = |source| UrdfError::Io {
+        path: label.clone(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a directory"
+        } else {
+            "a device, socket or FIFO"
+        };
+        return Err(UrdfError::NotRegularFile {
+            path: label,
+            kind: kind.into(),
+        });
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(UrdfError::TooLarge {
+            path: label,
+            bytes: meta.len(),
+            limit_bytes: MAX_FILE_BYTES,
+        });
+    }
+    use std::io::Read;
+    let mut buf = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut buf)
+        .map_err(io)?;
+    String::from_utf8(buf).map_err(|e| UrdfError::Parse {
+        path: label.clone(),
+        message: format!(
+            "the file is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// Parses URDF text with the default options; `source` names the text in error messages and
+/// meshes are looked up relative to the working directory.
 pub fn parse_vehicle(text: &str, source: &str) -> Result<(Robot, Vehicle), UrdfError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse {
+    parse_vehicle_with(text, source, None, &LoadOptions::default())
+}
+
+/// Parses URDF text and derives the vehicle; `source` names the text in error messages,
+/// `urdf_dir` is where relative mesh paths start.
+pub fn parse_vehicle_with(
+    text: &str,
+    source: &str,
+    urdf_dir: Option<&Path>,
+    opts: &LoadOptions,
+) -> Result<(Robot, Vehicle), UrdfError> {
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(UrdfError::TooLarge {
+            path: source.to_owned(),
+            bytes: text.len() as u64,
+            limit_bytes: MAX_FILE_BYTES,
+        });
+    }
+    let scan = crate::xml::scan(text, source)?;
+    let robot = urdf_rs::read_from_string(&scan.cleaned).map_err(|e| UrdfError::Parse {
         path: source.to_owned(),
-        message: e.to_string(),
+        message: format!("urdf-rs: {e}"),
     })?;
-    let vehicle = vehicle_from_robot(&robot, source)?;
+    let vehicle = crate::derive::derive(&robot, source, Some(&scan), urdf_dir, opts)?;
     Ok((robot, vehicle))
 }
 
-/// Derives the skid-steer vehicle (spec sec. 1) from a parsed robot.
-///
-/// `source` only labels error messages (the file name, as [`load_vehicle`] passes it).
-///
-/// Derivation, all in the frame of the reference link (`base_link` if present, else the root),
-/// with every joint at zero position:
-/// - every link must carry a positive mass and a positive definite inertia tensor; links hung
-///   from fixed (or any other) joints count;
-/// - link poses follow the joint-origin chain (xyz and rpy, R = Rz Ry Rx);
-/// - m = Σ m_l; CoM = Σ m_l p_l / m with p_l the link's inertial origin;
-/// - I = Σ [(R_l I_l R_lᵀ)_zz + m_l ((x_l − x_com)² + (y_l − y_com)²)];
-/// - wheels: joints whose name contains `front`/`rear` (or `back`), `left`/`right` and `wheel`,
-///   of type continuous or revolute, hanging from the reference link or a link rigidly fixed to
-///   it, with a lateral axis;
-/// - l_f = mean x of the front wheel joints − x_com, l_r = x_com − mean x of the rear ones;
-/// - c = half the mean lateral distance between the left and right wheel joints;
-/// - R = mean of the four wheel collision radii (cylinder or sphere), which must agree within
-///   [`RADIUS_TOLERANCE_M`].
+/// Derives the skid-steer vehicle from an already parsed robot with the default options
+/// (no positions in messages; a link whose `<inertial>` is all zeros counts as massless).
 pub fn vehicle_from_robot(robot: &Robot, source: &str) -> Result<Vehicle, UrdfError> {
-    let path = source.to_owned();
-    let tree = Tree::build(robot, &path)?;
-
-    // Per-link mass properties.
-    for link in &robot.links {
-        check_inertial(link, &path)?;
-    }
-
-    let base = tree.reference();
-    let base_name = robot
-        .links
-        .get(base)
-        .map(|l| l.name.clone())
-        .unwrap_or_default();
-    let base_inv = tree.pose_in_root(base).inverse();
-    let pose_in_base: Vec<Pose> = (0..robot.links.len())
-        .map(|i| base_inv.compose(&tree.pose_in_root(i)))
-        .collect();
-
-    // Combined mass and CoM.
-    let mut m = 0.0;
-    let mut moment = [0.0; 3];
-    let mut com_of_link = Vec::with_capacity(robot.links.len());
-    for (link, pose) in robot.links.iter().zip(&pose_in_base) {
-        let mi = link.inertial.mass.value;
-        let p = pose.point(link.inertial.origin.xyz.0);
-        m += mi;
-        for k in 0..3 {
-            moment[k] += mi * p[k];
-        }
-        com_of_link.push(p);
-    }
-    let com = moment.map(|v| v / m);
-
-    // Yaw inertia about the combined CoM.
-    let mut yaw_inertia = 0.0;
-    for ((link, pose), p) in robot.links.iter().zip(&pose_in_base).zip(&com_of_link) {
-        let r = mul(
-            &pose.rot,
-            &crate::frame::rpy_to_matrix(link.inertial.origin.rpy.0),
-        );
-        let t = tensor(&link.inertial.inertia);
-        let mut izz = 0.0;
-        for j in 0..3 {
-            for k in 0..3 {
-                izz += r[2][j] * t[j][k] * r[2][k];
-            }
-        }
-        let dx = p[0] - com[0];
-        let dy = p[1] - com[1];
-        yaw_inertia += izz + link.inertial.mass.value * (dx * dx + dy * dy);
-    }
-
-    // Wheels.
-    let rigid = tree.rigid_cluster(base);
-    let mut wheels = Vec::with_capacity(4);
-    for id in WheelId::ALL {
-        let j = find_wheel_joint(robot, id, &path)?;
-        wheels.push(wheel_info(
-            robot,
-            &tree,
-            &pose_in_base,
-            &rigid,
-            id,
-            j,
-            &path,
-        )?);
-    }
-    let wheels: [WheelInfo; 4] = match wheels.try_into() {
-        Ok(w) => w,
-        Err(_) => {
-            return Err(UrdfError::NotSkidSteer {
-                path,
-                reason: "internal: expected four wheels".into(),
-            });
-        }
-    };
-    let [fl, fr, rl, rr] = &wheels;
-    for (a, b) in [(fl, fr), (fl, rl), (fl, rr), (fr, rl), (fr, rr), (rl, rr)] {
-        if a.link_name == b.link_name {
-            return Err(UrdfError::AmbiguousWheel {
-                path,
-                wheel: wheel_key(b.id),
-                candidates: vec![a.joint_name.clone(), b.joint_name.clone()],
-            });
-        }
-    }
-
-    // Radius.
-    let radii = wheels.clone().map(|w| w.radius_m);
-    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
-    let r_max = radii.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if r_max - r_min > RADIUS_TOLERANCE_M {
-        return Err(UrdfError::RadiusMismatch {
-            path,
-            links: wheels.iter().map(|w| w.link_name.clone()).collect(),
-            radii_m: radii,
-        });
-    }
-    let radius = radii.iter().sum::<f64>() / 4.0;
-
-    // Geometry about the CoM.
-    let x = |w: &WheelInfo| w.origin_in_base_m[0];
-    let y = |w: &WheelInfo| w.origin_in_base_m[1];
-    for (left, right) in [(fl, fr), (rl, rr)] {
-        if !(y(left) > com[1] && y(right) < com[1]) {
-            return Err(UrdfError::NotSkidSteer {
-                path,
-                reason: format!(
-                    "wheels are not on both sides of the CoM (y_com = {} m): joint `{}` at \
-                     y = {} m should be left (+y) of it, joint `{}` at y = {} m right (-y)",
-                    com[1],
-                    left.joint_name,
-                    y(left),
-                    right.joint_name,
-                    y(right)
-                ),
-            });
-        }
-    }
-    let l_f = 0.5 * (x(fl) + x(fr)) - com[0];
-    let l_r = com[0] - 0.5 * (x(rl) + x(rr));
-    if !exceeds(l_f, 0.0) {
-        return Err(UrdfError::NotSkidSteer {
-            path,
-            reason: format!(
-                "the CoM (x = {} m) is not behind the front axle (x = {} m from joints `{}`, \
-                 `{}`): l_f = {l_f} m must be > 0",
-                com[0],
-                0.5 * (x(fl) + x(fr)),
-                fl.joint_name,
-                fr.joint_name
-            ),
-        });
-    }
-    if !exceeds(l_r, 0.0) {
-        return Err(UrdfError::NotSkidSteer {
-            path,
-            reason: format!(
-                "the CoM (x = {} m) is not ahead of the rear axle (x = {} m from joints `{}`, \
-                 `{}`): l_r = {l_r} m must be > 0",
-                com[0],
-                0.5 * (x(rl) + x(rr)),
-                rl.joint_name,
-                rr.joint_name
-            ),
-        });
-    }
-    let c = 0.25 * ((y(fl) - y(fr)) + (y(rl) - y(rr)));
-
-    let params = VehicleParams::new(m, yaw_inertia, l_f, l_r, c, radius).map_err(|source| {
-        UrdfError::Params {
-            path: path.clone(),
-            source,
-        }
-    })?;
-    let chassis_mass_kg = robot
-        .links
-        .get(base)
-        .map(|l| l.inertial.mass.value)
-        .unwrap_or(0.0);
-    Ok(Vehicle {
-        name: robot.name.clone(),
-        params,
-        wheels,
-        base_link: base_name,
-        com_in_base_m: com,
-        chassis_mass_kg,
-    })
-}
-
-/// `value > threshold`, false when either is NaN (so `!exceeds(..)` rejects NaN).
-fn exceeds(value: f64, threshold: f64) -> bool {
-    value > threshold
-}
-
-/// The inertia tensor of a URDF `<inertia>` as a symmetric matrix.
-fn tensor(i: &urdf_rs::Inertia) -> Mat3 {
-    [
-        [i.ixx, i.ixy, i.ixz],
-        [i.ixy, i.iyy, i.iyz],
-        [i.ixz, i.iyz, i.izz],
-    ]
-}
-
-fn check_finite(
-    values: &[f64],
-    item: impl Fn(usize) -> String,
-    path: &str,
-) -> Result<(), UrdfError> {
-    for (k, v) in values.iter().enumerate() {
-        if !v.is_finite() {
-            return Err(UrdfError::NotFinite {
-                path: path.to_owned(),
-                item: item(k),
-                value: *v,
-            });
-        }
-    }
-    Ok(())
-}
-
-const XYZ: [&str; 3] = ["x", "y", "z"];
-const RPY: [&str; 3] = ["roll", "pitch", "yaw"];
-
-/// Mass, inertia and inertial-origin checks of one link.
-fn check_inertial(link: &urdf_rs::Link, path: &str) -> Result<(), UrdfError> {
-    let inertial = &link.inertial;
-    let i = &inertial.inertia;
-    let all_zero = inertial.mass.value == 0.0
-        && [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]
-            .iter()
-            .all(|v| *v == 0.0)
-        && inertial.origin.xyz.0 == [0.0; 3]
-        && inertial.origin.rpy.0 == [0.0; 3];
-    if all_zero {
-        return Err(UrdfError::MissingInertial {
-            path: path.to_owned(),
-            link: link.name.clone(),
-        });
-    }
-    let mass = inertial.mass.value;
-    if !(mass.is_finite() && mass > 0.0) {
-        return Err(UrdfError::NonPositiveMass {
-            path: path.to_owned(),
-            link: link.name.clone(),
-            value: mass,
-        });
-    }
-    check_finite(
-        &inertial.origin.xyz.0,
-        |k| format!("inertial origin {} of link `{}`", XYZ[k % 3], link.name),
-        path,
-    )?;
-    check_finite(
-        &inertial.origin.rpy.0,
-        |k| format!("inertial origin {} of link `{}`", RPY[k % 3], link.name),
-        path,
-    )?;
-    let t = tensor(i);
-    let minors = leading_minors(&t);
-    let finite = t.iter().flatten().all(|v| v.is_finite());
-    if !(finite && minors.iter().all(|m| *m > 0.0)) {
-        return Err(UrdfError::InertiaNotPositiveDefinite {
-            path: path.to_owned(),
-            link: link.name.clone(),
-            ixx: i.ixx,
-            iyy: i.iyy,
-            izz: i.izz,
-            ixy: i.ixy,
-            ixz: i.ixz,
-            iyz: i.iyz,
-            minors,
-        });
-    }
-    Ok(())
-}
-
-/// The link/joint tree of a robot, by index.
-struct Tree<'a> {
-    robot: &'a Robot,
-    /// Per link: index of the joint whose child it is.
-    parent_joint: Vec<Option<usize>>,
-    /// Per link: indices of its child joints.
-    child_joints: Vec<Vec<usize>>,
-    /// Per joint: (parent link, child link).
-    ends: Vec<(usize, usize)>,
-    /// Per link: pose in the root frame.
-    pose_root: Vec<Pose>,
-    root: usize,
-}
-
-impl<'a> Tree<'a> {
-    fn build(robot: &'a Robot, path: &str) -> Result<Self, UrdfError> {
-        let bad = |reason: String| UrdfError::InvalidTree {
-            path: path.to_owned(),
-            reason,
-        };
-        if robot.links.is_empty() {
-            return Err(UrdfError::Parse {
-                path: path.to_owned(),
-                message: "the document has no <link> element (is its root element <robot>?)".into(),
-            });
-        }
-        let mut index: HashMap<&str, usize> = HashMap::new();
-        for (i, l) in robot.links.iter().enumerate() {
-            if index.insert(l.name.as_str(), i).is_some() {
-                return Err(bad(format!("two links are named `{}`", l.name)));
-            }
-        }
-        let mut joint_names: HashMap<&str, usize> = HashMap::new();
-        let n = robot.links.len();
-        let mut parent_joint = vec![None; n];
-        let mut child_joints = vec![Vec::new(); n];
-        let mut ends = Vec::with_capacity(robot.joints.len());
-        for (ji, j) in robot.joints.iter().enumerate() {
-            if joint_names.insert(j.name.as_str(), ji).is_some() {
-                return Err(bad(format!("two joints are named `{}`", j.name)));
-            }
-            let p = *index.get(j.parent.link.as_str()).ok_or_else(|| {
-                bad(format!(
-                    "joint `{}` names parent link `{}`, which does not exist",
-                    j.name, j.parent.link
-                ))
-            })?;
-            let c = *index.get(j.child.link.as_str()).ok_or_else(|| {
-                bad(format!(
-                    "joint `{}` names child link `{}`, which does not exist",
-                    j.name, j.child.link
-                ))
-            })?;
-            if p == c {
-                return Err(bad(format!(
-                    "joint `{}` connects link `{}` to itself",
-                    j.name, j.parent.link
-                )));
-            }
-            if let Some(other) = parent_joint[c] {
-                let other_name = robot
-                    .joints
-                    .get(other)
-                    .map(|o: &urdf_rs::Joint| o.name.clone())
-                    .unwrap_or_default();
-                return Err(bad(format!(
-                    "link `{}` is the child of two joints, `{}` and `{}`",
-                    j.child.link, other_name, j.name
-                )));
-            }
-            check_finite(
-                &j.origin.xyz.0,
-                |k| format!("origin {} of joint `{}`", XYZ[k % 3], j.name),
-                path,
-            )?;
-            check_finite(
-                &j.origin.rpy.0,
-                |k| format!("origin {} of joint `{}`", RPY[k % 3], j.name),
-                path,
-            )?;
-            parent_joint[c] = Some(ji);
-            child_joints[p].push(ji);
-            ends.push((p, c));
-        }
-        let roots: Vec<usize> = (0..n).filter(|&i| parent_joint[i].is_none()).collect();
-        let root = match roots.as_slice() {
-            [r] => *r,
-            [] => {
-                return Err(bad(
-                    "every link has a parent joint: the joints form a loop".into()
-                ));
-            }
-            many => {
-                let names: Vec<&str> = many
-                    .iter()
-                    .filter_map(|&i| robot.links.get(i).map(|l| l.name.as_str()))
-                    .collect();
-                return Err(bad(format!(
-                    "{} links have no parent joint (a URDF has exactly one root): {names:?}",
-                    many.len()
-                )));
-            }
-        };
-        // Poses from the root, breadth first.
-        let mut pose_root = vec![Pose::IDENTITY; n];
-        let mut seen = vec![false; n];
-        seen[root] = true;
-        let mut queue = VecDeque::from([root]);
-        while let Some(l) = queue.pop_front() {
-            for &ji in &child_joints[l] {
-                let (Some(j), Some(&(_, c))) = (robot.joints.get(ji), ends.get(ji)) else {
-                    continue;
-                };
-                if seen[c] {
-                    continue;
-                }
-                seen[c] = true;
-                pose_root[c] =
-                    pose_root[l].compose(&Pose::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
-                queue.push_back(c);
-            }
-        }
-        if let Some(i) = seen.iter().position(|s| !s) {
-            let name = robot.links.get(i).map(|l| l.name.as_str()).unwrap_or("");
-            return Err(bad(format!(
-                "link `{name}` is not connected to the root link `{}` (the joints form a loop)",
-                robot.links.get(root).map(|l| l.name.as_str()).unwrap_or("")
-            )));
-        }
-        Ok(Self {
-            robot,
-            parent_joint,
-            child_joints,
-            ends,
-            pose_root,
-            root,
-        })
-    }
-
-    /// `base_link` if it exists, else the root link.
-    fn reference(&self) -> usize {
-        self.robot
-            .links
-            .iter()
-            .position(|l| l.name == "base_link")
-            .unwrap_or(self.root)
-    }
-
-    fn pose_in_root(&self, link: usize) -> Pose {
-        self.pose_root.get(link).copied().unwrap_or(Pose::IDENTITY)
-    }
-
-    fn link_name(&self, link: usize) -> &str {
-        self.robot
-            .links
-            .get(link)
-            .map(|l| l.name.as_str())
-            .unwrap_or("")
-    }
-
-    /// Links joined to `start` by fixed joints only (in either direction), `start` included.
-    fn rigid_cluster(&self, start: usize) -> Vec<bool> {
-        let n = self.robot.links.len();
-        let mut inside = vec![false; n];
-        if start >= n {
-            return inside;
-        }
-        inside[start] = true;
-        let mut queue = VecDeque::from([start]);
-        let fixed = |ji: usize| {
-            self.robot
-                .joints
-                .get(ji)
-                .is_some_and(|j| j.joint_type == JointType::Fixed)
-        };
-        while let Some(l) = queue.pop_front() {
-            let mut next = Vec::new();
-            if let Some(pj) = self.parent_joint.get(l).copied().flatten()
-                && fixed(pj)
-                && let Some(&(p, _)) = self.ends.get(pj)
-            {
-                next.push(p);
-            }
-            for &cj in self.child_joints.get(l).map(Vec::as_slice).unwrap_or(&[]) {
-                if fixed(cj)
-                    && let Some(&(_, c)) = self.ends.get(cj)
-                {
-                    next.push(c);
-                }
-            }
-            for k in next {
-                if !inside[k] {
-                    inside[k] = true;
-                    queue.push_back(k);
-                }
-            }
-        }
-        inside
-    }
-
-    /// Mass of `link` plus its descendants through fixed joints [kg].
-    fn rigid_subtree_mass(&self, link: usize) -> f64 {
-        let mut total = 0.0;
-        let mut stack = vec![link];
-        while let Some(l) = stack.pop() {
-            total += self
-                .robot
-                .links
-                .get(l)
-                .map(|k| k.inertial.mass.value)
-                .unwrap_or(0.0);
-            for &cj in self.child_joints.get(l).map(Vec::as_slice).unwrap_or(&[]) {
-                if self
-                    .robot
-                    .joints
-                    .get(cj)
-                    .is_some_and(|j| j.joint_type == JointType::Fixed)
-                    && let Some(&(_, c)) = self.ends.get(cj)
-                {
-                    stack.push(c);
-                }
-            }
-        }
-        total
-    }
-}
-
-/// Finds the joint of one wheel by name.
-fn find_wheel_joint(robot: &Robot, id: WheelId, path: &str) -> Result<usize, UrdfError> {
-    let key = wheel_key(id);
-    let fore: &[&str] = if id.is_front() {
-        &["front"]
-    } else {
-        &["rear", "back"]
-    };
-    let side = if id.is_left() { "left" } else { "right" };
-    let candidates: Vec<usize> = robot
-        .joints
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| {
-            let n = j.name.to_ascii_lowercase();
-            n.contains("wheel") && n.contains(side) && fore.iter().any(|f| n.contains(f))
-        })
-        .map(|(i, _)| i)
-        .collect();
-    let name_of = |i: usize| {
-        robot
-            .joints
-            .get(i)
-            .map(|j| j.name.clone())
-            .unwrap_or_default()
-    };
-    match candidates.as_slice() {
-        [] => Err(UrdfError::MissingWheel {
-            path: path.to_owned(),
-            wheel: key,
-            found_joints: robot.joints.iter().map(|j| j.name.clone()).collect(),
-        }),
-        [one] => Ok(*one),
-        many => {
-            let canonical = [format!("{key}_wheel_joint"), format!("{key}_wheel")];
-            let exact: Vec<usize> = many
-                .iter()
-                .copied()
-                .filter(|&i| canonical.iter().any(|c| name_of(i).eq_ignore_ascii_case(c)))
-                .collect();
-            match exact.as_slice() {
-                [one] => Ok(*one),
-                _ => Err(UrdfError::AmbiguousWheel {
-                    path: path.to_owned(),
-                    wheel: key,
-                    candidates: many.iter().map(|&i| name_of(i)).collect(),
-                }),
-            }
-        }
-    }
-}
-
-/// Checks one wheel joint and its link and collects its [`WheelInfo`].
-fn wheel_info(
-    robot: &Robot,
-    tree: &Tree<'_>,
-    pose_in_base: &[Pose],
-    rigid: &[bool],
-    id: WheelId,
-    ji: usize,
-    path: &str,
-) -> Result<WheelInfo, UrdfError> {
-    let (Some(joint), Some(&(parent, child))) = (robot.joints.get(ji), tree.ends.get(ji)) else {
-        return Err(UrdfError::MissingWheel {
-            path: path.to_owned(),
-            wheel: wheel_key(id),
-            found_joints: robot.joints.iter().map(|j| j.name.clone()).collect(),
-        });
-    };
-    if !matches!(
-        joint.joint_type,
-        JointType::Continuous | JointType::Revolute
-    ) {
-        return Err(UrdfError::WheelJointType {
-            path: path.to_owned(),
-            joint: joint.name.clone(),
-            joint_type: format!("{:?}", joint.joint_type).to_ascii_lowercase(),
-        });
-    }
-    let link_name = tree.link_name(child).to_owned();
-    if !rigid.get(parent).copied().unwrap_or(false) {
-        return Err(UrdfError::NotSkidSteer {
-            path: path.to_owned(),
-            reason: format!(
-                "wheel joint `{}` hangs from link `{}`, which is not the base link or a link \
-                 fixed to it",
-                joint.name,
-                tree.link_name(parent)
-            ),
-        });
-    }
-    let geometry_err = |reason: String| UrdfError::WheelGeometry {
-        path: path.to_owned(),
-        link: link_name.clone(),
-        reason,
-    };
-    let pose = pose_in_base.get(child).copied().unwrap_or(Pose::IDENTITY);
-
-    // Joint axis, in the joint (= child link) frame and in the base frame.
-    let a = joint.axis.xyz.0;
-    check_finite(
-        &a,
-        |k| format!("axis {} of joint `{}`", XYZ[k % 3], joint.name),
-        path,
-    )?;
-    let a_norm = norm(a);
-    if !exceeds(a_norm, 1e-12) {
-        return Err(geometry_err(format!(
-            "joint `{}` has a zero axis {a:?}",
-            joint.name
-        )));
-    }
-    let a_link = a.map(|v| v / a_norm);
-    let a_base = apply(&pose.rot, a_link);
-    if !exceeds(a_base[1].abs(), AXIS_ALIGNMENT_COS) {
-        return Err(UrdfError::NotSkidSteer {
-            path: path.to_owned(),
-            reason: format!(
-                "axis of wheel joint `{}` in the base frame is {a_base:?}; a skid-steer wheel \
-                 spins about the lateral (y) axis",
-                joint.name
-            ),
-        });
-    }
-
-    // Collision shape.
-    let link = robot
-        .links
-        .get(child)
-        .ok_or_else(|| UrdfError::MissingCollision {
-            path: path.to_owned(),
-            link: link_name.clone(),
-        })?;
-    let (collision, radius, width) = link
-        .collision
-        .iter()
-        .find_map(|c| match c.geometry {
-            Geometry::Cylinder { radius, length } => Some((c, radius, length)),
-            Geometry::Sphere { radius } => Some((c, radius, 2.0 * radius)),
-            _ => None,
-        })
-        .ok_or_else(|| UrdfError::MissingCollision {
-            path: path.to_owned(),
-            link: link_name.clone(),
-        })?;
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(UrdfError::WheelRadius {
-            path: path.to_owned(),
-            link: link_name.clone(),
-            value: radius,
-        });
-    }
-    if !(width.is_finite() && width > 0.0) {
-        return Err(geometry_err(format!(
-            "collision cylinder length is {width} m; it must be finite and > 0"
-        )));
-    }
-    let o = &collision.origin;
-    check_finite(
-        &o.xyz.0,
-        |k| format!("collision origin {} of link `{link_name}`", XYZ[k % 3]),
-        path,
-    )?;
-    check_finite(
-        &o.rpy.0,
-        |k| format!("collision origin {} of link `{link_name}`", RPY[k % 3]),
-        path,
-    )?;
-    // The shape's centre must lie on the joint axis.
-    let along = dot(o.xyz.0, a_link);
-    let off: Vec3 = [0, 1, 2].map(|k| o.xyz.0[k] - along * a_link[k]);
-    if norm(off) > RADIUS_TOLERANCE_M {
-        return Err(geometry_err(format!(
-            "collision origin {:?} m is {} m off the joint axis of `{}`",
-            o.xyz.0,
-            norm(off),
-            joint.name
-        )));
-    }
-    if matches!(collision.geometry, Geometry::Cylinder { .. }) {
-        // URDF cylinders lie along their local z axis.
-        let cyl_axis = apply(&crate::frame::rpy_to_matrix(o.rpy.0), [0.0, 0.0, 1.0]);
-        if !exceeds(dot(cyl_axis, a_link).abs(), AXIS_ALIGNMENT_COS) {
-            return Err(geometry_err(format!(
-                "collision cylinder axis {cyl_axis:?} (link frame, from rpy {:?}) is not along \
-                 the joint axis {a_link:?} of `{}`; URDF cylinders lie along z, so a wheel \
-                 spinning about y needs rpy = \"1.5707963267948966 0 0\"",
-                o.rpy.0, joint.name
-            )));
-        }
-    }
-
-    Ok(WheelInfo {
-        id,
-        joint_name: joint.name.clone(),
-        link_name,
-        origin_in_base_m: pose.trans,
-        axis: a_base,
-        radius_m: radius,
-        width_m: width,
-        mass_kg: tree.rigid_subtree_mass(child),
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    const TOL: f64 = 1e-12;
-
-    fn inertial(m: f64, xyz: &str, rpy: &str, d: [f64; 3]) -> String {
-        format!(
-            r#"<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{m}"/>
-               <inertia ixx="{}" ixy="0" ixz="0" iyy="{}" iyz="0" izz="{}"/></inertial>"#,
-            d[0], d[1], d[2]
-        )
-    }
-
-    fn wheel(
-        link: &str,
-        joint: &str,
-        kind: &str,
-        xyz: &str,
-        rpy: &str,
-        axis: &str,
-        shape: &str,
-    ) -> String {
-        format!(
-            r#"<link name="{link}">{}
-                 <collision><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-                 <geometry>{shape}</geometry></collision></link>
-               <joint name="{joint}" type="{kind}"><parent link="axle_mount"/><child link="{link}"/>
-                 <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/><limit lower="-10" upper="10" effort="10" velocity="10"/></joint>"#,
-            inertial(0.5, "0 0 0", "0 0 0", [0.002, 0.003, 0.002])
-        )
-    }
-
-    /// A robot that exercises fixed joints, joint and inertial rpy, a root that is not
-    /// base_link, mirrored left wheels (yaw π, axis −y), `back`/no-`_joint` names, a revolute
-    /// wheel and a sphere wheel.
-    fn tricky() -> String {
-        let cyl = r#"<cylinder radius="0.1" length="0.05"/>"#;
-        let pi = std::f64::consts::PI;
-        format!(
-            r#"<?xml version="1.0"?><robot name="tricky">
-              <link name="base_footprint">{fp}</link>
-              <link name="base_link">{base}</link>
-              <link name="payload">{payload}</link>
-              <link name="axle_mount">{mount}</link>
-              <joint name="footprint_joint" type="fixed"><parent link="base_footprint"/><child link="base_link"/><origin xyz="0 0 0.1"/></joint>
-              <joint name="payload_joint" type="fixed"><parent link="base_link"/><child link="payload"/><origin xyz="0.05 0 0.1" rpy="0 0 {h}"/></joint>
-              <joint name="mount_joint" type="fixed"><parent link="base_link"/><child link="axle_mount"/></joint>
-              {fl}{fr}{rl}{rr}
-            </robot>"#,
-            fp = inertial(0.1, "0 0 0", "0 0 0", [1e-3, 1e-3, 1e-3]),
-            base = inertial(5.0, "0.02 0 0.05", "0 0 0", [0.1, 0.2, 0.3]),
-            payload = inertial(
-                1.0,
-                "0.02 0 0",
-                "1.5707963267948966 0 0",
-                [0.01, 0.02, 0.03]
-            ),
-            mount = inertial(0.5, "0 0 0", "0 0 0", [1e-3, 1e-3, 1e-3]),
-            h = std::f64::consts::FRAC_PI_2,
-            fl = wheel(
-                "wfl",
-                "front_left_wheel",
-                "continuous",
-                "0.2 0.25 0",
-                &format!("0 0 {pi}"),
-                "0 -1 0",
-                cyl
-            ),
-            fr = wheel(
-                "wfr",
-                "front_right_wheel",
-                "revolute",
-                "0.2 -0.25 0",
-                "0 0 0",
-                "0 1 0",
-                cyl
-            ),
-            rl = wheel(
-                "wrl",
-                "back_left_wheel",
-                "continuous",
-                "-0.2 0.25 0",
-                &format!("0 0 {pi}"),
-                "0 -1 0",
-                cyl
-            ),
-            rr = wheel(
-                "wrr",
-                "back_right_wheel",
-                "continuous",
-                "-0.2 -0.25 0",
-                "0 0 0",
-                "0 1 0",
-                r#"<sphere radius="0.1"/>"#
-            ),
-        )
-    }
-
-    #[test]
-    fn fixed_joints_rpy_and_mirrored_wheels() {
-        let (_, v) = parse_vehicle(&tricky(), "tricky").expect("tricky loads");
-        assert_eq!(v.base_link, "base_link");
-        // Hand calculation, base_link frame. Link CoMs:
-        //   base_footprint 0.1 kg at (0, 0, -0.1)          (root, 0.1 below base_link)
-        //   base_link      5.0 kg at (0.02, 0, 0.05)
-        //   payload        1.0 kg at (0.05, 0, 0.1) + Rz(90°)(0.02, 0, 0) = (0.05, 0.02, 0.1)
-        //   axle_mount     0.5 kg at (0, 0, 0)
-        //   wheels         0.5 kg each at (±0.2, ±0.25, 0)
-        let m = 0.1 + 5.0 + 1.0 + 0.5 + 4.0 * 0.5;
-        let x = (5.0 * 0.02 + 1.0 * 0.05) / m;
-        let y = (1.0 * 0.02) / m;
-        let z = (0.1 * -0.1 + 5.0 * 0.05 + 1.0 * 0.1) / m;
-        // Own izz: payload rotated by Rz(90°) Rx(90°): its z row is (0, 1, 0), so izz = iyy
-        // = 0.02; wheels yawed by 180° keep izz = 0.002.
-        let sq = |dx: f64, dy: f64| dx * dx + dy * dy;
-        let i = 1e-3
-            + 0.1 * sq(-x, -y)
-            + 0.3
-            + 5.0 * sq(0.02 - x, -y)
-            + 0.02
-            + 1.0 * sq(0.05 - x, 0.02 - y)
-            + 1e-3
-            + 0.5 * sq(-x, -y)
-            + [(0.2, 0.25), (0.2, -0.25), (-0.2, 0.25), (-0.2, -0.25)]
-                .iter()
-                .map(|&(wx, wy)| 0.002 + 0.5 * sq(wx - x, wy - y))
-                .sum::<f64>();
-        let p = &v.params;
-        assert!((p.m() - m).abs() < TOL);
-        assert!((v.com_in_base_m[0] - x).abs() < TOL);
-        assert!((v.com_in_base_m[1] - y).abs() < TOL);
-        assert!((v.com_in_base_m[2] - z).abs() < TOL);
-        assert!((p.i() - i).abs() < TOL, "I = {} vs {i}", p.i());
-        assert!((p.l_f() - (0.2 - x)).abs() < TOL);
-        assert!((p.l_r() - (x + 0.2)).abs() < TOL);
-        assert!((p.c() - 0.25).abs() < TOL);
-        assert!((p.r() - 0.1).abs() < TOL);
-        assert_eq!(v.chassis_mass_kg, 5.0);
-        for w in &v.wheels {
-            assert!(
-                (w.axis[1] - 1.0).abs() < TOL,
-                "{}: axis {:?}",
-                w.joint_name,
-                w.axis
-            );
-            assert_eq!(w.mass_kg, 0.5);
-        }
-        assert_eq!(v.wheels[2].joint_name, "back_left_wheel");
-        assert_eq!(v.wheels[3].width_m, 0.2);
-    }
-
-    #[test]
-    fn ambiguous_and_canonical_names() {
-        // A second joint whose name matches front_left: the canonical one wins.
-        let text = tricky().replace("front_left_wheel\"", "front_left_wheel_joint\"").replace(
-            "</robot>",
-            r#"<link name="cover"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
-               <joint name="front_left_wheel_cover" type="fixed"><parent link="base_link"/><child link="cover"/></joint></robot>"#,
-        );
-        let (_, v) = parse_vehicle(&text, "t").expect("canonical name wins");
-        assert_eq!(v.wheels[0].joint_name, "front_left_wheel_joint");
-        // Two non-canonical matches: ambiguous.
-        let text = text.replace("front_left_wheel_joint\"", "front_left_wheel_axle\"");
-        match parse_vehicle(&text, "t") {
-            Err(UrdfError::AmbiguousWheel {
-                wheel, candidates, ..
-            }) => {
-                assert_eq!(wheel, "front_left");
-                assert_eq!(candidates.len(), 2);
-            }
-            other => panic!("{other:?}"),
-        }
-    }
-
-    #[test]
-    fn wheel_on_moving_link_is_rejected() {
-        // Hang the front-left wheel from a revolute link: not rigidly on the chassis.
-        let text = tricky()
-            .replace(
-                r#"<joint name="mount_joint" type="fixed">"#,
-                r#"<joint name="mount_joint" type="revolute"><limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
-            );
-        match parse_vehicle(&text, "t") {
-            Err(UrdfError::NotSkidSteer { reason, .. }) => assert!(reason.contains("axle_mount")),
-            other => panic!("{other:?}"),
-        }
-    }
-
-    #[test]
-    fn duplicate_names_and_loops() {
-        let dup = tricky().replace(r#"<link name="payload">"#, r#"<link name="axle_mount">"#);
-        assert!(matches!(
-            parse_vehicle(&dup, "t"),
-            Err(UrdfError::InvalidTree { .. })
-        ));
-        let two_parents = tricky().replace(
-            "</robot>",
-            r#"<joint name="extra" type="fixed"><parent link="base_link"/><child link="payload"/></joint></robot>"#,
-        );
-        match parse_vehicle(&two_parents, "t") {
-            Err(UrdfError::InvalidTree { reason, .. }) => assert!(reason.contains("payload")),
-            other => panic!("{other:?}"),
-        }
-        let self_loop = tricky().replace(
-            "</robot>",
-            r#"<joint name="extra" type="fixed"><parent link="base_footprint"/><child link="base_footprint"/></joint></robot>"#,
-        );
-        assert!(matches!(
-            parse_vehicle(&self_loop, "t"),
-            Err(UrdfError::InvalidTree { .. })
-        ));
-        let cycle = tricky().replace(
-            "</robot>",
-            r#"<joint name="extra" type="fixed"><parent link="payload"/><child link="base_footprint"/></joint></robot>"#,
-        );
-        assert!(matches!(
-            parse_vehicle(&cycle, "t"),
-            Err(UrdfError::InvalidTree { .. })
-        ));
-    }
-
-    #[test]
-    fn messages_name_source_link_and_value() {
-        let text = tricky().replace(r#"<mass value="1"/>"#, r#"<mass value="-2.5"/>"#);
-        let err = parse_vehicle(&text, "robots/tricky.urdf").expect_err("negative mass");
-        let msg = err.to_string();
-        assert!(
-            msg.contains("robots/tricky.urdf") && msg.contains("payload") && msg.contains("-2.5"),
-            "{msg}"
-        );
-    }
+    crate::derive::derive(robot, source, None::<&Scan>, None, &LoadOptions::default())
 }

@@ -320,7 +320,11 @@ fn not_a_urdf() {
         "not_urdf.urdf",
         "truncated.urdf",
     ] {
-        expect_error(name, |e| matches!(e, UrdfError::Parse { .. }), &[]);
+        expect_error(
+            name,
+            |e| matches!(e, UrdfError::Parse { .. } | UrdfError::Syntax { .. }),
+            &[],
+        );
     }
 }
 

@@ -3,8 +3,6 @@
 //! `skidlab_physics::RapierPlant::from_robot`, `skidlab_control::build`); this module only
 //! wires the resolved data into them.
 
-use std::path::Path;
-
 use skidlab_core::{Controller, ControllerChoice, Plant, PlantKind};
 use skidlab_sim::PoseSensor;
 
@@ -38,15 +36,8 @@ impl RunSpec {
         let mut o = self.physics.clone();
         o.drive = drive;
         let pose = self.initial_pose;
-        let mesh_dir = self
-            .robot_path
-            .parent()
-            .unwrap_or(Path::new("."))
-            .to_path_buf();
-        skidlab_physics::RapierPlant::from_robot(
-            &self.robot,
-            &self.robot_path.display().to_string(),
-            &mesh_dir,
+        skidlab_physics::RapierPlant::from_vehicle(
+            &self.vehicle,
             self.terrain_map.clone(),
             skidlab_physics::PlanarPose::new(pose[0], pose[1], pose[2]),
             o,

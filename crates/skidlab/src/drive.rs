@@ -11,7 +11,7 @@ use skidlab_core::{
 };
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, resistance};
 use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
-use skidlab_urdf::PerWheel;
+use skidlab_urdf::{LoadOptions, PerWheel, Vehicle};
 
 use crate::error::Failure;
 
@@ -159,9 +159,40 @@ pub fn planar_wheel_speed_steady_state(
     }
 }
 
-/// Runs the experiment.
+/// Runs the experiment on a URDF read with the default options.
 pub fn drive(
     robot: &Path,
+    material: Material,
+    input: DriveInput,
+    duration_s: f64,
+    eps_sgn_m_s: f64,
+) -> Result<DriveReport, Failure> {
+    drive_with(
+        robot,
+        &LoadOptions::default(),
+        material,
+        input,
+        duration_s,
+        eps_sgn_m_s,
+    )
+}
+
+/// Runs the experiment on a URDF read with `opts` (mesh folders, radius override, locks).
+pub fn drive_with(
+    robot: &Path,
+    opts: &LoadOptions,
+    material: Material,
+    input: DriveInput,
+    duration_s: f64,
+    eps_sgn_m_s: f64,
+) -> Result<DriveReport, Failure> {
+    let (_, vehicle) = skidlab_urdf::load_vehicle_with(robot, opts)?;
+    drive_vehicle(&vehicle, material, input, duration_s, eps_sgn_m_s)
+}
+
+/// Runs the experiment on an already derived vehicle.
+pub fn drive_vehicle(
+    vehicle: &Vehicle,
     material: Material,
     input: DriveInput,
     duration_s: f64,
@@ -175,8 +206,8 @@ pub fn drive(
         drive: mode,
         ..RapierOptions::default()
     };
-    let mut plant = RapierPlant::from_urdf_path(
-        robot,
+    let mut plant = RapierPlant::from_vehicle(
+        vehicle,
         TerrainMap::uniform(material.clone()),
         PlanarPose::new(0.0, 0.0, 0.0),
         opts,
@@ -243,7 +274,7 @@ pub fn drive(
         }
     };
     Ok(DriveReport {
-        robot: robot.display().to_string(),
+        robot: vehicle.source.clone(),
         terrain: material.name.clone(),
         mu: material.mu,
         f_r: material.f_r,

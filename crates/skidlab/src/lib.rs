@@ -10,6 +10,7 @@ pub mod compare;
 pub mod drive;
 pub mod error;
 pub mod output;
+pub mod params;
 pub mod runner;
 pub mod spec;
 pub mod sweep;

@@ -55,6 +55,9 @@ enum Cmd {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// URDF reading flags.
+        #[command(flatten)]
+        urdf_args: skidlab::params::UrdfArgs,
     },
     /// Check a scenario file (parse, schema, cross-field rules, URDF) without running it.
     Check {
@@ -295,6 +298,9 @@ struct DriveArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// URDF reading flags.
+    #[command(flatten)]
+    urdf_args: skidlab::params::UrdfArgs,
 }
 
 fn parse_pair(flag: &str, s: &str) -> Result<[f64; 2], Failure> {
@@ -313,7 +319,7 @@ fn parse_pair(flag: &str, s: &str) -> Result<[f64; 2], Failure> {
 }
 
 fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
-    use skidlab::drive::{DriveInput, drive, table};
+    use skidlab::drive::{DriveInput, drive_vehicle, table};
     use skidlab_core::Material;
     let mut m = match (&a.terrain, a.mu) {
         (Some(t), _) => Material::preset(t).ok_or_else(|| {
@@ -364,7 +370,9 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
             ));
         }
     };
-    let r = drive(&a.robot, m, input, a.duration, 1e-3)?;
+    let (_, vehicle) = skidlab_urdf::load_vehicle_with(&a.robot, &a.urdf_args.load_options()?)?;
+    skidlab::params::print_warnings(&vehicle);
+    let r = drive_vehicle(&vehicle, m, input, a.duration, 1e-3)?;
     if a.json {
         println!(
             "{}",
@@ -483,6 +491,9 @@ struct RunArgs {
     /// Recording: --save FILE.rrd | --connect [URL] | --spawn (none: nothing is recorded).
     #[command(flatten)]
     record: skidlab_viz::RecordArgs,
+    /// URDF reading flags.
+    #[command(flatten)]
+    urdf_args: skidlab::params::UrdfArgs,
 }
 
 fn print_summary(r: &RunReport) {
@@ -529,8 +540,10 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         terrain: a.terrain.clone(),
         plants: a.plant.as_ref().map(|p| p.0.clone()),
         controllers: a.controller.as_ref().map(|c| c.0.clone()),
+        urdf: a.urdf_args.clone(),
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
+    skidlab::params::print_warnings(&spec.vehicle);
     let mut ts = match &a.out {
         Some(dir) => Some(AtomicFile::create(&dir.join("timeseries.csv"))?),
         None => None,
@@ -684,29 +697,6 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn cmd_params(urdf: &std::path::Path, json: bool) -> Result<(), Failure> {
-    let (_robot, v) = skidlab_urdf::load_vehicle(urdf)?;
-    let r = v.report();
-    if json {
-        let s = serde_json::to_string_pretty(&r).map_err(|e| Failure::Runtime(e.to_string()))?;
-        println!("{s}");
-    } else {
-        println!("robot              {}", r.robot);
-        println!("mass_kg            {:.4}", r.mass_kg);
-        println!("yaw_inertia_kgm2   {:.5}", r.yaw_inertia_kgm2);
-        println!("l_front_m          {:.4}", r.l_front_m);
-        println!("l_rear_m           {:.4}", r.l_rear_m);
-        println!("half_track_m       {:.4}", r.half_track_m);
-        println!("wheel_radius_m     {:.4}", r.wheel_radius_m);
-        let n = r.static_normal_load_n;
-        println!(
-            "static_load_n      FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}",
-            n.front_left, n.front_right, n.rear_left, n.rear_right
-        );
-    }
-    Ok(())
-}
-
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -718,7 +708,11 @@ fn main() -> ExitCode {
     };
     skidlab::runner::install_interrupt_handler();
     let res = match &cli.cmd {
-        Cmd::Params { urdf, json } => cmd_params(urdf, *json),
+        Cmd::Params {
+            urdf,
+            json,
+            urdf_args,
+        } => skidlab::params::params_command(urdf, *json, urdf_args),
         Cmd::Check { scenario } => RunSpec::load(scenario, &Overrides::default()).map(|s| {
             println!(
                 "ok: {} ({} with m = {:.3} kg, d0 = {:.4} m, eta1_min = {:.3} m/s)",

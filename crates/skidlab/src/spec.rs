@@ -42,6 +42,9 @@ pub struct Overrides {
     pub plants: Option<Vec<PlantKind>>,
     /// Controllers to run (`--controller`), replacing the scenario's `controller.names`.
     pub controllers: Option<Vec<ControllerChoice>>,
+    /// URDF reading flags (`--package-path`, `--wheel-radius`, `--lock-joint`), on top of the
+    /// scenario's `[vehicle]` keys.
+    pub urdf: crate::params::UrdfArgs,
 }
 
 /// The control settings of a run that are not vehicle, terrain or clock.
@@ -414,7 +417,14 @@ fn resolve_vehicle(
     ov: &Overrides,
 ) -> Result<(PathBuf, skidlab_urdf::urdf_rs::Robot, Vehicle), Failure> {
     let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
-    match skidlab_urdf::load_vehicle(&robot_path) {
+    let s = &sc.spec;
+    let urdf_opts = ov.urdf.over(skidlab_urdf::LoadOptions {
+        package_paths: sc.package_paths(),
+        wheel_radius_m: s.vehicle.wheel_radius_m,
+        lock_joints: s.vehicle.lock_joints.clone(),
+        ..skidlab_urdf::LoadOptions::default()
+    })?;
+    match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {
         Ok((robot, vehicle)) => Ok((robot_path, robot, vehicle)),
         Err(e) if ov.robot.is_none() => Err(sc
             .error_at(&["vehicle", "robot"], format!("vehicle.robot: {e}"))
@@ -451,7 +461,13 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let sim = SimConfig {
         sample_period_s: s.sim.sample_period_s,
         duration_s,
-        torque_limit_nm: s.sim.torque_limit_nm,
+        // Where the scenario sets none, the URDF wheel joints' effort limits do (the scaled
+        // estimate of a file without them is only reported by `params`).
+        torque_limit_nm: s
+            .sim
+            .torque_limit_nm
+            .or((vehicle.torque_limit.source == "urdf effort")
+                .then_some(vehicle.torque_limit.side_nm)),
         max_speed_m_s: s.sim.max_speed_m_s,
     };
     let sensor = SensorConfig {

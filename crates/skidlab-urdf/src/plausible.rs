@@ -1,0 +1,96 @@
+//! Warnings for values that can be simulated but no real robot has: wheel spin inertia above
+//! m r², and radii of gyration far beyond a link's size (0.1 kg parts with 1 kg m²).
+
+use urdf_rs::Geometry;
+
+use crate::derive::Context;
+use crate::frame::{apply, dot, norm};
+use crate::vehicle::{RigidPart, WheelInfo};
+
+/// A radius of gyration above this multiple of the link's size draws a warning.
+const GYRATION_FACTOR: f64 = 2.0;
+
+/// Size of a link from its primitive collisions: the largest distance of a shape's far edge
+/// from the link origin [m]; None when it has none.
+fn link_size_m(link: &urdf_rs::Link) -> Option<f64> {
+    let mut size: Option<f64> = None;
+    for c in &link.collision {
+        let reach = match &c.geometry {
+            Geometry::Box { size } => 0.5 * norm(size.0),
+            Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
+                (radius * radius + 0.25 * length * length).sqrt()
+            }
+            Geometry::Sphere { radius } => *radius,
+            Geometry::Mesh { .. } => continue,
+        };
+        let r = norm(c.origin.xyz.0) + reach;
+        if r.is_finite() {
+            size = Some(size.map_or(r, |s: f64| s.max(r)));
+        }
+    }
+    size
+}
+
+/// Adds the plausibility warnings to the context.
+pub(crate) fn check(
+    cx: &mut Context<'_>,
+    _chassis: &RigidPart,
+    wheels: &[WheelInfo; 4],
+    radius_m: f64,
+) {
+    let mut out = Vec::new();
+    // Vehicle size: the farthest wheel contact from the chassis origin, plus the radius.
+    let vehicle_size = wheels
+        .iter()
+        .map(|w| norm([w.centre_in_base_m[0], w.centre_in_base_m[1], 0.0]))
+        .fold(0.0, f64::max)
+        + radius_m;
+    for w in wheels {
+        let p = &w.part;
+        let a = w.forward_axis_in_wheel;
+        let i_com = dot(a, apply(&p.inertia_kgm2, a));
+        let c = p.com_m;
+        let along = dot(c, a);
+        let off = norm([0, 1, 2].map(|k| c[k] - along * a[k]));
+        let spin = i_com + p.mass_kg * off * off;
+        let ring = p.mass_kg * w.radius_m * w.radius_m;
+        if spin > ring * (1.0 + 1e-9) {
+            out.push((
+                cx.pos_of_link(&w.link_name),
+                format!(
+                    "wheel link `{}`: spin inertia {spin:.5} kg m^2 is above m r^2 = {ring:.5} \
+                     kg m^2 (all of its {} kg on the rim of radius {} m): no real wheel has it; \
+                     it is simulated as written",
+                    w.link_name, p.mass_kg, w.radius_m
+                ),
+            ));
+        }
+    }
+    let robot = cx.robot();
+    let lumps = cx.link_lumps();
+    for (l, link) in robot.links.iter().enumerate() {
+        let Some(Some(lump)) = lumps.get(l) else {
+            continue;
+        };
+        let i_max = (0..3).map(|k| lump.inertia[k][k]).fold(0.0, f64::max);
+        let k = (i_max / lump.m).sqrt();
+        let (size, from) = match link_size_m(link) {
+            Some(s) => (s, "its collision"),
+            None => (vehicle_size, "the vehicle's wheel footprint"),
+        };
+        if k > GYRATION_FACTOR * size {
+            out.push((
+                cx.pos_of_link(&link.name),
+                format!(
+                    "link `{}`: {} kg with a moment of inertia of {i_max} kg m^2 has a radius \
+                     of gyration of {k:.3} m, far beyond its size ({size:.3} m, from {from}); \
+                     the value is used as written",
+                    link.name, lump.m
+                ),
+            ));
+        }
+    }
+    for (at, m) in out {
+        cx.push_warning(at, m);
+    }
+}

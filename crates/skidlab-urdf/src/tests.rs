@@ -1,0 +1,239 @@
+//! Unit tests of the tree pass on a tricky robot written here.
+
+use crate::{UrdfError, parse_vehicle};
+
+const TOL: f64 = 1e-12;
+
+fn inertial(m: f64, xyz: &str, rpy: &str, d: [f64; 3]) -> String {
+    format!(
+        r#"<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{m}"/>
+           <inertia ixx="{}" ixy="0" ixz="0" iyy="{}" iyz="0" izz="{}"/></inertial>"#,
+        d[0], d[1], d[2]
+    )
+}
+
+fn wheel(
+    link: &str,
+    joint: &str,
+    kind: &str,
+    xyz: &str,
+    rpy: &str,
+    axis: &str,
+    shape: &str,
+) -> String {
+    format!(
+        r#"<link name="{link}">{}
+             <collision><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+             <geometry>{shape}</geometry></collision></link>
+           <joint name="{joint}" type="{kind}"><parent link="axle_mount"/><child link="{link}"/>
+             <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/><limit lower="-10" upper="10" effort="10" velocity="10"/></joint>"#,
+        inertial(0.5, "0 0 0", "0 0 0", [0.002, 0.003, 0.002])
+    )
+}
+
+/// A robot that exercises fixed joints, joint and inertial rpy, a root that is not
+/// base_link, mirrored left wheels (yaw π, axis −y), `back`/no-`_joint` names, a revolute
+/// wheel and a sphere wheel.
+fn tricky() -> String {
+    let cyl = r#"<cylinder radius="0.1" length="0.05"/>"#;
+    let pi = std::f64::consts::PI;
+    format!(
+        r#"<?xml version="1.0"?><robot name="tricky">
+          <link name="base_footprint">{fp}</link>
+          <link name="base_link">{base}</link>
+          <link name="payload">{payload}</link>
+          <link name="axle_mount">{mount}</link>
+          <joint name="footprint_joint" type="fixed"><parent link="base_footprint"/><child link="base_link"/><origin xyz="0 0 0.1"/></joint>
+          <joint name="payload_joint" type="fixed"><parent link="base_link"/><child link="payload"/><origin xyz="0.05 0 0.1" rpy="0 0 {h}"/></joint>
+          <joint name="mount_joint" type="fixed"><parent link="base_link"/><child link="axle_mount"/></joint>
+          {fl}{fr}{rl}{rr}
+        </robot>"#,
+        fp = inertial(0.1, "0 0 0", "0 0 0", [1e-3, 1e-3, 1e-3]),
+        base = inertial(5.0, "0.02 0 0.05", "0 0 0", [0.1, 0.2, 0.3]),
+        payload = inertial(
+            1.0,
+            "0.02 0 0",
+            "1.5707963267948966 0 0",
+            [0.01, 0.02, 0.03]
+        ),
+        mount = inertial(0.5, "0 0 0", "0 0 0", [1e-3, 1e-3, 1e-3]),
+        h = std::f64::consts::FRAC_PI_2,
+        fl = wheel(
+            "wfl",
+            "front_left_wheel",
+            "continuous",
+            "0.2 0.25 0",
+            &format!("0 0 {pi}"),
+            "0 -1 0",
+            cyl
+        ),
+        fr = wheel(
+            "wfr",
+            "front_right_wheel",
+            "revolute",
+            "0.2 -0.25 0",
+            "0 0 0",
+            "0 1 0",
+            cyl
+        ),
+        rl = wheel(
+            "wrl",
+            "back_left_wheel",
+            "continuous",
+            "-0.2 0.25 0",
+            &format!("0 0 {pi}"),
+            "0 -1 0",
+            cyl
+        ),
+        rr = wheel(
+            "wrr",
+            "back_right_wheel",
+            "continuous",
+            "-0.2 -0.25 0",
+            "0 0 0",
+            "0 1 0",
+            r#"<sphere radius="0.1"/>"#
+        ),
+    )
+}
+
+#[test]
+fn fixed_joints_rpy_and_mirrored_wheels() {
+    let (_, v) = parse_vehicle(&tricky(), "tricky").expect("tricky loads");
+    assert_eq!(v.base_link, "base_link");
+    // Hand calculation, base_link frame. Link CoMs:
+    //   base_footprint 0.1 kg at (0, 0, -0.1)          (root, 0.1 below base_link)
+    //   base_link      5.0 kg at (0.02, 0, 0.05)
+    //   payload        1.0 kg at (0.05, 0, 0.1) + Rz(90°)(0.02, 0, 0) = (0.05, 0.02, 0.1)
+    //   axle_mount     0.5 kg at (0, 0, 0)
+    //   wheels         0.5 kg each at (±0.2, ±0.25, 0)
+    let m = 0.1 + 5.0 + 1.0 + 0.5 + 4.0 * 0.5;
+    let x = (5.0 * 0.02 + 1.0 * 0.05) / m;
+    let y = (1.0 * 0.02) / m;
+    let z = (0.1 * -0.1 + 5.0 * 0.05 + 1.0 * 0.1) / m;
+    // Own izz: payload rotated by Rz(90°) Rx(90°): its z row is (0, 1, 0), so izz = iyy
+    // = 0.02; wheels yawed by 180° keep izz = 0.002.
+    let sq = |dx: f64, dy: f64| dx * dx + dy * dy;
+    let i = 1e-3
+        + 0.1 * sq(-x, -y)
+        + 0.3
+        + 5.0 * sq(0.02 - x, -y)
+        + 0.02
+        + 1.0 * sq(0.05 - x, 0.02 - y)
+        + 1e-3
+        + 0.5 * sq(-x, -y)
+        + [(0.2, 0.25), (0.2, -0.25), (-0.2, 0.25), (-0.2, -0.25)]
+            .iter()
+            .map(|&(wx, wy)| 0.002 + 0.5 * sq(wx - x, wy - y))
+            .sum::<f64>();
+    let p = &v.params;
+    assert!((p.m() - m).abs() < TOL);
+    assert!((v.com_in_base_m[0] - x).abs() < TOL);
+    assert!((v.com_in_base_m[1] - y).abs() < TOL);
+    assert!((v.com_in_base_m[2] - z).abs() < TOL);
+    assert!((p.i() - i).abs() < TOL, "I = {} vs {i}", p.i());
+    assert!((p.l_f() - (0.2 - x)).abs() < TOL);
+    assert!((p.l_r() - (x + 0.2)).abs() < TOL);
+    assert!((p.c() - 0.25).abs() < TOL);
+    assert!((p.r() - 0.1).abs() < TOL);
+    // Everything but the wheels is the chassis: footprint, base, payload, axle mount.
+    assert!((v.chassis_mass_kg - 6.6).abs() < TOL);
+    assert_eq!(
+        v.chassis.links,
+        ["base_link", "base_footprint", "payload", "axle_mount"]
+    );
+    for w in &v.wheels {
+        assert!(
+            (w.axis[1] - 1.0).abs() < TOL,
+            "{}: axis {:?}",
+            w.joint_name,
+            w.axis
+        );
+        assert_eq!(w.mass_kg, 0.5);
+    }
+    assert_eq!(v.wheels[2].joint_name, "back_left_wheel");
+    assert_eq!(v.wheels[3].width_m, 0.2);
+}
+
+#[test]
+fn wheels_are_found_by_structure_not_by_name() {
+    // Joint names that say nothing: the positions decide, and a fixed part named like a wheel
+    // is not one.
+    let text = tricky()
+        .replace("\"front_left_wheel\"", "\"j1\"")
+        .replace("\"front_right_wheel\"", "\"j2\"")
+        .replace("\"back_left_wheel\"", "\"j3\"")
+        .replace("\"back_right_wheel\"", "\"j4\"")
+        .replace(
+            "</robot>",
+            r#"<link name="cover"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+               <joint name="front_left_wheel_cover" type="fixed"><parent link="base_link"/><child link="cover"/></joint></robot>"#,
+        );
+    let (_, v) = parse_vehicle(&text, "t").expect("loads");
+    let names: Vec<&str> = v.wheels.iter().map(|w| w.joint_name.as_str()).collect();
+    assert_eq!(names, ["j1", "j2", "j3", "j4"]);
+}
+
+#[test]
+fn wheel_on_a_movable_link_is_locked_with_a_warning() {
+    // Hang the wheels from a revolute link: it is locked at zero and named in a warning.
+    let text = tricky().replace(
+        r#"<joint name="mount_joint" type="fixed">"#,
+        r#"<joint name="mount_joint" type="revolute"><limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+    );
+    let (_, v) = parse_vehicle(&text, "t").expect("loads");
+    assert_eq!(v.locked_joints.len(), 1);
+    assert_eq!(v.locked_joints[0].name, "mount_joint");
+    assert!(
+        v.warnings
+            .iter()
+            .any(|w| w.message.contains("mount_joint") && w.message.contains("locked")),
+        "{:?}",
+        v.warnings
+    );
+    assert!(v.warnings[0].at.is_some());
+}
+
+#[test]
+fn duplicate_names_and_loops() {
+    let dup = tricky().replace(r#"<link name="payload">"#, r#"<link name="axle_mount">"#);
+    assert!(matches!(
+        parse_vehicle(&dup, "t"),
+        Err(UrdfError::InvalidTree { .. })
+    ));
+    let two_parents = tricky().replace(
+        "</robot>",
+        r#"<joint name="extra" type="fixed"><parent link="base_link"/><child link="payload"/></joint></robot>"#,
+    );
+    match parse_vehicle(&two_parents, "t") {
+        Err(UrdfError::InvalidTree { reason, .. }) => assert!(reason.contains("payload")),
+        other => panic!("{other:?}"),
+    }
+    let self_loop = tricky().replace(
+        "</robot>",
+        r#"<joint name="extra" type="fixed"><parent link="base_footprint"/><child link="base_footprint"/></joint></robot>"#,
+    );
+    assert!(matches!(
+        parse_vehicle(&self_loop, "t"),
+        Err(UrdfError::InvalidTree { .. })
+    ));
+    let cycle = tricky().replace(
+        "</robot>",
+        r#"<joint name="extra" type="fixed"><parent link="payload"/><child link="base_footprint"/></joint></robot>"#,
+    );
+    assert!(matches!(
+        parse_vehicle(&cycle, "t"),
+        Err(UrdfError::InvalidTree { .. })
+    ));
+}
+
+#[test]
+fn messages_name_source_link_and_value() {
+    let text = tricky().replace(r#"<mass value="1"/>"#, r#"<mass value="-2.5"/>"#);
+    let err = parse_vehicle(&text, "robots/tricky.urdf").expect_err("negative mass");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("robots/tricky.urdf") && msg.contains("payload") && msg.contains("-2.5"),
+        "{msg}"
+    );
+}

@@ -1,0 +1,626 @@
+//! Wheels found by structure: four continuous joints whose child carries a collision, placed
+//! FL/FR/RL/RR by the sign of their position in the chassis frame; the rolling radius from
+//! the largest cylinder or sphere about the axle, or from a mesh's vertices.
+
+use skidlab_core::WheelId;
+use urdf_rs::{Geometry, JointType};
+
+use crate::UrdfError;
+use crate::derive::{Context, LinkLump, View, XYZ, bounds, check_finite};
+use crate::frame::{Pose, Vec3, apply, dot, norm, rpy_to_matrix};
+use crate::tree::Tree;
+use crate::vehicle::{RADIUS_TOLERANCE_M, ShapeKind, WheelInfo, wheel_key};
+
+/// See `derive::AXIS_ALIGNMENT_COS`.
+const AXIS_ALIGNMENT_COS: f64 = 0.9998;
+/// Axle misalignment reported as a warning above this [rad].
+const MISALIGNMENT_WARN_RAD: f64 = 1e-5;
+
+/// The child link and its descendants through fixed joints.
+fn fixed_subtree(tree: &Tree<'_>, start: usize) -> Vec<usize> {
+    let mut out = vec![start];
+    let mut k = 0;
+    while let Some(&l) = out.get(k) {
+        k += 1;
+        for &j in tree.child_joints.get(l).map(Vec::as_slice).unwrap_or(&[]) {
+            if tree
+                .robot
+                .joints
+                .get(j)
+                .is_some_and(|jt| jt.joint_type == JointType::Fixed)
+                && let Some(&(_, c)) = tree.ends.get(j)
+            {
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
+fn unit_axis(j: &urdf_rs::Joint) -> Option<Vec3> {
+    let a = j.axis.xyz.0;
+    let n = norm(a);
+    (n.is_finite() && n > 1e-12).then(|| a.map(|v| v / n))
+}
+
+/// Whether the joint's child subtree carries a collision; `round` asks for a cylinder along
+/// the axis or a sphere in the child link itself (a mesh counts as possibly round).
+fn collision_kind(tree: &Tree<'_>, j: usize) -> (bool, bool) {
+    let (Some(joint), Some(&(_, child))) = (tree.robot.joints.get(j), tree.ends.get(j)) else {
+        return (false, false);
+    };
+    let links = fixed_subtree(tree, child);
+    let any = links.iter().any(|&l| {
+        tree.robot
+            .links
+            .get(l)
+            .is_some_and(|k| !k.collision.is_empty())
+    });
+    let axis = unit_axis(joint).unwrap_or([0.0, 1.0, 0.0]);
+    let round = tree.robot.links.get(child).is_some_and(|k| {
+        k.collision.iter().any(|c| match c.geometry {
+            Geometry::Sphere { .. } | Geometry::Mesh { .. } => true,
+            Geometry::Cylinder { .. } => {
+                let z = apply(&rpy_to_matrix(c.origin.rpy.0), [0.0, 0.0, 1.0]);
+                dot(z, axis).abs() > AXIS_ALIGNMENT_COS
+            }
+            _ => false,
+        })
+    });
+    (any, round)
+}
+
+/// Finds the four wheel joints, in FL, FR, RL, RR order. `base` is the reference link.
+pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize; 4], UrdfError> {
+    let tree = v.tree;
+    let joints = &v.robot.joints;
+    let free = |j: &urdf_rs::Joint| !v.lock.contains(&j.name);
+    let of_type = |t: JointType| -> Vec<usize> {
+        joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.joint_type == t && free(j))
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let continuous = of_type(JointType::Continuous);
+    let mut wheels: Vec<usize> = continuous
+        .iter()
+        .copied()
+        .filter(|&j| collision_kind(tree, j).0)
+        .collect();
+    if wheels.len() > 4 {
+        let round: Vec<usize> = wheels
+            .iter()
+            .copied()
+            .filter(|&j| collision_kind(tree, j).1)
+            .collect();
+        if round.len() == 4 {
+            wheels = round;
+        }
+    }
+    if wheels.len() < 4 {
+        // Revolute joints with a round collision about their axis (a wheel given limits).
+        wheels.extend(
+            of_type(JointType::Revolute)
+                .into_iter()
+                .filter(|&j| collision_kind(tree, j).1),
+        );
+    }
+    let base_inv = tree.pose_in_root(base).inverse();
+    let pos = |j: usize| -> Vec3 {
+        let c = tree.ends.get(j).map(|e| e.1).unwrap_or(0);
+        base_inv.compose(&tree.pose_in_root(c)).trans
+    };
+    let describe = |list: &[usize]| -> String {
+        list.iter()
+            .map(|&j| {
+                let p = pos(j);
+                format!(
+                    "`{}` at x = {:.4}, y = {:.4} m",
+                    joints.get(j).map(|k| k.name.as_str()).unwrap_or(""),
+                    p[0],
+                    p[1]
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if wheels.len() > 4 {
+        return Err(UrdfError::NotSkidSteer {
+            path: v.path.to_owned(),
+            reason: format!(
+                "{} continuous joints carry a collision and could be wheels: {}; lock the \
+                 ones that are not with --lock-joint NAME (scenario key [vehicle] lock_joints)",
+                wheels.len(),
+                describe(&wheels)
+            ),
+        });
+    }
+    if wheels.len() < 4 {
+        return Err(too_few(v, &continuous, &wheels, &pos, &describe));
+    }
+    classify(v, &wheels, &pos, &describe)
+}
+
+fn too_few(
+    v: &View<'_, '_>,
+    continuous: &[usize],
+    wheels: &[usize],
+    pos: &dyn Fn(usize) -> Vec3,
+    describe: &dyn Fn(&[usize]) -> String,
+) -> UrdfError {
+    let tree = v.tree;
+    let joints = &v.robot.joints;
+    if let Some(&j) = continuous.iter().find(|j| !wheels.contains(j)) {
+        let child = tree.ends.get(j).map(|e| e.1).unwrap_or(0);
+        return UrdfError::MissingCollision {
+            path: v.path.to_owned(),
+            link: tree.link_name(child).to_owned(),
+        };
+    }
+    if let Some(j) = joints.iter().enumerate().find(|(i, j)| {
+        j.joint_type != JointType::Continuous
+            && !wheels.contains(i)
+            && j.name.to_ascii_lowercase().contains("wheel")
+            && collision_kind(tree, *i).0
+    }) {
+        return UrdfError::WheelJointType {
+            path: v.path.to_owned(),
+            joint: j.1.name.clone(),
+            joint_type: format!("{:?}", j.1.joint_type).to_ascii_lowercase(),
+        };
+    }
+    let mut taken = [false; 4];
+    for &j in wheels {
+        let p = pos(j);
+        let k = match (p[0] >= 0.0, p[1] > 0.0) {
+            (true, true) => 0,
+            (true, false) => 1,
+            (false, true) => 2,
+            (false, false) => 3,
+        };
+        taken[k] = true;
+    }
+    let missing = (0..4).find(|&k| !taken[k]).unwrap_or(0);
+    UrdfError::MissingWheel {
+        path: v.path.to_owned(),
+        wheel: wheel_key(WheelId::ALL[missing]),
+        found: if wheels.is_empty() {
+            "no wheel was found".into()
+        } else {
+            format!("found {} wheel(s): {}", wheels.len(), describe(wheels))
+        },
+        found_joints: joints.iter().map(|j| j.name.clone()).collect(),
+    }
+}
+
+/// Quadrant of a wheel from its name, if the name says it.
+fn name_quadrant(name: &str) -> (Option<bool>, Option<bool>) {
+    let n = name.to_ascii_lowercase();
+    let tokens: Vec<&str> = n.split(|c: char| !c.is_ascii_alphanumeric()).collect();
+    let has = |w: &str| tokens.contains(&w) || n.contains(w);
+    let front = if has("front") || tokens.iter().any(|t| matches!(*t, "fl" | "fr")) {
+        Some(true)
+    } else if has("rear")
+        || has("back")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "rl" | "rr" | "bl" | "br"))
+    {
+        Some(false)
+    } else {
+        None
+    };
+    let left = if has("left")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "fl" | "rl" | "bl" | "l"))
+    {
+        Some(true)
+    } else if has("right")
+        || tokens
+            .iter()
+            .any(|t| matches!(*t, "fr" | "rr" | "br" | "r"))
+    {
+        Some(false)
+    } else {
+        None
+    };
+    (front, left)
+}
+
+fn classify(
+    v: &View<'_, '_>,
+    wheels: &[usize],
+    pos: &dyn Fn(usize) -> Vec3,
+    describe: &dyn Fn(&[usize]) -> String,
+) -> Result<[usize; 4], UrdfError> {
+    let ps: Vec<Vec3> = wheels.iter().map(|&j| pos(j)).collect();
+    let mx = ps.iter().map(|p| p[0]).sum::<f64>() / 4.0;
+    let my = ps.iter().map(|p| p[1]).sum::<f64>() / 4.0;
+    let tol = 1e-6;
+    let mut slot: [Option<usize>; 4] = [None; 4];
+    let mut ok = true;
+    for (k, &j) in wheels.iter().enumerate() {
+        let p = ps[k];
+        let (nf, nl) = name_quadrant(
+            &v.robot
+                .joints
+                .get(j)
+                .map(|x| x.name.clone())
+                .unwrap_or_default(),
+        );
+        let front = if (p[0] - mx).abs() > tol {
+            Some(p[0] > mx)
+        } else {
+            nf
+        };
+        let left = if (p[1] - my).abs() > tol {
+            Some(p[1] > my)
+        } else {
+            nl
+        };
+        let (Some(f), Some(l)) = (front, left) else {
+            ok = false;
+            break;
+        };
+        let q = match (f, l) {
+            (true, true) => 0,
+            (true, false) => 1,
+            (false, true) => 2,
+            (false, false) => 3,
+        };
+        if slot[q].is_some() {
+            ok = false;
+            break;
+        }
+        slot[q] = Some(j);
+    }
+    match (ok, slot) {
+        (true, [Some(a), Some(b), Some(c), Some(d)]) => Ok([a, b, c, d]),
+        _ => Err(UrdfError::NotSkidSteer {
+            path: v.path.to_owned(),
+            reason: format!(
+                "the four wheels {} do not make one front-left, front-right, rear-left and \
+                 rear-right wheel around their centre (x = {mx:.4}, y = {my:.4} m)",
+                describe(wheels)
+            ),
+        }),
+    }
+}
+
+/// The rolling collision found on a wheel, in the wheel frame.
+struct Rolling {
+    radius_m: f64,
+    width_m: f64,
+    centre: Vec3,
+    source: String,
+}
+
+/// The largest cylinder along the axle or sphere on it, among the wheel part's shapes.
+fn rolling_primitive(
+    shapes: &[crate::vehicle::Shape],
+    axis: Vec3,
+) -> (Option<Rolling>, Option<String>) {
+    let mut best: Option<Rolling> = None;
+    let mut rejected = None;
+    for s in shapes {
+        let c = s.pose.xyz_m;
+        let along = dot(c, axis);
+        let off = norm([0, 1, 2].map(|k| c[k] - along * axis[k]));
+        let (r, w, src) = match s.kind {
+            ShapeKind::Cylinder { radius_m, length_m } => {
+                let z = apply(&s.pose.rotation, [0.0, 0.0, 1.0]);
+                if dot(z, axis).abs() <= AXIS_ALIGNMENT_COS {
+                    rejected = Some(format!(
+                        "collision cylinder of link `{}` lies along {z:?} (wheel frame), not \
+                         along the joint axis {axis:?}; URDF cylinders lie along z, so a wheel \
+                         spinning about y needs rpy = \"1.5707963267948966 0 0\"",
+                        s.link
+                    ));
+                    continue;
+                }
+                (radius_m, length_m, "cylinder")
+            }
+            ShapeKind::Sphere { radius_m } => (radius_m, 2.0 * radius_m, "sphere"),
+            _ => continue,
+        };
+        if off > RADIUS_TOLERANCE_M {
+            rejected = Some(format!(
+                "collision {src} of link `{}` at {c:?} m is {off} m off the axle",
+                s.link
+            ));
+            continue;
+        }
+        if best.as_ref().is_none_or(|b| r > b.radius_m || r.is_nan()) {
+            best = Some(Rolling {
+                radius_m: r,
+                width_m: w,
+                centre: c,
+                source: src.into(),
+            });
+        }
+    }
+    (best, rejected)
+}
+
+/// Radius and tread centre of a mesh wheel from its vertices (wheel frame).
+fn rolling_mesh(vertices: &[[f64; 3]], axis: Vec3, mesh: &str) -> Option<Rolling> {
+    let mut r = 0.0f64;
+    let tp: Vec<(f64, f64)> = vertices
+        .iter()
+        .map(|p| {
+            let t = dot(*p, axis);
+            let perp = norm([0, 1, 2].map(|k| p[k] - t * axis[k]));
+            r = r.max(perp);
+            (t, perp)
+        })
+        .collect();
+    if r.is_nan() || r <= 0.0 {
+        return None;
+    }
+    // The tread: vertices within 10 % of the largest radius.
+    let tread: Vec<[f64; 3]> = tp
+        .iter()
+        .filter(|(_, perp)| *perp >= 0.9 * r)
+        .map(|(t, _)| [*t, 0.0, 0.0])
+        .collect();
+    let (lo, hi) = bounds(&tread);
+    let t_c = 0.5 * (lo[0] + hi[0]);
+    Some(Rolling {
+        radius_m: r,
+        width_m: (hi[0] - lo[0]).max(1e-3),
+        centre: axis.map(|a| a * t_c),
+        source: format!("mesh bounds ({mesh})"),
+    })
+}
+
+/// Checks one wheel joint and its link and collects its [`WheelInfo`].
+pub(crate) fn wheel_info(
+    cx: &mut Context<'_>,
+    lumps: &[Option<LinkLump>],
+    j: usize,
+    wheel_joints: &[usize; 4],
+    base_inv: &Pose,
+    id: WheelId,
+) -> Result<WheelInfo, UrdfError> {
+    let path = cx.path().to_owned();
+    let (Some(joint), Some(&(parent, child))) = (cx.joint_at(j).cloned(), cx.tree().ends.get(j))
+    else {
+        return Err(UrdfError::NotSkidSteer {
+            path,
+            reason: "internal: wheel joint index out of range".into(),
+        });
+    };
+    let chassis_links = cx.links_of_part(cx.tree().root, wheel_joints);
+    if !chassis_links.contains(&parent) {
+        return Err(UrdfError::NotSkidSteer {
+            path,
+            reason: format!(
+                "wheel joint `{}` hangs from link `{}`, which is on another wheel",
+                joint.name,
+                cx.tree().link_name(parent)
+            ),
+        });
+    }
+    let link_name = cx.tree().link_name(child).to_owned();
+    let frame_in_base = base_inv.compose(&cx.tree().pose_in_root(child));
+    let links = cx.links_of_part(child, wheel_joints);
+    let part = cx.part(lumps, child, &links, &frame_in_base)?;
+    if part.mass_kg <= 0.0 {
+        return Err(UrdfError::MissingInertial {
+            path,
+            link: link_name.clone(),
+            what: format!("wheel link `{link_name}`"),
+            links: part.links.join(", "),
+        });
+    }
+    let geometry_err = |reason: String| UrdfError::WheelGeometry {
+        path: path.clone(),
+        link: link_name.clone(),
+        reason,
+    };
+    check_finite(
+        &joint.axis.xyz.0,
+        |k| format!("axis {} of joint `{}`", XYZ[k % 3], joint.name),
+        &path,
+    )?;
+    let a_link = unit_axis(&joint).ok_or_else(|| {
+        geometry_err(format!(
+            "joint `{}` has a zero axis {:?}",
+            joint.name, joint.axis.xyz.0
+        ))
+    })?;
+    let a_base = apply(&frame_in_base.rot, a_link);
+    if a_base[1].is_nan() || a_base[1].abs() <= AXIS_ALIGNMENT_COS {
+        return Err(UrdfError::NotSkidSteer {
+            path,
+            reason: format!(
+                "axis of wheel joint `{}` in the base frame is {a_base:?}; a skid-steer wheel \
+                 spins about the lateral (y) axis",
+                joint.name
+            ),
+        });
+    }
+    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, a_base);
+    let rolling = rolling_of(cx, &part, child, &a_link, &link_name, &joint.name)?;
+    let Rolling {
+        radius_m,
+        width_m,
+        centre,
+        source,
+    } = rolling;
+    if !(radius_m.is_finite() && radius_m > 0.0) {
+        return Err(UrdfError::WheelRadius {
+            path,
+            link: link_name,
+            value: radius_m,
+        });
+    }
+    if !(width_m.is_finite() && width_m > 0.0) {
+        return Err(geometry_err(format!(
+            "collision cylinder length is {width_m} m; it must be finite and > 0"
+        )));
+    }
+    let centre_in_base = frame_in_base.point(centre);
+    let effort = joint.limit.effort;
+    Ok(WheelInfo {
+        id,
+        joint_name: joint.name.clone(),
+        link_name,
+        origin_in_base_m: frame_in_base.trans,
+        axis: a_base,
+        axis_sign,
+        axle_misalignment_rad: misalignment,
+        forward_axis_in_wheel: a_link.map(|v| v * axis_sign),
+        radius_m,
+        radius_source: source,
+        width_m,
+        centre_in_base_m: centre_in_base,
+        centre_in_wheel_m: centre,
+        contact_in_base_m: [
+            centre_in_base[0],
+            centre_in_base[1],
+            centre_in_base[2] - radius_m,
+        ],
+        mass_kg: part.mass_kg,
+        effort_limit_nm: (effort.is_finite() && effort > 0.0).then_some(effort),
+        part,
+    })
+}
+
+/// The sign that makes the axis point along +y in the base frame, and the angle between them
+/// (warned above [`MISALIGNMENT_WARN_RAD`]).
+fn axis_sign_and_misalignment(
+    cx: &mut Context<'_>,
+    joint: &urdf_rs::Joint,
+    a_base: Vec3,
+) -> (f64, f64) {
+    let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
+    let misalignment = a_base[1].abs().min(1.0).acos();
+    if misalignment > MISALIGNMENT_WARN_RAD {
+        let at = cx.pos_of_joint(&joint.name);
+        cx.push_warning(
+            at,
+            format!(
+                "axle of wheel joint `{}` is {:.3} mrad off the chassis y axis (origin rpy {:?}, \
+                 axis {:?}: near-π/2 or near-π angles are not exact); the wheel is simulated \
+                 with it",
+                joint.name,
+                1e3 * misalignment,
+                joint.origin.rpy.0,
+                joint.axis.xyz.0
+            ),
+        );
+    }
+    (axis_sign, misalignment)
+}
+
+/// The rolling radius, width and centre of one wheel (wheel frame).
+fn rolling_of(
+    cx: &mut Context<'_>,
+    part: &crate::vehicle::RigidPart,
+    child: usize,
+    axis: &Vec3,
+    link_name: &str,
+    joint_name: &str,
+) -> Result<Rolling, UrdfError> {
+    let path = cx.path().to_owned();
+    let (prim, rejected) = rolling_primitive(&part.shapes, *axis);
+    // Mesh collisions of the wheel link itself.
+    let meshes: Vec<(String, [f64; 3], Pose)> = cx
+        .tree()
+        .robot
+        .links
+        .get(child)
+        .map(|l| {
+            l.collision
+                .iter()
+                .filter_map(|c| match &c.geometry {
+                    Geometry::Mesh { filename, scale } => Some((
+                        filename.clone(),
+                        scale.map(|s| s.0).unwrap_or([1.0; 3]),
+                        Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
+                    )),
+                    _ => None,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let from_mesh = || -> Result<Option<Rolling>, (String, String)> {
+        let Some((file, scale, pose)) = meshes.first() else {
+            return Ok(None);
+        };
+        let v = cx
+            .meshes()
+            .load(file, *scale)
+            .map_err(|r| (file.clone(), r))?;
+        let v: Vec<[f64; 3]> = v.iter().map(|p| pose.point(*p)).collect();
+        Ok(rolling_mesh(&v, *axis, file))
+    };
+    let measured = match prim {
+        Some(p) => Some(p),
+        None => match from_mesh() {
+            Ok(m) => m,
+            Err((mesh, reason)) => {
+                if cx.override_radius().is_none() {
+                    return Err(UrdfError::MeshWheel {
+                        path,
+                        link: link_name.to_owned(),
+                        mesh,
+                        reason,
+                    });
+                }
+                None
+            }
+        },
+    };
+    let at = cx.pos_of_link(link_name);
+    match (cx.override_radius(), measured) {
+        (Some(r), Some(m)) => {
+            if (m.radius_m - r).abs() > RADIUS_TOLERANCE_M {
+                cx.push_warning(
+                    at,
+                    format!(
+                        "wheel `{joint_name}`: radius {r} m given, the {} says {} m; using {r} m",
+                        m.source, m.radius_m
+                    ),
+                );
+            }
+            Ok(Rolling {
+                radius_m: r,
+                source: "override".into(),
+                ..m
+            })
+        }
+        (Some(r), None) => {
+            cx.push_warning(
+                at,
+                format!(
+                    "wheel `{joint_name}`: radius {r} m given; its collision could not be \
+                     measured, so its contact is taken below the joint origin (track and \
+                     wheelbase from the joint origins)"
+                ),
+            );
+            Ok(Rolling {
+                radius_m: r,
+                width_m: 2.0 * r,
+                centre: [0.0; 3],
+                source: "override".into(),
+            })
+        }
+        (None, Some(m)) => Ok(m),
+        (None, None) => Err(match rejected {
+            Some(reason) => UrdfError::WheelGeometry {
+                path,
+                link: link_name.to_owned(),
+                reason,
+            },
+            None => UrdfError::MissingCollision {
+                path,
+                link: link_name.to_owned(),
+            },
+        }),
+    }
+}
