@@ -7,6 +7,8 @@
 pub mod block;
 pub mod kinds;
 pub mod kinematics;
+pub mod io;
+pub mod num;
 pub mod params;
 pub mod sgn;
 pub mod style;

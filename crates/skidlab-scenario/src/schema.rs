@@ -9,6 +9,7 @@ use skidlab_core::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
     IntegratorKind, Material, PlantKind, WheelContact,
 };
+use skidlab_core::num::{short, short_list};
 
 use crate::diag::{Diagnostic, ScenarioError};
 
@@ -183,6 +184,10 @@ pub struct SimSpec {
     /// Largest sane speed [m/s]; beyond it the run stops as diverged.
     #[serde(default = "default_max_speed")]
     pub max_speed_m_s: f64,
+    /// Budget of integrator / physics steps of one run (samples × sub-steps per sample);
+    /// `--max-steps` overrides it. Default: skidlab's (2e9).
+    #[serde(default)]
+    pub max_steps: Option<u64>,
 }
 
 fn default_duration() -> f64 {
@@ -220,6 +225,7 @@ impl Default for SimSpec {
             torque_limit_nm: None,
             plants: default_plants(),
             max_speed_m_s: default_max_speed(),
+            max_steps: None,
         }
     }
 }
@@ -519,11 +525,19 @@ impl Default for OutputsSpec {
     }
 }
 
+/// Largest number of integrator or physics sub-steps per control sample (`sim.sample_period_s`
+/// over `sim.plant_step_s` or `physics.dt_s`).
+pub const MAX_SUBSTEPS_PER_SAMPLE: f64 = 1e5;
+/// Largest friction coefficient of a terrain or region (real ones are below 1.5).
+pub const MAX_MU: f64 = 10.0;
+/// Largest scenario file [bytes].
+pub const MAX_SCENARIO_BYTES: u64 = skidlab_core::io::MAX_INPUT_BYTES;
+
 impl Scenario {
     /// Reads, parses and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let shown = path.display().to_string();
-        let source = std::fs::read_to_string(path).map_err(|e| {
+        let source = skidlab_core::io::read_input_text(path, MAX_SCENARIO_BYTES).map_err(|e| {
             ScenarioError::plain(&shown, format!("cannot read scenario file `{shown}`: {e}"))
         })?;
         Self::parse(path, source)
@@ -637,21 +651,110 @@ impl Scenario {
         m
     }
 
-    /// Cross-field checks that need nothing but the file.
+    /// Cross-field checks that need nothing but the file: one function per section, every
+    /// problem found reported at once.
     fn check(&self) -> Vec<Diagnostic> {
-        let s = &self.spec;
         let mut d = Vec::new();
-        let pos = |key: &[&str], name: &str, v: f64, d: &mut Vec<Diagnostic>| {
-            if !(v.is_finite() && v > 0.0) {
-                d.push(self.diag_at(key, format!("{name} = {v} must be a finite number > 0")));
+        self.check_array_lengths(&mut d);
+        self.check_vehicle(&mut d);
+        self.check_terrain(&mut d);
+        self.check_regions(&mut d);
+        self.check_sim(&mut d);
+        self.check_trajectory(&mut d);
+        self.check_controller(&mut d);
+        self.check_estimator(&mut d);
+        self.check_sensor(&mut d);
+        self.check_physics(&mut d);
+        self.check_validation_and_outputs(&mut d);
+        d
+    }
+
+    /// A value that must be a finite number > 0.
+    fn pos(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            d.push(self.diag_at(
+                key,
+                format!("{name} = {} must be a finite number > 0", short(v)),
+            ));
+        }
+    }
+
+    /// A value that must be a finite number >= 0.
+    fn nonneg(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            d.push(self.diag_at(
+                key,
+                format!("{name} = {} must be a finite number >= 0", short(v)),
+            ));
+        }
+    }
+
+    /// A friction coefficient: finite, >= 0 and at most [`MAX_MU`].
+    fn mu(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
+        if !(v.is_finite() && (0.0..=MAX_MU).contains(&v)) {
+            d.push(self.diag_at(
+                key,
+                format!(
+                    "{name} = {} must be a friction coefficient in [0, {}]",
+                    short(v),
+                    short(MAX_MU)
+                ),
+            ));
+        }
+    }
+
+    /// Fixed-size arrays must have exactly their size (serde reads the first N entries of a
+    /// longer array and drops the rest without a word).
+    fn check_array_lengths(&self, d: &mut Vec<Diagnostic>) {
+        let Ok(doc) = toml_edit::Document::parse(self.source.as_str()) else {
+            return;
+        };
+        let item_at = |key: &[&str]| -> Option<&toml_edit::Item> {
+            let mut item = doc.as_item();
+            for k in key {
+                item = match k.parse::<usize>() {
+                    Ok(i) => item.get(i)?,
+                    Err(_) => item.get(*k)?,
+                };
+            }
+            Some(item)
+        };
+        let mut want = |key: &[&str], name: &str, n: usize| {
+            if let Some(a) = item_at(key).and_then(|i| i.as_array())
+                && a.len() != n
+            {
+                d.push(self.diag_at(
+                    key,
+                    format!("{name} has {} entries, expected exactly {n}", a.len()),
+                ));
             }
         };
-        let nonneg = |key: &[&str], name: &str, v: f64, d: &mut Vec<Diagnostic>| {
-            if !(v.is_finite() && v >= 0.0) {
-                d.push(self.diag_at(key, format!("{name} = {v} must be a finite number >= 0")));
+        for (key, n) in [
+            (&["vehicle", "initial_pose"][..], 3),
+            (&["trajectory", "centre_m"][..], 2),
+            (&["trajectory", "start_m"][..], 2),
+            (&["controller", "k0"][..], 3),
+            (&["controller", "adaptive", "q_diag"][..], 3),
+            (&["estimator", "k"][..], 4),
+            (&["estimator", "lipschitz"][..], 2),
+            (&["estimator", "levant_lambda"][..], 3),
+        ] {
+            want(key, &key.join("."), n);
+        }
+        for (i, r) in self.spec.terrain.regions.iter().enumerate() {
+            let n = r.polygon_m.as_ref().map(|p| p.len()).unwrap_or(0);
+            let idx = i.to_string();
+            for j in 0..n {
+                let jdx = j.to_string();
+                let name = format!("terrain.regions[{i}].polygon_m[{j}]");
+                want(&["terrain", "regions", &idx, "polygon_m", &jdx], &name, 2);
             }
-        };
-        if s.vehicle.robot.trim().is_empty() {
+        }
+    }
+
+    fn check_vehicle(&self, d: &mut Vec<Diagnostic>) {
+        let v = &self.spec.vehicle;
+        if v.robot.trim().is_empty() {
             d.push(self.diag_at(
                 &["vehicle", "robot"],
                 "vehicle.robot is empty: expected a URDF path".into(),
@@ -661,22 +764,24 @@ impl Scenario {
                 &["vehicle", "robot"],
                 format!(
                     "vehicle.robot = \"{}\": no such file `{}` (paths are relative to the scenario file)",
-                    s.vehicle.robot,
+                    v.robot,
                     self.robot_path().display()
                 ),
             ));
         }
-        if s.vehicle.initial_pose.iter().any(|v| !v.is_finite()) {
+        if v.initial_pose.iter().any(|x| !x.is_finite()) {
             d.push(self.diag_at(
                 &["vehicle", "initial_pose"],
                 format!(
-                    "vehicle.initial_pose = {:?} must be finite",
-                    s.vehicle.initial_pose
+                    "vehicle.initial_pose = {} must be finite",
+                    short_list(&v.initial_pose)
                 ),
             ));
         }
-        // terrain
-        let t = &s.terrain;
+    }
+
+    fn check_terrain(&self, d: &mut Vec<Diagnostic>) {
+        let t = &self.spec.terrain;
         if Material::preset(&t.preset).is_none() && t.mu.is_none() {
             d.push(self.diag_at(
                 &["terrain", "preset"],
@@ -684,18 +789,21 @@ impl Scenario {
             ));
         }
         if let Some(mu) = t.mu {
-            nonneg(&["terrain", "mu"], "terrain.mu", mu, &mut d);
+            self.mu(d, &["terrain", "mu"], "terrain.mu", mu);
         }
         if let Some(f) = t.f_r {
-            nonneg(&["terrain", "f_r"], "terrain.f_r", f, &mut d);
+            self.nonneg(d, &["terrain", "f_r"], "terrain.f_r", f);
         }
-        pos(
+        self.pos(
+            d,
             &["terrain", "eps_sgn_m_s"],
             "terrain.eps_sgn_m_s",
             t.eps_sgn_m_s,
-            &mut d,
         );
-        for (i, r) in t.regions.iter().enumerate() {
+    }
+
+    fn check_regions(&self, d: &mut Vec<Diagnostic>) {
+        for (i, r) in self.spec.terrain.regions.iter().enumerate() {
             let idx = i.to_string();
             let key = |k: &'static str| -> Vec<String> {
                 vec!["terrain".into(), "regions".into(), idx.clone(), k.into()]
@@ -712,20 +820,12 @@ impl Scenario {
                 ));
             }
             if let Some(mu) = r.mu {
-                nonneg(
-                    &keyref(&key("mu")),
-                    &format!("terrain.regions[{i}].mu"),
-                    mu,
-                    &mut d,
-                );
+                let name = format!("terrain.regions[{i}].mu");
+                self.mu(d, &keyref(&key("mu")), &name, mu);
             }
             if let Some(f) = r.f_r {
-                nonneg(
-                    &keyref(&key("f_r")),
-                    &format!("terrain.regions[{i}].f_r"),
-                    f,
-                    &mut d,
-                );
+                let name = format!("terrain.regions[{i}].f_r");
+                self.nonneg(d, &keyref(&key("f_r")), &name, f);
             }
             let rect = [r.x_min_m, r.x_max_m, r.y_min_m, r.y_max_m];
             match (&r.polygon_m, rect.iter().all(|v| v.is_some()), rect.iter().any(|v| v.is_some())) {
@@ -737,67 +837,105 @@ impl Scenario {
                 (None, true, _) => {
                     let [a, b, c, e] = rect.map(|v| v.unwrap_or(f64::NAN));
                     if !(a < b && c < e) {
-                        d.push(self.diag_at(&keyref(&key("x_min_m")), format!("terrain.regions[{i}]: need x_min_m < x_max_m and y_min_m < y_max_m, got x [{a}, {b}], y [{c}, {e}]")));
+                        d.push(self.diag_at(&keyref(&key("x_min_m")), format!("terrain.regions[{i}]: need x_min_m < x_max_m and y_min_m < y_max_m, got x [{}, {}], y [{}, {}]", short(a), short(b), short(c), short(e))));
                     }
                 }
                 _ => d.push(self.diag_at(&keyref(&here), format!("terrain.regions[{i}] needs either all of x_min_m, x_max_m, y_min_m, y_max_m or polygon_m"))),
             }
         }
-        // sim
-        let m = &s.sim;
-        pos(
-            &["sim", "duration_s"],
-            "sim.duration_s",
-            m.duration_s,
-            &mut d,
-        );
-        pos(
-            &["sim", "sample_period_s"],
-            "sim.sample_period_s",
-            m.sample_period_s,
-            &mut d,
-        );
-        pos(
-            &["sim", "plant_step_s"],
-            "sim.plant_step_s",
-            m.plant_step_s,
-            &mut d,
-        );
-        pos(
-            &["sim", "max_speed_m_s"],
-            "sim.max_speed_m_s",
-            m.max_speed_m_s,
-            &mut d,
-        );
-        if m.sample_period_s > 0.0 && m.plant_step_s > 0.0 {
-            let n = m.sample_period_s / m.plant_step_s;
-            if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
-                d.push(self.diag_at(&["sim", "plant_step_s"], format!("sim.plant_step_s = {} must divide sim.sample_period_s = {} into a whole number of sub-steps", m.plant_step_s, m.sample_period_s)));
-            }
+    }
+
+    /// `n = T_s / step` sub-steps per sample: a whole number in 1..=MAX_SUBSTEPS_PER_SAMPLE.
+    fn check_substeps(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, step: f64) {
+        let ts = self.spec.sim.sample_period_s;
+        if !(step > 0.0 && step.is_finite() && ts > 0.0 && ts.is_finite()) {
+            return;
         }
-        if m.duration_s.is_finite()
-            && m.sample_period_s > 0.0
-            && m.duration_s / m.sample_period_s > 1e9
-        {
+        let n = ts / step;
+        if n > MAX_SUBSTEPS_PER_SAMPLE {
             d.push(self.diag_at(
-                &["sim", "duration_s"],
+                key,
                 format!(
-                    "sim.duration_s = {} is more than 1e9 samples of {} s",
-                    m.duration_s, m.sample_period_s
+                    "{name} = {} makes {} sub-steps per control sample of {} s, above the limit of {}",
+                    short(step),
+                    short(n.round()),
+                    short(ts),
+                    short(MAX_SUBSTEPS_PER_SAMPLE)
+                ),
+            ));
+        } else if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
+            d.push(self.diag_at(
+                key,
+                format!(
+                    "{name} = {} must divide sim.sample_period_s = {} into a whole number of sub-steps",
+                    short(step),
+                    short(ts)
                 ),
             ));
         }
+    }
+
+    fn check_sim(&self, d: &mut Vec<Diagnostic>) {
+        let m = &self.spec.sim;
+        self.pos(d, &["sim", "duration_s"], "sim.duration_s", m.duration_s);
+        self.pos(
+            d,
+            &["sim", "sample_period_s"],
+            "sim.sample_period_s",
+            m.sample_period_s,
+        );
+        self.pos(
+            d,
+            &["sim", "plant_step_s"],
+            "sim.plant_step_s",
+            m.plant_step_s,
+        );
+        self.pos(
+            d,
+            &["sim", "max_speed_m_s"],
+            "sim.max_speed_m_s",
+            m.max_speed_m_s,
+        );
+        self.check_substeps(
+            d,
+            &["sim", "plant_step_s"],
+            "sim.plant_step_s",
+            m.plant_step_s,
+        );
+        let (dur, ts) = (m.duration_s, m.sample_period_s);
+        if dur.is_finite() && dur > 0.0 && ts.is_finite() && ts > 0.0 {
+            if dur / ts + 1e-9 < 1.0 {
+                d.push(self.diag_at(
+                    &["sim", "duration_s"],
+                    format!(
+                        "sim.duration_s = {} is shorter than one control sample (sim.sample_period_s = {} s): the run would make no step",
+                        short(dur),
+                        short(ts)
+                    ),
+                ));
+            } else if dur / ts > 1e9 {
+                d.push(self.diag_at(
+                    &["sim", "duration_s"],
+                    format!(
+                        "sim.duration_s = {} is more than 1e9 samples of {} s",
+                        short(dur),
+                        short(ts)
+                    ),
+                ));
+            }
+        }
+        if m.max_steps == Some(0) {
+            d.push(self.diag_at(
+                &["sim", "max_steps"],
+                "sim.max_steps = 0 must be >= 1".into(),
+            ));
+        }
         if m.integrator == IntegratorKind::Dopri5 {
-            pos(&["sim", "rtol"], "sim.rtol", m.rtol, &mut d);
-            pos(&["sim", "atol"], "sim.atol", m.atol, &mut d);
+            self.pos(d, &["sim", "rtol"], "sim.rtol", m.rtol);
+            self.pos(d, &["sim", "atol"], "sim.atol", m.atol);
         }
         if let Some(l) = m.torque_limit_nm {
-            pos(
-                &["sim", "torque_limit_nm"],
-                "sim.torque_limit_nm",
-                l,
-                &mut d,
-            );
+            self.pos(d, &["sim", "torque_limit_nm"], "sim.torque_limit_nm", l);
         }
         if m.plants.is_empty() {
             d.push(self.diag_at(
@@ -808,25 +946,28 @@ impl Scenario {
                 ),
             ));
         }
-        // trajectory
-        match &s.trajectory {
+    }
+
+    fn check_trajectory(&self, d: &mut Vec<Diagnostic>) {
+        match &self.spec.trajectory {
             TrajectorySpec::Circle {
                 centre_m,
                 radius_m,
                 omega_rad_s,
                 phase_rad,
             } => {
-                pos(
+                self.pos(
+                    d,
                     &["trajectory", "radius_m"],
                     "trajectory.radius_m",
                     *radius_m,
-                    &mut d,
                 );
                 if !omega_rad_s.is_finite() || *omega_rad_s == 0.0 {
                     d.push(self.diag_at(
                         &["trajectory", "omega_rad_s"],
                         format!(
-                            "trajectory.omega_rad_s = {omega_rad_s} must be finite and non-zero"
+                            "trajectory.omega_rad_s = {} must be finite and non-zero",
+                            short(*omega_rad_s)
                         ),
                     ));
                 }
@@ -842,17 +983,17 @@ impl Scenario {
                 half_width_m,
                 omega_rad_s,
             } => {
-                pos(
+                self.pos(
+                    d,
                     &["trajectory", "half_width_m"],
                     "trajectory.half_width_m",
                     *half_width_m,
-                    &mut d,
                 );
-                pos(
+                self.pos(
+                    d,
                     &["trajectory", "omega_rad_s"],
                     "trajectory.omega_rad_s",
                     *omega_rad_s,
-                    &mut d,
                 );
                 if centre_m.iter().any(|v| !v.is_finite()) {
                     d.push(self.diag_at(
@@ -868,17 +1009,17 @@ impl Scenario {
                 t_start_s,
                 duration_s,
             } => {
-                pos(
+                self.pos(
+                    d,
                     &["trajectory", "speed_m_s"],
                     "trajectory.speed_m_s",
                     *speed_m_s,
-                    &mut d,
                 );
-                pos(
+                self.pos(
+                    d,
                     &["trajectory", "duration_s"],
                     "trajectory.duration_s",
                     *duration_s,
-                    &mut d,
                 );
                 if start_m
                     .iter()
@@ -892,8 +1033,10 @@ impl Scenario {
                 }
             }
         }
-        // controller
-        let c = &s.controller;
+    }
+
+    fn check_controller(&self, d: &mut Vec<Diagnostic>) {
+        let c = &self.spec.controller;
         if c.names.is_empty() {
             d.push(self.diag_at(
                 &["controller", "names"],
@@ -904,133 +1047,105 @@ impl Scenario {
             ));
         }
         if let Some(d0) = c.d0_m {
-            pos(&["controller", "d0_m"], "controller.d0_m", d0, &mut d);
+            self.pos(d, &["controller", "d0_m"], "controller.d0_m", d0);
         }
         if let Some(e) = c.eta1_min_m_s {
-            pos(
+            self.pos(
+                d,
                 &["controller", "eta1_min_m_s"],
                 "controller.eta1_min_m_s",
                 e,
-                &mut d,
             );
         }
         if c.k0.iter().any(|v| !v.is_finite()) {
             d.push(self.diag_at(
                 &["controller", "k0"],
-                format!("controller.k0 = {:?} must be finite", c.k0),
+                format!("controller.k0 = {} must be finite", short_list(&c.k0)),
             ));
         }
-        pos(
-            &["controller", "mu_belief_scale"],
-            "controller.mu_belief_scale",
-            c.mu_belief_scale,
-            &mut d,
-        );
-        pos(
-            &["controller", "f_r_belief_scale"],
-            "controller.f_r_belief_scale",
-            c.f_r_belief_scale,
-            &mut d,
-        );
-        pos(
-            &["controller", "heading_lipschitz"],
-            "controller.heading_lipschitz",
-            c.heading_lipschitz,
-            &mut d,
+        for (k, v) in [
+            ("mu_belief_scale", c.mu_belief_scale),
+            ("f_r_belief_scale", c.f_r_belief_scale),
+            ("heading_lipschitz", c.heading_lipschitz),
+        ] {
+            self.pos(d, &["controller", k], &format!("controller.{k}"), v);
+        }
+        // 0 disables the limit; NaN or a negative factor must not silently do the same.
+        self.nonneg(
+            d,
+            &["controller", "traction_limit_factor"],
+            "controller.traction_limit_factor",
+            c.traction_limit_factor,
         );
         let a = &c.adaptive;
-        pos(
-            &["controller", "adaptive", "gamma"],
-            "controller.adaptive.gamma",
-            a.gamma,
-            &mut d,
-        );
-        nonneg(
-            &["controller", "adaptive", "sigma"],
-            "controller.adaptive.sigma",
-            a.sigma,
-            &mut d,
-        );
+        let key = |k| ["controller", "adaptive", k];
+        self.pos(d, &key("gamma"), "controller.adaptive.gamma", a.gamma);
+        self.nonneg(d, &key("sigma"), "controller.adaptive.sigma", a.sigma);
         for q in a.q_diag {
-            pos(
-                &["controller", "adaptive", "q_diag"],
-                "controller.adaptive.q_diag entry",
-                q,
-                &mut d,
-            );
+            self.pos(d, &key("q_diag"), "controller.adaptive.q_diag entry", q);
         }
-        // estimator
-        let e = &s.estimator;
+    }
+
+    fn check_estimator(&self, d: &mut Vec<Diagnostic>) {
+        let e = &self.spec.estimator;
         for v in e.k {
-            pos(&["estimator", "k"], "estimator.k entry", v, &mut d);
+            self.pos(d, &["estimator", "k"], "estimator.k entry", v);
         }
         for v in e.lipschitz {
-            pos(
+            self.pos(
+                d,
                 &["estimator", "lipschitz"],
                 "estimator.lipschitz entry",
                 v,
-                &mut d,
             );
         }
-        nonneg(
+        self.nonneg(
+            d,
             &["estimator", "t2_star_s"],
             "estimator.t2_star_s",
             e.t2_star_s,
-            &mut d,
         );
         for v in e.levant_lambda {
-            pos(
-                &["estimator", "levant_lambda"],
-                "estimator.levant_lambda entry",
-                v,
-                &mut d,
-            );
+            let key = ["estimator", "levant_lambda"];
+            self.pos(d, &key, "estimator.levant_lambda entry", v);
         }
-        pos(
+        self.pos(
+            d,
             &["estimator", "levant_lipschitz"],
             "estimator.levant_lipschitz",
             e.levant_lipschitz,
-            &mut d,
         );
-        // sensor
-        nonneg(
+    }
+
+    fn check_sensor(&self, d: &mut Vec<Diagnostic>) {
+        let s = &self.spec.sensor;
+        self.nonneg(
+            d,
             &["sensor", "sigma_pos_m"],
             "sensor.sigma_pos_m",
-            s.sensor.sigma_pos_m,
-            &mut d,
+            s.sigma_pos_m,
         );
-        nonneg(
+        self.nonneg(
+            d,
             &["sensor", "sigma_theta_rad"],
             "sensor.sigma_theta_rad",
-            s.sensor.sigma_theta_rad,
-            &mut d,
+            s.sigma_theta_rad,
         );
-        if s.sensor.delay_samples > 100_000 {
+        if s.delay_samples > 100_000 {
             d.push(self.diag_at(
                 &["sensor", "delay_samples"],
-                format!(
-                    "sensor.delay_samples = {} is above 100000",
-                    s.sensor.delay_samples
-                ),
+                format!("sensor.delay_samples = {} is above 100000", s.delay_samples),
             ));
         }
-        // physics
-        if let Some(dt) = s.physics.dt_s {
-            pos(&["physics", "dt_s"], "physics.dt_s", dt, &mut d);
-            if dt > 0.0 && m.sample_period_s > 0.0 {
-                let n = m.sample_period_s / dt;
-                if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
-                    d.push(self.diag_at(
-                        &["physics", "dt_s"],
-                        format!(
-                            "physics.dt_s = {dt} must divide sim.sample_period_s = {}",
-                            m.sample_period_s
-                        ),
-                    ));
-                }
-            }
+    }
+
+    fn check_physics(&self, d: &mut Vec<Diagnostic>) {
+        let p = &self.spec.physics;
+        if let Some(dt) = p.dt_s {
+            self.pos(d, &["physics", "dt_s"], "physics.dt_s", dt);
+            self.check_substeps(d, &["physics", "dt_s"], "physics.dt_s", dt);
         }
-        if let Some(n) = s.physics.solver_iterations
+        if let Some(n) = p.solver_iterations
             && !(1..=1000).contains(&n)
         {
             d.push(self.diag_at(
@@ -1038,8 +1153,10 @@ impl Scenario {
                 format!("physics.solver_iterations = {n} must be in 1..=1000"),
             ));
         }
-        // validation
-        let v = &s.validation;
+    }
+
+    fn check_validation_and_outputs(&self, d: &mut Vec<Diagnostic>) {
+        let v = &self.spec.validation;
         for (k, val) in [
             ("load_rel_tol", v.load_rel_tol),
             ("slip_tol", v.slip_tol),
@@ -1048,16 +1165,15 @@ impl Scenario {
             ("f_plus_n2", v.f_plus_n2),
         ] {
             if let Some(x) = val {
-                pos(&["validation", k], &format!("validation.{k}"), x, &mut d);
+                self.pos(d, &["validation", k], &format!("validation.{k}"), x);
             }
         }
-        if s.outputs.timeseries_every == 0 {
+        if self.spec.outputs.timeseries_every == 0 {
             d.push(self.diag_at(
                 &["outputs", "timeseries_every"],
                 "outputs.timeseries_every = 0 must be >= 1".into(),
             ));
         }
-        d
     }
 }
 

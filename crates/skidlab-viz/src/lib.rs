@@ -55,3 +55,18 @@ pub enum VizError {
     #[error("cannot flush the rerun recording: {0}")]
     Flush(String),
 }
+
+/// True if the `.rrd` file at `path` ends with rerun's stream footer (`RRF2` `FOOT` and the
+/// entry count), which the file sink writes last: a recording cut short by a failed write (a
+/// full disk) lacks it.
+pub fn rrd_is_complete(path: &std::path::Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let mut tail = [0u8; 12];
+    if f.seek(SeekFrom::End(-12)).is_err() || f.read_exact(&mut tail).is_err() {
+        return false;
+    }
+    &tail[..8] == b"RRF2FOOT"
+}

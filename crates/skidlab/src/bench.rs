@@ -678,6 +678,7 @@ fn sweep_rate(
         jobs,
         shard: None,
         duration_s: Some(case_s),
+        restart: false,
     };
     let dir = temp_dir(&format!("sweep{jobs}"))?;
     let t0 = Instant::now();

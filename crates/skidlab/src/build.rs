@@ -109,11 +109,13 @@ impl RunSpec {
         PoseSensor::new(self.sensor, self.seed)
     }
 
-    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it.
+    /// The reference path of D sampled every 0.05 s over the run, as the recording draws it
+    /// (at most 100 000 points: a longer run is sampled more coarsely).
     pub fn reference_polyline_m(&self) -> Vec<[f64; 2]> {
-        let n = (self.sim.duration_s / 0.05).ceil() as usize;
+        let step = (self.sim.duration_s / 100_000.0).max(0.05);
+        let n = (self.sim.duration_s / step).ceil().min(100_000.0) as usize;
         (0..=n)
-            .map(|i| self.trajectory.eval(i as f64 * 0.05).p_m)
+            .map(|i| self.trajectory.eval(i as f64 * step).p_m)
             .collect()
     }
 

@@ -34,10 +34,6 @@ impl From<skidlab_urdf::UrdfError> for Failure {
     }
 }
 
-/// A number as people read it in a message: the shorter of Rust's plain and exponent forms
-/// (`1e308`, not 309 digits; `5e-324`, not hundreds of zeros; `0.25`, not `2.5e-1`).
-pub fn short(v: f64) -> String {
-    let plain = format!("{v}");
-    let exp = format!("{v:e}");
-    if exp.len() < plain.len() { exp } else { plain }
-}
+/// A number as people read it in a message (`1e308`, not 309 digits): the one formatting of
+/// numbers in messages, [`skidlab_core::num::short`].
+pub use skidlab_core::num::short;

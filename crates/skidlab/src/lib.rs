@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod build;
+pub mod bounds;
 pub mod compare;
 pub mod drive;
 pub mod error;

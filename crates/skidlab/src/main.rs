@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use skidlab::output::{AtomicFile, write_json};
+use skidlab::output::{AtomicFile, OutputDir, check_target, write_json_for};
 use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
 use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
 
@@ -44,6 +44,14 @@ fn one_controller_arg(s: &str) -> Result<ControllerChoice, String> {
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
+    /// Let an output path that is a symbolic link be written through (the file it points to
+    /// is replaced, the link kept); without it such a path is refused.
+    #[arg(long, global = true)]
+    follow_symlinks: bool,
+    /// Budget of integrator / physics steps per run (default 2e9, or the scenario's
+    /// `sim.max_steps`); a run that needs more is refused before it starts.
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    max_steps: Option<u64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -116,12 +124,12 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
     };
     let r = skidlab::bench::bench(&opts)?;
     if a.json {
-        println!(
+        skidlab::outln!(
             "{}",
             serde_json::to_string_pretty(&r).map_err(|e| Failure::Runtime(e.to_string()))?
         );
     } else {
-        print!("{}", r.table());
+        skidlab::out!("{}", r.table());
     }
     Ok(())
 }
@@ -157,7 +165,9 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
         ..Default::default()
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
-    let mut ts = AtomicFile::create(&a.out.join("timeseries.csv"))?;
+    let out = OutputDir::acquire("--out", &a.out)?;
+    out.check_files("--out", &["metrics.json", "timeseries.csv"])?;
+    let mut ts = AtomicFile::create_for("--out", &out.join("timeseries.csv"))?;
     let outputs = MatrixOutputs {
         timeseries: Some(&mut ts),
         recording: None,
@@ -165,11 +175,13 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     let report = run_matrix(&spec, outputs)?;
     print_summary(&report);
     let ts_path = ts.commit()?;
-    let metrics = write_json(&a.out.join("metrics.json"), &report)?;
-    let figs = skidlab_report::write_report(&ts_path, &metrics, &a.out)
-        .map_err(|e| Failure::Runtime(format!("error: cannot draw the report: {e}")))?;
+    let metrics = write_json_for("--out", &out.join("metrics.json"), &report)?;
+    let figs = skidlab::output::stage_files("--out", out.path(), |dir| {
+        skidlab_report::write_report(&ts_path, &metrics, dir)
+            .map_err(|e| format!("cannot draw the report: {e}"))
+    })?;
     for f in figs {
-        println!("wrote {}", f.display());
+        skidlab::outln!("wrote {}", f.display());
     }
     stopped_early(&report, true)
 }
@@ -246,6 +258,10 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
             a.jobs
         )));
     }
+    check_target("--out", &a.out)?;
+    if let Some(j) = &a.json {
+        check_target("--json", j)?;
+    }
     let plan = ComparePlan {
         scenario: a.scenario.clone(),
         robots: list(&a.robots).into_iter().map(PathBuf::from).collect(),
@@ -256,10 +272,10 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
         jobs: a.jobs,
     };
     let rows = compare(&plan)?;
-    let p = skidlab::output::write_atomic(&a.out, markdown(&plan, &rows).as_bytes())?;
-    println!("wrote {} ({} rows)", p.display(), rows.len());
+    let p = skidlab::output::write_atomic_for("--out", &a.out, markdown(&plan, &rows).as_bytes())?;
+    skidlab::outln!("wrote {} ({} rows)", p.display(), rows.len());
     if let Some(j) = &a.json {
-        write_json(j, &rows)?;
+        write_json_for("--json", j, &rows)?;
     }
     Ok(())
 }
@@ -366,12 +382,12 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     };
     let r = drive(&a.robot, m, input, a.duration, 1e-3)?;
     if a.json {
-        println!(
+        skidlab::outln!(
             "{}",
             serde_json::to_string_pretty(&r).map_err(|e| Failure::Runtime(e.to_string()))?
         );
     } else {
-        print!("{}", table(&r));
+        skidlab::out!("{}", table(&r));
     }
     Ok(())
 }
@@ -441,6 +457,10 @@ struct SweepArgs {
     /// Override the duration of every case [s].
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// Discard the rows already in `--out` (made with another scenario, grid or settings)
+    /// instead of refusing to resume from them.
+    #[arg(long)]
+    restart: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -486,7 +506,7 @@ struct RunArgs {
 }
 
 fn print_summary(r: &RunReport) {
-    println!(
+    skidlab::outln!(
         "{:<9} {:<15} {:>11} {:>12} {:>11} {:>10} {:>11} {:>9}",
         "plant",
         "controller",
@@ -500,7 +520,7 @@ fn print_summary(r: &RunReport) {
     for run in &r.runs {
         let m = &run.metrics;
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
-        println!(
+        skidlab::outln!(
             "{:<9} {:<15} {:>11.5} {:>12.3e} {:>11} {:>10} {:>11.3} {:>9}",
             run.plant,
             run.controller,
@@ -512,7 +532,7 @@ fn print_summary(r: &RunReport) {
             opt(m.x_icr_final_m)
         );
         if run.error.is_some() {
-            println!("  ! {}", skidlab::runner::stop_line(run));
+            skidlab::outln!("  ! {}", skidlab::runner::stop_line(run));
         }
     }
 }
@@ -530,32 +550,64 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         plants: a.plant.as_ref().map(|p| p.0.clone()),
         controllers: a.controller.as_ref().map(|c| c.0.clone()),
     };
+    skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
     let spec = RunSpec::load(&a.scenario, &ov)?;
-    let mut ts = match &a.out {
-        Some(dir) => Some(AtomicFile::create(&dir.join("timeseries.csv"))?),
+    let out = a
+        .out
+        .as_deref()
+        .map(|d| OutputDir::acquire("--out", d))
+        .transpose()?;
+    let mut ts = match &out {
+        Some(dir) => {
+            dir.check_files("--out", &["metrics.json"])?;
+            Some(AtomicFile::create_for(
+                "--out",
+                &dir.join("timeseries.csv"),
+            )?)
+        }
         None => None,
     };
-    let rec = skidlab_viz::open_stream(&a.record, "skidlab")
+    // `--save` writes a temporary file beside FILE.rrd, renamed into place once complete.
+    let rrd = a
+        .record
+        .save
+        .as_deref()
+        .map(|p| skidlab::output::PendingPath::new_for("--save", p))
+        .transpose()?;
+    let mut record = a.record.clone();
+    if let Some(p) = &rrd {
+        record.save = Some(p.path().to_path_buf());
+    }
+    let rec = skidlab_viz::open_stream(&record, "skidlab")
         .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
     let outputs = MatrixOutputs {
         timeseries: ts.as_mut(),
         recording: rec.as_ref(),
     };
     let report = run_matrix(&spec, outputs)?;
-    if let Some(r) = rec.as_ref() {
+    if let Some(r) = rec {
         r.finish()
             .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
-        if let Some(p) = &a.record.save {
-            println!("wrote {}", p.display());
+        // The file sink writes the footer when the last handle is dropped.
+        drop(r);
+        if let Some(p) = rrd {
+            if !skidlab_viz::rrd_is_complete(p.path()) {
+                return Err(Failure::Runtime(format!(
+                    "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
+                    a.record.save.as_deref().unwrap_or(p.path()).display()
+                )));
+            }
+            let p = p.commit()?;
+            skidlab::outln!("wrote {}", p.display());
         }
     }
     print_summary(&report);
-    if let Some(dir) = &a.out {
+    if let Some(dir) = &out {
         if let Some(f) = ts {
             f.commit()?;
         }
-        let p = write_json(&dir.join("metrics.json"), &report)?;
-        println!(
+        let p = write_json_for("--out", &dir.join("metrics.json"), &report)?;
+        skidlab::outln!(
             "wrote {} and {}",
             p.display(),
             dir.join("timeseries.csv").display()
@@ -602,11 +654,14 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         .controller
         .clone()
         .unwrap_or(ControllerKind::Robust.into());
-    let v = skidlab::validate::validate(&spec, a.plant, &ctl)?;
-    print!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
-        let p = write_json(p, &v)?;
-        println!("wrote {}", p.display());
+        check_target("--json", p)?;
+    }
+    let v = skidlab::validate::validate(&spec, a.plant, &ctl)?;
+    skidlab::out!("{}", skidlab::validate::table(&v));
+    if let Some(p) = &a.json {
+        let p = write_json_for("--json", p, &v)?;
+        skidlab::outln!("wrote {}", p.display());
     }
     match &v.run.error {
         None => Ok(()),
@@ -621,7 +676,7 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
     use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep};
     if !a.merge.is_empty() {
         let (p, n) = merge(&a.merge, &a.out)?;
-        println!(
+        skidlab::outln!(
             "merged {n} cases from {} folders into {}",
             a.merge.len(),
             p.display()
@@ -667,14 +722,14 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         jobs: a.jobs,
         shard,
         duration_s: a.duration,
+        restart: a.restart,
     };
     let t0 = std::time::Instant::now();
     let (p, n) = sweep(&sc, &spec, &cases, &plan, &a.out)?;
     let secs = t0.elapsed().as_secs_f64();
-    let png = skidlab_report::write_validity_map(&p, &a.out.join("validity.png"))
-        .map_err(|e| Failure::Runtime(format!("error: cannot draw the validity map: {e}")))?;
-    println!("wrote {}", png.display());
-    println!(
+    let png = skidlab::sweep::write_validity_map(&p, &a.out.join("validity.png"))?;
+    skidlab::outln!("wrote {}", png.display());
+    skidlab::outln!(
         "ran {n} of {} cases in {secs:.1} s ({:.3} cases/s, {} jobs); wrote {}",
         cases.len(),
         n as f64 / secs.max(1e-9),
@@ -689,17 +744,17 @@ fn cmd_params(urdf: &std::path::Path, json: bool) -> Result<(), Failure> {
     let r = v.report();
     if json {
         let s = serde_json::to_string_pretty(&r).map_err(|e| Failure::Runtime(e.to_string()))?;
-        println!("{s}");
+        skidlab::outln!("{s}");
     } else {
-        println!("robot              {}", r.robot);
-        println!("mass_kg            {:.4}", r.mass_kg);
-        println!("yaw_inertia_kgm2   {:.5}", r.yaw_inertia_kgm2);
-        println!("l_front_m          {:.4}", r.l_front_m);
-        println!("l_rear_m           {:.4}", r.l_rear_m);
-        println!("half_track_m       {:.4}", r.half_track_m);
-        println!("wheel_radius_m     {:.4}", r.wheel_radius_m);
+        skidlab::outln!("robot              {}", r.robot);
+        skidlab::outln!("mass_kg            {:.4}", r.mass_kg);
+        skidlab::outln!("yaw_inertia_kgm2   {:.5}", r.yaw_inertia_kgm2);
+        skidlab::outln!("l_front_m          {:.4}", r.l_front_m);
+        skidlab::outln!("l_rear_m           {:.4}", r.l_rear_m);
+        skidlab::outln!("half_track_m       {:.4}", r.half_track_m);
+        skidlab::outln!("wheel_radius_m     {:.4}", r.wheel_radius_m);
         let n = r.static_normal_load_n;
-        println!(
+        skidlab::outln!(
             "static_load_n      FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}",
             n.front_left, n.front_right, n.rear_left, n.rear_right
         );
@@ -717,10 +772,14 @@ fn main() -> ExitCode {
         }
     };
     skidlab::runner::install_interrupt_handler();
+    skidlab::output::set_follow_symlinks(cli.follow_symlinks);
+    if let Some(n) = cli.max_steps {
+        skidlab::bounds::set_max_steps(n);
+    }
     let res = match &cli.cmd {
         Cmd::Params { urdf, json } => cmd_params(urdf, *json),
         Cmd::Check { scenario } => RunSpec::load(scenario, &Overrides::default()).map(|s| {
-            println!(
+            skidlab::outln!(
                 "ok: {} ({} with m = {:.3} kg, d0 = {:.4} m, eta1_min = {:.3} m/s)",
                 scenario.display(),
                 s.vehicle.name,
@@ -737,10 +796,16 @@ fn main() -> ExitCode {
         Cmd::Report(a) => cmd_report(a),
         Cmd::Bench(a) => cmd_bench(a),
     };
+    // A closed pipe (`| head`) is not an error; a full standard output is, after the files.
+    let res = res.and_then(|()| {
+        skidlab::output::finish_stdout()
+            .map_err(|e| Failure::Runtime(format!("error: cannot write to standard output: {e}")))
+    });
+    let _ = skidlab::output::finish_stdout();
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{e}");
+            skidlab::output::print_err(&format!("{e}\n"));
             ExitCode::from(e.exit_code() as u8)
         }
     }

@@ -115,7 +115,7 @@ fn check_override(name: &str, v: f64, positive: bool) -> Result<f64, Failure> {
         let want = if positive { "> 0" } else { ">= 0" };
         Err(Failure::Input(format!(
             "error: invalid value `{v}` for `{name}`: expected a finite number {want}",
-            v = crate::error::short(v)
+            v = skidlab_core::num::short(v)
         )))
     }
 }
@@ -222,6 +222,7 @@ fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure>
         base.mu = check_override("--mu", mu, false)?;
         base.name = format!("{} (mu {mu})", base.name);
     }
+    crate::bounds::check_mu(sc, base.mu, ov.mu.is_some())?;
     let regions = sc
         .spec
         .terrain
@@ -454,6 +455,7 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
         torque_limit_nm: s.sim.torque_limit_nm,
         max_speed_m_s: s.sim.max_speed_m_s,
     };
+    crate::bounds::check_work(sc, &sim, ov.duration_s.is_some())?;
     let sensor = SensorConfig {
         sigma_pos_m: s.sensor.sigma_pos_m,
         sigma_theta_rad: s.sensor.sigma_theta_rad,

@@ -3,6 +3,12 @@
 //! controller. Deterministic shards (`--shard I/N`) for cluster array jobs, a merge step, and
 //! resume: rows already in `DIR/sweep.csv` are kept and their cases skipped. The CSV is
 //! rewritten atomically after every finished case, so an interrupted sweep keeps its rows.
+//!
+//! Resume and merge trust rows only from the same sweep: `DIR/sweep.meta.json` holds a
+//! fingerprint (SHA-256) of everything that determines a row — the scenario's bytes, the
+//! robot's bytes, the grid, the duration, the seed, the plant and controllers, and skidlab's
+//! version. A folder of another sweep is refused (`--restart` discards its rows); shards of
+//! different sweeps are not merged. The output folder is locked while a sweep writes it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -10,12 +16,14 @@ use std::sync::Mutex;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use skidlab_core::{ControllerChoice, PlantKind};
 use skidlab_scenario::Scenario;
 use skidlab_validate::HORIZONS_S;
 
 use crate::error::Failure;
-use crate::output::write_atomic;
+use crate::output::{OutputDir, PendingPath, write_atomic_for, write_json_for};
 use crate::runner::run_single;
 use crate::spec::{Overrides, RunSpec, resolve};
 use crate::validate::validate;
@@ -184,6 +192,232 @@ pub struct SweepPlan {
     pub shard: Option<(usize, usize)>,
     /// Duration override [s].
     pub duration_s: Option<f64>,
+    /// Discard rows of another sweep found in the output folder instead of refusing.
+    pub restart: bool,
+}
+
+/// Name of the fingerprint file beside `sweep.csv`.
+pub const META_FILE: &str = "sweep.meta.json";
+
+/// What determines the rows of a sweep (`sweep.meta.json`): two folders with the same
+/// `fingerprint` hold rows of the same sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// SHA-256 (hex) of every other field but the two paths.
+    pub fingerprint: String,
+    /// skidlab version.
+    pub skidlab_version: String,
+    /// Scenario file (for messages; its bytes are what counts).
+    pub scenario: String,
+    /// SHA-256 of the scenario's bytes.
+    pub scenario_sha256: String,
+    /// Robot URDF (for messages).
+    pub robot: String,
+    /// SHA-256 of the robot's bytes.
+    pub robot_sha256: String,
+    /// Plant.
+    pub plant: String,
+    /// Controller of the validated run.
+    pub validate_with: String,
+    /// Controllers whose final error is reported.
+    pub controllers: Vec<String>,
+    /// Duration of every case [s].
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Number of grid cases.
+    pub cases: usize,
+    /// SHA-256 of the grid (each case's index, μ and speed, bit for bit).
+    pub grid_sha256: String,
+    /// The grid's μ range, for messages.
+    pub mu_range: String,
+    /// The grid's speed range, for messages (`scenario` if the scenario's).
+    pub speed_range: String,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn sha256(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn range_text(v: impl Iterator<Item = f64>) -> String {
+    let v: Vec<f64> = v.collect();
+    match (v.first(), v.last()) {
+        (Some(a), Some(b)) if v.len() > 1 => format!(
+            "{}..{} ({} values)",
+            skidlab_core::num::short(*a),
+            skidlab_core::num::short(*b),
+            v.len()
+        ),
+        (Some(a), _) => skidlab_core::num::short(*a),
+        _ => "none".into(),
+    }
+}
+
+impl SweepMeta {
+    /// The fingerprint of a sweep of `cases` of `scenario` (resolved as `base`) with `plan`.
+    pub fn new(
+        scenario: &Scenario,
+        base: &RunSpec,
+        cases: &[Case],
+        plan: &SweepPlan,
+    ) -> Result<Self, Failure> {
+        let robot =
+            skidlab_core::io::read_input(&base.robot_path, skidlab_core::io::MAX_INPUT_BYTES)
+                .map_err(|e| {
+                    Failure::Input(format!(
+                        "error: cannot read `{}`: {e}",
+                        base.robot_path.display()
+                    ))
+                })?;
+        let mut grid = Sha256::new();
+        for c in cases {
+            grid.update((c.index as u64).to_le_bytes());
+            grid.update(c.mu.to_bits().to_le_bytes());
+            grid.update(
+                c.speed_m_s
+                    .map(f64::to_bits)
+                    .unwrap_or(u64::MAX)
+                    .to_le_bytes(),
+            );
+        }
+        let mut mus: Vec<f64> = cases.iter().map(|c| c.mu).collect();
+        mus.dedup();
+        let mut speeds: Vec<f64> = cases.iter().filter_map(|c| c.speed_m_s).collect();
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        let mut m = SweepMeta {
+            fingerprint: String::new(),
+            skidlab_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario: scenario.path.display().to_string(),
+            scenario_sha256: sha256(scenario.source.as_bytes()),
+            robot: base.robot_path.display().to_string(),
+            robot_sha256: sha256(&robot),
+            plant: plan.plant.name().to_string(),
+            validate_with: plan.validate_with.name(),
+            controllers: plan.controllers.iter().map(ControllerChoice::name).collect(),
+            duration_s: plan.duration_s.unwrap_or(base.sim.duration_s),
+            seed: base.seed,
+            cases: cases.len(),
+            grid_sha256: hex(&grid.finalize()),
+            mu_range: range_text(mus.into_iter()),
+            speed_range: if speeds.is_empty() {
+                "scenario".into()
+            } else {
+                range_text(speeds.into_iter())
+            },
+        };
+        m.fingerprint = m.compute_fingerprint();
+        Ok(m)
+    }
+
+    fn compute_fingerprint(&self) -> String {
+        let key = serde_json::json!({
+            "skidlab_version": self.skidlab_version,
+            "scenario_sha256": self.scenario_sha256,
+            "robot_sha256": self.robot_sha256,
+            "plant": self.plant,
+            "validate_with": self.validate_with,
+            "controllers": self.controllers,
+            "duration_s_bits": self.duration_s.to_bits(),
+            "seed": self.seed,
+            "cases": self.cases,
+            "grid_sha256": self.grid_sha256,
+        });
+        sha256(key.to_string().as_bytes())
+    }
+
+    /// What differs between two sweeps, in words (`μ grid 0.1..0.9 (5 values) vs 0.5`).
+    pub fn differences(&self, other: &SweepMeta) -> Vec<String> {
+        let n = skidlab_core::num::short;
+        let mut d = Vec::new();
+        let pairs = [
+            (
+                "skidlab version",
+                self.skidlab_version.clone(),
+                other.skidlab_version.clone(),
+            ),
+            ("plant", self.plant.clone(), other.plant.clone()),
+            (
+                "validated with",
+                self.validate_with.clone(),
+                other.validate_with.clone(),
+            ),
+            (
+                "controllers",
+                self.controllers.join(","),
+                other.controllers.join(","),
+            ),
+            (
+                "duration",
+                format!("{} s", n(self.duration_s)),
+                format!("{} s", n(other.duration_s)),
+            ),
+            ("seed", self.seed.to_string(), other.seed.to_string()),
+        ];
+        for (what, a, b) in pairs {
+            if a != b {
+                d.push(format!("{what} {a} vs {b}"));
+            }
+        }
+        if self.scenario_sha256 != other.scenario_sha256 {
+            d.push(format!(
+                "scenario `{}` vs `{}` (other bytes)",
+                self.scenario, other.scenario
+            ));
+        }
+        if self.robot_sha256 != other.robot_sha256 {
+            d.push(format!(
+                "robot `{}` vs `{}` (other bytes)",
+                self.robot, other.robot
+            ));
+        }
+        if self.grid_sha256 != other.grid_sha256 {
+            d.push(format!(
+                "grid μ {} × speed {} ({} cases) vs μ {} × speed {} ({} cases)",
+                self.mu_range,
+                self.speed_range,
+                self.cases,
+                other.mu_range,
+                other.speed_range,
+                other.cases
+            ));
+        }
+        if d.is_empty() && self.fingerprint != other.fingerprint {
+            d.push("fingerprint".into());
+        }
+        d
+    }
+}
+
+/// Reads `DIR/sweep.meta.json`; `Ok(None)` if there is none.
+pub fn read_meta(dir: &Path) -> Result<Option<SweepMeta>, Failure> {
+    let p = dir.join(META_FILE);
+    if !p.exists() {
+        return Ok(None);
+    }
+    let bytes = skidlab_core::io::read_input(&p, skidlab_core::io::MAX_INPUT_BYTES)
+        .map_err(|e| Failure::Input(format!("error: cannot read `{}`: {e}", p.display())))?;
+    let m: SweepMeta = serde_json::from_slice(&bytes)
+        .map_err(|e| Failure::Input(format!("error: `{}`: {e}", p.display())))?;
+    if m.fingerprint != m.compute_fingerprint() {
+        return Err(Failure::Input(format!(
+            "error: `{}` was edited: its fingerprint does not match its fields",
+            p.display()
+        )));
+    }
+    Ok(Some(m))
+}
+
+/// Draws `validity.png` from a sweep CSV, through a temporary file renamed into place.
+pub fn write_validity_map(csv: &Path, png: &Path) -> Result<PathBuf, Failure> {
+    let pending = PendingPath::new_for("--out", png)?;
+    skidlab_report::write_validity_map(csv, pending.path())
+        .map_err(|e| Failure::Runtime(format!("error: cannot draw the validity map: {e}")))?;
+    pending.commit()
 }
 
 fn run_case(
@@ -255,13 +489,17 @@ fn encode(header: &[String], rows: &Rows) -> Result<Vec<u8>, Failure> {
     w.into_inner().map_err(|e| Failure::Runtime(e.to_string()))
 }
 
+/// Largest `sweep.csv` read back [bytes].
+pub const MAX_CSV_BYTES: u64 = 256 * 1024 * 1024;
+
 /// Reads a sweep CSV: its header and rows by case index. Rows with the wrong field count
 /// (none are written, but a file edited by hand might have them) are dropped.
 pub fn read_csv(path: &Path) -> Result<(Vec<String>, Rows), Failure> {
+    let bytes = skidlab_core::io::read_input(path, MAX_CSV_BYTES)
+        .map_err(|e| Failure::Input(format!("error: cannot read `{}`: {e}", path.display())))?;
     let mut r = csv::ReaderBuilder::new()
         .flexible(true)
-        .from_path(path)
-        .map_err(|e| Failure::Input(format!("error: cannot read `{}`: {e}", path.display())))?;
+        .from_reader(bytes.as_slice());
     let header: Vec<String> = r
         .headers()
         .map_err(|e| Failure::Input(format!("error: `{}`: {e}", path.display())))?
@@ -290,18 +528,10 @@ pub fn sweep(
     out: &Path,
 ) -> Result<(PathBuf, usize), Failure> {
     let header = header(&plan.controllers);
-    let path = out.join("sweep.csv");
-    let mut done = BTreeMap::new();
-    if path.exists() {
-        let (h, rows) = read_csv(&path)?;
-        if h != header {
-            return Err(Failure::Input(format!(
-                "error: `{}` exists with other columns (another scenario or controller list); use another --out",
-                path.display()
-            )));
-        }
-        done = rows;
-    }
+    let dir = OutputDir::acquire("--out", out)?;
+    let path = dir.join("sweep.csv");
+    let meta = SweepMeta::new(scenario, base, cases, plan)?;
+    let done = resume_rows(&dir, &path, &header, &meta, plan.restart)?;
     let todo: Vec<Case> = cases
         .iter()
         .filter(|c| plan.shard.is_none_or(|(i, n)| c.index % n == i))
@@ -333,7 +563,7 @@ pub fn sweep(
                     .map_err(|_| Failure::Runtime("sweep state poisoned".into()))?;
                 rows.insert(c.index, row);
                 let bytes = encode(&header, &rows)?;
-                write_atomic(&path, &bytes)?;
+                write_atomic_for("--out", &path, &bytes)?;
                 bar.inc(1);
                 Ok(())
             })
@@ -347,15 +577,82 @@ pub fn sweep(
     let rows = state
         .into_inner()
         .map_err(|_| Failure::Runtime("sweep state poisoned".into()))?;
-    write_atomic(&path, &encode(&header, &rows)?)?;
+    write_atomic_for("--out", &path, &encode(&header, &rows)?)?;
     Ok((path, n_todo))
+}
+
+/// The rows of `sweep.csv` a sweep with fingerprint `meta` may keep; refuses rows of another
+/// sweep unless `restart`. Leaves the folder with `meta` and a CSV of only those rows, in an
+/// order that an interruption cannot turn into trusted rows of another sweep.
+fn resume_rows(
+    dir: &OutputDir,
+    path: &Path,
+    header: &[String],
+    meta: &SweepMeta,
+    restart: bool,
+) -> Result<Rows, Failure> {
+    let old = read_meta(dir.path())?;
+    let has_csv = path.exists();
+    let same = old
+        .as_ref()
+        .is_some_and(|m| m.fingerprint == meta.fingerprint);
+    if has_csv && !same && !restart {
+        let why = match &old {
+            Some(m) => format!(
+                "it holds rows of another sweep ({})",
+                m.differences(meta).join("; ")
+            ),
+            None => format!("it has no {META_FILE} (made by an older skidlab, or by hand)"),
+        };
+        return Err(Failure::Input(format!(
+            "error: cannot resume from `{}`: {why}; pass --restart to discard its rows, or use another --out",
+            path.display()
+        )));
+    }
+    let mut rows = Rows::new();
+    if has_csv && same {
+        let (h, r) = read_csv(path)?;
+        if h != header {
+            return Err(Failure::Input(format!(
+                "error: `{}` has other columns than this sweep's; pass --restart to discard its rows, or use another --out",
+                path.display()
+            )));
+        }
+        rows = r.into_iter().filter(|(i, _)| *i < meta.cases).collect();
+    }
+    if !same {
+        // First the rows go (header only), then the new fingerprint is written.
+        write_atomic_for("--out", path, &encode(header, &Rows::new())?)?;
+        write_json_for("--out", &dir.join(META_FILE), meta)?;
+    }
+    Ok(rows)
 }
 
 /// Joins the `sweep.csv` of several shard folders into `out/sweep.csv`.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(PathBuf, usize), Failure> {
     let mut header: Option<Vec<String>> = None;
+    let mut first: Option<(PathBuf, SweepMeta)> = None;
     let mut all = BTreeMap::new();
     for d in dirs {
+        let m = read_meta(d)?.ok_or_else(|| {
+            Failure::Input(format!(
+                "error: cannot merge `{}`: it has no {META_FILE} (not a sweep folder, or made by an older skidlab)",
+                d.display()
+            ))
+        })?;
+        if let Some((d0, m0)) = &first
+            && m0.fingerprint != m.fingerprint
+        {
+            return Err(Failure::Input(format!(
+                "error: cannot merge `{}` with `{}`: they are shards of different sweeps ({})",
+                d.display(),
+                d0.display(),
+                m0.differences(&m).join("; ")
+            )));
+        }
+        if first.is_none() {
+            first = Some((d.clone(), m));
+        }
         let p = d.join("sweep.csv");
         let (h, rows) = read_csv(&p)?;
         match &header {
@@ -372,7 +669,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(PathBuf, usize), Failure> 
     }
     let header = header
         .ok_or_else(|| Failure::Input("error: `--merge` needs at least one folder".into()))?;
-    let path = out.join("sweep.csv");
-    write_atomic(&path, &encode(&header, &all)?)?;
+    let dir = OutputDir::acquire("--out", out)?;
+    let path = dir.join("sweep.csv");
+    if let Some((_, m)) = &first {
+        // The rows first, then the fingerprint (see `resume_rows`).
+        write_atomic_for("--out", &path, &encode(&header, &Rows::new())?)?;
+        write_json_for("--out", &dir.join(META_FILE), m)?;
+    }
+    write_atomic_for("--out", &path, &encode(&header, &all)?)?;
     Ok((path, all.len()))
 }
