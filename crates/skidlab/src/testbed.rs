@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use skidlab_core::{Controller, PlantKind};
 
 use crate::error::Failure;
-use crate::output::{AtomicFile, write_json};
+use crate::output::{AtomicFile, OutputDir, PendingPath, write_json_for};
 use crate::runner::{MatrixOutputs, RunReport, report, run_one, write_timeseries_header};
 use crate::spec::{Overrides, RunSpec};
 
@@ -62,13 +62,15 @@ impl Testbed {
         self
     }
 
-    /// Writes `DIR/metrics.json` and `DIR/timeseries.csv` like `skidlab run --out DIR`.
+    /// Writes `DIR/metrics.json` and `DIR/timeseries.csv` like `skidlab run --out DIR`: the
+    /// folder is locked while the run writes it and each file appears complete or not at all.
     pub fn out(mut self, dir: impl Into<PathBuf>) -> Self {
         self.out_dir = Some(dir.into());
         self
     }
 
-    /// Records the run into a rerun `.rrd` file like `skidlab run --save FILE`.
+    /// Records the run into a rerun `.rrd` file like `skidlab run --save FILE` (written beside
+    /// it and renamed into place once complete).
     pub fn save(mut self, rrd: impl Into<PathBuf>) -> Self {
         self.save = Some(rrd.into());
         self
@@ -102,17 +104,29 @@ impl Testbed {
         mut make: impl FnMut(&RunSpec, PlantKind) -> Result<C, Failure>,
     ) -> Result<RunReport, Failure> {
         let spec = &self.spec;
-        let mut ts = match &self.out_dir {
-            Some(d) => Some(AtomicFile::create(&d.join("timeseries.csv"))?),
+        let dir = self
+            .out_dir
+            .as_deref()
+            .map(|d| OutputDir::acquire("Testbed::out", d))
+            .transpose()?;
+        let mut ts = match &dir {
+            Some(d) => {
+                d.check_files("Testbed::out", &["metrics.json"])?;
+                Some(AtomicFile::create_for("Testbed::out", &d.join("timeseries.csv"))?)
+            }
             None => None,
         };
-        let rec =
-            match &self.save {
-                Some(p) => Some(skidlab_viz::Recording::save(p, "skidlab").map_err(|e| {
-                    Failure::Input(format!("error: cannot open the recording: {e}"))
-                })?),
-                None => None,
-            };
+        let rrd = self
+            .save
+            .as_deref()
+            .map(|p| PendingPath::new_for("Testbed::save", p))
+            .transpose()?;
+        let rec = match &rrd {
+            Some(p) => Some(skidlab_viz::Recording::save(p.path(), "skidlab").map_err(|e| {
+                Failure::Input(format!("error: cannot open the recording: {e}"))
+            })?),
+            None => None,
+        };
         if let Some(f) = ts.as_mut() {
             write_timeseries_header(f)?;
         }
@@ -134,13 +148,24 @@ impl Testbed {
             r.finish().map_err(|e| {
                 Failure::Runtime(format!("error: cannot finish the recording: {e}"))
             })?;
+            // The file sink writes the footer when the last handle is dropped.
+            drop(r);
+        }
+        if let Some(p) = rrd {
+            if !skidlab_viz::rrd_is_complete(p.path()) {
+                return Err(Failure::Runtime(format!(
+                    "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
+                    self.save.as_deref().unwrap_or(p.path()).display()
+                )));
+            }
+            p.commit()?;
         }
         let report = report(spec, runs);
-        if let Some(d) = &self.out_dir {
+        if let Some(d) = &dir {
             if let Some(f) = ts {
                 f.commit()?;
             }
-            write_json(&d.join("metrics.json"), &report)?;
+            write_json_for("Testbed::out", &d.join("metrics.json"), &report)?;
         }
         Ok(report)
     }

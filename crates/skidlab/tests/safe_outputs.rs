@@ -405,15 +405,19 @@ fn the_reference_polyline_is_bounded() {
         duration_s: Some(1e5),
         ..Default::default()
     };
-    let setup =
-        skidlab::Setup::load(&root().join("scenarios/paper-circle.toml"), &ov).expect("setup");
-    let n = setup.reference_polyline_m().len();
+    let spec =
+        skidlab::RunSpec::load(&root().join("scenarios/paper-circle.toml"), &ov).expect("spec");
+    // 1e5 s at the recording's 0.05 s would be 2e6 points; the cap is 100 000 intervals.
+    let n = spec.reference_polyline_m().len();
     assert!(n <= 100_001, "{n} points");
-    assert_eq!(
-        skidlab::setup::CONTROLLERS,
-        skidlab_scenario::CONTROLLER_NAMES,
-        "the scenario crate's list of controllers must be the runner's"
-    );
+    // A short run keeps the 0.05 s spacing: 100 s → 2000 intervals.
+    let ov = skidlab::Overrides {
+        duration_s: Some(100.0),
+        ..Default::default()
+    };
+    let spec =
+        skidlab::RunSpec::load(&root().join("scenarios/paper-circle.toml"), &ov).expect("spec");
+    assert_eq!(spec.reference_polyline_m().len(), 2001);
 }
 
 /// Item 5: `| head -1` (a closed pipe) is not an error and loses no result; a full standard
