@@ -24,6 +24,13 @@ fn s(p: &Path) -> String {
     p.to_string_lossy().to_string()
 }
 
+/// Says on the real standard error (not the test harness's captured one, so that CI logs show
+/// it) that a case was skipped and why.
+fn skipped(why: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "SKIPPED: {why}");
+}
+
 fn is_root() -> bool {
     Command::new("id")
         .arg("-u")
@@ -176,7 +183,7 @@ fn output_paths_that_are_not_regular_files_are_refused() {
                 .is_char_device()
         );
     } else {
-        eprintln!("skipped the device case: mknod needs root");
+        skipped("the device case of the output-path test: mknod needs root");
     }
     assert!(partials(&d).is_empty(), "{:?}", partials(&d));
     let _ = std::fs::remove_dir_all(&d);
@@ -535,10 +542,21 @@ fn stale_partials_are_cleaned_by_the_next_run() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// A small tmpfs mounted at a fresh folder; unmounted and removed when dropped, also when an
+/// assertion fails halfway.
+struct SmallDisk(PathBuf);
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// Mounts a tmpfs of `size` at a fresh folder (root only); `None` with a printed reason.
-fn small_disk(name: &str, size: &str) -> Option<PathBuf> {
+fn small_disk(name: &str, size: &str) -> Option<SmallDisk> {
     if !is_root() {
-        eprintln!("skipped the full-disk test: mounting a tmpfs needs root");
+        skipped("the full-disk test: mounting a tmpfs needs root");
         return None;
     }
     let d = tmp(name);
@@ -553,25 +571,21 @@ fn small_disk(name: &str, size: &str) -> Option<PathBuf> {
         ])
         .status();
     if !st.is_ok_and(|s| s.success()) {
-        eprintln!("skipped the full-disk test: cannot mount a tmpfs here");
+        skipped("the full-disk test: cannot mount a tmpfs here (no CAP_SYS_ADMIN?)");
         let _ = std::fs::remove_dir_all(&d);
         return None;
     }
-    Some(d)
-}
-
-fn unmount(d: &Path) {
-    let _ = Command::new("umount").arg(d).status();
-    let _ = std::fs::remove_dir_all(d);
+    Some(SmallDisk(d))
 }
 
 /// Item 7: on a full disk every command exits 1 and leaves no truncated file under a final
 /// name and no partial: `run --out` (timeseries), `run --save` (.rrd), `sweep` (validity.png).
 #[test]
 fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
-    let Some(disk) = small_disk("full", "256k") else {
+    let Some(mounted) = small_disk("full", "256k") else {
         return;
     };
+    let disk = mounted.0.clone();
     // run --out: 100 s of timeseries is ~12 MB.
     let out = disk.join("run");
     let (code, text) = skidlab(&[
@@ -626,7 +640,7 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
     assert_eq!(code, 1, "{text}");
     assert!(!sw.join("validity.png").exists(), "a truncated PNG");
     assert!(partials(&sw).is_empty(), "{:?}", partials(&sw));
-    unmount(&disk);
+    drop(mounted);
 }
 
 /// Item 10: a FIFO as scenario is refused at once (it used to block forever); a file above
