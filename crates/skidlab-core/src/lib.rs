@@ -5,9 +5,9 @@
 //! Symbols follow the spec; every field carries its unit in its name.
 
 pub mod block;
+pub mod io;
 pub mod kinds;
 pub mod kinematics;
-pub mod io;
 pub mod num;
 pub mod params;
 pub mod sgn;

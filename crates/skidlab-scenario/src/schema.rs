@@ -5,11 +5,11 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use skidlab_core::num::{short, short_list};
 use skidlab_core::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
     IntegratorKind, Material, PlantKind, WheelContact,
 };
-use skidlab_core::num::{short, short_list};
 
 use crate::diag::{Diagnostic, ScenarioError};
 

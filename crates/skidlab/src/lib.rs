@@ -5,8 +5,8 @@
 //! binary is a thin clap layer over this library; integration tests use it directly.
 
 pub mod bench;
-pub mod build;
 pub mod bounds;
+pub mod build;
 pub mod compare;
 pub mod drive;
 pub mod error;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use skidlab::output::{AtomicFile, OutputDir, check_target, write_json_for};
 use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
+use skidlab_core::num::short;
 use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
 
 /// A `--plant` value: `reduced`, `planar`, `rapier`, `all`, or a comma-separated list.
@@ -339,9 +340,10 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
             ))
         })?,
         (None, Some(mu)) => {
-            if !(mu.is_finite() && mu >= 0.0) {
+            if !(mu.is_finite() && (0.0..=skidlab::bounds::MAX_MU).contains(&mu)) {
                 return Err(Failure::Input(format!(
-                    "error: invalid value `{mu}` for `--mu`: expected a finite number >= 0"
+                    "error: invalid value `{}` for `--mu`: expected a friction coefficient in [0, 10]",
+                    short(mu)
                 )));
             }
             let base = Material::preset("asphalt").map(|m| m.f_r).unwrap_or(0.015);
@@ -360,7 +362,8 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     if let Some(f) = a.f_r {
         if !(f.is_finite() && f >= 0.0) {
             return Err(Failure::Input(format!(
-                "error: invalid value `{f}` for `--f-r`: expected a finite number >= 0"
+                "error: invalid value `{}` for `--f-r`: expected a finite number >= 0",
+                short(f)
             )));
         }
         m.f_r = f;
@@ -368,7 +371,7 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e5) {
         return Err(Failure::Input(format!(
             "error: invalid value `{}` for `--duration`: expected 0 < S <= 1e5",
-            a.duration
+            short(a.duration)
         )));
     }
     let input = match (&a.torque, &a.wheel_speed) {
@@ -756,7 +759,10 @@ fn cmd_params(urdf: &std::path::Path, json: bool) -> Result<(), Failure> {
         let n = r.static_normal_load_n;
         skidlab::outln!(
             "static_load_n      FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}",
-            n.front_left, n.front_right, n.rear_left, n.rear_right
+            n.front_left,
+            n.front_right,
+            n.rear_left,
+            n.rear_right
         );
     }
     Ok(())

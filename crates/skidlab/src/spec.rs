@@ -274,7 +274,8 @@ fn resolve_output_point(sc: &Scenario, v: &Vehicle, robot: &str) -> Result<(f64,
             .error_at(
                 &["controller", "d0_m"],
                 format!(
-                    "controller.d0_m = {d0_m} must lie in (0, l_f) = (0, {:.4}) m (l_f from `{robot}`)",
+                    "controller.d0_m = {} must lie in (0, l_f) = (0, {:.4}) m (l_f from `{robot}`)",
+                    skidlab_core::num::short(d0_m),
                     p.l_f(),
                 ),
             )
@@ -288,7 +289,7 @@ fn resolve_output_point(sc: &Scenario, v: &Vehicle, robot: &str) -> Result<(f64,
         return Err(sc
             .error_at(
                 &["controller", "k0"],
-                format!("controller.k0 = {:?}: A + B K0 must be Hurwitz (for example the paper's [-1, -2.4142, -2.4142])", c.k0),
+                format!("controller.k0 = {}: A + B K0 must be Hurwitz (for example the paper's [-1, -2.4142, -2.4142])", skidlab_core::num::short_list(&c.k0)),
             )
             .into());
     }
@@ -400,7 +401,7 @@ fn resolve_trajectory(
                 &["trajectory"],
                 format!(
                     "trajectory: peak reference speed {vmax:.2} m/s is above half of sim.max_speed_m_s = {} m/s; the vehicle cannot follow it",
-                    sim.max_speed_m_s
+                    skidlab_core::num::short(sim.max_speed_m_s)
                 ),
             )
             .into());

@@ -298,7 +298,11 @@ impl SweepMeta {
             robot_sha256: sha256(&robot),
             plant: plan.plant.name().to_string(),
             validate_with: plan.validate_with.name(),
-            controllers: plan.controllers.iter().map(ControllerChoice::name).collect(),
+            controllers: plan
+                .controllers
+                .iter()
+                .map(ControllerChoice::name)
+                .collect(),
             duration_s: plan.duration_s.unwrap_or(base.sim.duration_s),
             seed: base.seed,
             cases: cases.len(),

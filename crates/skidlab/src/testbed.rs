@@ -112,7 +112,10 @@ impl Testbed {
         let mut ts = match &dir {
             Some(d) => {
                 d.check_files("Testbed::out", &["metrics.json"])?;
-                Some(AtomicFile::create_for("Testbed::out", &d.join("timeseries.csv"))?)
+                Some(AtomicFile::create_for(
+                    "Testbed::out",
+                    &d.join("timeseries.csv"),
+                )?)
             }
             None => None,
         };
@@ -121,12 +124,13 @@ impl Testbed {
             .as_deref()
             .map(|p| PendingPath::new_for("Testbed::save", p))
             .transpose()?;
-        let rec = match &rrd {
-            Some(p) => Some(skidlab_viz::Recording::save(p.path(), "skidlab").map_err(|e| {
-                Failure::Input(format!("error: cannot open the recording: {e}"))
-            })?),
-            None => None,
-        };
+        let rec =
+            match &rrd {
+                Some(p) => Some(skidlab_viz::Recording::save(p.path(), "skidlab").map_err(
+                    |e| Failure::Input(format!("error: cannot open the recording: {e}")),
+                )?),
+                None => None,
+            };
         if let Some(f) = ts.as_mut() {
             write_timeseries_header(f)?;
         }
