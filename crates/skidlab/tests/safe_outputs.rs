@@ -671,3 +671,61 @@ fn special_and_huge_input_files_are_refused_without_blocking() {
     assert!(text.contains("above the limit"), "{text}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Items 1 and 2 through the library: `Testbed::out` takes the folder lock like `run --out`
+/// (a folder held by another writer is refused at once, exit 2, nothing written) and
+/// `Testbed::save` refuses a symbolic link like `--save`.
+#[test]
+fn the_testbed_outputs_are_locked_and_refuse_links() {
+    use skidlab::{Overrides, Plant, Testbed};
+    use skidlab_exec::{PdGains, PdOnD};
+    let d = tmp("testbed");
+    let ov = Overrides {
+        duration_s: Some(1.0),
+        ..Default::default()
+    };
+    let scenario = root().join("scenarios/paper-circle.toml");
+    let pd = |tb: &Testbed| {
+        let s = tb.spec();
+        PdOnD::new(
+            &s.vehicle.params,
+            &s.nominal,
+            s.d0_m,
+            s.trajectory.clone(),
+            s.sim.sample_period_s,
+            PdGains::default(),
+        )
+    };
+    let out = d.join("out");
+    let held = skidlab::output::OutputDir::acquire("--out", &out).expect("hold the folder");
+    let tb = Testbed::with_overrides(&scenario, &ov)
+        .expect("scenario")
+        .plant(Plant::Reduced)
+        .out(&out);
+    let e = tb.run(pd(&tb)).expect_err("a held folder");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(
+        e.to_string().contains("in use by another skidlab run"),
+        "{e}"
+    );
+    assert!(!out.join("metrics.json").exists() && !out.join("timeseries.csv").exists());
+    drop(held);
+    let r = tb.run(pd(&tb)).expect("the folder is free again");
+    assert_eq!(r.runs.len(), 1);
+    assert!(out.join("metrics.json").exists() && out.join("timeseries.csv").exists());
+    // `.save` onto a symbolic link: refused, the link and its file untouched.
+    let real = d.join("real.rrd");
+    std::fs::write(&real, "previous").expect("seed");
+    let link = d.join("link.rrd");
+    std::os::unix::fs::symlink("real.rrd", &link).expect("symlink");
+    let tb = Testbed::with_overrides(&scenario, &ov)
+        .expect("scenario")
+        .plant(Plant::Reduced)
+        .save(&link);
+    let e = tb.run(pd(&tb)).expect_err("a symbolic link");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("symbolic link"), "{e}");
+    assert_eq!(std::fs::read_to_string(&real).expect("real"), "previous");
+    assert!(partials(&d).is_empty() && partials(&out).is_empty());
+    let _ = std::fs::remove_dir_all(&d);
+}
