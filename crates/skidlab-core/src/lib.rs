@@ -5,8 +5,10 @@
 //! Symbols follow the spec; every field carries its unit in its name.
 
 pub mod block;
+pub mod io;
 pub mod kinds;
 pub mod kinematics;
+pub mod num;
 pub mod params;
 pub mod sgn;
 pub mod style;

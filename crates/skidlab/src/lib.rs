@@ -5,6 +5,7 @@
 //! binary is a thin clap layer over this library; integration tests use it directly.
 
 pub mod bench;
+pub mod bounds;
 pub mod build;
 pub mod compare;
 pub mod drive;

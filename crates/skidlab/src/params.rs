@@ -261,9 +261,9 @@ pub fn params_command(urdf: &Path, json: bool, args: &UrdfArgs) -> Result<(), Fa
     let o = params_output(&v);
     if json {
         let s = serde_json::to_string_pretty(&o).map_err(|e| Failure::Runtime(e.to_string()))?;
-        println!("{s}");
+        crate::outln!("{s}");
     } else {
-        print!("{}", params_table(&o));
+        crate::out!("{}", params_table(&o));
     }
     Ok(())
 }

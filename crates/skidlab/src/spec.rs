@@ -118,7 +118,7 @@ fn check_override(name: &str, v: f64, positive: bool) -> Result<f64, Failure> {
         let want = if positive { "> 0" } else { ">= 0" };
         Err(Failure::Input(format!(
             "error: invalid value `{v}` for `{name}`: expected a finite number {want}",
-            v = crate::error::short(v)
+            v = skidlab_core::num::short(v)
         )))
     }
 }
@@ -225,6 +225,7 @@ fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure>
         base.mu = check_override("--mu", mu, false)?;
         base.name = format!("{} (mu {mu})", base.name);
     }
+    crate::bounds::check_mu(sc, base.mu, ov.mu.is_some())?;
     let regions = sc
         .spec
         .terrain
@@ -276,7 +277,8 @@ fn resolve_output_point(sc: &Scenario, v: &Vehicle, robot: &str) -> Result<(f64,
             .error_at(
                 &["controller", "d0_m"],
                 format!(
-                    "controller.d0_m = {d0_m} must lie in (0, l_f) = (0, {:.4}) m (l_f from `{robot}`)",
+                    "controller.d0_m = {} must lie in (0, l_f) = (0, {:.4}) m (l_f from `{robot}`)",
+                    skidlab_core::num::short(d0_m),
                     p.l_f(),
                 ),
             )
@@ -290,7 +292,7 @@ fn resolve_output_point(sc: &Scenario, v: &Vehicle, robot: &str) -> Result<(f64,
         return Err(sc
             .error_at(
                 &["controller", "k0"],
-                format!("controller.k0 = {:?}: A + B K0 must be Hurwitz (for example the paper's [-1, -2.4142, -2.4142])", c.k0),
+                format!("controller.k0 = {}: A + B K0 must be Hurwitz (for example the paper's [-1, -2.4142, -2.4142])", skidlab_core::num::short_list(&c.k0)),
             )
             .into());
     }
@@ -402,7 +404,7 @@ fn resolve_trajectory(
                 &["trajectory"],
                 format!(
                     "trajectory: peak reference speed {vmax:.2} m/s is above half of sim.max_speed_m_s = {} m/s; the vehicle cannot follow it",
-                    sim.max_speed_m_s
+                    skidlab_core::num::short(sim.max_speed_m_s)
                 ),
             )
             .into());
@@ -470,6 +472,7 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
                 .then_some(vehicle.torque_limit.side_nm)),
         max_speed_m_s: s.sim.max_speed_m_s,
     };
+    crate::bounds::check_work(sc, &sim, ov.duration_s.is_some())?;
     let sensor = SensorConfig {
         sigma_pos_m: s.sensor.sigma_pos_m,
         sigma_theta_rad: s.sensor.sigma_theta_rad,
