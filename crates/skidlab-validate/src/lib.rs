@@ -233,6 +233,59 @@ struct Predictor {
     next: usize,
     dist_m: f64,
     last_xy: [f64; 2],
+    /// Positions of the planar and the reduced prediction, one per sample since `t0_s` [m].
+    path_m: [Vec<[f64; 2]>; 2],
+}
+
+/// One assumption evaluated at one sample: its value against its threshold (for a live view;
+/// the report's verdicts summarise these over the run).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// The assumption's name, as in the report (`icr_at_d0`, `prediction_planar_1s`, ...).
+    pub name: String,
+    /// The measured quantity (its unit is the report's `quantity`).
+    pub value: f64,
+    /// The threshold in effect at this sample.
+    pub threshold: f64,
+    /// True where the assumption holds at this sample.
+    pub holds: bool,
+}
+
+/// A finished prediction: the analytic model restarted from the physics state at `t0_s` and fed
+/// the physics' torques, drawn over the longest horizon (a "ghost" beside the physics' path).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Ghost {
+    /// Restart time [s].
+    pub t0_s: f64,
+    /// `planar` or `reduced`.
+    pub model: &'static str,
+    /// The model's CoM positions, one per sample from `t0_s` [m].
+    pub path_xy_m: Vec<[f64; 2]>,
+}
+
+/// The analytic models of the predictions, in the order of [`Ghost::model`] and the
+/// `prediction_{model}_{h}s` names.
+pub const PREDICTION_MODELS: [&str; 2] = ["planar", "reduced"];
+
+/// Every assumption's name, in the report's order: the five of the list above, then
+/// `prediction_{model}_{h}s` for each model of [`PREDICTION_MODELS`] and horizon of
+/// [`HORIZONS_S`].
+pub fn assumption_names() -> Vec<String> {
+    let mut v: Vec<String> = [
+        "icr_admissible",
+        "icr_at_d0",
+        "no_longitudinal_slip",
+        "static_loads",
+        "bounded_residual",
+    ]
+    .map(String::from)
+    .to_vec();
+    for m in PREDICTION_MODELS {
+        for h in HORIZONS_S {
+            v.push(format!("prediction_{m}_{h}s"));
+        }
+    }
+    v
 }
 
 /// The validator observer.
@@ -255,6 +308,8 @@ pub struct Validator {
     f_plus: f64,
     report: Option<ValidationReport>,
     last_sample: Option<ValidationSample>,
+    checks: Vec<Check>,
+    ghosts: Vec<Ghost>,
 }
 
 impl std::fmt::Debug for Validator {
@@ -278,6 +333,9 @@ pub struct ValidationSample {
     pub normal_load_n: [f64; 4],
     /// ‖f̂‖ (10 ms window) [N].
     pub fhat_norm: f64,
+    /// x_ICR of the planar model restarted from the physics state most recently [m] (the
+    /// model's own ICR next to the physics' one).
+    pub x_icr_planar_m: f64,
 }
 
 /// Window over which q̈ is differenced for f̂ [samples of T_s] (10 ms at 1 ms: the contact
@@ -314,6 +372,8 @@ impl Validator {
             f_plus: 0.0,
             report: None,
             last_sample: None,
+            checks: Vec::new(),
+            ghosts: Vec::new(),
         }
     }
 
@@ -325,6 +385,26 @@ impl Validator {
     /// The quantities of the last sample.
     pub fn last_sample(&self) -> Option<&ValidationSample> {
         self.last_sample.as_ref()
+    }
+
+    /// The assumptions evaluated at the last sample (a prediction only at the sample where it
+    /// reaches a horizon), with value, threshold and verdict.
+    pub fn checks(&self) -> &[Check] {
+        &self.checks
+    }
+
+    /// The predictions that reached their longest horizon at the last sample.
+    pub fn ghosts(&self) -> &[Ghost] {
+        &self.ghosts
+    }
+
+    fn check(&mut self, name: &str, value: f64, threshold: f64, holds: bool) {
+        self.checks.push(Check {
+            name: name.to_string(),
+            value,
+            threshold,
+            holds,
+        });
     }
 
     fn residual(&self) -> Option<f64> {
@@ -384,20 +464,34 @@ impl Observer for Validator {
             slip: [f64::NAN; 4],
             normal_load_n: [f64::NAN; 4],
             fhat_norm: f64::NAN,
+            x_icr_planar_m: f64::NAN,
         };
+        self.checks.clear();
+        self.ghosts.clear();
         // ICR.
         if let Some(x) = t.x_icr_m(self.th.omega_min_rad_s) {
             sample.x_icr_m = x;
-            self.icr
-                .push(ts, x, !(x > -self.p.l_r() && x < self.p.l_f()));
+            let admissible = x > -self.p.l_r() && x < self.p.l_f();
+            self.icr.push(ts, x, !admissible);
+            // The bound that x is nearer to is the one a live view compares it with.
+            let bound = if x >= 0.0 {
+                self.p.l_f()
+            } else {
+                -self.p.l_r()
+            };
+            self.check("icr_admissible", x, bound, admissible);
             let dev = (x - self.d0_m).abs();
             self.icr_d0.push(ts, dev, dev > self.th.icr_d0_tol_m);
+            let tol = self.th.icr_d0_tol_m;
+            self.check("icr_at_d0", dev, tol, dev <= tol);
         }
         // Slip and loads (physics plants only).
         if let Some(s) = t.wheel_slip(&self.p, self.th.v_min_m_s) {
             sample.slip = s;
             let worst = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             self.slip.push(ts, worst, worst > self.th.slip_tol);
+            let tol = self.th.slip_tol;
+            self.check("no_longitudinal_slip", worst, tol, worst <= tol);
         }
         if let Some(n) = t.normal_load_n {
             let st = self.p.static_loads_n();
@@ -406,6 +500,8 @@ impl Observer for Validator {
                 .fold(0.0, f64::max);
             sample.normal_load_n = n;
             self.load.push(ts, worst, worst > self.th.load_rel_tol);
+            let tol = self.th.load_rel_tol;
+            self.check("static_loads", worst, tol, worst <= tol);
         }
         // Residual force.
         self.window.push_back((ts, t, *rec.tau));
@@ -417,6 +513,8 @@ impl Observer for Validator {
             sample.fhat_norm = f2.sqrt();
             let tm = self.window[self.window.len() / 2].0;
             self.fhat.push(tm, f2, f2 > self.th.f_plus_n2);
+            let tol = self.th.f_plus_n2;
+            self.check("bounded_residual", f2, tol, f2 <= tol);
         }
         // Predictions: compare the models that reached a horizon, then restart new ones.
         let mut keep = Vec::new();
@@ -432,12 +530,25 @@ impl Observer for Validator {
                     let q = plant.truth();
                     let e = (q.x_m - t.x_m).hypot(q.y_m - t.y_m);
                     self.pred[j * HORIZONS_S.len() + pr.next].push(pr.t0_s, e, e > tol);
+                    self.checks.push(Check {
+                        name: format!("prediction_{}_{h}s", PREDICTION_MODELS[j]),
+                        value: e,
+                        threshold: tol,
+                        holds: e <= tol,
+                    });
                 }
-                let _ = h;
                 pr.next += 1;
             }
             if pr.next < HORIZONS_S.len() {
                 keep.push(pr);
+            } else {
+                for (model, path_xy_m) in PREDICTION_MODELS.into_iter().zip(pr.path_m) {
+                    self.ghosts.push(Ghost {
+                        t0_s: pr.t0_s,
+                        model,
+                        path_xy_m,
+                    });
+                }
             }
         }
         self.predictors = keep;
@@ -467,6 +578,7 @@ impl Observer for Validator {
                 next: 0,
                 dist_m: 0.0,
                 last_xy: [t.x_m, t.y_m],
+                path_m: [vec![[t.x_m, t.y_m]], vec![[t.x_m, t.y_m]]],
             });
         }
         // Advance every predictor with the torque the physics receives over [t_k, t_k+1).
@@ -477,10 +589,24 @@ impl Observer for Validator {
             let ok = pr.planar.advance(rec.tau, self.ts_s).is_ok()
                 && pr.reduced.advance(rec.tau, self.ts_s).is_ok();
             if ok {
+                for (path, q) in pr
+                    .path_m
+                    .iter_mut()
+                    .zip([pr.planar.truth(), pr.reduced.truth()])
+                {
+                    path.push([q.x_m, q.y_m]);
+                }
                 alive.push(pr);
             }
         }
         self.predictors = alive;
+        if let Some(x) = self
+            .predictors
+            .last()
+            .and_then(|pr| pr.planar.truth().x_icr_m(self.th.omega_min_rad_s))
+        {
+            sample.x_icr_planar_m = x;
+        }
         self.last_sample = Some(sample);
         Flow::Continue
     }

@@ -125,6 +125,27 @@ impl Recording {
         &self.rec
     }
 
+    /// Replaces the recording's blueprint by the per-run layout of
+    /// [`crate::blueprint::layout_for_runs`] ("rapier vs analytic" first, then one tab per run,
+    /// then all runs), made active and default; returns the layout sent.
+    pub fn send_layout(
+        &self,
+        runs: &[(&str, &str)],
+        validation_names: &[String],
+    ) -> Result<Vec<crate::TabSpec>, VizError> {
+        let tabs = crate::blueprint::layout_for_runs(runs, validation_names);
+        crate::blueprint::blueprint_for_runs(&tabs)
+            .send(
+                &self.rec,
+                rerun::blueprint::BlueprintActivation {
+                    make_active: true,
+                    make_default: true,
+                },
+            )
+            .map_err(|e| crate::series::log_err("blueprint", e))?;
+        Ok(tabs)
+    }
+
     /// Logs a static text document (e.g. the scenario file) at `/scenario`.
     pub fn log_scenario_text(&self, title: &str, text: &str) -> Result<(), VizError> {
         let body = format!("# {title}\n\n```toml\n{text}\n```\n");

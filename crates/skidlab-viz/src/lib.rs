@@ -27,7 +27,7 @@ mod scene;
 mod series;
 
 pub use args::{DEFAULT_CONNECT_URL, RecordArgs, Recording, open_stream};
-pub use blueprint::BLUEPRINT_GROUPS;
+pub use blueprint::{BLUEPRINT_GROUPS, TabSpec, ViewKind, ViewSpec, layout_for_runs};
 pub use recorder::{ChassisBox, RecorderOptions, RerunRecorder, RunInfo, ValidationLogger};
 
 /// Errors of this crate: opening a sink, logging, flushing.

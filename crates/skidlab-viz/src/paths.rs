@@ -25,6 +25,8 @@
 //! | `/plots/estimator/{plant}/{controller}/position` | ζ̂ − ζ, series x, y [m] | where finite |
 //! | `/plots/estimator/{plant}/{controller}/velocity` | ζ̂' − ζ', series x, y [m/s] | where finite |
 //! | `/plots/validation/{name}/{plant}/{controller}/{value,threshold,holds}` | validator | on call |
+//! | `/world/{plant}/{controller}/prediction/{planar,reduced}` | ghost path of the analytic model restarted from the physics state | each finished prediction |
+//! | `/plots/icr/x_icr_planar_prediction/{plant}/{controller}` | x_ICR of the restarted planar model [m] | validator |
 //! | `/log/validation` | text log of verdict changes | on change |
 
 /// Timeline of every temporal entity: simulation time, a duration in seconds.
@@ -69,4 +71,10 @@ pub const STATIC_LOADS: &str = "/plots/loads/static";
 /// `value`, `threshold` or `holds`.
 pub fn validation(name: &str, plant: &str, controller: &str, series: &str) -> String {
     format!("/plots/validation/{name}/{plant}/{controller}/{series}")
+}
+
+/// The newest finished prediction of an analytic model (`planar` or `reduced`) of a run:
+/// `/world/{plant}/{controller}/prediction/{model}`.
+pub fn prediction(plant: &str, controller: &str, model: &str) -> String {
+    format!("{}/prediction/{model}", run_root(plant, controller))
 }

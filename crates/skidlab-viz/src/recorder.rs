@@ -698,6 +698,11 @@ impl ValidationLogger {
         }
     }
 
+    /// The verdict of `name` when it was last logged (none: never logged).
+    pub fn last_holds(&self, name: &str) -> Option<bool> {
+        self.last.iter().find(|(n, _, _)| n == name).map(|e| e.2)
+    }
+
     /// True if `name` was not logged within the recording's decimation before `t_s`: a
     /// validator that evaluates every sample can skip the others.
     pub fn due(&self, t_s: f64, name: &str) -> bool {
@@ -705,6 +710,60 @@ impl ValidationLogger {
             .iter()
             .find(|(n, _, _)| n == name)
             .is_none_or(|(_, t, _)| t_s + 1e-9 >= t + self.every_s)
+    }
+
+    /// Draws a finished prediction of the analytic `model` (`planar` or `reduced`), restarted
+    /// from the physics state at `t0_s`, as a short ghost path of the CoM at height 0.02 m
+    /// under `/world/{plant}/{controller}/prediction/{model}`, logged at `t_s` (the time it
+    /// reached its last horizon; the newest ghost replaces the previous one). At most 200
+    /// points of `path_xy_m` are drawn.
+    pub fn log_ghost(&self, t_s: f64, model: &str, path_xy_m: &[[f64; 2]]) -> Result<(), VizError> {
+        if path_xy_m.len() < 2 {
+            return Ok(());
+        }
+        let step = path_xy_m.len().div_ceil(200).max(1);
+        let mut strip: Vec<[f32; 3]> = path_xy_m
+            .iter()
+            .step_by(step)
+            .map(|p| [p[0] as f32, p[1] as f32, 0.02])
+            .collect();
+        if let Some(last) = path_xy_m.last() {
+            strip.push([last[0] as f32, last[1] as f32, 0.02]);
+        }
+        let color = match model {
+            "planar" => [255, 127, 14, 200],
+            _ => [148, 103, 189, 200],
+        };
+        let path = paths::prediction(&self.plant, &self.controller, model);
+        self.rec.set_duration_secs(TIMELINE, t_s);
+        self.rec
+            .log(
+                path.as_str(),
+                &LineStrips3D::new([strip])
+                    .with_colors([rgba(color)])
+                    .with_radii([rerun::Radius::new_ui_points(2.0)]),
+            )
+            .map_err(|e| log_err(&path, e))
+    }
+
+    /// Logs x_ICR of the planar model restarted from the physics state at `t_s` [s] on the ICR
+    /// plot, beside the physics' own x_ICR and d0
+    /// (`/plots/icr/x_icr_planar_prediction/{plant}/{controller}`); non-finite values are
+    /// skipped.
+    pub fn log_model_x_icr(&self, t_s: f64, x_icr_m: f64) -> Result<(), VizError> {
+        if !x_icr_m.is_finite() {
+            return Ok(());
+        }
+        let path = paths::run_plot(
+            "icr",
+            "x_icr_planar_prediction",
+            &self.plant,
+            &self.controller,
+        );
+        self.rec.set_duration_secs(TIMELINE, t_s);
+        self.rec
+            .log(path.as_str(), &Scalars::single(x_icr_m))
+            .map_err(|e| log_err(&path, e))
     }
 
     /// Logs `value` and `threshold` (non-finite ones are skipped) and `holds` as 1/0 at

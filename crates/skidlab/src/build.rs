@@ -1,6 +1,6 @@
 //! Build: a [`RunSpec`] → the blocks of one run (Drake's `DiagramBuilder`): plant, controller,
 //! sensor and the observers. Each crate builds its own blocks (`skidlab_models::build_analytic`,
-//! `skidlab_physics::RapierPlant::from_robot`, `skidlab_control::build`); this module only
+//! `skidlab_physics::RapierPlant::from_vehicle`, `skidlab_control::build`); this module only
 //! wires the resolved data into them.
 
 use skidlab_core::{Controller, ControllerChoice, Plant, PlantKind};
@@ -25,6 +25,19 @@ impl RunSpec {
                 self.make_rapier(skidlab_physics::DriveMode::Torque)?,
             )),
         }
+    }
+
+    /// The validator of this run (spec sec. 8): the vehicle, the analytic models' terrain, d0,
+    /// the sample period, the integrator and the resolved thresholds.
+    pub fn make_validator(&self) -> skidlab_validate::Validator {
+        skidlab_validate::Validator::new(
+            self.vehicle.params,
+            self.terrain,
+            self.d0_m,
+            self.sim.sample_period_s,
+            self.integrator,
+            self.validation,
+        )
     }
 
     /// Builds the rapier plant from the already parsed URDF robot (one parse for parameters and

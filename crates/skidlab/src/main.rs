@@ -175,6 +175,7 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     let outputs = MatrixOutputs {
         timeseries: Some(&mut ts),
         recording: None,
+        validate: false,
     };
     let report = run_matrix(&spec, outputs)?;
     print_summary(&report);
@@ -430,6 +431,13 @@ struct ValidateArgs {
     /// Override the reference speed [m/s].
     #[arg(long)]
     speed: Option<f64>,
+    /// Recording of the validated run with the validator's stream: --save FILE.rrd |
+    /// --connect [URL] | --spawn.
+    #[command(flatten)]
+    record: skidlab_viz::RecordArgs,
+    /// URDF reading flags.
+    #[command(flatten)]
+    urdf_args: skidlab::params::UrdfArgs,
 }
 
 #[derive(Debug, clap::Args)]
@@ -511,9 +519,14 @@ struct RunArgs {
     /// Override the terrain with a preset (asphalt, wet, gravel, grass, snow, ice).
     #[arg(long)]
     terrain: Option<String>,
-    /// Recording: --save FILE.rrd | --connect [URL] | --spawn (none: nothing is recorded).
+    /// Recording: --save FILE.rrd | --connect [URL] | --spawn (none: nothing is recorded). The
+    /// rapier runs of a recording carry the validator's stream (verdicts, predictions).
     #[command(flatten)]
     record: skidlab_viz::RecordArgs,
+    /// Attach the validator (spec sec. 8) to every run, analytic plants too: each run's
+    /// verdicts go into metrics.json (`validation`) and into the recording if there is one.
+    #[arg(long)]
+    validate: bool,
     /// URDF reading flags.
     #[command(flatten)]
     urdf_args: skidlab::params::UrdfArgs,
@@ -583,40 +596,14 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    // `--save` writes a temporary file beside FILE.rrd, renamed into place once complete.
-    let rrd = a
-        .record
-        .save
-        .as_deref()
-        .map(|p| skidlab::output::PendingPath::new_for("--save", p))
-        .transpose()?;
-    let mut record = a.record.clone();
-    if let Some(p) = &rrd {
-        record.save = Some(p.path().to_path_buf());
-    }
-    let rec = skidlab_viz::open_stream(&record, "skidlab")
-        .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
+    let (rec, rrd) = open_recording(&a.record)?;
     let outputs = MatrixOutputs {
         timeseries: ts.as_mut(),
         recording: rec.as_ref(),
+        validate: a.validate,
     };
     let report = run_matrix(&spec, outputs)?;
-    if let Some(r) = rec {
-        r.finish()
-            .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
-        // The file sink writes the footer when the last handle is dropped.
-        drop(r);
-        if let Some(p) = rrd {
-            if !skidlab_viz::rrd_is_complete(p.path()) {
-                return Err(Failure::Runtime(format!(
-                    "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
-                    a.record.save.as_deref().unwrap_or(p.path()).display()
-                )));
-            }
-            let p = p.commit()?;
-            skidlab::outln!("wrote {}", p.display());
-        }
-    }
+    finish_recording(rec, rrd, &a.record)?;
     print_summary(&report);
     if let Some(dir) = &out {
         if let Some(f) = ts {
@@ -630,6 +617,56 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         );
     }
     stopped_early(&report, a.out.is_some())
+}
+
+/// Opens the recording of `--save/--connect/--spawn`. `--save` writes a temporary file beside
+/// FILE.rrd, renamed into place by [`finish_recording`] once complete.
+fn open_recording(
+    args: &skidlab_viz::RecordArgs,
+) -> Result<
+    (
+        Option<skidlab_viz::Recording>,
+        Option<skidlab::output::PendingPath>,
+    ),
+    Failure,
+> {
+    let rrd = args
+        .save
+        .as_deref()
+        .map(|p| skidlab::output::PendingPath::new_for("--save", p))
+        .transpose()?;
+    let mut record = args.clone();
+    if let Some(p) = &rrd {
+        record.save = Some(p.path().to_path_buf());
+    }
+    let rec = skidlab_viz::open_stream(&record, "skidlab")
+        .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
+    Ok((rec, rrd))
+}
+
+/// Flushes the recording and, for `--save`, checks that the file is complete and renames it
+/// into place.
+fn finish_recording(
+    rec: Option<skidlab_viz::Recording>,
+    rrd: Option<skidlab::output::PendingPath>,
+    args: &skidlab_viz::RecordArgs,
+) -> Result<(), Failure> {
+    let Some(r) = rec else { return Ok(()) };
+    r.finish()
+        .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
+    // The file sink writes the footer when the last handle is dropped.
+    drop(r);
+    if let Some(p) = rrd {
+        if !skidlab_viz::rrd_is_complete(p.path()) {
+            return Err(Failure::Runtime(format!(
+                "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
+                args.save.as_deref().unwrap_or(p.path()).display()
+            )));
+        }
+        let p = p.commit()?;
+        skidlab::outln!("wrote {}", p.display());
+    }
+    Ok(())
 }
 
 /// The exit rule of every command that runs closed loops: exit 1 when a run stopped early
@@ -663,9 +700,11 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         mu: a.mu,
         duration_s: a.duration,
         speed_m_s: a.speed,
+        urdf: a.urdf_args.clone(),
         ..Default::default()
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
+    skidlab::params::print_warnings(&spec.vehicle);
     let ctl = a
         .controller
         .clone()
@@ -673,7 +712,10 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     if let Some(p) = &a.json {
         check_target("--json", p)?;
     }
-    let v = skidlab::validate::validate(&spec, a.plant, &ctl)?;
+    skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
+    let (rec, rrd) = open_recording(&a.record)?;
+    let v = skidlab::validate::validate_recorded(&spec, a.plant, &ctl, rec.as_ref())?;
+    finish_recording(rec, rrd, &a.record)?;
     skidlab::out!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
         let p = write_json_for("--json", p, &v)?;

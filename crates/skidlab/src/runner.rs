@@ -32,6 +32,10 @@ pub struct RunRecord {
     pub metrics: skidlab_sim::Metrics,
     /// Divergence diagnostic, if the run stopped early.
     pub error: Option<String>,
+    /// The validator's report (spec sec. 8), for a run that had the validator attached
+    /// (`run --validate`, or a rapier run into a recording).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<skidlab_validate::ValidationReport>,
 }
 
 /// One human line for a run that stopped early: `rapier / adaptive stopped at 15.9 s: plant
@@ -274,6 +278,7 @@ pub fn run_with(
         mu_belief: spec.nominal.mu,
         metrics,
         error,
+        validation: None,
     })
 }
 
@@ -295,8 +300,12 @@ pub fn report(spec: &RunSpec, runs: Vec<RunRecord>) -> RunReport {
 pub struct MatrixOutputs<'a> {
     /// `timeseries.csv`, written as the runs go.
     pub timeseries: Option<&'a mut AtomicFile>,
-    /// A rerun recording; each run gets its own recorder.
+    /// A rerun recording; each run gets its own recorder, and its physics runs the validator
+    /// streaming into it ([`crate::validate::StreamedValidator`]).
     pub recording: Option<&'a skidlab_viz::Recording>,
+    /// Attach the validator to every run (`--validate`): its report goes into the run's
+    /// `validation`, and into the recording if there is one.
+    pub validate: bool,
 }
 
 /// Writes the header of `timeseries.csv`.
@@ -333,6 +342,14 @@ pub fn run_one(
         every: spec.timeseries_every,
         d0_m: spec.d0_m,
     });
+    let physics = plant_kind == PlantKind::Rapier;
+    let mut validator = (out.validate || (physics && out.recording.is_some())).then(|| {
+        crate::validate::StreamedValidator::new(
+            spec.make_validator(),
+            out.recording
+                .map(|r| skidlab_viz::ValidationLogger::new(r, plant_kind.name(), ctl_name)),
+        )
+    });
     let mut extra: Vec<&mut dyn Observer> = Vec::new();
     if let Some(o) = csv_obs.as_mut() {
         extra.push(o);
@@ -340,7 +357,10 @@ pub fn run_one(
     if let Some(o) = recorder.as_mut() {
         extra.push(o);
     }
-    let rec = run_with(
+    if let Some(o) = validator.as_mut() {
+        extra.push(o);
+    }
+    let mut rec = run_with(
         spec,
         plant_kind,
         plant.as_mut(),
@@ -351,6 +371,7 @@ pub fn run_one(
     if let Some(mut o) = csv_obs {
         o.w.flush().map_err(ts_err)?;
     }
+    rec.validation = validator.and_then(|v| v.validator.report().cloned());
     Ok(rec)
 }
 
@@ -365,6 +386,16 @@ pub fn run_matrix(spec: &RunSpec, mut out: MatrixOutputs<'_>) -> Result<RunRepor
         Some(_) => spec.reference_polyline_m(),
         None => Vec::new(),
     };
+    if let Some(r) = out.recording {
+        let names: Vec<(&str, String)> = spec
+            .plants
+            .iter()
+            .flat_map(|p| spec.controllers.iter().map(move |c| (p.name(), c.name())))
+            .collect();
+        let runs: Vec<(&str, &str)> = names.iter().map(|(p, c)| (*p, c.as_str())).collect();
+        r.send_layout(&runs, &skidlab_validate::assumption_names())
+            .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
+    }
     let mut runs = Vec::new();
     for &plant_kind in &spec.plants {
         for ctl in &spec.controllers {

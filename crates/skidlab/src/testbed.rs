@@ -141,6 +141,7 @@ impl Testbed {
         let mut out = MatrixOutputs {
             timeseries: ts.as_mut(),
             recording: rec.as_ref(),
+            validate: false,
         };
         let mut runs = Vec::new();
         for &p in &spec.plants {

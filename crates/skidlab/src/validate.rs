@@ -2,7 +2,9 @@
 
 use serde::Serialize;
 use skidlab_core::{ControllerChoice, PlantKind};
+use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
 use skidlab_validate::{ValidationReport, Validator};
+use skidlab_viz::ValidationLogger;
 
 use crate::error::Failure;
 use crate::runner::{RunRecord, run_single};
@@ -29,17 +31,46 @@ pub fn validate(
     plant_kind: PlantKind,
     controller: &ControllerChoice,
 ) -> Result<ValidatedRun, Failure> {
+    validate_recorded(setup, plant_kind, controller, None)
+}
+
+/// [`validate`], and into `recording` (if any) the run with its recorder and the validator's
+/// stream ([`StreamedValidator`]).
+pub fn validate_recorded(
+    setup: &RunSpec,
+    plant_kind: PlantKind,
+    controller: &ControllerChoice,
+    recording: Option<&skidlab_viz::Recording>,
+) -> Result<ValidatedRun, Failure> {
     let mut plant = setup.make_plant(plant_kind)?;
-    let mut v = Validator::new(
-        setup.vehicle.params,
-        setup.terrain,
-        setup.d0_m,
-        setup.sim.sample_period_s,
-        setup.integrator,
-        setup.validation,
+    let name = controller.name();
+    let mut v = StreamedValidator::new(
+        setup.make_validator(),
+        recording.map(|r| ValidationLogger::new(r, plant_kind.name(), &name)),
     );
-    let run = run_single(setup, plant_kind, plant.as_mut(), controller, &mut [&mut v])?;
+    if let Some(r) = recording {
+        r.send_layout(
+            &[(plant_kind.name(), name.as_str())],
+            &skidlab_validate::assumption_names(),
+        )
+        .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
+    }
+    let mut recorder = match recording {
+        Some(r) => Some(setup.rerun_recorder(
+            r,
+            plant_kind.name(),
+            &name,
+            &setup.reference_polyline_m(),
+        )?),
+        None => None,
+    };
+    let mut extra: Vec<&mut dyn Observer> = vec![&mut v];
+    if let Some(o) = recorder.as_mut() {
+        extra.push(o);
+    }
+    let run = run_single(setup, plant_kind, plant.as_mut(), controller, &mut extra)?;
     let validation = v
+        .validator
         .report()
         .cloned()
         .ok_or_else(|| Failure::Runtime("validation report missing".into()))?;
@@ -52,6 +83,73 @@ pub fn validate(
         run,
         validation,
     })
+}
+
+/// The validator as an observer that also streams what it measures into a rerun recording:
+/// every assumption's value, threshold and verdict at the recording's pace (and at every
+/// verdict change, which also goes to the text log with the values that changed it), x_ICR of
+/// the restarted planar model on the ICR plot, and each finished prediction as a ghost path
+/// against the physics' one. Without a logger it is the plain [`Validator`]. A logging error
+/// stops the stream (reported once on stderr), never the run.
+pub struct StreamedValidator {
+    /// The validator (its report once the run has finished).
+    pub validator: Validator,
+    logger: Option<ValidationLogger>,
+}
+
+impl std::fmt::Debug for StreamedValidator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StreamedValidator")
+            .field("validator", &self.validator)
+            .field("streaming", &self.logger.is_some())
+            .finish()
+    }
+}
+
+impl StreamedValidator {
+    /// A validator streaming into `logger` (none: not streamed).
+    pub fn new(validator: Validator, logger: Option<ValidationLogger>) -> Self {
+        Self { validator, logger }
+    }
+
+    fn stream(&mut self, t_s: f64) -> Result<(), skidlab_viz::VizError> {
+        let Some(l) = self.logger.as_mut() else {
+            return Ok(());
+        };
+        for c in self.validator.checks() {
+            let changed = l.last_holds(&c.name).is_some_and(|h| h != c.holds);
+            if changed || l.due(t_s, &c.name) {
+                l.log_validation(t_s, &c.name, c.value, c.threshold, c.holds)?;
+            }
+        }
+        for g in self.validator.ghosts() {
+            l.log_ghost(t_s, g.model, &g.path_xy_m)?;
+        }
+        if let Some(s) = self.validator.last_sample()
+            && l.due(t_s, "x_icr_planar_prediction")
+        {
+            l.log_model_x_icr(t_s, s.x_icr_planar_m)?;
+        }
+        Ok(())
+    }
+}
+
+impl Observer for StreamedValidator {
+    fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
+        let flow = self.validator.on_sample(rec);
+        if let Err(e) = self.stream(rec.t_s) {
+            eprintln!(
+                "warning: the validation stream stopped at t = {} s: {e}",
+                rec.t_s
+            );
+            self.logger = None;
+        }
+        flow
+    }
+
+    fn on_finish(&mut self, o: &RunOutcome) {
+        self.validator.on_finish(o);
+    }
 }
 
 /// The readable table of a validated run.
