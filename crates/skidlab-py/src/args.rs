@@ -1,0 +1,124 @@
+//! Python arguments → a resolved [`RunSpec`]: the scenario (a path, or the name of a built-in
+//! scenario), the plant name and the keyword overrides.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use skidlab::{Overrides, RunSpec};
+use skidlab_core::PlantKind;
+
+use crate::{data, errors};
+
+/// The keyword overrides accepted by `run`, `Sim` and the environment, as in `skidlab run`.
+pub const OVERRIDE_KEYS: &[&str] = &[
+    "duration_s",
+    "mu",
+    "seed",
+    "robot",
+    "terrain",
+    "mu_belief",
+    "speed_m_s",
+];
+
+fn bad_value(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>, want: &str) -> PyErr {
+    let shown = v
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    errors::input(
+        py,
+        format!("error: invalid value {shown} for `{key}`: expected {want}"),
+    )
+}
+
+fn number(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad_value(py, key, v, "a number"));
+    }
+    v.extract::<f64>()
+        .map_err(|_| bad_value(py, key, v, "a number"))
+}
+
+/// The overrides of a keyword dict; `None` values are ignored, unknown keys refused.
+pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Overrides> {
+    let mut ov = Overrides::default();
+    let Some(kw) = kw else { return Ok(ov) };
+    for (k, v) in kw.iter() {
+        let key: String = k.extract()?;
+        if v.is_none() {
+            continue;
+        }
+        match key.as_str() {
+            "duration_s" => ov.duration_s = Some(number(py, &key, &v)?),
+            "mu" => ov.mu = Some(number(py, &key, &v)?),
+            "mu_belief" => ov.mu_belief_scale = Some(number(py, &key, &v)?),
+            "speed_m_s" => ov.speed_m_s = Some(number(py, &key, &v)?),
+            "seed" => {
+                ov.seed = Some(
+                    v.extract::<u64>()
+                        .map_err(|_| bad_value(py, &key, &v, "an integer >= 0"))?,
+                )
+            }
+            "robot" => {
+                ov.robot = Some(
+                    v.extract::<PathBuf>()
+                        .map_err(|_| bad_value(py, &key, &v, "a path"))?,
+                )
+            }
+            "terrain" => {
+                ov.terrain = Some(
+                    v.extract::<String>()
+                        .map_err(|_| bad_value(py, &key, &v, "a preset name"))?,
+                )
+            }
+            _ => {
+                return Err(errors::input(
+                    py,
+                    format!(
+                        "error: unknown option `{key}`: expected one of {}",
+                        OVERRIDE_KEYS.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(ov)
+}
+
+/// The scenario file of `scenario`: a path (str or os.PathLike); a name without a file of
+/// that name (`"paper-circle"`) is a built-in scenario.
+pub fn scenario_path(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    let p: PathBuf = scenario.extract().map_err(|_| {
+        bad_value(
+            py,
+            "scenario",
+            scenario,
+            "a scenario path or a built-in scenario name",
+        )
+    })?;
+    if !p.exists()
+        && let Some(name) = p.to_str()
+        && let Some(r) = data::path_of(name)
+    {
+        return r.map_err(|e| errors::simulation(py, format!("error: {e}")));
+    }
+    Ok(p)
+}
+
+/// Reads, checks and resolves the scenario with the overrides.
+pub fn load(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    kw: Option<&Bound<'_, PyDict>>,
+) -> PyResult<RunSpec> {
+    let path = scenario_path(py, scenario)?;
+    let ov = overrides(py, kw)?;
+    RunSpec::load(&path, &ov).map_err(|f| errors::failure(py, f))
+}
+
+/// A plant name (`reduced`, `planar`, `rapier`).
+pub fn plant(py: Python<'_>, name: &str) -> PyResult<PlantKind> {
+    name.parse::<PlantKind>()
+        .map_err(|e| errors::input(py, format!("error: {e}")))
+}

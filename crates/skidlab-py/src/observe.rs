@@ -1,0 +1,134 @@
+//! Observers of a Python run: the time series as columns (the numeric columns of
+//! `timeseries.csv`, with the same values) and a check of Python's signals (Ctrl-C).
+
+use pyo3::prelude::*;
+use skidlab_control::Trajectory;
+use skidlab_sim::{Flow, Observer, SampleRecord};
+
+/// The numeric columns of `timeseries.csv` (all but `plant`, `controller` and `channels`), in
+/// its order.
+pub fn numeric_columns() -> Vec<&'static str> {
+    skidlab::runner::TIMESERIES_HEADER
+        .iter()
+        .copied()
+        .filter(|c| !matches!(*c, "plant" | "controller" | "channels"))
+        .collect()
+}
+
+/// Collects every n-th sample as the CSV observer writes it: the same columns and values.
+#[derive(Debug)]
+pub struct ArrayObserver {
+    every: u64,
+    d0_m: f64,
+    trajectory: Trajectory,
+    /// One vector per [`numeric_columns`] entry.
+    pub columns: Vec<Vec<f64>>,
+    /// Trace channels by name, NaN where a sample did not have one.
+    pub channels: Vec<(String, Vec<f64>)>,
+    rows: usize,
+}
+
+impl ArrayObserver {
+    /// Records every `every`-th sample of a run with output offset `d0_m` along `trajectory`.
+    pub fn new(every: u64, d0_m: f64, trajectory: Trajectory) -> Self {
+        Self {
+            every: every.max(1),
+            d0_m,
+            trajectory,
+            columns: vec![Vec::new(); numeric_columns().len()],
+            channels: Vec::new(),
+            rows: 0,
+        }
+    }
+}
+
+impl Observer for ArrayObserver {
+    fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
+        if !rec.k.is_multiple_of(self.every) {
+            return Flow::Continue;
+        }
+        let t = rec.truth;
+        let tr = rec.trace;
+        let rf = self.trajectory.eval(rec.t_s);
+        let z = t.output_point(self.d0_m);
+        let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
+        let nums = [
+            rec.t_s,
+            t.x_m,
+            t.y_m,
+            t.theta_rad,
+            t.vx_m_s,
+            t.vy_m_s,
+            t.omega_rad_s,
+            z[0],
+            z[1],
+            rf.p_m[0],
+            rf.p_m[1],
+            err,
+            tr.zeta_hat_m[0],
+            tr.zeta_hat_m[1],
+            tr.zeta_d1_hat_m_s[0],
+            tr.zeta_d1_hat_m_s[1],
+            tr.zeta_d2_hat_m_s2[0],
+            tr.zeta_d2_hat_m_s2[1],
+            tr.eta1_m_s,
+            tr.eta2_m_s,
+            tr.xi_m_s2,
+            rec.tau.tau_l_nm,
+            rec.tau.tau_r_nm,
+            if rec.saturated { 1.0 } else { 0.0 },
+            tr.k_gain[0][0],
+            tr.k_gain[0][1],
+            tr.k_gain[0][2],
+            tr.k_gain[1][0],
+            tr.k_gain[1][1],
+            tr.k_gain[1][2],
+            rf.d1_m_s[0],
+            rf.d1_m_s[1],
+            rf.d2_m_s2[0],
+            rf.d2_m_s2[1],
+        ];
+        debug_assert_eq!(nums.len(), self.columns.len());
+        for (c, v) in self.columns.iter_mut().zip(nums) {
+            c.push(v);
+        }
+        for (name, v) in rec.channels {
+            match self.channels.iter_mut().find(|(n, _)| n == name) {
+                Some((_, col)) => col.push(*v),
+                None => {
+                    let mut col = vec![f64::NAN; self.rows];
+                    col.push(*v);
+                    self.channels.push((name.clone(), col));
+                }
+            }
+        }
+        self.rows += 1;
+        for (_, col) in self.channels.iter_mut() {
+            col.resize(self.rows, f64::NAN);
+        }
+        Flow::Continue
+    }
+}
+
+/// Runs Python's signal handlers every 4096 samples; a raised exception (KeyboardInterrupt)
+/// stops the run and is kept for the caller.
+#[derive(Debug, Default)]
+pub struct SignalObserver {
+    /// The exception a signal handler raised.
+    pub raised: Option<PyErr>,
+}
+
+impl Observer for SignalObserver {
+    fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
+        if rec.k % 4096 != 4095 {
+            return Flow::Continue;
+        }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Flow::Continue,
+            Err(e) => {
+                self.raised = Some(e);
+                Flow::Stop(format!("interrupted by a signal at t = {} s", rec.t_s))
+            }
+        }
+    }
+}

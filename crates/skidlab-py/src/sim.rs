@@ -1,0 +1,366 @@
+//! The stepping interface: `Sim(scenario, plant, overrides)`, `reset(seed)`, `step(tau_l,
+//! tau_r)`. One step is one control sample: the torques are saturated as the loop does, held
+//! over T_s (zero-order hold), and the pose of the next sample is measured through the
+//! scenario's sensor (noise, delay). The truth comes back separately, for evaluation only.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::intern;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use skidlab::RunSpec;
+use skidlab_control::RefSample;
+use skidlab_core::{Plant, PlantKind, PlantTruth, PoseSample, WheelTorques};
+use skidlab_sim::PoseSensor;
+
+use crate::{args, dicts, errors};
+
+/// The fields of the array observation (`reset_array`, `step_array`, the Gymnasium
+/// environment): the measured pose, then the reference at t_k and its derivatives.
+pub const OBS_FIELDS: [&str; 11] = [
+    "x_m",
+    "y_m",
+    "theta_rad",
+    "ref_x_m",
+    "ref_y_m",
+    "ref_d1_x_m_s",
+    "ref_d1_y_m_s",
+    "ref_d2_x_m_s2",
+    "ref_d2_y_m_s2",
+    "ref_d3_x_m_s3",
+    "ref_d3_y_m_s3",
+];
+
+/// A plant of a scenario stepped one control sample at a time.
+#[pyclass(unsendable, module = "skidlab._native")]
+pub struct Sim {
+    spec: RunSpec,
+    kind: PlantKind,
+    plant: Option<Box<dyn Plant>>,
+    sensor: PoseSensor,
+    k: u64,
+    n: u64,
+    /// Why the episode is over, once it is.
+    done: Option<String>,
+    last: Option<(PlantTruth, PoseSample, RefSample)>,
+    tau: WheelTorques,
+    saturated: bool,
+    terminated: bool,
+}
+
+impl std::fmt::Debug for Sim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sim")
+            .field("plant", &self.kind)
+            .field("k", &self.k)
+            .field("done", &self.done)
+            .finish()
+    }
+}
+
+fn diverged(t: &PlantTruth, max_speed: f64) -> Option<String> {
+    let speed = t.vx_m_s.hypot(t.vy_m_s);
+    if !t.is_finite() {
+        Some(format!("diverged at t = {} s: non-finite state", t.t_s))
+    } else if speed > max_speed {
+        Some(format!(
+            "diverged at t = {} s: speed {speed:.3} m/s above {max_speed} m/s",
+            t.t_s
+        ))
+    } else {
+        None
+    }
+}
+
+impl Sim {
+    fn observe(&mut self, truth: PlantTruth) -> (PoseSample, RefSample) {
+        let t = self.k as f64 * self.spec.sim.sample_period_s;
+        let pose = self.sensor.sample(&truth, self.k, t);
+        let r = self.spec.trajectory.eval(t);
+        self.last = Some((truth, pose, r));
+        (pose, r)
+    }
+
+    fn do_reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<()> {
+        if let Some(s) = seed {
+            self.spec.seed = s;
+        }
+        let plant = self
+            .spec
+            .make_plant(self.kind)
+            .map_err(|f| errors::failure(py, f))?;
+        self.sensor = self.spec.make_sensor();
+        self.k = 0;
+        self.tau = WheelTorques::default();
+        self.saturated = false;
+        self.terminated = false;
+        let truth = plant.truth();
+        self.plant = Some(plant);
+        self.done = diverged(&truth, self.spec.sim.max_speed_m_s);
+        self.terminated = self.done.is_some();
+        self.observe(truth);
+        Ok(())
+    }
+
+    fn do_step(&mut self, py: Python<'_>, tau_l: f64, tau_r: f64) -> PyResult<()> {
+        if !(tau_l.is_finite() && tau_r.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "torques must be finite, got tau_l = {tau_l}, tau_r = {tau_r}"
+            )));
+        }
+        let Some(plant) = self.plant.as_mut() else {
+            return Err(errors::simulation(py, "error: call reset() before step()"));
+        };
+        if let Some(why) = &self.done {
+            return Err(errors::simulation(
+                py,
+                format!("error: the episode is over ({why}); call reset()"),
+            ));
+        }
+        let raw = WheelTorques::new(tau_l, tau_r);
+        let (tau, saturated) = match self.spec.sim.torque_limit_nm {
+            Some(l) => raw.saturate(l),
+            None => (raw, false),
+        };
+        self.tau = tau;
+        self.saturated = saturated;
+        let res = plant.advance(&tau, self.spec.sim.sample_period_s);
+        let truth = plant.truth();
+        self.k += 1;
+        self.done = match res {
+            Err(e) => Some(e.to_string()),
+            Ok(()) => diverged(&truth, self.spec.sim.max_speed_m_s),
+        };
+        self.terminated = self.done.is_some();
+        if self.done.is_none() && self.k >= self.n {
+            self.done = Some(format!("duration {} s reached", self.spec.sim.duration_s));
+        }
+        self.observe(truth);
+        Ok(())
+    }
+
+    fn pose_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        match &self.last {
+            Some((_, p, r)) => dicts::obs(py, p, r),
+            None => Ok(PyDict::new(py)),
+        }
+    }
+
+    fn error_m(&self) -> f64 {
+        match &self.last {
+            Some((t, _, r)) => {
+                let z = t.output_point(self.spec.d0_m);
+                (z[0] - r.p_m[0]).hypot(z[1] - r.p_m[1])
+            }
+            None => f64::NAN,
+        }
+    }
+
+    fn info_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let Some((t, _, r)) = &self.last else {
+            return Ok(d);
+        };
+        let z = t.output_point(self.spec.d0_m);
+        d.set_item(intern!(py, "k"), self.k)?;
+        d.set_item(intern!(py, "t_s"), t.t_s)?;
+        d.set_item(intern!(py, "x_m"), t.x_m)?;
+        d.set_item(intern!(py, "y_m"), t.y_m)?;
+        d.set_item(intern!(py, "theta_rad"), t.theta_rad)?;
+        d.set_item(intern!(py, "vx_m_s"), t.vx_m_s)?;
+        d.set_item(intern!(py, "vy_m_s"), t.vy_m_s)?;
+        d.set_item(intern!(py, "omega_rad_s"), t.omega_rad_s)?;
+        d.set_item(intern!(py, "zeta_x_m"), z[0])?;
+        d.set_item(intern!(py, "zeta_y_m"), z[1])?;
+        d.set_item(intern!(py, "ref_x_m"), r.p_m[0])?;
+        d.set_item(intern!(py, "ref_y_m"), r.p_m[1])?;
+        d.set_item(intern!(py, "error_m"), self.error_m())?;
+        d.set_item(intern!(py, "tau_l_nm"), self.tau.tau_l_nm)?;
+        d.set_item(intern!(py, "tau_r_nm"), self.tau.tau_r_nm)?;
+        d.set_item(intern!(py, "saturated"), self.saturated)?;
+        d.set_item(intern!(py, "terminated"), self.terminated)?;
+        d.set_item(
+            intern!(py, "truncated"),
+            !self.terminated && self.done.is_some(),
+        )?;
+        d.set_item(intern!(py, "done"), self.done.is_some())?;
+        d.set_item(intern!(py, "reason"), self.done.as_deref())?;
+        Ok(d)
+    }
+
+    fn obs_array(&self) -> [f64; 11] {
+        match &self.last {
+            Some((_, p, r)) => [
+                p.x_m,
+                p.y_m,
+                p.theta_rad,
+                r.p_m[0],
+                r.p_m[1],
+                r.d1_m_s[0],
+                r.d1_m_s[1],
+                r.d2_m_s2[0],
+                r.d2_m_s2[1],
+                r.d3_m_s3[0],
+                r.d3_m_s3[1],
+            ],
+            None => [f64::NAN; 11],
+        }
+    }
+}
+
+#[pymethods]
+impl Sim {
+    /// `Sim(scenario, plant="planar", **overrides)`: resolves the scenario (a path or a
+    /// built-in name) with the keyword overrides of `skidlab.run`; call `reset()` before the
+    /// first `step`.
+    #[new]
+    #[pyo3(signature = (scenario, plant="planar", **overrides))]
+    fn new(
+        py: Python<'_>,
+        scenario: &Bound<'_, PyAny>,
+        plant: &str,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        errors::guard(py, || {
+            let spec = args::load(py, scenario, overrides)?;
+            let kind = args::plant(py, plant)?;
+            Ok(Self {
+                sensor: spec.make_sensor(),
+                n: dicts::n_samples(&spec) - 1,
+                spec,
+                kind,
+                plant: None,
+                k: 0,
+                done: None,
+                last: None,
+                tau: WheelTorques::default(),
+                saturated: false,
+                terminated: false,
+            })
+        })
+    }
+
+    /// `reset(seed=None) -> pose`: a fresh plant at the initial pose, the sensor seeded with
+    /// `seed` (kept for later resets; default the scenario's), and the pose dict of sample 0.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyDict>> {
+        errors::guard(py, || {
+            self.do_reset(py, seed)?;
+            self.pose_dict(py)
+        })
+    }
+
+    /// `step(tau_l, tau_r) -> (pose, info)`: holds the torques [N m] (saturated at the
+    /// scenario's limit) for one sample period; `pose` is the measured pose and reference of
+    /// the next sample (the pipe's sample fields), `info` the truth for evaluation (`x_m`,
+    /// `y_m`, `theta_rad`, `vx_m_s`, `vy_m_s`, `omega_rad_s`, `t_s`, `zeta_*`, `error_m`, the
+    /// applied torques, `terminated`, `truncated`, `done`, `reason`).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        tau_l: f64,
+        tau_r: f64,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        errors::guard(py, || {
+            self.do_step(py, tau_l, tau_r)?;
+            Ok((self.pose_dict(py)?, self.info_dict(py)?))
+        })
+    }
+
+    /// `reset_array(seed=None) -> tuple`: `reset` with the observation as a tuple of the 11
+    /// `OBS_FIELDS`.
+    #[pyo3(signature = (seed=None))]
+    fn reset_array(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<[f64; 11]> {
+        errors::guard(py, || {
+            self.do_reset(py, seed)?;
+            Ok(self.obs_array())
+        })
+    }
+
+    /// `step_array(tau_l, tau_r) -> (obs, error_m, terminated, truncated, reason)`: `step`
+    /// without dicts (for learning loops): the observation as a tuple of `OBS_FIELDS`, the
+    /// true tracking error of D [m], and why the episode ended (`None` while it goes on).
+    fn step_array(
+        &mut self,
+        py: Python<'_>,
+        tau_l: f64,
+        tau_r: f64,
+    ) -> PyResult<([f64; 11], f64, bool, bool, Option<String>)> {
+        errors::guard(py, || {
+            self.do_step(py, tau_l, tau_r)?;
+            Ok((
+                self.obs_array(),
+                self.error_m(),
+                self.terminated,
+                !self.terminated && self.done.is_some(),
+                self.done.clone(),
+            ))
+        })
+    }
+
+    /// The truth of the current sample (the `info` dict of `step`).
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.info_dict(py)
+    }
+
+    /// The handshake dict of the run (what a controller may know).
+    fn handshake<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        dicts::handshake_of(py, &self.spec)
+    }
+
+    /// T_s [s].
+    #[getter]
+    fn sample_period_s(&self) -> f64 {
+        self.spec.sim.sample_period_s
+    }
+
+    /// The run's duration [s]; an episode has `n_samples` samples, `n_samples - 1` steps.
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.spec.sim.duration_s
+    }
+
+    /// Samples of a complete episode, floor(duration / T_s) + 1.
+    #[getter]
+    fn n_samples(&self) -> u64 {
+        self.n + 1
+    }
+
+    /// The saturation of each side's torque [N m], or `None`.
+    #[getter]
+    fn torque_limit_nm(&self) -> Option<f64> {
+        self.spec.sim.torque_limit_nm
+    }
+
+    /// The current sample index k.
+    #[getter]
+    fn k(&self) -> u64 {
+        self.k
+    }
+
+    /// The plant's name.
+    #[getter]
+    fn plant(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// The seed of the sensor's noise stream.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.spec.seed
+    }
+
+    /// Why the episode ended, or `None`.
+    #[getter]
+    fn done_reason(&self) -> Option<String> {
+        self.done.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Sim(scenario={:?}, plant={:?}, k={})",
+            self.spec.scenario_path.display().to_string(),
+            self.kind.name(),
+            self.k
+        )
+    }
+}

@@ -1,0 +1,74 @@
+"""Speed of the Python routes: a Python callable through skidlab.run, and the stepping
+interface (Sim.step with dicts, Sim.step_array with tuples), on the analytic plants.
+
+    python python/bench_py.py [--duration 20] [--plants reduced,planar]
+
+Prints one JSON object: samples (or steps) per second for each route and plant, with the
+built-in `robust` controller's rate through the same run() for the overhead. Targets
+(issue 15): callable >= 20 000 samples/s, stepping >= 50 000 steps/s.
+"""
+
+import argparse
+import json
+import time
+
+import skidlab
+from skidlab.pd import PdOnD
+
+
+def rate(n, f):
+    t0 = time.perf_counter()
+    f()
+    return n / (time.perf_counter() - t0)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--plants", default="reduced,planar")
+    ap.add_argument("--scenario", default="paper-circle")
+    g = ap.parse_args()
+    out = {"scenario": g.scenario, "duration_s": g.duration}
+    sc = g.scenario
+    for plant in g.plants.split(","):
+        sim = skidlab.Sim(sc, plant=plant, duration_s=g.duration)
+        n = sim.n_samples
+        res = {"samples": n}
+        res["builtin_robust_samples_per_s"] = rate(n, lambda: skidlab.run(
+            sc, plant=plant, controller="robust", duration_s=g.duration))
+        res["callable_const_samples_per_s"] = rate(n, lambda: skidlab.run(
+            sc, plant=plant, controller=lambda o: (0.0, 0.0), duration_s=g.duration))
+        res["callable_pd_samples_per_s"] = rate(n, lambda: skidlab.run(
+            sc, plant=plant, controller=PdOnD(), duration_s=g.duration))
+        res["callable_pd_tuple_samples_per_s"] = rate(n, lambda: skidlab.run(
+            sc, plant=plant, controller=PdOnD(trace=False), duration_s=g.duration))
+
+        def steps_dict():
+            sim.reset()
+            step = sim.step
+            for _ in range(n - 1):
+                step(0.5, 0.6)
+
+        def steps_array():
+            sim.reset_array()
+            step = sim.step_array
+            for _ in range(n - 1):
+                step(0.5, 0.6)
+
+        def steps_pd():
+            pd = PdOnD(trace=False)
+            pd.start(sim.handshake())
+            pose = sim.reset()
+            step = sim.step
+            for _ in range(n - 1):
+                pose, _info = step(*pd(pose))
+
+        res["step_dict_steps_per_s"] = rate(n - 1, steps_dict)
+        res["step_array_steps_per_s"] = rate(n - 1, steps_array)
+        res["step_pd_steps_per_s"] = rate(n - 1, steps_pd)
+        out[plant] = {k: (round(v) if isinstance(v, float) else v) for k, v in res.items()}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""skidlab.run: built-in controllers against the CLI, Python callables, errors."""
+
+import csv
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+import skidlab
+from skidlab.pd import PdOnD
+
+from conftest import ROOT, SCENARIO, cli_binary
+
+METRIC_KEYS = {
+    "plant", "controller", "estimator", "d0_m", "eta1_min_m_s", "mu", "mu_belief",
+    "rms_error_m", "final_error_m", "final_mean_error_m", "overshoot_m", "settling_time_s",
+    "control_energy", "max_abs_torque_nm", "estimator_rms_m", "estimator_rms_d1_m_s",
+    "saturated_fraction", "x_icr_final_m", "t_end_s", "completed", "error",
+}
+
+
+def same(a, b):
+    """Equal numbers, NaN equal to NaN (JSON writes NaN as null)."""
+    if a is None or b is None:
+        return a is None and b is None
+    if isinstance(a, float) and math.isnan(a):
+        return isinstance(b, float) and math.isnan(b)
+    return a == b
+
+
+def test_builtin_matches_cli(tmp_path):
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(cli_binary()), "run", str(SCENARIO), "--plant", "reduced", "--controller",
+         "robust", "--duration", "3", "--out", str(out)],
+        check=True, cwd=ROOT, capture_output=True)
+    cli = json.loads((out / "metrics.json").read_text())
+    r = skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=3)
+    assert METRIC_KEYS <= set(r.metrics)
+    assert r.completed
+    assert len(cli["runs"]) == 1
+    for k, v in cli["runs"][0].items():
+        assert same(r.metrics[k], v), (k, r.metrics[k], v)
+    for k in ("robot", "params", "seed", "skidlab_version"):
+        assert r.report[k] == cli[k], k
+    # The time series: the CSV's columns and values, bit for bit.
+    with open(out / "timeseries.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    ts = r.timeseries
+    assert set(skidlab.TIMESERIES_COLUMNS) <= set(ts)
+    assert len(ts["t_s"]) == len(rows)
+    for col in skidlab.TIMESERIES_COLUMNS:
+        want = np.array([float(row[col]) for row in rows])
+        np.testing.assert_array_equal(ts[col], want, err_msg=col)
+    assert ts["plant"][0] == "reduced" and ts["controller"][0] == "robust"
+
+
+def test_builtin_scenario_by_name():
+    r = skidlab.run("paper-circle", plant="reduced", controller="adaptive", duration_s=0.5)
+    assert r.metrics["controller"] == "adaptive"
+    assert "paper-circle" in skidlab.builtin_scenarios()
+
+
+def test_python_pd_callable_is_deterministic():
+    a = skidlab.run(str(SCENARIO), plant="planar", controller=PdOnD(), duration_s=4)
+    b = skidlab.run(str(SCENARIO), plant="planar", controller=PdOnD(), duration_s=4)
+    assert a.completed, a.metrics["error"]
+    assert a.metrics["controller"] == "python:PdOnD"
+    assert a.metrics["estimator"] == "external"
+    assert a.metrics == b.metrics
+    for col in skidlab.TIMESERIES_COLUMNS:
+        np.testing.assert_array_equal(a.timeseries[col], b.timeseries[col], err_msg=col)
+    assert set(a.channels) == {"e_x_m", "e_y_m", "omega_des_rad_s", "eta1_m_s"}
+    assert len(a.channels["e_x_m"]) == len(a.timeseries["t_s"])
+    # It tracks: the error falls from the 2 m start.
+    assert a.timeseries["error_m"][-1] < a.timeseries["error_m"][0]
+
+
+def test_plain_function_and_tuple_reply():
+    hs = skidlab.handshake(str(SCENARIO))
+    assert hs["d0_m"] > 0 and hs["vehicle"]["mass_kg"] > 0
+    assert hs["trajectory"]["kind"] == "circle"
+    seen = []
+
+    def const(obs):
+        seen.append(obs)
+        return 0.5, 0.6
+
+    r = skidlab.run(str(SCENARIO), plant="reduced", controller=const, duration_s=0.01)
+    assert r.completed
+    assert [o["k"] for o in seen] == list(range(11))
+    o = seen[3]
+    assert set(o) == {"type", "k", "t_s", "x_m", "y_m", "theta_rad", "ref"}
+    assert set(o["ref"]) == {"p_m", "d1_m_s", "d2_m_s2", "d3_m_s3"}
+    assert o["t_s"] == 3 * hs["sample_period_s"]
+    np.testing.assert_array_equal(r.timeseries["tau_l_nm"], 0.5)
+
+
+def test_exception_in_callable():
+    def bad(obs):
+        if obs["k"] == 5:
+            return 1.0 / 0.0
+        return 0.0, 0.0
+
+    with pytest.raises(skidlab.ControllerError) as ei:
+        skidlab.run(str(SCENARIO), plant="reduced", controller=bad, duration_s=1,
+                    timeseries_every=1)
+    e = ei.value
+    assert "sample k = 5" in str(e) and "t = 0.005 s" in str(e)
+    assert "ZeroDivisionError" in str(e)
+    assert isinstance(e.__cause__, ZeroDivisionError)
+    assert isinstance(e, skidlab.SimulationError) and isinstance(e, RuntimeError)
+    # The run so far is complete up to the sample before.
+    assert e.result is not None
+    assert len(e.result.timeseries["t_s"]) == 5
+    assert not e.result.metrics["completed"]
+    assert "ZeroDivisionError" in e.result.metrics["error"]
+
+
+def test_bad_replies():
+    with pytest.raises(skidlab.ControllerError, match="missing key `tau_r_nm`"):
+        skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01,
+                    controller=lambda o: {"tau_l_nm": 1.0})
+    with pytest.raises(skidlab.ControllerError, match="non-finite torque `tau_l_nm` = NaN"):
+        skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01,
+                    controller=lambda o: (float("nan"), 0.0))
+    with pytest.raises(skidlab.ControllerError, match="expected \\(tau_l, tau_r\\)"):
+        skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01, controller=lambda o: "x")
+    with pytest.raises(TypeError):
+        skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01, controller=3)
+
+
+def test_bad_inputs(tmp_path):
+    with pytest.raises(skidlab.InputError):
+        skidlab.run(str(tmp_path / "nope.toml"), plant="reduced", controller="robust")
+    bad = tmp_path / "bad.toml"
+    text = SCENARIO.read_text().replace('kind = "circle"', 'kind = "circle"\nradius_mm = 3.0')
+    text = text.replace('robot = "../robots/p3at.urdf"',
+                        f'robot = "{ROOT / "robots" / "p3at.urdf"}"')
+    bad.write_text(text)
+    with pytest.raises(skidlab.InputError) as ei:
+        skidlab.run(str(bad), plant="reduced", controller="robust")
+    line = text.splitlines().index("radius_mm = 3.0") + 1
+    assert f"bad.toml:{line}:1" in str(ei.value), str(ei.value)
+    assert isinstance(ei.value, ValueError)
+    with pytest.raises(skidlab.InputError, match="unknown plant"):
+        skidlab.run(str(SCENARIO), plant="nope", controller="robust")
+    with pytest.raises(skidlab.InputError, match="unknown controller"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="nope")
+    with pytest.raises(skidlab.InputError, match="unknown option `mux`"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", mux=0.3)
+    with pytest.raises(skidlab.InputError, match="--duration"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=-1)
+    with pytest.raises(skidlab.InputError, match="--terrain"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", terrain="lava")
+
+
+def test_overrides_apply():
+    r = skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.2,
+                    mu=0.5, mu_belief=1.2, seed=7, terrain="gravel")
+    assert r.metrics["mu"] == 0.5
+    assert abs(r.metrics["mu_belief"] - 0.6) < 1e-12
+    assert r.report["seed"] == 7
+    assert r.metrics["t_end_s"] == pytest.approx(0.2)
