@@ -132,18 +132,35 @@ def test_bad_replies():
         skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01, controller=3)
 
 
+def cli_error(path):
+    """The CLI's message for a bad scenario (stderr of `skidlab run`, which exits 2)."""
+    p = subprocess.run([str(cli_binary()), "run", str(path), "--plant", "reduced", "--out",
+                        str(path.with_suffix(".out"))], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 2, p.stderr
+    return p.stderr.strip()
+
+
 def test_bad_inputs(tmp_path):
     with pytest.raises(skidlab.InputError):
         skidlab.run(str(tmp_path / "nope.toml"), plant="reduced", controller="robust")
-    bad = tmp_path / "bad.toml"
-    text = SCENARIO.read_text().replace('kind = "circle"', 'kind = "circle"\nradius_mm = 3.0')
-    text = text.replace('robot = "../robots/p3at.urdf"',
-                        f'robot = "{ROOT / "robots" / "p3at.urdf"}"')
-    bad.write_text(text)
-    with pytest.raises(skidlab.InputError) as ei:
-        skidlab.run(str(bad), plant="reduced", controller="robust")
-    line = text.splitlines().index("radius_mm = 3.0") + 1
-    assert f"bad.toml:{line}:1" in str(ei.value), str(ei.value)
+    text = SCENARIO.read_text().replace('robot = "../robots/p3at.urdf"',
+                                        f'robot = "{ROOT / "robots" / "p3at.urdf"}"')
+    lines = text.splitlines()
+    # A bad value is located at the value (line:col of `"one"`); an unknown key of the
+    # trajectory (an enum tagged by `kind`) at its table header, as the CLI does.
+    cases = [
+        ("seed.toml", text.replace("seed = 1\n", 'seed = "one"\n'),
+         f"seed.toml:{lines.index('seed = 1') + 1}:8"),
+        ("traj.toml", text.replace('kind = "circle"', 'kind = "circle"\nradius_mm = 3.0'),
+         f"traj.toml:{lines.index('[trajectory]') + 1}:1"),
+    ]
+    for name, bad_text, where in cases:
+        bad = tmp_path / name
+        bad.write_text(bad_text)
+        with pytest.raises(skidlab.InputError) as ei:
+            skidlab.run(str(bad), plant="reduced", controller="robust")
+        assert str(ei.value) == cli_error(bad)
+        assert where in str(ei.value), str(ei.value)
     assert isinstance(ei.value, ValueError)
     with pytest.raises(skidlab.InputError, match="unknown plant"):
         skidlab.run(str(SCENARIO), plant="nope", controller="robust")

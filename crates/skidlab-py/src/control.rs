@@ -2,7 +2,8 @@
 //! pose and the reference at t_k (the pipe protocol's sample fields, [`crate::dicts::obs`]),
 //! answering `(tau_l, tau_r)` or a dict `{"tau_l_nm", "tau_r_nm", "trace"?, "k"?}` (the pipe's
 //! reply). A Python exception or a bad answer stops the run at that sample: the controller
-//! answers NaN torques (the loop stops there) and keeps the diagnostic in its [`FailureSlot`].
+//! answers NaN torques, reports the diagnostic through [`Controller::failure`] (the loop stops
+//! there, as for an external process) and keeps the exception in its [`FailureSlot`].
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -275,5 +276,9 @@ impl Controller for PyController {
 
     fn channels(&self) -> &[(String, f64)] {
         &self.channels
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure.borrow().as_ref().map(|f| f.message.clone())
     }
 }

@@ -2,7 +2,6 @@
 //! `timeseries.csv`, with the same values) and a check of Python's signals (Ctrl-C).
 
 use pyo3::prelude::*;
-use skidlab_control::Trajectory;
 use skidlab_sim::{Flow, Observer, SampleRecord};
 
 /// The numeric columns of `timeseries.csv` (all but `plant`, `controller` and `channels`), in
@@ -20,7 +19,6 @@ pub fn numeric_columns() -> Vec<&'static str> {
 pub struct ArrayObserver {
     every: u64,
     d0_m: f64,
-    trajectory: Trajectory,
     /// One vector per [`numeric_columns`] entry.
     pub columns: Vec<Vec<f64>>,
     /// Trace channels by name, NaN where a sample did not have one.
@@ -29,12 +27,11 @@ pub struct ArrayObserver {
 }
 
 impl ArrayObserver {
-    /// Records every `every`-th sample of a run with output offset `d0_m` along `trajectory`.
-    pub fn new(every: u64, d0_m: f64, trajectory: Trajectory) -> Self {
+    /// Records every `every`-th sample of a run with output offset `d0_m`.
+    pub fn new(every: u64, d0_m: f64) -> Self {
         Self {
             every: every.max(1),
             d0_m,
-            trajectory,
             columns: vec![Vec::new(); numeric_columns().len()],
             channels: Vec::new(),
             rows: 0,
@@ -49,7 +46,7 @@ impl Observer for ArrayObserver {
         }
         let t = rec.truth;
         let tr = rec.trace;
-        let rf = self.trajectory.eval(rec.t_s);
+        let rf = rec.reference;
         let z = t.output_point(self.d0_m);
         let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
         let nums = [

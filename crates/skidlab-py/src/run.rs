@@ -93,9 +93,9 @@ pub fn run<'py>(
             };
         let mut plant_box = spec.make_plant(kind).map_err(|f| errors::failure(py, f))?;
         let every = timeseries_every.unwrap_or(spec.timeseries_every);
-        let mut arrays = ArrayObserver::new(every, spec.d0_m, spec.trajectory.clone());
+        let mut arrays = ArrayObserver::new(every, spec.d0_m);
         let mut signals = SignalObserver::default();
-        let mut rec = skidlab::runner::run_with(
+        let rec = skidlab::runner::run_with(
             &spec,
             kind,
             plant_box.as_mut(),
@@ -108,9 +108,6 @@ pub fn run<'py>(
             return Err(e);
         }
         let failure = slot.and_then(|s| s.take());
-        if let Some(f) = &failure {
-            rec.error = Some(f.message.clone());
-        }
         let report = skidlab::runner::report(&spec, vec![rec]);
         let text = serde_json::to_string(&report)
             .map_err(|e| errors::simulation(py, format!("error: cannot encode the report: {e}")))?;
