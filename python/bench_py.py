@@ -10,10 +10,16 @@ built-in `robust` controller's rate through the same run() for the overhead. Tar
 
 import argparse
 import json
+import os
+import sys
 import time
 
-import skidlab
-from skidlab.pd import PdOnD
+# The installed package, not the source folder beside this script (it has no `_native`).
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
+
+import skidlab  # noqa: E402
+from skidlab.pd import PdOnD  # noqa: E402
 
 
 def rate(n, f):
@@ -43,17 +49,25 @@ def main():
         res["callable_pd_tuple_samples_per_s"] = rate(n, lambda: skidlab.run(
             sc, plant=plant, controller=PdOnD(trace=False), duration_s=g.duration))
 
+        # The stepping routes replay the torques of the PD law's closed loop, so that the plant
+        # does the work of a real run (constant torques would diverge on a long run) and the
+        # Python side does nothing but step.
+        rec = skidlab.run(sc, plant=plant, controller=PdOnD(trace=False),
+                          duration_s=g.duration, timeseries_every=1)
+        taus = list(zip(rec.timeseries["tau_l_nm"].tolist(),
+                        rec.timeseries["tau_r_nm"].tolist()))[: n - 1]
+
         def steps_dict():
             sim.reset()
             step = sim.step
-            for _ in range(n - 1):
-                step(0.5, 0.6)
+            for tl, tr in taus:
+                step(tl, tr)
 
         def steps_array():
             sim.reset_array()
             step = sim.step_array
-            for _ in range(n - 1):
-                step(0.5, 0.6)
+            for tl, tr in taus:
+                step(tl, tr)
 
         def steps_pd():
             pd = PdOnD(trace=False)
@@ -63,8 +77,8 @@ def main():
             for _ in range(n - 1):
                 pose, _info = step(*pd(pose))
 
-        res["step_dict_steps_per_s"] = rate(n - 1, steps_dict)
-        res["step_array_steps_per_s"] = rate(n - 1, steps_array)
+        res["step_dict_steps_per_s"] = rate(len(taus), steps_dict)
+        res["step_array_steps_per_s"] = rate(len(taus), steps_array)
         res["step_pd_steps_per_s"] = rate(n - 1, steps_pd)
         out[plant] = {k: (round(v) if isinstance(v, float) else v) for k, v in res.items()}
     print(json.dumps(out, indent=2))

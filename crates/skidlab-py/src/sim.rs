@@ -30,6 +30,10 @@ pub const OBS_FIELDS: [&str; 11] = [
     "ref_d3_y_m_s3",
 ];
 
+/// What `step_array` returns: the observation, the true error of D [m], terminated,
+/// truncated, and why the episode ended.
+pub type StepArray = ([f64; 11], f64, bool, bool, Option<String>);
+
 /// A plant of a scenario stepped one control sample at a time.
 #[pyclass(unsendable, module = "skidlab._native")]
 pub struct Sim {
@@ -284,7 +288,7 @@ impl Sim {
         py: Python<'_>,
         tau_l: f64,
         tau_r: f64,
-    ) -> PyResult<([f64; 11], f64, bool, bool, Option<String>)> {
+    ) -> PyResult<StepArray> {
         errors::guard(py, || {
             self.do_step(py, tau_l, tau_r)?;
             Ok((
