@@ -1,11 +1,14 @@
 """Speed of the Python routes: a Python callable through skidlab.run, and the stepping
 interface (Sim.step with dicts, Sim.step_array with tuples), on the analytic plants.
 
-    python python/bench_py.py [--duration 20] [--plants reduced,planar]
+    python3 python/bench_py.py [--duration 100] [--plants reduced,planar] [--out FILE]
 
-Prints one JSON object: samples (or steps) per second for each route and plant, with the
-built-in `robust` controller's rate through the same run() for the overhead. Targets
-(issue 15): callable >= 20 000 samples/s, stepping >= 50 000 steps/s.
+Prints one JSON object (and writes it to FILE): samples (or steps) per second for each route
+and plant, with the built-in `robust` controller's rate through the same run() for the
+overhead, and the two figures of issue 15's targets, each the slower analytic plant's:
+`python_callback_samples_per_s` (a run with the PD law on D as a Python callable, dict
+replies with trace; target >= 20 000) and `python_step_steps_per_s` (`Sim.step`, dicts, the
+PD loop's torques replayed; target >= 50 000). `skidlab bench --python-json FILE` judges them.
 """
 
 import argparse
@@ -30,9 +33,10 @@ def rate(n, f):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--duration", type=float, default=100.0, help="simulated seconds per run")
     ap.add_argument("--plants", default="reduced,planar")
     ap.add_argument("--scenario", default="paper-circle")
+    ap.add_argument("--out", help="also write the JSON to this file")
     g = ap.parse_args()
     out = {"scenario": g.scenario, "duration_s": g.duration}
     sc = g.scenario
@@ -81,7 +85,16 @@ def main():
         res["step_array_steps_per_s"] = rate(len(taus), steps_array)
         res["step_pd_steps_per_s"] = rate(n - 1, steps_pd)
         out[plant] = {k: (round(v) if isinstance(v, float) else v) for k, v in res.items()}
-    print(json.dumps(out, indent=2))
+    analytic = [out[p] for p in ("reduced", "planar") if p in out]
+    if analytic:
+        out["python_callback_samples_per_s"] = min(x["callable_pd_samples_per_s"] for x in analytic)
+        out["python_step_steps_per_s"] = min(x["step_dict_steps_per_s"] for x in analytic)
+    text = json.dumps(out, indent=2)
+    print(text)
+    if g.out:
+        os.makedirs(os.path.dirname(os.path.abspath(g.out)), exist_ok=True)
+        with open(g.out, "w") as f:
+            f.write(text + "\n")
 
 
 if __name__ == "__main__":

@@ -283,12 +283,7 @@ impl Sim {
     /// `step_array(tau_l, tau_r) -> (obs, error_m, terminated, truncated, reason)`: `step`
     /// without dicts (for learning loops): the observation as a tuple of `OBS_FIELDS`, the
     /// true tracking error of D [m], and why the episode ended (`None` while it goes on).
-    fn step_array(
-        &mut self,
-        py: Python<'_>,
-        tau_l: f64,
-        tau_r: f64,
-    ) -> PyResult<StepArray> {
+    fn step_array(&mut self, py: Python<'_>, tau_l: f64, tau_r: f64) -> PyResult<StepArray> {
         errors::guard(py, || {
             self.do_step(py, tau_l, tau_r)?;
             Ok((

@@ -89,6 +89,9 @@ pub struct BenchOptions {
     pub skip_integrators: bool,
     /// JSON of `bench/peer_mujoco.py` (`mujoco_step_us`), to compare the physics step with.
     pub mujoco_json: Option<PathBuf>,
+    /// JSON of `python/bench_py.py --out` (`python_callback_samples_per_s`,
+    /// `python_step_steps_per_s`): the Python package's routes, measured by the package.
+    pub python_json: Option<PathBuf>,
     /// Measure the cost of recording (default true); false leaves `recording` `null`.
     pub record: bool,
 }
@@ -107,6 +110,7 @@ impl Default for BenchOptions {
             skip_sweep: false,
             skip_integrators: false,
             mujoco_json: None,
+            python_json: None,
             record: true,
         }
     }
@@ -297,6 +301,12 @@ pub struct BenchReport {
     pub mujoco_step_us: Option<f64>,
     /// physics_step_us_p3at / mujoco_step_us.
     pub physics_step_vs_mujoco: Option<f64>,
+    /// Samples/s of a 100 s run with a Python callable controller (the PD law on D) through
+    /// `skidlab.run`, the slower analytic plant, from `--python-json`.
+    pub python_callback_samples_per_s: Option<f64>,
+    /// Steps/s of `skidlab.Sim.step` (dict interface, replayed torques), the slower analytic
+    /// plant, from `--python-json`.
+    pub python_step_steps_per_s: Option<f64>,
     /// Peak resident memory of the whole bench process [MB] (VmHWM; Linux only).
     pub peak_rss_mb: Option<f64>,
     /// Targets with their verdicts.
@@ -774,6 +784,27 @@ fn read_mujoco(path: &Path) -> Result<f64, Failure> {
         })
 }
 
+/// The two figures of `python/bench_py.py --out`: (callback samples/s, stepping steps/s).
+fn read_python(path: &Path) -> Result<(f64, f64), Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("error: cannot read `{}`: {e}", path.display())))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Failure::Input(format!("error: `{}`: {e}", path.display())))?;
+    let num =
+        |key: &str| {
+            v.get(key).and_then(serde_json::Value::as_f64).ok_or_else(|| {
+            Failure::Input(format!(
+                "error: `{}` has no number `{key}` (write it with python/bench_py.py --out)",
+                path.display()
+            ))
+        })
+        };
+    Ok((
+        num("python_callback_samples_per_s")?,
+        num("python_step_steps_per_s")?,
+    ))
+}
+
 fn check(
     name: &str,
     value: Option<f64>,
@@ -853,6 +884,8 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         recording_unavailable: None,
         mujoco_step_us: None,
         physics_step_vs_mujoco: None,
+        python_callback_samples_per_s: None,
+        python_step_steps_per_s: None,
         peak_rss_mb: None,
         targets: Vec::new(),
     };
@@ -872,6 +905,11 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         let m = read_mujoco(p)?;
         r.mujoco_step_us = Some(m);
         r.physics_step_vs_mujoco = r.physics_step_us_p3at.map(|s| s / m);
+    }
+    if let Some(p) = &opts.python_json {
+        let (cb, st) = read_python(p)?;
+        r.python_callback_samples_per_s = Some(cb);
+        r.python_step_steps_per_s = Some(st);
     }
 
     if !opts.physics_only {
@@ -1031,6 +1069,21 @@ fn targets(r: &BenchReport) -> Vec<TargetCheck> {
         1.0,
         None,
     ));
+    // Issue 15: a 100 s run at 1 ms with a Python controller in <= 5 s; stepping from Python.
+    t.push(check(
+        "python_callback_samples_per_s",
+        r.python_callback_samples_per_s,
+        true,
+        20_000.0,
+        None,
+    ));
+    t.push(check(
+        "python_step_steps_per_s",
+        r.python_step_steps_per_s,
+        true,
+        50_000.0,
+        None,
+    ));
     t
 }
 
@@ -1066,6 +1119,14 @@ impl BenchReport {
                 s,
                 "mujoco step (p3at) {m:.2} µs; skidlab / mujoco = {}",
                 opt(self.physics_step_vs_mujoco, 2)
+            );
+        }
+        if self.python_callback_samples_per_s.is_some() {
+            let _ = writeln!(
+                s,
+                "python (bench_py.py): callable controller {} samples/s, Sim.step {} steps/s",
+                opt(self.python_callback_samples_per_s, 0),
+                opt(self.python_step_steps_per_s, 0)
             );
         }
         if self.controller_us_adaptive.is_some() {

@@ -102,6 +102,9 @@ struct BenchArgs {
     /// JSON of bench/peer_mujoco.py to compare the physics step with.
     #[arg(long)]
     mujoco_json: Option<PathBuf>,
+    /// JSON of python/bench_py.py --out with the Python package's speed.
+    #[arg(long)]
+    python_json: Option<PathBuf>,
 }
 
 fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
@@ -112,6 +115,7 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         scenario: a.scenario.clone(),
         record: !a.no_record,
         mujoco_json: a.mujoco_json.clone(),
+        python_json: a.python_json.clone(),
         ..Default::default()
     };
     let r = skidlab::bench::bench(&opts)?;

@@ -25,6 +25,45 @@ fn short_report() -> BenchReport {
     bench(&opts).expect("bench runs")
 }
 
+/// `--python-json`: the figures of `python/bench_py.py --out` become the two Python targets,
+/// judged against issue 15's thresholds; a file without them is an input error.
+#[test]
+fn python_json_feeds_the_python_targets() {
+    let dir = std::env::temp_dir().join(format!("skidlab-bench-py-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let good = dir.join("bench_py.json");
+    std::fs::write(
+        &good,
+        r#"{"python_callback_samples_per_s": 30000.0, "python_step_steps_per_s": 40000.0}"#,
+    )
+    .expect("write");
+    let opts = |p: &std::path::Path| BenchOptions {
+        robots_dir: root().join("robots"),
+        physics_steps: 400,
+        physics_only: true,
+        python_json: Some(p.to_path_buf()),
+        ..BenchOptions::default()
+    };
+    let r = bench(&opts(&good)).expect("bench runs");
+    assert_eq!(r.python_callback_samples_per_s, Some(30000.0));
+    let verdict = |name: &str| {
+        r.targets
+            .iter()
+            .find(|t| t.name == name)
+            .and_then(|t| t.pass)
+    };
+    assert_eq!(verdict("python_callback_samples_per_s"), Some(true));
+    assert_eq!(verdict("python_step_steps_per_s"), Some(false));
+
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"python_callback_samples_per_s": 30000.0}"#).expect("write");
+    match bench(&opts(&bad)) {
+        Err(skidlab::Failure::Input(m)) => assert!(m.contains("python_step_steps_per_s"), "{m}"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn positive(v: Option<f64>, what: &str) -> f64 {
     let v = v.unwrap_or_else(|| panic!("{what} missing"));
     assert!(v.is_finite() && v > 0.0, "{what} = {v}");
@@ -61,6 +100,8 @@ fn short_bench_reports_every_figure() {
         "sweep_speedup_2_jobs",
         "recording.extra_wall_fraction",
         "physics_step_vs_mujoco",
+        "python_callback_samples_per_s",
+        "python_step_steps_per_s",
     ] {
         assert!(
             names.contains(&want),
