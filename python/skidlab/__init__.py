@@ -122,6 +122,10 @@ def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_
     failure = raw["failure"]
     if failure is not None:
         message, cause = failure
+        if isinstance(cause, BaseException) and not isinstance(cause, Exception):
+            # KeyboardInterrupt (Ctrl-C inside the callable), SystemExit: not the
+            # controller's failure, so they propagate as themselves.
+            raise cause
         err = ControllerError(message, result)
         if cause is not None:
             raise err from cause

@@ -181,3 +181,14 @@ def test_overrides_apply():
     assert abs(r.metrics["mu_belief"] - 0.6) < 1e-12
     assert r.report["seed"] == 7
     assert r.metrics["t_end_s"] == pytest.approx(0.2)
+
+
+def test_keyboard_interrupt_in_callable_propagates():
+    """Ctrl-C inside a callable is the user's interrupt, not a controller failure."""
+    def interrupted(obs):
+        if obs["k"] == 3:
+            raise KeyboardInterrupt
+        return 0.0, 0.0
+
+    with pytest.raises(KeyboardInterrupt):
+        skidlab.run(str(SCENARIO), plant="reduced", controller=interrupted, duration_s=0.1)
