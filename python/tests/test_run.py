@@ -192,3 +192,22 @@ def test_keyboard_interrupt_in_callable_propagates():
 
     with pytest.raises(KeyboardInterrupt):
         skidlab.run(str(SCENARIO), plant="reduced", controller=interrupted, duration_s=0.1)
+
+
+def test_urdf_overrides_as_the_cli(tmp_path):
+    r = skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
+                    wheel_radius_m=0.2, lock_joint=[], package_path=str(ROOT / "robots"))
+    assert r.report["params"]["wheel_radius_m"] == 0.2
+    p = subprocess.run([str(cli_binary()), "run", str(SCENARIO), "--plant", "reduced",
+                        "--lock-joint", "nope", "--duration", "0.1", "--out",
+                        str(tmp_path / "out")],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 2
+    with pytest.raises(skidlab.InputError) as ei:
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", lock_joint="nope")
+    assert str(ei.value) == p.stderr.strip()
+    assert "--lock-joint `nope`: no such joint" in str(ei.value)
+    with pytest.raises(skidlab.InputError, match="--wheel-radius"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", wheel_radius_m=-1.0)
+    with pytest.raises(skidlab.InputError, match="`lock_joint`"):
+        skidlab.run(str(SCENARIO), plant="reduced", controller="robust", lock_joint=3)

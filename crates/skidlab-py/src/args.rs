@@ -19,6 +19,9 @@ pub const OVERRIDE_KEYS: &[&str] = &[
     "terrain",
     "mu_belief",
     "speed_m_s",
+    "package_path",
+    "wheel_radius_m",
+    "lock_joint",
 ];
 
 fn bad_value(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>, want: &str) -> PyErr {
@@ -38,6 +41,23 @@ fn number(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     }
     v.extract::<f64>()
         .map_err(|_| bad_value(py, key, v, "a number"))
+}
+
+/// One value or a list of them (`"a"`, `["a", "b"]`), each extracted as `T`.
+fn one_or_many<'py, T: FromPyObjectOwned<'py>>(
+    py: Python<'py>,
+    key: &str,
+    v: &Bound<'py, PyAny>,
+    want: &str,
+) -> PyResult<Vec<T>> {
+    if let Ok(one) = v.extract::<T>()
+        && !v.is_instance_of::<pyo3::types::PyList>()
+        && !v.is_instance_of::<pyo3::types::PyTuple>()
+    {
+        return Ok(vec![one]);
+    }
+    v.extract::<Vec<T>>()
+        .map_err(|_| bad_value(py, key, v, want))
 }
 
 /// The overrides of a keyword dict; `None` values are ignored, unknown keys refused.
@@ -65,6 +85,13 @@ pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Ove
                     v.extract::<PathBuf>()
                         .map_err(|_| bad_value(py, &key, &v, "a path"))?,
                 )
+            }
+            "package_path" => {
+                ov.urdf.package_path = one_or_many(py, &key, &v, "a folder path or a list of them")?
+            }
+            "wheel_radius_m" => ov.urdf.wheel_radius = Some(number(py, &key, &v)?),
+            "lock_joint" => {
+                ov.urdf.lock_joint = one_or_many(py, &key, &v, "a joint name or a list of them")?
             }
             "terrain" => {
                 ov.terrain = Some(
