@@ -211,3 +211,13 @@ def test_urdf_overrides_as_the_cli(tmp_path):
         skidlab.run(str(SCENARIO), plant="reduced", controller="robust", wheel_radius_m=-1.0)
     with pytest.raises(skidlab.InputError, match="`lock_joint`"):
         skidlab.run(str(SCENARIO), plant="reduced", controller="robust", lock_joint=3)
+
+
+def test_every_builtin_scenario_resolves():
+    """The scenarios embedded in the extension resolve from their written-out copies (their
+    robots are embedded beside them)."""
+    names = skidlab.builtin_scenarios()
+    assert len(names) == len(list((ROOT / "scenarios").glob("*.toml")))
+    for n in names:
+        sim = skidlab.Sim(n, plant="reduced")
+        assert sim.n_samples > 1, n
