@@ -144,7 +144,7 @@ pub fn layout_for_runs(runs: &[(&str, &str)], validation_names: &[String]) -> Ve
             .collect();
         let verdicts: Vec<String> = validation_names
             .iter()
-            .map(|n| validation(n, "rapier", c, "holds"))
+            .map(|n| crate::paths::verdict_lane("rapier", c, n))
             .collect();
         tabs.push(TabSpec {
             title: format!("rapier vs analytic: {c}"),
@@ -171,7 +171,7 @@ pub fn layout_for_runs(runs: &[(&str, &str)], validation_names: &[String]) -> Ve
                     predictions,
                 ),
                 view(
-                    "Verdicts on rapier (1 holds, 0 violated)",
+                    "Verdicts on rapier, one lane each (up: holds, down: violated)",
                     ViewKind::TimeSeries,
                     verdicts,
                 ),

@@ -27,6 +27,7 @@
 //! | `/plots/validation/{name}/{plant}/{controller}/{value,threshold,holds}` | validator | on call |
 //! | `/world/{plant}/{controller}/prediction/{planar,reduced}` | ghost path of the analytic model restarted from the physics state | each finished prediction |
 //! | `/plots/icr/x_icr_planar_prediction/{plant}/{controller}` | x_ICR of the restarted planar model [m] | validator |
+//! | `/plots/verdicts/{plant}/{controller}/{name}` | verdict lane: lane + 0.8 holds, lane violated | validator |
 //! | `/log/validation` | text log of verdict changes | on change |
 
 /// Timeline of every temporal entity: simulation time, a duration in seconds.
@@ -77,4 +78,9 @@ pub fn validation(name: &str, plant: &str, controller: &str, series: &str) -> St
 /// `/world/{plant}/{controller}/prediction/{model}`.
 pub fn prediction(plant: &str, controller: &str, model: &str) -> String {
     format!("{}/prediction/{model}", run_root(plant, controller))
+}
+
+/// The verdict lane of an assumption of a run: `/plots/verdicts/{plant}/{controller}/{name}`.
+pub fn verdict_lane(plant: &str, controller: &str, name: &str) -> String {
+    format!("/plots/verdicts/{plant}/{controller}/{name}")
 }

@@ -1,7 +1,8 @@
 //! The observer that records one plant × controller run.
 
 use rerun::{
-    Arrows3D, LineStrips3D, Points3D, RecordingStream, Scalars, TextLog, TimeColumn, Transform3D,
+    Arrows3D, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextLog, TimeColumn,
+    Transform3D,
 };
 use skidlab_core::{TerrainMap, WheelId};
 use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
@@ -684,6 +685,7 @@ pub struct ValidationLogger {
     controller: String,
     every_s: f64,
     last: Vec<(String, f64, bool)>,
+    lanes: Vec<String>,
 }
 
 impl ValidationLogger {
@@ -695,7 +697,49 @@ impl ValidationLogger {
             controller: controller.to_string(),
             every_s: rec.record_every_s(),
             last: Vec::new(),
+            lanes: Vec::new(),
         }
+    }
+
+    /// Names the series of `name` once (static), so that legends read `icr_at_d0` and
+    /// `icr_at_d0 threshold` rather than the entity paths.
+    fn name_series(&self, name: &str) -> Result<(), VizError> {
+        for (series, label) in [
+            ("value", name.to_string()),
+            ("threshold", format!("{name} threshold")),
+            ("holds", name.to_string()),
+        ] {
+            let path = paths::validation(name, &self.plant, &self.controller, series);
+            self.rec
+                .log_static(path.as_str(), &SeriesLines::new().with_names([label]))
+                .map_err(|e| log_err(&path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Logs the verdict of `name` in its own lane of the verdict chart
+    /// (`/plots/verdicts/{plant}/{controller}/{name}`): `lane + 0.8` where it holds, `lane`
+    /// where it is violated, so that every assumption's verdict over time is one step line
+    /// that overlaps no other. The series is named `name` (static, on first use).
+    pub fn log_verdict_lane(
+        &mut self,
+        t_s: f64,
+        name: &str,
+        lane: usize,
+        holds: bool,
+    ) -> Result<(), VizError> {
+        let path = paths::verdict_lane(&self.plant, &self.controller, name);
+        if !self.lanes.iter().any(|n| n == name) {
+            self.lanes.push(name.to_string());
+            self.rec
+                .log_static(path.as_str(), &SeriesLines::new().with_names([name]))
+                .map_err(|e| log_err(&path, e))?;
+        }
+        let v = lane as f64 + if holds { 0.8 } else { 0.0 };
+        self.rec.set_duration_secs(TIMELINE, t_s);
+        self.rec
+            .log(path.as_str(), &Scalars::single(v))
+            .map_err(|e| log_err(&path, e))
     }
 
     /// The verdict of `name` when it was last logged (none: never logged).
@@ -786,6 +830,9 @@ impl ValidationLogger {
             threshold,
             holds,
         )?;
+        if self.last.iter().all(|(n, _, _)| n != name) {
+            self.name_series(name)?;
+        }
         let changed = match self.last.iter_mut().find(|(n, _, _)| n == name) {
             Some(entry) => {
                 let changed = entry.2 != holds;
@@ -808,7 +855,7 @@ impl ValidationLogger {
                 .log(
                     paths::VALIDATION_LOG,
                     &TextLog::new(format!(
-                        "{}/{}: {name} {verdict} at t = {t_s} s (value {value}, threshold {threshold})",
+                        "{}/{}: {name} {verdict} at t = {t_s:.3} s (value {value:.4e}, threshold {threshold:.4e})",
                         self.plant, self.controller
                     ))
                     .with_level(level),

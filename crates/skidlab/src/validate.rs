@@ -95,7 +95,16 @@ pub struct StreamedValidator {
     /// The validator (its report once the run has finished).
     pub validator: Validator,
     logger: Option<ValidationLogger>,
+    /// The assumptions in report order (their lanes in the verdict chart).
+    names: Vec<String>,
+    /// Per assumption: the raw verdict, since when [s], and the verdict shown.
+    shown: Vec<(bool, f64, Option<bool>)>,
 }
+
+/// How long a per-sample verdict must persist before the stream shows it changed [s]: the
+/// report's own merge gap for violation intervals (`skidlab_validate`, 0.05 s), so that a
+/// quantity chattering across its threshold does not fill the log with a line per sample.
+pub const VERDICT_DEBOUNCE_S: f64 = 0.05;
 
 impl std::fmt::Debug for StreamedValidator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -109,19 +118,58 @@ impl std::fmt::Debug for StreamedValidator {
 impl StreamedValidator {
     /// A validator streaming into `logger` (none: not streamed).
     pub fn new(validator: Validator, logger: Option<ValidationLogger>) -> Self {
-        Self { validator, logger }
+        let names = skidlab_validate::assumption_names();
+        let shown = vec![(true, 0.0, None); names.len()];
+        Self {
+            validator,
+            logger,
+            names,
+            shown,
+        }
+    }
+
+    /// The verdict to show for check `lane` at `t_s`: a per-sample check's verdict changes
+    /// once the raw one has persisted [`VERDICT_DEBOUNCE_S`]; a prediction (evaluated once per
+    /// restart) shows its raw verdict.
+    fn debounced(&mut self, lane: usize, t_s: f64, holds: bool) -> bool {
+        let sparse = self.names[lane].starts_with("prediction_");
+        let (raw, since, shown) = &mut self.shown[lane];
+        if *raw != holds {
+            *raw = holds;
+            *since = t_s;
+        }
+        let show = match *shown {
+            None => holds,
+            Some(_) if sparse => holds,
+            Some(prev) if prev != *raw && t_s - *since + 1e-9 >= VERDICT_DEBOUNCE_S => *raw,
+            Some(prev) => prev,
+        };
+        *shown = Some(show);
+        show
     }
 
     fn stream(&mut self, t_s: f64) -> Result<(), skidlab_viz::VizError> {
+        if self.logger.is_none() {
+            return Ok(());
+        }
+        let checks = self.validator.checks().to_vec();
+        for c in &checks {
+            let Some(lane) = self.names.iter().position(|n| *n == c.name) else {
+                continue;
+            };
+            let holds = self.debounced(lane, t_s, c.holds);
+            let Some(l) = self.logger.as_mut() else {
+                return Ok(());
+            };
+            let changed = l.last_holds(&c.name).is_some_and(|h| h != holds);
+            if changed || l.due(t_s, &c.name) {
+                l.log_validation(t_s, &c.name, c.value, c.threshold, holds)?;
+                l.log_verdict_lane(t_s, &c.name, lane, holds)?;
+            }
+        }
         let Some(l) = self.logger.as_mut() else {
             return Ok(());
         };
-        for c in self.validator.checks() {
-            let changed = l.last_holds(&c.name).is_some_and(|h| h != c.holds);
-            if changed || l.due(t_s, &c.name) {
-                l.log_validation(t_s, &c.name, c.value, c.threshold, c.holds)?;
-            }
-        }
         for g in self.validator.ghosts() {
             l.log_ghost(t_s, g.model, &g.path_xy_m)?;
         }

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Re-takes the viewer pictures of the README and docs/viewer.md, headless, from the commands the
+# README shows:
+#   docs/img/viewer.png           skidlab run scenarios/paper-circle.toml --plant all --controller robust --save ...
+#   docs/img/viewer-ice-strip.png skidlab validate scenarios/ice-patch-asphalt.toml --save ...
+# Needs the rerun viewer of the crate's version (pip install rerun-sdk==0.36.3; set RERUN to
+# its path if it is not on PATH) and, without a GPU, software Vulkan (Debian:
+# apt-get install mesa-vulkan-drivers).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RERUN=${RERUN:-rerun}
+want=0.36
+if ! "$RERUN" --version 2>/dev/null | grep -q " $want"; then
+  echo "error: \`$RERUN --version\` is not rerun $want (pip install rerun-sdk==0.36.3, or set RERUN)" >&2
+  exit 2
+fi
+"$RERUN" analytics disable >/dev/null 2>&1 || true
+dir=target/screenshots
+mkdir -p "$dir" docs/img
+cargo run --release -q -p skidlab -- run scenarios/paper-circle.toml --plant all \
+  --controller robust --duration 30 --save "$dir/paper-robust.rrd" >/dev/null
+cargo run --release -q -p skidlab -- validate scenarios/ice-patch-asphalt.toml \
+  --save "$dir/ice-strip.rrd" >/dev/null
+shot() {
+  "$RERUN" --bind 127.0.0.1 --headless --window-size 1920x1080 --screenshot-to "$2" "$1" \
+    >"$dir/rerun.log" 2>&1 || { cat "$dir/rerun.log" >&2; exit 1; }
+  echo "wrote $2"
+}
+shot "$dir/paper-robust.rrd" docs/img/viewer.png
+shot "$dir/ice-strip.rrd" docs/img/viewer-ice-strip.png
