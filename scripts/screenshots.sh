@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Re-takes the viewer pictures of the README and docs/viewer.md, headless, from the commands the
 # README shows:
-#   docs/img/viewer.png           skidlab run scenarios/paper-circle.toml --plant all --controller robust --save ...
-#   docs/img/viewer-ice-strip.png skidlab validate scenarios/ice-patch-asphalt.toml --save ...
+#   docs/img/viewer.png           skidlab run scenarios/paper-circle.toml --plant all --controller robust --duration 30 --record-every 0.05 --save ...
+#   docs/img/viewer-ice-strip.png skidlab validate scenarios/ice-patch-asphalt.toml --duration 16 --record-every 0.05 --save ...
 # Needs the rerun viewer of the crate's version (pip install rerun-sdk==0.36.3; set RERUN to
 # its path if it is not on PATH) and, without a GPU, software Vulkan (Debian:
 # apt-get install mesa-vulkan-drivers).
@@ -18,8 +18,8 @@ fi
 dir=target/screenshots
 mkdir -p "$dir" docs/img
 cargo run --release -q -p skidlab -- run scenarios/paper-circle.toml --plant all \
-  --controller robust --duration 30 --save "$dir/paper-robust.rrd" >/dev/null
-cargo run --release -q -p skidlab -- validate scenarios/ice-patch-asphalt.toml \
+  --controller robust --duration 30 --record-every 0.05 --save "$dir/paper-robust.rrd" >/dev/null
+cargo run --release -q -p skidlab -- validate scenarios/ice-patch-asphalt.toml --duration 16 --record-every 0.05 \
   --save "$dir/ice-strip.rrd" >/dev/null
 shot() {
   "$RERUN" --bind 127.0.0.1 --headless --window-size 1920x1080 --screenshot-to "$2" "$1" \
