@@ -94,7 +94,26 @@ pub struct BenchOptions {
     pub python_json: Option<PathBuf>,
     /// Measure the cost of recording (default true); false leaves `recording` `null`.
     pub record: bool,
+    /// External controller of the pipe measurement (default: the Python PD law on D of
+    /// `examples/controllers/pd_d.py`, run with `python3`); `None` skips it.
+    pub pipe_controller: Option<String>,
 }
+
+/// The default external controller of the pipe measurement: `python3
+/// examples/controllers/pd_d.py` from the source tree this binary was built from, or from the
+/// working directory.
+pub fn default_pipe_controller() -> String {
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/controllers/pd_d.py");
+    let p = if built.is_file() {
+        built
+    } else {
+        PathBuf::from("examples/controllers/pd_d.py")
+    };
+    format!("python3 '{}'", p.display())
+}
+
+/// Samples exchanged per framing in the pipe measurement (20 s of a 1 ms clock).
+pub const PIPE_SAMPLES: u64 = 20_000;
 
 impl Default for BenchOptions {
     fn default() -> Self {
@@ -112,6 +131,7 @@ impl Default for BenchOptions {
             mujoco_json: None,
             python_json: None,
             record: true,
+            pipe_controller: Some(default_pipe_controller()),
         }
     }
 }
@@ -307,6 +327,14 @@ pub struct BenchReport {
     /// Steps/s of `skidlab.Sim.step` (dict interface, replayed torques), the slower analytic
     /// plant, from `--python-json`.
     pub python_step_steps_per_s: Option<f64>,
+    /// Samples/s through the external-controller pipe (protocol v1, NDJSON framing) with the
+    /// pipe controller (default the Python PD law on D), [`PIPE_SAMPLES`] samples.
+    pub pipe_json_samples_per_s: Option<f64>,
+    /// The same with the binary framing (protocol section 6; the controller is given
+    /// `--binary`).
+    pub pipe_binary_samples_per_s: Option<f64>,
+    /// Why the pipe was not measured, if it was not (no python3, `--skip-pipe`).
+    pub pipe_note: Option<String>,
     /// Peak resident memory of the whole bench process [MB] (VmHWM; Linux only).
     pub peak_rss_mb: Option<f64>,
     /// Targets with their verdicts.
@@ -785,6 +813,24 @@ fn read_mujoco(path: &Path) -> Result<f64, Failure> {
         })
 }
 
+/// Samples/s of the pipe with `cmd` as the external controller, NDJSON then binary framing
+/// (`cmd --binary`), on the handshake of `spec`.
+fn pipe_rates(spec: &crate::spec::RunSpec, cmd: &str) -> Result<(f64, f64), String> {
+    let h = spec.handshake();
+    let mut out = [0.0; 2];
+    for (i, c) in [cmd.to_string(), format!("{cmd} --binary")]
+        .iter()
+        .enumerate()
+    {
+        let mut cfg = skidlab_exec::ExecConfig::new(c);
+        cfg.stderr = skidlab_exec::StderrSink::Capture(Default::default());
+        let rate =
+            skidlab_exec::measure_pipe_rate(&cfg, &h, PIPE_SAMPLES).map_err(|e| e.to_string())?;
+        out[i] = rate.samples_per_s;
+    }
+    Ok((out[0], out[1]))
+}
+
 /// The two figures of `python/bench_py.py --out`: (callback samples/s, stepping steps/s).
 fn read_python(path: &Path) -> Result<(f64, f64), Failure> {
     let text = std::fs::read_to_string(path)
@@ -887,6 +933,9 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         physics_step_vs_mujoco: None,
         python_callback_samples_per_s: None,
         python_step_steps_per_s: None,
+        pipe_json_samples_per_s: None,
+        pipe_binary_samples_per_s: None,
+        pipe_note: None,
         peak_rss_mb: None,
         targets: Vec::new(),
     };
@@ -920,6 +969,16 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         };
         let scenario = Scenario::load(&opts.scenario)?;
         let setup = resolve(&scenario, &ov)?;
+        match &opts.pipe_controller {
+            Some(cmd) => match pipe_rates(&setup, cmd) {
+                Ok((json, binary)) => {
+                    r.pipe_json_samples_per_s = Some(json);
+                    r.pipe_binary_samples_per_s = Some(binary);
+                }
+                Err(e) => r.pipe_note = Some(format!("not measured: {e}")),
+            },
+            None => r.pipe_note = Some("skipped (--skip-pipe)".into()),
+        }
 
         let mut poses = PoseLog::default();
         for plant in BENCH_PLANTS {
@@ -1070,6 +1129,18 @@ fn targets(r: &BenchReport) -> Vec<TargetCheck> {
         1.0,
         None,
     ));
+    // Issue 15: the pipe protocol at >= 20 000 samples/s (a 100 s run at 1 ms in <= 5 s),
+    // judged on the faster framing (the protocol offers both; NDJSON is the default).
+    t.push(check(
+        "pipe_samples_per_s",
+        match (r.pipe_json_samples_per_s, r.pipe_binary_samples_per_s) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        },
+        true,
+        20_000.0,
+        None,
+    ));
     // Issue 15: a 100 s run at 1 ms with a Python controller in <= 5 s; stepping from Python.
     t.push(check(
         "python_callback_samples_per_s",
@@ -1121,6 +1192,20 @@ impl BenchReport {
                 "mujoco step (p3at) {m:.2} µs; skidlab / mujoco = {}",
                 opt(self.physics_step_vs_mujoco, 2)
             );
+        }
+        match (self.pipe_json_samples_per_s, &self.pipe_note) {
+            (Some(_), _) => {
+                let _ = writeln!(
+                    s,
+                    "pipe (external controller, {PIPE_SAMPLES} samples): NDJSON {} samples/s, binary framing {} samples/s",
+                    opt(self.pipe_json_samples_per_s, 0),
+                    opt(self.pipe_binary_samples_per_s, 0)
+                );
+            }
+            (None, Some(n)) => {
+                let _ = writeln!(s, "pipe (external controller): {n}");
+            }
+            (None, None) => {}
         }
         if self.python_callback_samples_per_s.is_some() {
             let _ = writeln!(

@@ -117,6 +117,13 @@ struct BenchArgs {
     /// JSON of python/bench_py.py --out with the Python package's speed.
     #[arg(long)]
     python_json: Option<PathBuf>,
+    /// External controller of the pipe measurement (default: python3
+    /// examples/controllers/pd_d.py; it must accept --binary for the binary framing).
+    #[arg(long)]
+    pipe_controller: Option<String>,
+    /// Skip the pipe measurement.
+    #[arg(long)]
+    skip_pipe: bool,
 }
 
 fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
@@ -128,6 +135,15 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         record: !a.no_record,
         mujoco_json: a.mujoco_json.clone(),
         python_json: a.python_json.clone(),
+        pipe_controller: if a.skip_pipe {
+            None
+        } else {
+            Some(
+                a.pipe_controller
+                    .clone()
+                    .unwrap_or_else(skidlab::bench::default_pipe_controller),
+            )
+        },
         ..Default::default()
     };
     let r = skidlab::bench::bench(&opts)?;

@@ -78,6 +78,15 @@ fn short_bench_reports_every_figure() {
     positive(r.controller_us_adaptive, "controller_us_adaptive");
     positive(r.controller_us_robust, "controller_us_robust");
     positive(r.sweep_speedup_2_jobs, "sweep_speedup_2_jobs");
+    // The pipe with the Python PD of examples/controllers/pd_d.py, both framings (issue 15).
+    positive(r.pipe_json_samples_per_s, "pipe_json_samples_per_s");
+    positive(r.pipe_binary_samples_per_s, "pipe_binary_samples_per_s");
+    assert!(
+        r.targets
+            .iter()
+            .any(|t| t.name == "pipe_samples_per_s" && t.pass.is_some()),
+        "the pipe target is judged"
+    );
     positive(r.peak_rss_mb, "peak_rss_mb");
     assert!(r.recording.is_none() && r.recording_unavailable.is_some());
 
