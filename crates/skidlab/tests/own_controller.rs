@@ -39,7 +39,7 @@ fn temp(tag: &str) -> std::path::PathBuf {
 fn pd_law_in_rust_and_over_the_pipe_gives_the_same_metrics() {
     let root = common::root();
     let scenario = root.join("scenarios/paper-circle.toml");
-    for plant in [Plant::Reduced, Plant::Planar] {
+    for plant in [Plant::Reduced, Plant::Planar, Plant::Rapier] {
         let ov = Overrides {
             duration_s: Some(5.0),
             ..Default::default()
