@@ -44,48 +44,9 @@ impl Observer for ArrayObserver {
         if !rec.k.is_multiple_of(self.every) {
             return Flow::Continue;
         }
-        let t = rec.truth;
-        let tr = rec.trace;
-        let rf = rec.reference;
-        let z = t.output_point(self.d0_m);
-        let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
-        let nums = [
-            rec.t_s,
-            t.x_m,
-            t.y_m,
-            t.theta_rad,
-            t.vx_m_s,
-            t.vy_m_s,
-            t.omega_rad_s,
-            z[0],
-            z[1],
-            rf.p_m[0],
-            rf.p_m[1],
-            err,
-            tr.zeta_hat_m[0],
-            tr.zeta_hat_m[1],
-            tr.zeta_d1_hat_m_s[0],
-            tr.zeta_d1_hat_m_s[1],
-            tr.zeta_d2_hat_m_s2[0],
-            tr.zeta_d2_hat_m_s2[1],
-            tr.eta1_m_s,
-            tr.eta2_m_s,
-            tr.xi_m_s2,
-            rec.tau.tau_l_nm,
-            rec.tau.tau_r_nm,
-            if rec.saturated { 1.0 } else { 0.0 },
-            tr.k_gain[0][0],
-            tr.k_gain[0][1],
-            tr.k_gain[0][2],
-            tr.k_gain[1][0],
-            tr.k_gain[1][1],
-            tr.k_gain[1][2],
-            rf.d1_m_s[0],
-            rf.d1_m_s[1],
-            rf.d2_m_s2[0],
-            rf.d2_m_s2[1],
-        ];
-        debug_assert_eq!(nums.len(), self.columns.len());
+        let row = skidlab::runner::timeseries_numbers(rec, self.d0_m);
+        let nums = std::iter::once(rec.t_s).chain(row);
+        debug_assert_eq!(1 + row.len(), self.columns.len());
         for (c, v) in self.columns.iter_mut().zip(nums) {
             c.push(v);
         }

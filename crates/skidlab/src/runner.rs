@@ -138,6 +138,57 @@ impl Observer for InterruptObserver {
     }
 }
 
+/// Number of numeric columns of a `timeseries.csv` row after `t_s`, `plant` and `controller`
+/// (and before `channels`).
+pub const TIMESERIES_NUMBERS: usize = 33;
+// t_s, plant, controller, the numbers, channels.
+const _: () = assert!(TIMESERIES_HEADER.len() == 4 + TIMESERIES_NUMBERS);
+
+/// The numeric columns of one `timeseries.csv` row, in [`TIMESERIES_HEADER`] order from `x_m`
+/// to the reference's second derivative (the CSV and the Python package's arrays both use it).
+pub fn timeseries_numbers(rec: &SampleRecord<'_>, d0_m: f64) -> [f64; TIMESERIES_NUMBERS] {
+    let t = rec.truth;
+    let tr = rec.trace;
+    let rf = rec.reference;
+    let z = t.output_point(d0_m);
+    let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
+    [
+        t.x_m,
+        t.y_m,
+        t.theta_rad,
+        t.vx_m_s,
+        t.vy_m_s,
+        t.omega_rad_s,
+        z[0],
+        z[1],
+        rf.p_m[0],
+        rf.p_m[1],
+        err,
+        tr.zeta_hat_m[0],
+        tr.zeta_hat_m[1],
+        tr.zeta_d1_hat_m_s[0],
+        tr.zeta_d1_hat_m_s[1],
+        tr.zeta_d2_hat_m_s2[0],
+        tr.zeta_d2_hat_m_s2[1],
+        tr.eta1_m_s,
+        tr.eta2_m_s,
+        tr.xi_m_s2,
+        rec.tau.tau_l_nm,
+        rec.tau.tau_r_nm,
+        if rec.saturated { 1.0 } else { 0.0 },
+        tr.k_gain[0][0],
+        tr.k_gain[0][1],
+        tr.k_gain[0][2],
+        tr.k_gain[1][0],
+        tr.k_gain[1][1],
+        tr.k_gain[1][2],
+        rf.d1_m_s[0],
+        rf.d1_m_s[1],
+        rf.d2_m_s2[0],
+        rf.d2_m_s2[1],
+    ]
+}
+
 /// Writes every n-th sample of a run as CSV rows, straight to the output file (constant memory
 /// on long runs).
 struct CsvObserver<W: Write> {
@@ -153,46 +204,7 @@ impl<W: Write> Observer for CsvObserver<W> {
         if !rec.k.is_multiple_of(self.every) {
             return Flow::Continue;
         }
-        let t = rec.truth;
-        let tr = rec.trace;
-        let rf = rec.reference;
-        let z = t.output_point(self.d0_m);
-        let err = (z[0] - rf.p_m[0]).hypot(z[1] - rf.p_m[1]);
-        let nums = [
-            t.x_m,
-            t.y_m,
-            t.theta_rad,
-            t.vx_m_s,
-            t.vy_m_s,
-            t.omega_rad_s,
-            z[0],
-            z[1],
-            rf.p_m[0],
-            rf.p_m[1],
-            err,
-            tr.zeta_hat_m[0],
-            tr.zeta_hat_m[1],
-            tr.zeta_d1_hat_m_s[0],
-            tr.zeta_d1_hat_m_s[1],
-            tr.zeta_d2_hat_m_s2[0],
-            tr.zeta_d2_hat_m_s2[1],
-            tr.eta1_m_s,
-            tr.eta2_m_s,
-            tr.xi_m_s2,
-            rec.tau.tau_l_nm,
-            rec.tau.tau_r_nm,
-            if rec.saturated { 1.0 } else { 0.0 },
-            tr.k_gain[0][0],
-            tr.k_gain[0][1],
-            tr.k_gain[0][2],
-            tr.k_gain[1][0],
-            tr.k_gain[1][1],
-            tr.k_gain[1][2],
-            rf.d1_m_s[0],
-            rf.d1_m_s[1],
-            rf.d2_m_s2[0],
-            rf.d2_m_s2[1],
-        ];
+        let nums = timeseries_numbers(rec, self.d0_m);
         let mut row = vec![
             format!("{}", rec.t_s),
             self.plant.clone(),
