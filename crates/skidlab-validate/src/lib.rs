@@ -454,20 +454,9 @@ impl Validator {
     }
 }
 
-impl Observer for Validator {
-    fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
-        let t = *rec.truth;
-        let ts = rec.t_s;
-        let mut sample = ValidationSample {
-            t_s: ts,
-            x_icr_m: f64::NAN,
-            slip: [f64::NAN; 4],
-            normal_load_n: [f64::NAN; 4],
-            fhat_norm: f64::NAN,
-            x_icr_planar_m: f64::NAN,
-        };
-        self.checks.clear();
-        self.ghosts.clear();
+impl Validator {
+    /// x_ICR against (−l_r, l_f) and against d0.
+    fn observe_icr(&mut self, ts: f64, t: &PlantTruth, sample: &mut ValidationSample) {
         // ICR.
         if let Some(x) = t.x_icr_m(self.th.omega_min_rad_s) {
             sample.x_icr_m = x;
@@ -485,6 +474,10 @@ impl Observer for Validator {
             let tol = self.th.icr_d0_tol_m;
             self.check("icr_at_d0", dev, tol, dev <= tol);
         }
+    }
+
+    /// Wheel slip and normal loads (physics plants only).
+    fn observe_wheels(&mut self, ts: f64, t: &PlantTruth, sample: &mut ValidationSample) {
         // Slip and loads (physics plants only).
         if let Some(s) = t.wheel_slip(&self.p, self.th.v_min_m_s) {
             sample.slip = s;
@@ -503,8 +496,18 @@ impl Observer for Validator {
             let tol = self.th.load_rel_tol;
             self.check("static_loads", worst, tol, worst <= tol);
         }
+    }
+
+    /// The residual force f̂ over the window against f⁺.
+    fn observe_residual(
+        &mut self,
+        ts: f64,
+        t: &PlantTruth,
+        tau: &WheelTorques,
+        sample: &mut ValidationSample,
+    ) {
         // Residual force.
-        self.window.push_back((ts, t, *rec.tau));
+        self.window.push_back((ts, *t, *tau));
         while self.window.len() > FHAT_WINDOW + 1 {
             self.window.pop_front();
         }
@@ -516,6 +519,11 @@ impl Observer for Validator {
             let tol = self.th.f_plus_n2;
             self.check("bounded_residual", f2, tol, f2 <= tol);
         }
+    }
+
+    /// Compares the predictions that reached a horizon with the physics state `t`; a
+    /// prediction past its last horizon becomes a [`Ghost`].
+    fn compare_predictions(&mut self, ts: f64, t: &PlantTruth) {
         // Predictions: compare the models that reached a horizon, then restart new ones.
         let mut keep = Vec::new();
         for mut pr in std::mem::take(&mut self.predictors) {
@@ -552,6 +560,10 @@ impl Observer for Validator {
             }
         }
         self.predictors = keep;
+    }
+
+    /// Restarts the analytic models from the physics state every `restart_every_s`.
+    fn restart_predictions(&mut self, ts: f64, t: &PlantTruth) {
         if ts + 1e-9 >= self.next_restart_s {
             self.next_restart_s += self.th.restart_every_s;
             let planar = PlanarPlant::from_truth(
@@ -560,7 +572,7 @@ impl Observer for Validator {
                     terrain: self.model,
                 },
                 self.integrator,
-                &t,
+                t,
             );
             let reduced = ReducedPlant::from_truth(
                 ReducedModel {
@@ -569,7 +581,7 @@ impl Observer for Validator {
                     d0_m: self.d0_m,
                 },
                 self.integrator,
-                &t,
+                t,
             );
             self.predictors.push(Predictor {
                 t0_s: ts,
@@ -581,13 +593,22 @@ impl Observer for Validator {
                 path_m: [vec![[t.x_m, t.y_m]], vec![[t.x_m, t.y_m]]],
             });
         }
+    }
+
+    /// Advances every prediction with the torque the physics receives over [t_k, t_k+1).
+    fn advance_predictions(
+        &mut self,
+        t: &PlantTruth,
+        tau: &WheelTorques,
+        sample: &mut ValidationSample,
+    ) {
         // Advance every predictor with the torque the physics receives over [t_k, t_k+1).
         let mut alive = Vec::new();
         for mut pr in std::mem::take(&mut self.predictors) {
             pr.dist_m += (t.x_m - pr.last_xy[0]).hypot(t.y_m - pr.last_xy[1]);
             pr.last_xy = [t.x_m, t.y_m];
-            let ok = pr.planar.advance(rec.tau, self.ts_s).is_ok()
-                && pr.reduced.advance(rec.tau, self.ts_s).is_ok();
+            let ok = pr.planar.advance(tau, self.ts_s).is_ok()
+                && pr.reduced.advance(tau, self.ts_s).is_ok();
             if ok {
                 for (path, q) in pr
                     .path_m
@@ -607,6 +628,29 @@ impl Observer for Validator {
         {
             sample.x_icr_planar_m = x;
         }
+    }
+}
+
+impl Observer for Validator {
+    fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
+        let t = *rec.truth;
+        let ts = rec.t_s;
+        let mut sample = ValidationSample {
+            t_s: ts,
+            x_icr_m: f64::NAN,
+            slip: [f64::NAN; 4],
+            normal_load_n: [f64::NAN; 4],
+            fhat_norm: f64::NAN,
+            x_icr_planar_m: f64::NAN,
+        };
+        self.checks.clear();
+        self.ghosts.clear();
+        self.observe_icr(ts, &t, &mut sample);
+        self.observe_wheels(ts, &t, &mut sample);
+        self.observe_residual(ts, &t, rec.tau, &mut sample);
+        self.compare_predictions(ts, &t);
+        self.restart_predictions(ts, &t);
+        self.advance_predictions(&t, rec.tau, &mut sample);
         self.last_sample = Some(sample);
         Flow::Continue
     }

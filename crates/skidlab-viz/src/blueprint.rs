@@ -179,45 +179,7 @@ pub fn layout_for_runs(runs: &[(&str, &str)], validation_names: &[String]) -> Ve
         });
     }
     for (p, c) in runs {
-        let one = [(*p, *c)];
-        let mut views = vec![world_of(&one)];
-        let validations: Vec<String> = validation_names
-            .iter()
-            .flat_map(|n| ["value", "threshold", "holds"].map(|s| validation(n, p, c, s)))
-            .collect();
-        let groups: [(&str, Vec<String>); 8] = [
-            (
-                BLUEPRINT_GROUPS[0].0,
-                vec![run_plot("tracking", "error", p, c)],
-            ),
-            (
-                BLUEPRINT_GROUPS[1].0,
-                vec![
-                    run_plot("icr", "x_icr", p, c),
-                    run_plot("icr", "x_icr_planar_prediction", p, c),
-                    ICR_BOUNDS.to_string(),
-                ],
-            ),
-            (BLUEPRINT_GROUPS[2].0, vec![run_group(p, c, "slip")]),
-            (
-                BLUEPRINT_GROUPS[3].0,
-                vec![run_group(p, c, "loads"), STATIC_LOADS.to_string()],
-            ),
-            (BLUEPRINT_GROUPS[4].0, vec![run_group(p, c, "torques")]),
-            (BLUEPRINT_GROUPS[5].0, vec![run_group(p, c, "gains")]),
-            (
-                BLUEPRINT_GROUPS[6].0,
-                vec![format!("{}/**", run_group(p, c, "estimator"))],
-            ),
-            (BLUEPRINT_GROUPS[7].0, validations),
-        ];
-        for (title, contents) in groups {
-            views.push(view(title, ViewKind::TimeSeries, contents));
-        }
-        tabs.push(TabSpec {
-            title: format!("{p} / {c}"),
-            views,
-        });
+        tabs.push(run_tab(p, c, validation_names));
     }
     let mut all = vec![view(
         "World",
@@ -236,6 +198,50 @@ pub fn layout_for_runs(runs: &[(&str, &str)], validation_names: &[String]) -> Ve
         views: all,
     });
     tabs
+}
+
+/// The tab of one run: its 3D world and every plot group of that run only.
+fn run_tab(p: &str, c: &str, validation_names: &[String]) -> TabSpec {
+    use crate::paths::{ICR_BOUNDS, STATIC_LOADS, run_group, run_plot, validation};
+    let one = [(p, c)];
+    let mut views = vec![world_of(&one)];
+    let validations: Vec<String> = validation_names
+        .iter()
+        .flat_map(|n| ["value", "threshold", "holds"].map(|s| validation(n, p, c, s)))
+        .collect();
+    let groups: [(&str, Vec<String>); 8] = [
+        (
+            BLUEPRINT_GROUPS[0].0,
+            vec![run_plot("tracking", "error", p, c)],
+        ),
+        (
+            BLUEPRINT_GROUPS[1].0,
+            vec![
+                run_plot("icr", "x_icr", p, c),
+                run_plot("icr", "x_icr_planar_prediction", p, c),
+                ICR_BOUNDS.to_string(),
+            ],
+        ),
+        (BLUEPRINT_GROUPS[2].0, vec![run_group(p, c, "slip")]),
+        (
+            BLUEPRINT_GROUPS[3].0,
+            vec![run_group(p, c, "loads"), STATIC_LOADS.to_string()],
+        ),
+        (BLUEPRINT_GROUPS[4].0, vec![run_group(p, c, "torques")]),
+        (BLUEPRINT_GROUPS[5].0, vec![run_group(p, c, "gains")]),
+        (
+            BLUEPRINT_GROUPS[6].0,
+            vec![format!("{}/**", run_group(p, c, "estimator"))],
+        ),
+        (BLUEPRINT_GROUPS[7].0, validations),
+    ];
+    for (title, contents) in groups {
+        views.push(view(title, ViewKind::TimeSeries, contents));
+    }
+    TabSpec {
+        title: format!("{p} / {c}"),
+        views,
+    }
 }
 
 /// The rerun blueprint of [`layout_for_runs`]: one tab per entry, each the 3D world beside a
