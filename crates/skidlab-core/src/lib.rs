@@ -22,6 +22,6 @@ pub use kinds::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
     IntegratorKind, PlantKind, UnknownKind, WheelContact,
 };
-pub use params::{GRAVITY_M_S2, ParamError, TerrainParams, VehicleParams, WheelId};
+pub use params::{GRAVITY_M_S2, ParamError, Slope, TerrainParams, VehicleParams, WheelId};
 pub use sgn::{sgn, sgn_reg};
 pub use terrain::{Material, Region, RegionShape, TerrainMap};

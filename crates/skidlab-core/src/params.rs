@@ -69,6 +69,16 @@ pub enum ParamError {
         /// Offending value.
         value: f64,
     },
+    /// A value outside its range.
+    #[error("{name} = {value} must be {rule}")]
+    Invalid {
+        /// Field name, with unit.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
 }
 
 fn positive(name: &'static str, value: f64) -> Result<f64, ParamError> {
@@ -185,6 +195,72 @@ pub struct TerrainParams {
     pub f_r: f64,
     /// ε: regularisation speed of sgn in the friction terms [m/s] (spec sec. 2).
     pub eps_sgn_m_s: f64,
+    /// The ground's slope as the analytic model sees it ([`Slope::FLAT`] unless set; spec
+    /// sec. 2b): the planar model adds its in-plane gravity and carries the loads on cos α.
+    pub slope: Slope,
+}
+
+/// A ground plane tilted by `angle_rad` whose steepest ascent points along `uphill_rad`
+/// (measured in the plane's own x-y frame from +x, counter-clockwise). Poses, velocities and
+/// the reference live in the plane's frame; gravity has an in-plane part
+/// −g sin α (cos ψ, sin ψ) and a normal part −g cos α (spec sec. 2b).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Slope {
+    /// Slope angle α [rad], in [0, π/4].
+    pub angle_rad: f64,
+    /// Direction ψ of steepest ascent in the plane [rad].
+    pub uphill_rad: f64,
+}
+
+impl Slope {
+    /// Level ground.
+    pub const FLAT: Slope = Slope {
+        angle_rad: 0.0,
+        uphill_rad: 0.0,
+    };
+
+    /// A slope; α must be finite and in [0, π/4] (45°), ψ finite.
+    pub fn new(angle_rad: f64, uphill_rad: f64) -> Result<Self, ParamError> {
+        if !(angle_rad.is_finite() && (0.0..=std::f64::consts::FRAC_PI_4).contains(&angle_rad)) {
+            return Err(ParamError::Invalid {
+                name: "slope angle_rad",
+                value: angle_rad,
+                rule: "finite and in [0, pi/4]",
+            });
+        }
+        if !uphill_rad.is_finite() {
+            return Err(ParamError::Invalid {
+                name: "slope uphill_rad",
+                value: uphill_rad,
+                rule: "finite",
+            });
+        }
+        Ok(Self {
+            angle_rad,
+            uphill_rad,
+        })
+    }
+
+    /// True on level ground.
+    pub fn is_flat(&self) -> bool {
+        self.angle_rad == 0.0
+    }
+
+    /// Gravity in the plane's frame (x, y in the plane, z along its normal) [m/s²].
+    pub fn gravity_m_s2(&self) -> [f64; 3] {
+        let (sa, ca) = self.angle_rad.sin_cos();
+        let (su, cu) = self.uphill_rad.sin_cos();
+        [
+            -GRAVITY_M_S2 * sa * cu,
+            -GRAVITY_M_S2 * sa * su,
+            -GRAVITY_M_S2 * ca,
+        ]
+    }
+
+    /// cos α: the factor of the static normal loads on the slope.
+    pub fn normal_scale(&self) -> f64 {
+        self.angle_rad.cos()
+    }
 }
 
 impl TerrainParams {
@@ -194,7 +270,18 @@ impl TerrainParams {
             mu: non_negative("mu", mu)?,
             f_r: non_negative("f_r", f_r)?,
             eps_sgn_m_s: positive("eps_sgn_m_s", eps_sgn_m_s)?,
+            slope: Slope::FLAT,
         })
+    }
+
+    /// The same terrain on `slope`.
+    pub fn with_slope(self, slope: Slope) -> Self {
+        Self { slope, ..self }
+    }
+
+    /// The same terrain, level (what the reduced model and the controllers assume).
+    pub fn flat(self) -> Self {
+        self.with_slope(Slope::FLAT)
     }
 }
 

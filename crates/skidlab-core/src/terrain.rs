@@ -122,6 +122,9 @@ pub struct TerrainMap {
     pub base: Material,
     /// Patches, in priority order (last wins).
     pub regions: Vec<Region>,
+    /// The ground plane's slope (issue 17; [`crate::Slope::FLAT`]: level). The physics plant
+    /// tilts gravity by it, in the plane's frame.
+    pub slope: crate::Slope,
 }
 
 impl TerrainMap {
@@ -130,6 +133,7 @@ impl TerrainMap {
         Self {
             base,
             regions: Vec::new(),
+            slope: crate::Slope::FLAT,
         }
     }
 
@@ -165,6 +169,7 @@ mod tests {
                 },
                 material: ice.clone(),
             }],
+            slope: crate::Slope::FLAT,
         };
         assert_eq!(map.material_at(1.5, 0.0).name, "ice");
         assert_eq!(map.material_at(0.5, 0.0).name, "asphalt");

@@ -52,7 +52,13 @@ impl PlanarModel {
         ]
     }
 
-    /// State derivative: q̈ = M⁻¹ (B τ − Q).
+    /// The in-plane part of gravity m g_plane [N, N, 0] (zero on level ground; spec sec. 2b).
+    pub fn gravity_n(&self) -> [f64; 3] {
+        let g = self.terrain.slope.gravity_m_s2();
+        [self.params.m() * g[0], self.params.m() * g[1], 0.0]
+    }
+
+    /// State derivative: q̈ = M⁻¹ (B τ − Q + m g_plane).
     pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques) -> PlanarState {
         PlanarKernel::new(self).deriv(x, tau, &HeadingRef::new(x[2]))
     }
@@ -80,6 +86,8 @@ impl PlanarModel {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarKernel {
     res: ResistanceModel,
+    /// In-plane gravity acceleration (x, y) [m/s²]; zero on level ground.
+    g_plane: [f64; 2],
     inv_m: f64,
     inv_i: f64,
     inv_r: f64,
@@ -90,8 +98,10 @@ impl PlanarKernel {
     /// The kernel of a model.
     pub fn new(model: &PlanarModel) -> Self {
         let p = &model.params;
+        let g = model.terrain.slope.gravity_m_s2();
         Self {
             res: ResistanceModel::new(p, &model.terrain),
+            g_plane: [g[0], g[1]],
             inv_m: 1.0 / p.m(),
             inv_i: 1.0 / p.i(),
             inv_r: 1.0 / p.r(),
@@ -147,8 +157,8 @@ impl PlanarKernel {
             x[3],
             x[4],
             x[5],
-            (b[0] - q[0]) * self.inv_m,
-            (b[1] - q[1]) * self.inv_m,
+            (b[0] - q[0]) * self.inv_m + self.g_plane[0],
+            (b[1] - q[1]) * self.inv_m + self.g_plane[1],
             (b[2] - q[2]) * self.inv_i,
         ])
     }
@@ -246,6 +256,33 @@ mod tests {
 
     fn p3at() -> VehicleParams {
         VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
+    }
+
+    /// On a slope (spec sec. 2b), at rest with zero torque (the regularised signs are 0 at
+    /// zero speed), q̈ is the in-plane gravity −g sin α (cos ψ, sin ψ) exactly, and level
+    /// ground gives zero; a moving vehicle's friction is carried on cos α of the static loads.
+    #[test]
+    fn slope_adds_in_plane_gravity_and_carries_loads_on_cos_alpha() {
+        let flat = PlanarModel {
+            params: p3at(),
+            terrain: TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+        };
+        let slope = skidlab_core::Slope::new(10f64.to_radians(), 90f64.to_radians()).expect("ok");
+        let tilted = PlanarModel {
+            terrain: flat.terrain.with_slope(slope),
+            ..flat
+        };
+        let rest = PlanarState::from([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]);
+        let zero = WheelTorques::default();
+        let a = tilted.deriv(&rest, &zero);
+        let g = skidlab_core::GRAVITY_M_S2 * 10f64.to_radians().sin();
+        assert!(a[3].abs() < 1e-15 && (a[4] + g).abs() < 1e-15, "{a:?}");
+        assert_eq!(flat.deriv(&rest, &zero)[4], 0.0);
+        // Sliding sideways fast (sgn saturated): the lateral friction is μ N cos α.
+        let slide = PlanarState::from([0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let q_flat = flat.q_resist(&slide)[1];
+        let q_tilt = tilted.q_resist(&slide)[1];
+        assert!((q_tilt / q_flat - 10f64.to_radians().cos()).abs() < 1e-12);
     }
 
     /// The Rosenbrock solve inverts I − γh J_vv with J_vv = ∂q̈/∂q̇ (the friction's block):

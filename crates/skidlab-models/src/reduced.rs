@@ -61,7 +61,8 @@ impl ReducedKernel {
         let p = &model.params;
         let d0 = model.d0_m;
         Self {
-            res: ResistanceModel::new(p, &model.terrain),
+            // The reduced model is the controller's: level ground (spec sec. 3).
+            res: ResistanceModel::new(p, &model.terrain.flat()),
             inv_d0: 1.0 / d0,
             inv_r: 1.0 / p.r(),
             m: p.m(),

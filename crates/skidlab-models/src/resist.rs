@@ -43,10 +43,11 @@ pub struct ResistanceModel {
 }
 
 impl ResistanceModel {
-    /// The constant factors for a vehicle on a terrain (static loads of spec sec. 1).
+    /// The constant factors for a vehicle on a terrain (static loads of spec sec. 1; on a
+    /// slope, carried on cos α: spec sec. 2b).
     pub fn new(p: &VehicleParams, t: &TerrainParams) -> Self {
         // WheelId::ALL order: FL, FR, RL, RR.
-        let [n_fl, n_fr, n_rl, n_rr] = p.static_loads_n();
+        let [n_fl, n_fr, n_rl, n_rr] = p.static_loads_n().map(|n| n * t.slope.normal_scale());
         Self {
             mu_n_front: t.mu * (n_fl + n_fr),
             mu_n_rear: t.mu * (n_rl + n_rr),
@@ -165,6 +166,7 @@ mod tests {
             m_r_nm: 0.0,
         };
         for (id, n) in WheelId::ALL.iter().zip(p.static_loads_n()) {
+            let n = n * t.slope.normal_scale();
             let (xi, yi) = p.wheel_xy_m(*id);
             let sx = sgn_reg(vx - w * yi, t.eps_sgn_m_s);
             let sy = sgn_reg(vy + w * xi, t.eps_sgn_m_s);

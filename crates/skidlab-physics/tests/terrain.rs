@@ -26,6 +26,7 @@ fn wheels_feel_an_ice_strip() {
             },
             material: ice.clone(),
         }],
+        slope: skidlab_core::Slope::FLAT,
     };
     let mut p = RapierPlant::from_urdf_path(
         robot("p3at"),

@@ -105,6 +105,39 @@ pub struct TerrainSpec {
     /// Patches with their own material; later ones win.
     #[serde(default)]
     pub regions: Vec<RegionSpec>,
+    /// `[terrain.slope]`: the ground plane tilted (issue 17); none: level.
+    #[serde(default)]
+    pub slope: Option<SlopeSpec>,
+}
+
+/// `[terrain.slope]`: a plane tilted by `angle_deg` whose steepest ascent points along
+/// `uphill_deg` (in the plane's x-y frame, from +x counter-clockwise). Poses, the reference and
+/// the regions live in the plane's frame. `model` says what the planar analytic model assumes:
+/// `"slope"` (its in-plane gravity and the loads on cos α, spec sec. 2b; the default) or
+/// `"flat"` (the level model, to measure what ignoring the slope costs). The reduced model
+/// and the controllers always assume level ground.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlopeSpec {
+    /// Slope angle α [deg], in [0, 45].
+    pub angle_deg: f64,
+    /// Direction of steepest ascent ψ [deg] (default 0: uphill along +x).
+    #[serde(default)]
+    pub uphill_deg: f64,
+    /// What the planar model assumes.
+    #[serde(default)]
+    pub model: SlopeModel,
+}
+
+/// What the planar analytic model assumes of a slope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SlopeModel {
+    /// In-plane gravity and the loads on cos α (spec sec. 2b).
+    #[default]
+    Slope,
+    /// Level ground (the slope ignored).
+    Flat,
 }
 
 fn default_preset() -> String {
@@ -122,6 +155,7 @@ impl Default for TerrainSpec {
             f_r: None,
             eps_sgn_m_s: default_eps(),
             regions: vec![],
+            slope: None,
         }
     }
 }
@@ -837,6 +871,26 @@ impl Scenario {
             "terrain.eps_sgn_m_s",
             t.eps_sgn_m_s,
         );
+        if let Some(sl) = &t.slope {
+            if !(sl.angle_deg.is_finite() && (0.0..=45.0).contains(&sl.angle_deg)) {
+                d.push(self.diag_at(
+                    &["terrain", "slope", "angle_deg"],
+                    format!(
+                        "terrain.slope.angle_deg = {}: must be a number of degrees in [0, 45]",
+                        skidlab_core::num::short(sl.angle_deg)
+                    ),
+                ));
+            }
+            if !sl.uphill_deg.is_finite() {
+                d.push(self.diag_at(
+                    &["terrain", "slope", "uphill_deg"],
+                    format!(
+                        "terrain.slope.uphill_deg = {}: must be a finite number of degrees",
+                        skidlab_core::num::short(sl.uphill_deg)
+                    ),
+                ));
+            }
+        }
     }
 
     fn check_regions(&self, d: &mut Vec<Diagnostic>) {

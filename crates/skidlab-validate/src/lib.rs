@@ -445,10 +445,12 @@ impl Validator {
         ]);
         let q = model.q_resist(&x);
         let b = model.b_tau(m.theta_rad, &tau);
+        // On a slope the in-plane gravity is a known force of the model (spec sec. 2b).
+        let g = model.gravity_n();
         let f = [
-            b[0] - self.p.m() * qdd[0] - q[0],
-            b[1] - self.p.m() * qdd[1] - q[1],
-            b[2] - self.p.i() * qdd[2] - q[2],
+            b[0] + g[0] - self.p.m() * qdd[0] - q[0],
+            b[1] + g[1] - self.p.m() * qdd[1] - q[1],
+            b[2] + g[2] - self.p.i() * qdd[2] - q[2],
         ];
         Some(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     }
@@ -487,7 +489,10 @@ impl Validator {
             self.check("no_longitudinal_slip", worst, tol, worst <= tol);
         }
         if let Some(n) = t.normal_load_n {
-            let st = self.p.static_loads_n();
+            let st = self
+                .p
+                .static_loads_n()
+                .map(|n| n * self.model.slope.normal_scale());
             let worst = (0..4)
                 .map(|i| ((n[i] - st[i]) / st[i]).abs())
                 .fold(0.0, f64::max);

@@ -264,7 +264,11 @@ fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure>
             Region { shape, material: m }
         })
         .collect();
-    Ok(TerrainMap { base, regions })
+    Ok(TerrainMap {
+        base,
+        regions,
+        slope: resolve_slope(sc)?,
+    })
 }
 
 /// d0, K0 and the η1 floor, checked once against the vehicle (0 < d0 < l_f, A + B K0 Hurwitz).
@@ -412,6 +416,21 @@ fn resolve_trajectory(
     Ok(trajectory)
 }
 
+/// The ground plane's slope of `[terrain.slope]` (level without it).
+fn resolve_slope(sc: &Scenario) -> Result<skidlab_core::Slope, Failure> {
+    match &sc.spec.terrain.slope {
+        None => Ok(skidlab_core::Slope::FLAT),
+        Some(s) => skidlab_core::Slope::new(s.angle_deg.to_radians(), s.uphill_deg.to_radians())
+            .map_err(|e| {
+                sc.error_at(
+                    &["terrain", "slope", "angle_deg"],
+                    format!("terrain.slope: {e}"),
+                )
+                .into()
+            }),
+    }
+}
+
 /// Loads the vehicle: `--robot` if given, else the scenario's `vehicle.robot` (its error then
 /// points at that key).
 fn resolve_vehicle(
@@ -446,6 +465,12 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let eps = s.terrain.eps_sgn_m_s;
     let terrain = TerrainParams::new(base.mu, base.f_r, eps)
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    // The planar model sees the slope unless the scenario asks for the level model.
+    let model_slope = match &s.terrain.slope {
+        Some(sl) if sl.model == skidlab_scenario::SlopeModel::Flat => skidlab_core::Slope::FLAT,
+        _ => terrain_map.slope,
+    };
+    let terrain = terrain.with_slope(model_slope);
     let belief = ov.mu_belief_scale.unwrap_or(s.controller.mu_belief_scale);
     check_override("--mu-belief", belief, true)?;
     let nominal = TerrainParams::new(

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rapier3d::prelude::*;
-use skidlab_core::{GRAVITY_M_S2, PlantTruth, TerrainMap, WheelTorques};
+use skidlab_core::{PlantTruth, TerrainMap, WheelTorques};
 use skidlab_urdf::{Placement, RigidPart, ShapeKind, Vehicle, urdf_rs, vehicle_from_robot};
 
 use super::{
@@ -151,9 +151,11 @@ fn placement(v: &Vehicle, pose: &PlanarPose) -> Pose {
     )
 }
 
-fn new_world(o: &RapierOptions) -> PhysicsWorld {
+fn new_world(o: &RapierOptions, slope: &skidlab_core::Slope) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -(GRAVITY_M_S2 as Real));
+    // Gravity in the ground plane's frame: a slope tilts it (issue 17); level, −g z.
+    let g = slope.gravity_m_s2();
+    world.gravity = Vector::new(g[0] as Real, g[1] as Real, g[2] as Real);
     let ip = &mut world.integration_parameters;
     ip.dt = o.dt_s as Real;
     ip.num_solver_iterations = o.solver_iterations;
@@ -339,7 +341,7 @@ impl RapierPlant {
         options: RapierOptions,
     ) -> Result<Self, BuildError> {
         validate(&options, &pose)?;
-        let mut world = new_world(&options);
+        let mut world = new_world(&options, &terrain.slope);
         let ground = insert_ground(&mut world, &terrain, &options);
         let at = placement(vehicle, &pose);
         let masses = MassSplit::new(vehicle, &options);
@@ -379,6 +381,11 @@ impl RapierPlant {
         let drive = self.options.drive;
         self.apply_drive_mode(drive);
         self.settled_height_m = self.chassis_height();
+        // On a slope the vehicle settles under the normal part of gravity only, so that it
+        // starts at rest at its pose at t = 0; the in-plane part is switched on after.
+        let full_gravity = self.world.gravity;
+        let g = self.hook.terrain.slope.gravity_m_s2();
+        self.world.gravity = Vector::new(0.0, 0.0, g[2] as Real);
         if self.options.settle_s > 0.0 {
             if let DriveMode::WheelSpeed(_) = drive {
                 self.apply_drive_mode(DriveMode::WheelSpeed([0.0; 4]));
@@ -395,6 +402,7 @@ impl RapierPlant {
             self.hook.frictionless.store(false, Ordering::Relaxed);
             self.apply_drive_mode(drive);
         }
+        self.world.gravity = full_gravity;
         self.steps = 0;
         self.settled_height_m = self.chassis_height();
         let yaw = self.chassis_yaw();
