@@ -149,6 +149,16 @@ pub enum PlantError {
         /// Debug rendering of the last state.
         state: String,
     },
+    /// A signal asked the process to stop ([`crate::stop::request_stop`]) in the middle of an
+    /// advance; the state is that of the last completed sub-step. Not a divergence: the
+    /// simulator records it as an interrupted run.
+    #[error("plant `{plant}` interrupted by a signal at t = {t_s} s")]
+    Interrupted {
+        /// Plant name.
+        plant: String,
+        /// Plant time when the advance stopped [s].
+        t_s: f64,
+    },
     /// An adaptive integrator could not meet its tolerance.
     #[error("plant `{plant}` integrator failed at t = {t_s} s: {reason}")]
     Integrator {

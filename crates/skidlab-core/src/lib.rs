@@ -11,6 +11,7 @@ pub mod kinematics;
 pub mod num;
 pub mod params;
 pub mod sgn;
+pub mod stop;
 pub mod style;
 pub mod terrain;
 

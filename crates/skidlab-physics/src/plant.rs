@@ -550,8 +550,21 @@ impl Plant for RapierPlant {
         }
         let h = self.options.dt_s;
         let target = ((t_s + dt_s) / h).round() as u64;
+        let mut taken = 0u64;
         while self.steps < target {
+            // A tiny `physics.dt_s` makes one advance thousands of steps: look at the stop
+            // flag every few of them so that a signal stops the run within a bounded time.
+            if taken % skidlab_core::stop::STOP_CHECK_EVERY == 0
+                && taken > 0
+                && skidlab_core::stop::stop_requested()
+            {
+                return Err(PlantError::Interrupted {
+                    plant: "rapier".into(),
+                    t_s: self.truth.t_s,
+                });
+            }
             self.step_once(tau)?;
+            taken += 1;
         }
         Ok(())
     }

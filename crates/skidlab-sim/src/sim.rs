@@ -241,9 +241,20 @@ pub fn run(
         if k == n {
             break;
         }
-        if let Err(e) = plant.advance(&tau, ts) {
-            outcome.error = Some(plant_error(e, t_k, tau));
-            break;
+        match plant.advance(&tau, ts) {
+            Ok(()) => {}
+            // A signal in the middle of a long advance: an interrupted run, not a divergence.
+            Err(PlantError::Interrupted { t_s, .. }) => {
+                outcome.stopped = Some(format!(
+                    "interrupted by a signal at t = {} s",
+                    skidlab_core::num::short(t_s)
+                ));
+                break;
+            }
+            Err(e) => {
+                outcome.error = Some(plant_error(e, t_k, tau));
+                break;
+            }
         }
         last = tau;
     }

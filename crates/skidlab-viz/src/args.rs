@@ -1,7 +1,7 @@
 //! Command-line flags and the recording stream.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
@@ -11,8 +11,14 @@ use crate::blueprint::blueprint;
 /// Default URL of `--connect` without a value: a viewer on this machine.
 pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
-/// How long [`Recording::finish`] waits for a network sink to drain.
-const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long [`Recording::finish`] waits for a sink to drain.
+pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long `--connect` waits for the viewer to answer a new connection ([`probe_viewer`]).
+pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Granularity of the waits of this module: a signal is seen within this time.
+const POLL: Duration = Duration::from_millis(100);
 
 /// The rerun flags of a command: at most one of `--save FILE.rrd`, `--connect [URL]`,
 /// `--spawn`. Flatten into a clap parser with `#[command(flatten)] record: RecordArgs`. With
@@ -54,6 +60,9 @@ impl RecordArgs {
 pub struct Recording {
     rec: RecordingStream,
     record_every_s: f64,
+    /// The `--connect` URL, or `spawn` for `--spawn`: a network sink, whose drop can block
+    /// for good on a viewer that does not read.
+    network: Option<String>,
 }
 
 /// Opens the recording the flags ask for; `Ok(None)` when none was given.
@@ -63,16 +72,21 @@ pub fn open_stream(args: &RecordArgs, app_id: &str) -> Result<Option<Recording>,
         return Recording::save(path, app_id).map(|r| Some(r.with_record_every(every)));
     }
     if let Some(url) = &args.connect {
+        probe_viewer(url, ANSWER_TIMEOUT)?;
         let rec = builder(app_id)?
             .connect_grpc_opts(url.clone())
             .map_err(|e| open_err(format!("connect to {url}"), e))?;
-        return Ok(Some(Recording::from_stream(rec).with_record_every(every)));
+        let mut r = Recording::from_stream(rec).with_record_every(every);
+        r.network = Some(url.clone());
+        return Ok(Some(r));
     }
     if args.spawn {
         let rec = builder(app_id)?
             .spawn()
             .map_err(|e| open_err("spawn a viewer (is `rerun` on PATH?)".into(), e))?;
-        return Ok(Some(Recording::from_stream(rec).with_record_every(every)));
+        let mut r = Recording::from_stream(rec).with_record_every(every);
+        r.network = Some("spawn".into());
+        return Ok(Some(r));
     }
     Ok(None)
 }
@@ -104,6 +118,7 @@ impl Recording {
         Self {
             rec,
             record_every_s: 0.02,
+            network: None,
         }
     }
 
@@ -157,11 +172,126 @@ impl Recording {
             .map_err(|e| crate::series::log_err("/scenario", e))
     }
 
-    /// Flushes everything logged so far to the sink (waits at most 10 s for a network sink).
-    /// Dropping the last clone also flushes, without reporting errors.
+    /// Flushes everything logged so far to the sink, waiting at most [`FLUSH_TIMEOUT`] and
+    /// less when a signal arrives ([`skidlab_core::stop::stop_requested`]). Dropping the last
+    /// clone also flushes, without reporting errors.
+    ///
+    /// A network sink that does not drain in time (a viewer that stopped reading) is given up:
+    /// the stream is leaked so that dropping the last clone does not block for good (rerun's
+    /// gRPC client waits without a timeout on drop), and [`VizError::NoAnswer`] is returned.
     pub fn finish(&self) -> Result<(), VizError> {
-        self.rec
-            .flush_with_timeout(FLUSH_TIMEOUT)
-            .map_err(|e| VizError::Flush(e.to_string()))
+        let t0 = Instant::now();
+        loop {
+            match self.rec.flush_with_timeout(POLL) {
+                Ok(()) => return Ok(()),
+                Err(rerun::sink::SinkFlushError::Timeout) => {}
+                Err(e) => {
+                    // E.g. nothing listening at the URL: rerun's client has given up already
+                    // and its drop returns; leak anyway, a second drop wait is not worth it.
+                    self.abandon();
+                    return Err(VizError::Flush(e.to_string()));
+                }
+            }
+            let interrupted = skidlab_core::stop::stop_requested();
+            if !interrupted && t0.elapsed() < FLUSH_TIMEOUT {
+                continue;
+            }
+            let Some(url) = &self.network else {
+                // A file sink: its drop finishes writing; report the timeout.
+                return Err(VizError::Flush(if interrupted {
+                    "interrupted by a signal".into()
+                } else {
+                    format!("timed out after {} s", FLUSH_TIMEOUT.as_secs())
+                }));
+            };
+            self.abandon();
+            return Err(if interrupted {
+                VizError::Interrupted { url: url.clone() }
+            } else {
+                VizError::NoAnswer {
+                    url: url.clone(),
+                    waited_s: t0.elapsed().as_secs_f64(),
+                }
+            });
+        }
+    }
+
+    /// Leaks one handle of a network stream, so that dropping the others never runs rerun's
+    /// unbounded shutdown flush. Nothing more reaches the sink; the OS closes the socket at
+    /// exit.
+    fn abandon(&self) {
+        if self.network.is_some() {
+            std::mem::forget(self.rec.clone());
+        }
+    }
+}
+
+/// Checks that something at a `rerun+http://HOST:PORT/...` URL answers: connects, sends the
+/// HTTP/2 connection preface and an empty SETTINGS frame (what a gRPC client sends first) and
+/// waits up to `timeout` for any reply byte or a close. A viewer answers at once with its own
+/// SETTINGS; a stalled process that accepts connections and never reads nor writes does not,
+/// and gets [`VizError::NoAnswer`] before the run instead of a hang after it. A refused
+/// connection (no viewer yet) is left to rerun, which retries for a few seconds and then
+/// reports it; `https` URLs are not probed. A signal stops the wait
+/// ([`VizError::Interrupted`]).
+pub fn probe_viewer(url: &str, timeout: Duration) -> Result<(), VizError> {
+    use std::io::{Read, Write};
+    use std::net::{TcpStream, ToSocketAddrs};
+    let Some(rest) = url
+        .strip_prefix("rerun+http://")
+        .or_else(|| url.strip_prefix("http://"))
+    else {
+        return Ok(());
+    };
+    let authority = rest.split('/').next().unwrap_or(rest);
+    let authority = if authority.contains(':') {
+        authority.to_string()
+    } else {
+        format!("{authority}:80")
+    };
+    let Ok(addrs) = authority.to_socket_addrs() else {
+        return Ok(()); // rerun reports a bad host itself
+    };
+    let t0 = Instant::now();
+    let mut stream = None;
+    for a in addrs {
+        if let Ok(s) = TcpStream::connect_timeout(&a, timeout.min(Duration::from_secs(2))) {
+            stream = Some(s);
+            break;
+        }
+    }
+    let Some(mut s) = stream else {
+        return Ok(());
+    };
+    // Preface, then a SETTINGS frame: length 0, type 4, flags 0, stream 0.
+    let mut hello = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n".to_vec();
+    hello.extend_from_slice(&[0, 0, 0, 4, 0, 0, 0, 0, 0]);
+    let _ = s.set_write_timeout(Some(timeout));
+    if s.write_all(&hello).is_err() {
+        return Ok(()); // reset: rerun reports it
+    }
+    let _ = s.set_read_timeout(Some(POLL));
+    let mut b = [0u8; 1];
+    loop {
+        match s.read(&mut b) {
+            Ok(_) => return Ok(()), // a byte, or a close: it answered
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            Err(_) => return Ok(()),
+        }
+        if skidlab_core::stop::stop_requested() {
+            return Err(VizError::Interrupted { url: url.into() });
+        }
+        if t0.elapsed() >= timeout {
+            return Err(VizError::NoAnswer {
+                url: url.into(),
+                waited_s: t0.elapsed().as_secs_f64(),
+            });
+        }
     }
 }

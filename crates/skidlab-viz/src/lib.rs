@@ -26,7 +26,10 @@ mod recorder;
 mod scene;
 mod series;
 
-pub use args::{DEFAULT_CONNECT_URL, RecordArgs, Recording, open_stream};
+pub use args::{
+    ANSWER_TIMEOUT, DEFAULT_CONNECT_URL, FLUSH_TIMEOUT, RecordArgs, Recording, open_stream,
+    probe_viewer,
+};
 pub use blueprint::{BLUEPRINT_GROUPS, TabSpec, ViewKind, ViewSpec, layout_for_runs};
 pub use recorder::{ChassisBox, RecorderOptions, RerunRecorder, RunInfo, ValidationLogger};
 
@@ -54,6 +57,21 @@ pub enum VizError {
     /// Flushing the sink failed or timed out.
     #[error("cannot flush the rerun recording: {0}")]
     Flush(String),
+    /// `--connect`: something accepts connections at the URL but does not answer (a stalled
+    /// or half-started viewer), when connecting or while the recording drains.
+    #[error("the viewer at {url} does not answer (no reply within {waited_s:.0} s)")]
+    NoAnswer {
+        /// The `--connect` URL.
+        url: String,
+        /// How long it was waited for [s].
+        waited_s: f64,
+    },
+    /// A signal (SIGINT / SIGTERM) stopped the wait for the viewer.
+    #[error("interrupted by a signal while waiting for the viewer at {url}")]
+    Interrupted {
+        /// The `--connect` URL.
+        url: String,
+    },
 }
 
 /// True if the `.rrd` file at `path` ends with rerun's stream footer (`RRF2` `FOOT` and the

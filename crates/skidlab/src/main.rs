@@ -600,14 +600,18 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    let (rec, rrd) = open_recording(&a.record)?;
+    let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let outputs = MatrixOutputs {
         timeseries: ts.as_mut(),
         recording: rec.as_ref(),
         validate: a.validate,
     };
     let report = run_matrix(&spec, outputs)?;
-    finish_recording(rec, rrd, &a.record)?;
+    // A viewer that does not answer must not cost the run's own outputs: they are written
+    // first, its error is returned after them.
+    let recorded = no_viewer
+        .map_or(Ok(()), Err)
+        .and(finish_recording(rec, rrd, &a.record));
     print_summary(&report);
     if let Some(dir) = &out {
         if let Some(f) = ts {
@@ -620,17 +624,29 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
             dir.join("timeseries.csv").display()
         );
     }
-    stopped_early(&report, a.out.is_some())
+    all_of(recorded, stopped_early(&report, a.out.is_some()))
+}
+
+/// Both results: the first error, with the second's message appended when both failed.
+fn all_of(a: Result<(), Failure>, b: Result<(), Failure>) -> Result<(), Failure> {
+    match (a, b) {
+        (Err(Failure::Runtime(x)), Err(y)) => Err(Failure::Runtime(format!("{x}\n{y}"))),
+        (Err(x), _) => Err(x),
+        (Ok(()), b) => b,
+    }
 }
 
 /// Opens the recording of `--save/--connect/--spawn`. `--save` writes a temporary file beside
-/// FILE.rrd, renamed into place by [`finish_recording`] once complete.
+/// FILE.rrd, renamed into place by [`finish_recording`] once complete. A `--connect` viewer
+/// that does not answer ([`skidlab_viz::probe_viewer`]) is left out: the command runs without
+/// it and returns the third value, its error (exit 1), after writing its other outputs.
 fn open_recording(
     args: &skidlab_viz::RecordArgs,
 ) -> Result<
     (
         Option<skidlab_viz::Recording>,
         Option<skidlab::output::PendingPath>,
+        Option<Failure>,
     ),
     Failure,
 > {
@@ -643,9 +659,32 @@ fn open_recording(
     if let Some(p) = &rrd {
         record.save = Some(p.path().to_path_buf());
     }
-    let rec = skidlab_viz::open_stream(&record, "skidlab")
-        .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
-    Ok((rec, rrd))
+    let mut no_viewer = None;
+    if let Some(url) = &args.connect
+        && let Err(e) = skidlab_viz::probe_viewer(url, skidlab_viz::ANSWER_TIMEOUT)
+    {
+        skidlab::output::print_err(&format!(
+            "warning: {e}; running without it (exit 1 at the end)\n"
+        ));
+        no_viewer = Some(viz_failure(e));
+        record.connect = None;
+    }
+    if skidlab::runner::interrupted() {
+        return Err(Failure::Runtime("error: interrupted by a signal".into()));
+    }
+    let rec = skidlab_viz::open_stream(&record, "skidlab").map_err(viz_failure)?;
+    Ok((rec, rrd, no_viewer))
+}
+
+/// A recording error as a failure: a viewer that does not answer, or a signal, is a runtime
+/// failure (exit 1); a sink that cannot be opened is bad input (exit 2).
+fn viz_failure(e: skidlab_viz::VizError) -> Failure {
+    use skidlab_viz::VizError as V;
+    match e {
+        V::NoAnswer { .. } | V::Interrupted { .. } => Failure::Runtime(format!("error: {e}")),
+        V::Open { .. } => Failure::Input(format!("error: cannot open the recording: {e}")),
+        _ => Failure::Runtime(format!("error: cannot finish the recording: {e}")),
+    }
 }
 
 /// Flushes the recording and, for `--save`, checks that the file is complete and renames it
@@ -656,8 +695,7 @@ fn finish_recording(
     args: &skidlab_viz::RecordArgs,
 ) -> Result<(), Failure> {
     let Some(r) = rec else { return Ok(()) };
-    r.finish()
-        .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
+    r.finish().map_err(viz_failure)?;
     // The file sink writes the footer when the last handle is dropped.
     drop(r);
     if let Some(p) = rrd {
@@ -717,21 +755,24 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         check_target("--json", p)?;
     }
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
-    let (rec, rrd) = open_recording(&a.record)?;
+    let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let v = skidlab::validate::validate_recorded(&spec, a.plant, &ctl, rec.as_ref())?;
-    finish_recording(rec, rrd, &a.record)?;
+    let recorded = no_viewer
+        .map_or(Ok(()), Err)
+        .and(finish_recording(rec, rrd, &a.record));
     skidlab::out!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
         let p = write_json_for("--json", p, &v)?;
         skidlab::outln!("wrote {}", p.display());
     }
-    match &v.run.error {
+    let stopped = match &v.run.error {
         None => Ok(()),
         Some(_) => Err(Failure::Runtime(format!(
             "error: the validated run stopped early: {}",
             skidlab::runner::stop_line(&v.run)
         ))),
-    }
+    };
+    all_of(recorded, stopped)
 }
 
 fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {

@@ -111,18 +111,54 @@ pub const TIMESERIES_HEADER: &[&str] = &[
 ];
 
 /// Set by SIGINT / SIGTERM (see [`install_interrupt_handler`]); every run stops at its next
-/// sample and writes complete outputs.
+/// sample (a physics plant within a few sub-steps, through [`skidlab_core::stop`]) and writes
+/// complete outputs.
 pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// Installs the Ctrl-C / SIGTERM handler that sets [`INTERRUPTED`]. Idempotent in effect: a
-/// second install fails quietly.
+/// After a first signal, how long the process may take to write its outputs and exit before
+/// it is ended without them (a safety net for a wait that cannot be interrupted, e.g. a
+/// library call); a second signal ends it at once. Exit code [`FORCED_EXIT_CODE`].
+pub const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Exit code of a process ended by the safety net of [`INTERRUPT_GRACE`] or by a second
+/// signal (128 + SIGINT, as shells report it).
+pub const FORCED_EXIT_CODE: i32 = 130;
+
+static SIGNALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Installs the Ctrl-C / SIGTERM handler: the first signal sets [`INTERRUPTED`] and
+/// [`skidlab_core::stop::request_stop`] and starts the [`INTERRUPT_GRACE`] safety net, a
+/// second one exits at once. Idempotent in effect: a second install fails quietly.
 pub fn install_interrupt_handler() {
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    let _ = ctrlc::set_handler(|| {
+        let n = SIGNALS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        request_interrupt();
+        if n == 0 {
+            std::thread::spawn(|| {
+                std::thread::sleep(INTERRUPT_GRACE);
+                crate::output::print_err(&format!(
+                    "error: still not stopped {} s after the signal; exiting without waiting for the remaining outputs\n",
+                    INTERRUPT_GRACE.as_secs()
+                ));
+                std::process::exit(FORCED_EXIT_CODE);
+            });
+        } else {
+            crate::output::print_err("error: second signal; exiting at once\n");
+            std::process::exit(FORCED_EXIT_CODE);
+        }
+    });
+}
+
+/// Does what a first signal does (without the safety net): every run stops soon and writes
+/// its outputs.
+pub fn request_interrupt() {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    skidlab_core::stop::request_stop();
 }
 
 /// True once a signal asked the runs to stop.
 pub fn interrupted() -> bool {
-    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) || skidlab_core::stop::stop_requested()
 }
 
 /// Stops a run when [`INTERRUPTED`] is set.
@@ -131,7 +167,10 @@ struct InterruptObserver;
 impl Observer for InterruptObserver {
     fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
         if interrupted() {
-            Flow::Stop(format!("interrupted by a signal at t = {} s", rec.t_s))
+            Flow::Stop(format!(
+                "interrupted by a signal at t = {} s",
+                skidlab_core::num::short(rec.t_s)
+            ))
         } else {
             Flow::Continue
         }

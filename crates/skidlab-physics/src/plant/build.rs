@@ -387,6 +387,13 @@ impl RapierPlant {
             let zero = WheelTorques::default();
             self.hook.frictionless.store(true, Ordering::Relaxed);
             for k in 0..n {
+                // A signal cuts the settling short (the run then stops at its first sample).
+                if k % skidlab_core::stop::STOP_CHECK_EVERY == 0
+                    && k > 0
+                    && skidlab_core::stop::stop_requested()
+                {
+                    break;
+                }
                 if 3 * k >= 2 * n {
                     self.hook.frictionless.store(false, Ordering::Relaxed);
                 }

@@ -1,0 +1,153 @@
+//! Nothing waits forever (issue 19): `--connect` to a viewer that accepts the connection but
+//! never answers returns in bounded time with its outputs written, and SIGTERM stops a run
+//! inside one long physics advance within 2 s.
+
+mod common;
+
+use std::io::Write;
+use std::net::{TcpListener, TcpStream};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skidlab-nohang-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A "viewer" on a free local port that accepts every connection, optionally writes `hello`,
+/// and then never reads nor writes (the connections are kept open for the test's lifetime).
+fn stalled_viewer(hello: &'static [u8]) -> String {
+    let l = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port();
+    std::thread::spawn(move || {
+        let mut keep: Vec<TcpStream> = Vec::new();
+        for s in l.incoming().flatten() {
+            let mut s = s;
+            let _ = s.write_all(hello);
+            keep.push(s);
+        }
+    });
+    format!("rerun+http://127.0.0.1:{port}/proxy")
+}
+
+fn run_connect(url: &str, tag: &str) {
+    let dir = tmp(tag);
+    let t0 = Instant::now();
+    let (code, _out, err) = common::skidlab_out(&[
+        "run",
+        "scenarios/paper-circle.toml",
+        "--plant",
+        "reduced",
+        "--controller",
+        "state-feedback",
+        "--duration",
+        "3",
+        "--connect",
+        url,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!("{tag}: returned after {secs:.1} s");
+    assert!(secs < 30.0, "took {secs:.1} s");
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(&format!("the viewer at {url} does not answer")),
+        "{err}"
+    );
+    let m = std::fs::read_to_string(dir.join("metrics.json")).expect("metrics.json written");
+    let v: serde_json::Value = serde_json::from_str(&m).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 1);
+    assert!(dir.join("timeseries.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn connect_to_a_silent_viewer_gives_up_and_keeps_the_outputs() {
+    // Accepts, never reads or writes: caught when connecting.
+    run_connect(&stalled_viewer(b""), "silent");
+}
+
+#[test]
+fn connect_to_a_viewer_that_stops_reading_gives_up_and_keeps_the_outputs() {
+    // Answers the HTTP/2 preface with an empty SETTINGS frame, then never reads: the
+    // recording streams until flow control stalls it, and draining it at the end times out.
+    run_connect(
+        &stalled_viewer(&[0, 0, 0, 4, 0, 0, 0, 0, 0]),
+        "stops-reading",
+    );
+}
+
+#[test]
+fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
+    let dir = tmp("sigterm");
+    let robot = common::root().join("robots/p3at.urdf");
+    // 1e5 physics steps of 10 µs per control sample of 1 s: one advance takes seconds (the
+    // settling before t = 0, 3e4 steps, is over by the time the signal comes).
+    let scenario = format!(
+        r#"name = "tiny-physics-step"
+[vehicle]
+robot = "{}"
+initial_pose = [0.0, 0.0, 0.0]
+[terrain]
+preset = "asphalt"
+[sim]
+duration_s = 10.0
+sample_period_s = 1.0
+plants = ["rapier"]
+[physics]
+dt_s = 1e-5
+[trajectory]
+kind = "circle"
+centre_m = [0.0, 0.0]
+radius_m = 2.0
+omega_rad_s = 0.2
+[controller]
+names = ["state-feedback"]
+"#,
+        robot.display().to_string().replace('\\', "/")
+    );
+    let sc = dir.join("tiny.toml");
+    std::fs::write(&sc, scenario).unwrap();
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        .args(["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .current_dir(common::root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+    let t0 = Instant::now();
+    let st = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(20) {
+            let _ = child.kill();
+            panic!("still running 20 s after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    eprintln!("SIGTERM to exit: {secs:.2} s; stderr: {err}");
+    assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted by a signal"), "{err}");
+    let m = std::fs::read_to_string(out.join("metrics.json")).expect("metrics.json written");
+    let v: serde_json::Value = serde_json::from_str(&m).unwrap();
+    let e = v["runs"][0]["error"].as_str().unwrap();
+    assert!(e.contains("interrupted by a signal"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
