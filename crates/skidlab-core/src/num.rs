@@ -1,4 +1,5 @@
-//! Numbers in messages: short and exact (`1e308`, `5e-324`, `0.001`), never 309 digits.
+//! Numbers in messages: short and exact (`1e308`, `5e-324`, `0.001`), never 309 digits; and
+//! numbers in tables: rounded ([`rounded`]), the full precision staying in JSON and CSV.
 
 /// Formats a value for a message: plain decimal between 1e-4 and 1e15 in magnitude (as `{}`
 /// prints it), otherwise scientific (`{:e}`); both print the shortest digits that read back
@@ -18,9 +19,61 @@ pub fn short_list(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
+/// Formats a value for a table or a line meant for people: rounded to `sig` significant
+/// digits (at least 1) with trailing zeros dropped, so that floating-point noise does not
+/// show (`50.00000000000001` → `50`, `0.4000000000000001` → `0.4`, `-3.0` → `-3`);
+/// scientific below 1e-4 and from 1e15 in magnitude; NaN as `n/a`, infinities as `inf`,
+/// `-inf`. Tables use this; JSON and CSV keep the full precision.
+pub fn rounded(v: f64, sig: usize) -> String {
+    let sig = sig.clamp(1, 17);
+    if v.is_nan() {
+        return "n/a".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-4..1e15).contains(&a) {
+        let s = format!("{:.*e}", sig - 1, v);
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        return format!("{}e{e}", trim_zeros(m));
+    }
+    let mag = a.log10().floor() as i32;
+    let decimals = (sig as i32 - 1 - mag).max(0) as usize;
+    let s = trim_zeros(&format!("{v:.decimals$}")).to_string();
+    if s == "-0" { "0".into() } else { s }
+}
+
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounded_hides_floating_point_noise() {
+        assert_eq!(rounded(50.00000000000001, 6), "50");
+        assert_eq!(rounded(0.4000000000000001, 6), "0.4");
+        assert_eq!(rounded(0.30000000000000004, 6), "0.3");
+        assert_eq!(rounded(-3.0, 6), "-3");
+        assert_eq!(rounded(3.5, 6), "3.5");
+        assert_eq!(rounded(1234567.0, 3), "1234567");
+        assert_eq!(rounded(0.123456789, 4), "0.1235");
+        assert_eq!(rounded(-0.00001, 6), "-1e-5");
+        assert_eq!(rounded(2.5e-7, 3), "2.5e-7");
+        assert_eq!(rounded(f64::NAN, 3), "n/a");
+        assert_eq!(rounded(f64::INFINITY, 3), "inf");
+        assert_eq!(rounded(0.0, 3), "0");
+    }
 
     #[test]
     fn extremes_are_short_and_round_trip() {

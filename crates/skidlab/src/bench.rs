@@ -979,7 +979,7 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
                 .ok_or_else(|| runtime("the rapier run is missing"))?;
             r.recording = Some(recording_cost(&setup, &plain)?);
         } else {
-            r.recording_unavailable = Some("not asked for (record: false)".into());
+            r.recording_unavailable = Some("--no-record was given".into());
         }
     }
 
@@ -1098,6 +1098,7 @@ fn opt(v: Option<f64>, prec: usize) -> String {
 impl BenchReport {
     /// The readable table.
     pub fn table(&self) -> String {
+        use skidlab_core::num::rounded;
         let mut s = String::new();
         let _ = writeln!(
             s,
@@ -1244,7 +1245,7 @@ impl BenchReport {
                 );
             }
             (None, Some(why)) => {
-                let _ = writeln!(s, "recording: not measured ({why})");
+                let _ = writeln!(s, "recording: not measured: {why}");
             }
             (None, None) => {}
         }
@@ -1259,12 +1260,13 @@ impl BenchReport {
             let goal = match (t.goal, t.goal_met) {
                 (Some(g), Some(m)) => {
                     format!(
-                        " (goal {} {g}: {})",
+                        " (goal {} {}: {})",
                         t.comparison,
+                        rounded(g, 6),
                         if m { "met" } else { "not met" }
                     )
                 }
-                (Some(g), None) => format!(" (goal {} {g})", t.comparison),
+                (Some(g), None) => format!(" (goal {} {})", t.comparison, rounded(g, 6)),
                 _ => String::new(),
             };
             let cpu = match (t.value_cpu, t.pass_cpu) {
@@ -1284,7 +1286,7 @@ impl BenchReport {
                 t.name,
                 opt(t.value, 3),
                 t.comparison,
-                t.threshold
+                rounded(t.threshold, 6)
             );
         }
         s

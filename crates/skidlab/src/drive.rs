@@ -24,6 +24,48 @@ pub enum DriveInput {
     WheelSpeed([f64; 2]),
 }
 
+impl std::fmt::Display for DriveInput {
+    /// For people: `torques L -3 N m, R 3.5 N m`, `wheel speeds L 5 rad/s, R 5 rad/s`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use skidlab_core::num::rounded;
+        let (what, [l, r], unit) = match self {
+            DriveInput::Torque(v) => ("torques", v, "N m"),
+            DriveInput::WheelSpeed(v) => ("wheel speeds", v, "rad/s"),
+        };
+        write!(
+            f,
+            "{what} L {} {unit}, R {} {unit}",
+            rounded(*l, 6),
+            rounded(*r, 6)
+        )
+    }
+}
+
+/// Beyond this |relative difference| (1000 %) the table prints the ratio rapier / planar
+/// instead: the planar value is then close to 0 and a percentage says little.
+const RATIO_BEYOND: f64 = 10.0;
+
+/// The "rel diff" cell: a percentage, the ratio `N×` when the two are more than
+/// [`RATIO_BEYOND`] apart relative to planar (planar near 0), `n/a` when planar is ~0.
+fn rel_cell(rapier: f64, planar: f64, d: f64) -> String {
+    if !d.is_finite() {
+        "n/a".into()
+    } else if d.abs() > RATIO_BEYOND {
+        format!("{}×", skidlab_core::num::rounded(rapier / planar, 3))
+    } else {
+        format!("{:.2}%", 100.0 * d)
+    }
+}
+
+/// A value cell: 5 decimals, `n/a` for NaN (e.g. x_ICR without rotation).
+fn val_cell(v: f64, decimals: usize) -> String {
+    if v.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{v:.decimals$}")
+    }
+}
+
 /// Averages of one plant over the last quarter of the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DriveAverages {
@@ -294,9 +336,15 @@ pub fn drive_vehicle(
 
 /// The readable table.
 pub fn table(r: &DriveReport) -> String {
+    use skidlab_core::num::rounded;
     let mut s = format!(
-        "drive {} on {} (mu {}, f_r {}), input {:?}, {} s; averages over the last quarter\n",
-        r.robot, r.terrain, r.mu, r.f_r, r.input, r.duration_s
+        "drive {} on {} (mu {}, f_r {}), input {}, {} s; averages over the last quarter\n",
+        r.robot,
+        r.terrain,
+        rounded(r.mu, 6),
+        rounded(r.f_r, 6),
+        r.input,
+        rounded(r.duration_s, 6)
     );
     s.push_str(&format!(
         "{:<16} {:>12} {:>12} {:>10} {:>12}\n",
@@ -333,13 +381,15 @@ pub fn table(r: &DriveReport) -> String {
             c.map(|c| c.x_icr_m),
         ),
     ];
+    let mut ratios = false;
     for (name, a, b, d, cc) in rows {
-        let cs = cc
-            .map(|v| format!("{v:>12.5}"))
-            .unwrap_or_else(|| format!("{:>12}", "-"));
+        let cs = cc.map(|v| val_cell(v, 5)).unwrap_or_else(|| "-".into());
+        let rel = rel_cell(a, b, d);
+        ratios |= rel.ends_with('×');
         s.push_str(&format!(
-            "{name:<16} {a:>12.5} {b:>12.5} {:>9.2}% {cs}\n",
-            100.0 * d
+            "{name:<16} {:>12} {:>12} {rel:>10} {cs:>12}\n",
+            val_cell(a, 5),
+            val_cell(b, 5)
         ));
     }
     let w = |p: &PerWheel| [p.front_left, p.front_right, p.rear_left, p.rear_right];
@@ -360,5 +410,12 @@ pub fn table(r: &DriveReport) -> String {
             w(&r.planar.normal_load_n)[i]
         ));
     }
+    s.push_str("rel diff = (rapier - planar) / |planar|; n/a where planar is ~0");
+    if ratios {
+        s.push_str(
+            "; N× = rapier / planar, shown where they differ by more than 1000 % (planar near 0)",
+        );
+    }
+    s.push('\n');
     s
 }

@@ -12,6 +12,7 @@ pub mod drive;
 pub mod error;
 pub mod output;
 pub mod params;
+pub mod progress;
 pub mod runner;
 pub mod spec;
 pub mod sweep;

@@ -117,6 +117,10 @@ struct BenchArgs {
     /// JSON of python/bench_py.py --out with the Python package's speed.
     #[arg(long)]
     python_json: Option<PathBuf>,
+    /// Exit 1 when a measured target fails (after printing the report); targets not
+    /// measured do not count.
+    #[arg(long)]
+    check: bool,
 }
 
 fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
@@ -138,6 +142,19 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         );
     } else {
         skidlab::out!("{}", r.table());
+    }
+    let failed: Vec<&str> = r
+        .targets
+        .iter()
+        .filter(|t| t.pass == Some(false))
+        .map(|t| t.name.as_str())
+        .collect();
+    if a.check && !failed.is_empty() {
+        return Err(Failure::Runtime(format!(
+            "error: {} bench target(s) failed (--check): {}",
+            failed.len(),
+            failed.join(", ")
+        )));
     }
     Ok(())
 }
@@ -279,6 +296,10 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
         controllers: a.controllers.0.clone(),
         duration_s: a.duration,
         jobs: a.jobs,
+        command: std::env::args_os()
+            .skip(1)
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect(),
     };
     let rows = compare(&plan)?;
     let p = skidlab::output::write_atomic_for("--out", &a.out, markdown(&plan, &rows).as_bytes())?;
@@ -776,7 +797,7 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
 }
 
 fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
-    use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep};
+    use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep_counted};
     if !a.merge.is_empty() {
         let (p, n) = merge(&a.merge, &a.out)?;
         skidlab::outln!(
@@ -828,17 +849,41 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         restart: a.restart,
     };
     let t0 = std::time::Instant::now();
-    let (p, n) = sweep(&sc, &spec, &cases, &plan, &a.out)?;
+    let c = sweep_counted(&sc, &spec, &cases, &plan, &a.out)?;
     let secs = t0.elapsed().as_secs_f64();
-    let png = skidlab::sweep::write_validity_map(&p, &a.out.join("validity.png"))?;
+    let png = skidlab::sweep::write_validity_map(&c.path, &a.out.join("validity.png"))?;
     skidlab::outln!("wrote {}", png.display());
-    skidlab::outln!(
-        "ran {n} of {} cases in {secs:.1} s ({:.3} cases/s, {} jobs); wrote {}",
-        cases.len(),
-        n as f64 / secs.max(1e-9),
-        a.jobs,
-        p.display()
-    );
+    let of = if c.cases == cases.len() {
+        format!("{} cases", c.cases)
+    } else {
+        format!("{} cases (shard of {})", c.cases, cases.len())
+    };
+    if c.ran == 0 && c.left() == 0 {
+        skidlab::outln!(
+            "{} of {of} already done, nothing to run; wrote {}",
+            c.already_done,
+            c.path.display()
+        );
+    } else {
+        let before = if c.already_done > 0 {
+            format!(" ({} already done)", c.already_done)
+        } else {
+            String::new()
+        };
+        skidlab::outln!(
+            "ran {} of {of}{before} in {secs:.1} s ({:.3} cases/s, {} jobs); wrote {}",
+            c.ran,
+            c.ran as f64 / secs.max(1e-9),
+            a.jobs,
+            c.path.display()
+        );
+    }
+    if c.left() > 0 {
+        return Err(Failure::Runtime(format!(
+            "error: interrupted by a signal: {} of {of} not run; the same command resumes the sweep",
+            c.left()
+        )));
+    }
     Ok(())
 }
 

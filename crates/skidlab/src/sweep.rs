@@ -14,7 +14,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -83,11 +82,19 @@ impl GridRange {
         Ok(r)
     }
 
-    /// The values a, a + step, ... ≤ b (computed as a + i step, never accumulated).
+    /// The values a, a + step, ... ≤ b (computed as a + i step, never accumulated), rounded
+    /// to 12 significant digits so that `0.1:0.5:0.1` gives 0.4, not 0.4000000000000001.
     pub fn values(&self) -> Vec<f64> {
         let n = ((self.b - self.a) / self.step + 1e-9).floor() as usize;
-        (0..=n).map(|i| self.a + i as f64 * self.step).collect()
+        (0..=n)
+            .map(|i| round12(self.a + i as f64 * self.step))
+            .collect()
     }
+}
+
+/// `v` rounded to 12 significant digits (floating-point noise of a + i step removed).
+fn round12(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
 }
 
 /// `--shard I/N`: run the cases whose index ≡ I (mod N), I in 0..N.
@@ -523,7 +530,8 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Rows), Failure> {
 }
 
 /// Runs the sweep (or this shard of it) into `out/sweep.csv`, resuming from rows already there.
-/// Returns the path and the number of cases run now.
+/// Returns the path and the number of cases run now (fewer than asked when a signal stopped
+/// the sweep); [`sweep_counted`] says more.
 pub fn sweep(
     scenario: &Scenario,
     base: &RunSpec,
@@ -531,6 +539,37 @@ pub fn sweep(
     plan: &SweepPlan,
     out: &Path,
 ) -> Result<(PathBuf, usize), Failure> {
+    sweep_counted(scenario, base, cases, plan, out).map(|c| (c.path, c.ran))
+}
+
+/// What a sweep did: see [`sweep_counted`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepCounts {
+    /// `sweep.csv`.
+    pub path: PathBuf,
+    /// Cases of this sweep (or shard).
+    pub cases: usize,
+    /// Cases found done in the folder (a resumed sweep).
+    pub already_done: usize,
+    /// Cases run now.
+    pub ran: usize,
+}
+
+impl SweepCounts {
+    /// Cases neither done before nor now (a signal stopped the sweep).
+    pub fn left(&self) -> usize {
+        self.cases.saturating_sub(self.already_done + self.ran)
+    }
+}
+
+/// [`sweep`], returning how many cases were done before, run now and left.
+pub fn sweep_counted(
+    scenario: &Scenario,
+    base: &RunSpec,
+    cases: &[Case],
+    plan: &SweepPlan,
+    out: &Path,
+) -> Result<SweepCounts, Failure> {
     let header = header(&plan.controllers);
     let dir = OutputDir::acquire("--out", out)?;
     let path = dir.join("sweep.csv");
@@ -543,13 +582,12 @@ pub fn sweep(
         .copied()
         .collect();
     let n_todo = todo.len();
-    let bar = ProgressBar::new(n_todo as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases, ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let in_shard = cases
+        .iter()
+        .filter(|c| plan.shard.is_none_or(|(i, n)| c.index % n == i))
+        .count();
+    let bar = crate::progress::Progress::new("sweep", "cases", n_todo as u64);
+    let ran = std::sync::atomic::AtomicUsize::new(0);
     let state = Mutex::new(done);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(plan.jobs.max(1))
@@ -568,12 +606,13 @@ pub fn sweep(
                 rows.insert(c.index, row);
                 let bytes = encode(&header, &rows)?;
                 write_atomic_for("--out", &path, &bytes)?;
-                bar.inc(1);
+                ran.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                bar.inc();
                 Ok(())
             })
             .collect()
     });
-    bar.finish_and_clear();
+    bar.finish();
     if let Some(Err(e)) = results.into_iter().find(|r| r.is_err()) {
         return Err(e);
     }
@@ -582,7 +621,12 @@ pub fn sweep(
         .into_inner()
         .map_err(|_| Failure::Runtime("sweep state poisoned".into()))?;
     write_atomic_for("--out", &path, &encode(&header, &rows)?)?;
-    Ok((path, n_todo))
+    Ok(SweepCounts {
+        path,
+        cases: in_shard,
+        already_done: in_shard - n_todo,
+        ran: ran.into_inner(),
+    })
 }
 
 /// The rows of `sweep.csv` a sweep with fingerprint `meta` may keep; refuses rows of another

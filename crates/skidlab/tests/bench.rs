@@ -80,6 +80,13 @@ fn short_bench_reports_every_figure() {
     positive(r.sweep_speedup_2_jobs, "sweep_speedup_2_jobs");
     positive(r.peak_rss_mb, "peak_rss_mb");
     assert!(r.recording.is_none() && r.recording_unavailable.is_some());
+    // One phrase, not "not measured (not asked for (record: false))".
+    let table = r.table();
+    assert!(
+        table.contains("recording: not measured: --no-record was given"),
+        "{table}"
+    );
+    assert!(!table.contains("(not asked for ("), "{table}");
 
     // One closed loop per plant and controller, all of them complete over 3 s (the paper
     // controller leaves rapier's envelope only at 15.9 s).

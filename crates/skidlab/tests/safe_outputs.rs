@@ -323,7 +323,7 @@ fn sweep_resume_and_merge_need_the_same_fingerprint() {
     // Same sweep again: nothing to run.
     let (code, text) = skidlab(&sweep_args(&oa, "0.5:0.6:0.1", "1"));
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("ran 0 of 2"), "{text}");
+    assert!(text.contains("2 of 2 cases already done"), "{text}");
     let before = std::fs::read_to_string(a.join("sweep.csv")).expect("csv");
     // Another grid, another duration, another scenario: refused, rows kept.
     for (args, what) in [
