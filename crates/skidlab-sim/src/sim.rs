@@ -247,7 +247,7 @@ pub fn run(
             Err(PlantError::Interrupted { t_s, .. }) => {
                 outcome.stopped = Some(format!(
                     "interrupted by a signal at t = {} s",
-                    skidlab_core::num::short(t_s)
+                    skidlab_core::num::rounded(t_s, 6)
                 ));
                 break;
             }

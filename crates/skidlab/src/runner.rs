@@ -169,7 +169,7 @@ impl Observer for InterruptObserver {
         if interrupted() {
             Flow::Stop(format!(
                 "interrupted by a signal at t = {} s",
-                skidlab_core::num::short(rec.t_s)
+                skidlab_core::num::rounded(rec.t_s, 6)
             ))
         } else {
             Flow::Continue
