@@ -554,7 +554,7 @@ impl Plant for RapierPlant {
         while self.steps < target {
             // A tiny `physics.dt_s` makes one advance thousands of steps: look at the stop
             // flag every few of them so that a signal stops the run within a bounded time.
-            if taken % skidlab_core::stop::STOP_CHECK_EVERY == 0
+            if taken.is_multiple_of(skidlab_core::stop::STOP_CHECK_EVERY)
                 && taken > 0
                 && skidlab_core::stop::stop_requested()
             {

@@ -657,20 +657,19 @@ fn all_of(a: Result<(), Failure>, b: Result<(), Failure>) -> Result<(), Failure>
     }
 }
 
+/// What [`open_recording`] gives: the recording, the pending `--save` file, and the error of a
+/// `--connect` viewer that does not answer (returned after the outputs).
+type OpenedRecording = (
+    Option<skidlab_viz::Recording>,
+    Option<skidlab::output::PendingPath>,
+    Option<Failure>,
+);
+
 /// Opens the recording of `--save/--connect/--spawn`. `--save` writes a temporary file beside
 /// FILE.rrd, renamed into place by [`finish_recording`] once complete. A `--connect` viewer
 /// that does not answer ([`skidlab_viz::probe_viewer`]) is left out: the command runs without
 /// it and returns the third value, its error (exit 1), after writing its other outputs.
-fn open_recording(
-    args: &skidlab_viz::RecordArgs,
-) -> Result<
-    (
-        Option<skidlab_viz::Recording>,
-        Option<skidlab::output::PendingPath>,
-        Option<Failure>,
-    ),
-    Failure,
-> {
+fn open_recording(args: &skidlab_viz::RecordArgs) -> Result<OpenedRecording, Failure> {
     let rrd = args
         .save
         .as_deref()

@@ -79,11 +79,7 @@ impl Progress {
             Err(e) => e.into_inner(),
         };
         p.done += 1;
-        let tenth = if self.len == 0 {
-            10
-        } else {
-            p.done * 10 / self.len
-        };
+        let tenth = (p.done * 10).checked_div(self.len).unwrap_or(10);
         let now = Instant::now();
         if tenth > p.last_tenth || now.duration_since(p.last) >= LINE_EVERY {
             p.last_tenth = tenth;

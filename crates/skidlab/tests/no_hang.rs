@@ -13,15 +13,15 @@ use std::time::{Duration, Instant};
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("skidlab-nohang-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    std::fs::create_dir_all(&d).expect("test setup");
     d
 }
 
 /// A "viewer" on a free local port that accepts every connection, optionally writes `hello`,
 /// and then never reads nor writes (the connections are kept open for the test's lifetime).
 fn stalled_viewer(hello: &'static [u8]) -> String {
-    let l = TcpListener::bind("127.0.0.1:0").unwrap();
-    let port = l.local_addr().unwrap().port();
+    let l = TcpListener::bind("127.0.0.1:0").expect("test setup");
+    let port = l.local_addr().expect("test setup").port();
     std::thread::spawn(move || {
         let mut keep: Vec<TcpStream> = Vec::new();
         for s in l.incoming().flatten() {
@@ -48,7 +48,7 @@ fn run_connect(url: &str, tag: &str) {
         "--connect",
         url,
         "--out",
-        dir.to_str().unwrap(),
+        dir.to_str().expect("test setup"),
     ]);
     let secs = t0.elapsed().as_secs_f64();
     eprintln!("{tag}: returned after {secs:.1} s");
@@ -59,8 +59,8 @@ fn run_connect(url: &str, tag: &str) {
         "{err}"
     );
     let m = std::fs::read_to_string(dir.join("metrics.json")).expect("metrics.json written");
-    let v: serde_json::Value = serde_json::from_str(&m).unwrap();
-    assert_eq!(v["runs"].as_array().unwrap().len(), 1);
+    let v: serde_json::Value = serde_json::from_str(&m).expect("test setup");
+    assert_eq!(v["runs"].as_array().expect("test setup").len(), 1);
     assert!(dir.join("timeseries.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -111,25 +111,33 @@ names = ["state-feedback"]
         robot.display().to_string().replace('\\', "/")
     );
     let sc = dir.join("tiny.toml");
-    std::fs::write(&sc, scenario).unwrap();
+    std::fs::write(&sc, scenario).expect("test setup");
     let out = dir.join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
-        .args(["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            sc.to_str().expect("test setup"),
+            "--out",
+            out.to_str().expect("test setup"),
+        ])
         .current_dir(common::root())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .expect("test setup");
     std::thread::sleep(Duration::from_millis(1500));
-    assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+    assert!(
+        child.try_wait().expect("test setup").is_none(),
+        "the run ended early"
+    );
     let t0 = Instant::now();
     let st = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
-        .unwrap();
+        .expect("test setup");
     assert!(st.success());
     let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
+        if let Some(s) = child.try_wait().expect("test setup") {
             break s;
         }
         if t0.elapsed() > Duration::from_secs(20) {
@@ -139,15 +147,15 @@ names = ["state-feedback"]
         std::thread::sleep(Duration::from_millis(20));
     };
     let secs = t0.elapsed().as_secs_f64();
-    let o = child.wait_with_output().unwrap();
+    let o = child.wait_with_output().expect("test setup");
     let err = String::from_utf8_lossy(&o.stderr);
     eprintln!("SIGTERM to exit: {secs:.2} s; stderr: {err}");
     assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("interrupted by a signal"), "{err}");
     let m = std::fs::read_to_string(out.join("metrics.json")).expect("metrics.json written");
-    let v: serde_json::Value = serde_json::from_str(&m).unwrap();
-    let e = v["runs"][0]["error"].as_str().unwrap();
+    let v: serde_json::Value = serde_json::from_str(&m).expect("test setup");
+    let e = v["runs"][0]["error"].as_str().expect("test setup");
     assert!(e.contains("interrupted by a signal"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

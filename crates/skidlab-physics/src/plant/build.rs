@@ -388,7 +388,7 @@ impl RapierPlant {
             self.hook.frictionless.store(true, Ordering::Relaxed);
             for k in 0..n {
                 // A signal cuts the settling short (the run then stops at its first sample).
-                if k % skidlab_core::stop::STOP_CHECK_EVERY == 0
+                if k.is_multiple_of(skidlab_core::stop::STOP_CHECK_EVERY)
                     && k > 0
                     && skidlab_core::stop::stop_requested()
                 {
