@@ -60,8 +60,8 @@ impl RecordArgs {
 pub struct Recording {
     rec: RecordingStream,
     record_every_s: f64,
-    /// The `--connect` URL, or `spawn` for `--spawn`: a network sink, whose drop can block
-    /// for good on a viewer that does not read.
+    /// The viewer's URL for `--connect` and `--spawn`: a network sink, whose drop can block
+    /// for good on a viewer that does not read. `None` for a file.
     network: Option<String>,
 }
 
@@ -85,7 +85,8 @@ pub fn open_stream(args: &RecordArgs, app_id: &str) -> Result<Option<Recording>,
             .spawn()
             .map_err(|e| open_err("spawn a viewer (is `rerun` on PATH?)".into(), e))?;
         let mut r = Recording::from_stream(rec).with_record_every(every);
-        r.network = Some("spawn".into());
+        // `spawn` starts a viewer listening at the default URL and connects there.
+        r.network = Some(DEFAULT_CONNECT_URL.into());
         return Ok(Some(r));
     }
     Ok(None)

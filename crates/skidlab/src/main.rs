@@ -850,8 +850,11 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
     let t0 = std::time::Instant::now();
     let c = sweep_counted(&sc, &spec, &cases, &plan, &a.out)?;
     let secs = t0.elapsed().as_secs_f64();
-    let png = skidlab::sweep::write_validity_map(&c.path, &a.out.join("validity.png"))?;
-    skidlab::outln!("wrote {}", png.display());
+    // A sweep stopped by a signal before its first case has nothing to draw.
+    if c.left() == 0 || c.already_done + c.ran > 0 {
+        let png = skidlab::sweep::write_validity_map(&c.path, &a.out.join("validity.png"))?;
+        skidlab::outln!("wrote {}", png.display());
+    }
     let of = if c.cases == cases.len() {
         format!("{} cases", c.cases)
     } else {

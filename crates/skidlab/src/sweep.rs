@@ -600,6 +600,11 @@ pub fn sweep_counted(
                     return Ok(());
                 }
                 let row = run_case(scenario, base, plan, c)?;
+                if crate::runner::interrupted() {
+                    // Its runs may have stopped at the signal: not a finished case, and not
+                    // one a resumed sweep may keep.
+                    return Ok(());
+                }
                 let mut rows = state
                     .lock()
                     .map_err(|_| Failure::Runtime("sweep state poisoned".into()))?;

@@ -81,12 +81,11 @@ fn connect_to_a_viewer_that_stops_reading_gives_up_and_keeps_the_outputs() {
     );
 }
 
-#[test]
-fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
-    let dir = tmp("sigterm");
+/// A scenario whose rapier advance takes seconds, written into `dir`: 1e5 physics steps of
+/// 10 µs per control sample of 1 s (the settling before t = 0, 3e4 steps, is over by the time
+/// the signal comes).
+fn tiny_step_scenario(dir: &std::path::Path) -> PathBuf {
     let robot = common::root().join("robots/p3at.urdf");
-    // 1e5 physics steps of 10 µs per control sample of 1 s: one advance takes seconds (the
-    // settling before t = 0, 3e4 steps, is over by the time the signal comes).
     let scenario = format!(
         r#"name = "tiny-physics-step"
 [vehicle]
@@ -112,14 +111,14 @@ names = ["state-feedback"]
     );
     let sc = dir.join("tiny.toml");
     std::fs::write(&sc, scenario).expect("test setup");
-    let out = dir.join("out");
+    sc
+}
+
+/// Starts `skidlab ARGS`, sends SIGTERM after 1.5 s and waits: seconds from the signal to
+/// the exit, exit code, stderr.
+fn sigterm_after_1_5_s(args: &[&str]) -> (f64, Option<i32>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
-        .args([
-            "run",
-            sc.to_str().expect("test setup"),
-            "--out",
-            out.to_str().expect("test setup"),
-        ])
+        .args(args)
         .current_dir(common::root())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -128,7 +127,7 @@ names = ["state-feedback"]
     std::thread::sleep(Duration::from_millis(1500));
     assert!(
         child.try_wait().expect("test setup").is_none(),
-        "the run ended early"
+        "the command ended early"
     );
     let t0 = Instant::now();
     let st = Command::new("kill")
@@ -148,14 +147,58 @@ names = ["state-feedback"]
     };
     let secs = t0.elapsed().as_secs_f64();
     let o = child.wait_with_output().expect("test setup");
-    let err = String::from_utf8_lossy(&o.stderr);
-    eprintln!("SIGTERM to exit: {secs:.2} s; stderr: {err}");
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    eprintln!("{}: SIGTERM to exit {secs:.2} s; stderr: {err}", args[0]);
+    (secs, status.code(), err)
+}
+
+#[test]
+fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
+    let dir = tmp("sigterm");
+    let sc = tiny_step_scenario(&dir);
+    let out = dir.join("out");
+    let (secs, code, err) = sigterm_after_1_5_s(&[
+        "run",
+        sc.to_str().expect("test setup"),
+        "--out",
+        out.to_str().expect("test setup"),
+    ]);
     assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
-    assert_eq!(status.code(), Some(1), "{err}");
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("interrupted by a signal"), "{err}");
     let m = std::fs::read_to_string(out.join("metrics.json")).expect("metrics.json written");
-    let v: serde_json::Value = serde_json::from_str(&m).expect("test setup");
-    let e = v["runs"][0]["error"].as_str().expect("test setup");
+    let v: serde_json::Value = serde_json::from_str(&m).expect("metrics.json is JSON");
+    let e = v["runs"][0]["error"].as_str().expect("an error string");
     assert!(e.contains("interrupted by a signal"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A sweep stopped by SIGTERM exits 1 within 2 s, says what is left, and does not record the
+/// interrupted case as done (a resumed sweep runs it).
+#[test]
+fn sigterm_stops_a_sweep_within_2_s_without_recording_the_cut_case() {
+    let dir = tmp("sigterm-sweep");
+    let sc = tiny_step_scenario(&dir);
+    let out = dir.join("out");
+    let (secs, code, err) = sigterm_after_1_5_s(&[
+        "sweep",
+        sc.to_str().expect("test setup"),
+        "--mu",
+        "0.5:0.8:0.3",
+        "--controller",
+        "state-feedback",
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().expect("test setup"),
+    ]);
+    assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("2 of 2 cases not run") && err.contains("resumes"),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).expect("sweep.csv written");
+    assert_eq!(csv.lines().count(), 1, "only the header: {csv}");
     let _ = std::fs::remove_dir_all(&dir);
 }
