@@ -118,7 +118,7 @@ pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::Atomi
 /// After a first signal, how long the process may take to write its outputs and exit before
 /// it is ended without them (a safety net for a wait that cannot be interrupted, e.g. a
 /// library call); a second signal ends it at once. Exit code [`FORCED_EXIT_CODE`].
-pub const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_secs(10);
+pub const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_secs(20);
 
 /// Exit code of a process ended by the safety net of [`INTERRUPT_GRACE`] or by a second
 /// signal (128 + SIGINT, as shells report it).
