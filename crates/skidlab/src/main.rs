@@ -124,6 +124,10 @@ struct BenchArgs {
     /// Skip the pipe measurement.
     #[arg(long)]
     skip_pipe: bool,
+    /// Exit 1 when a measured target fails (after printing the report); targets not
+    /// measured do not count.
+    #[arg(long)]
+    check: bool,
 }
 
 fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
@@ -154,6 +158,19 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         );
     } else {
         skidlab::out!("{}", r.table());
+    }
+    let failed: Vec<&str> = r
+        .targets
+        .iter()
+        .filter(|t| t.pass == Some(false))
+        .map(|t| t.name.as_str())
+        .collect();
+    if a.check && !failed.is_empty() {
+        return Err(Failure::Runtime(format!(
+            "error: {} bench target(s) failed (--check): {}",
+            failed.len(),
+            failed.join(", ")
+        )));
     }
     Ok(())
 }
@@ -295,6 +312,10 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
         controllers: a.controllers.0.clone(),
         duration_s: a.duration,
         jobs: a.jobs,
+        command: std::env::args_os()
+            .skip(1)
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect(),
     };
     let rows = compare(&plan)?;
     let p = skidlab::output::write_atomic_for("--out", &a.out, markdown(&plan, &rows).as_bytes())?;
@@ -616,14 +637,18 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    let (rec, rrd) = open_recording(&a.record)?;
+    let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let outputs = MatrixOutputs {
         timeseries: ts.as_mut(),
         recording: rec.as_ref(),
         validate: a.validate,
     };
     let report = run_matrix(&spec, outputs)?;
-    finish_recording(rec, rrd, &a.record)?;
+    // A viewer that does not answer must not cost the run's own outputs: they are written
+    // first, its error is returned after them.
+    let recorded = no_viewer
+        .map_or(Ok(()), Err)
+        .and(finish_recording(rec, rrd, &a.record));
     print_summary(&report);
     if let Some(dir) = &out {
         if let Some(f) = ts {
@@ -636,20 +661,31 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
             dir.join("timeseries.csv").display()
         );
     }
-    stopped_early(&report, a.out.is_some())
+    all_of(recorded, stopped_early(&report, a.out.is_some()))
 }
 
+/// Both results: the first error, with the second's message appended when both failed.
+fn all_of(a: Result<(), Failure>, b: Result<(), Failure>) -> Result<(), Failure> {
+    match (a, b) {
+        (Err(Failure::Runtime(x)), Err(y)) => Err(Failure::Runtime(format!("{x}\n{y}"))),
+        (Err(x), _) => Err(x),
+        (Ok(()), b) => b,
+    }
+}
+
+/// What [`open_recording`] gives: the recording, the pending `--save` file, and the error of a
+/// `--connect` viewer that does not answer (returned after the outputs).
+type OpenedRecording = (
+    Option<skidlab_viz::Recording>,
+    Option<skidlab::output::PendingPath>,
+    Option<Failure>,
+);
+
 /// Opens the recording of `--save/--connect/--spawn`. `--save` writes a temporary file beside
-/// FILE.rrd, renamed into place by [`finish_recording`] once complete.
-fn open_recording(
-    args: &skidlab_viz::RecordArgs,
-) -> Result<
-    (
-        Option<skidlab_viz::Recording>,
-        Option<skidlab::output::PendingPath>,
-    ),
-    Failure,
-> {
+/// FILE.rrd, renamed into place by [`finish_recording`] once complete. A `--connect` viewer
+/// that does not answer ([`skidlab_viz::probe_viewer`]) is left out: the command runs without
+/// it and returns the third value, its error (exit 1), after writing its other outputs.
+fn open_recording(args: &skidlab_viz::RecordArgs) -> Result<OpenedRecording, Failure> {
     let rrd = args
         .save
         .as_deref()
@@ -659,9 +695,32 @@ fn open_recording(
     if let Some(p) = &rrd {
         record.save = Some(p.path().to_path_buf());
     }
-    let rec = skidlab_viz::open_stream(&record, "skidlab")
-        .map_err(|e| Failure::Input(format!("error: cannot open the recording: {e}")))?;
-    Ok((rec, rrd))
+    let mut no_viewer = None;
+    if let Some(url) = &args.connect
+        && let Err(e) = skidlab_viz::probe_viewer(url, skidlab_viz::ANSWER_TIMEOUT)
+    {
+        skidlab::output::print_err(&format!(
+            "warning: {e}; running without it (exit 1 at the end)\n"
+        ));
+        no_viewer = Some(viz_failure(e));
+        record.connect = None;
+    }
+    if skidlab::runner::interrupted() {
+        return Err(Failure::Runtime("error: interrupted by a signal".into()));
+    }
+    let rec = skidlab_viz::open_stream(&record, "skidlab").map_err(viz_failure)?;
+    Ok((rec, rrd, no_viewer))
+}
+
+/// A recording error as a failure: a viewer that does not answer, or a signal, is a runtime
+/// failure (exit 1); a sink that cannot be opened is bad input (exit 2).
+fn viz_failure(e: skidlab_viz::VizError) -> Failure {
+    use skidlab_viz::VizError as V;
+    match e {
+        V::NoAnswer { .. } | V::Interrupted { .. } => Failure::Runtime(format!("error: {e}")),
+        V::Open { .. } => Failure::Input(format!("error: cannot open the recording: {e}")),
+        _ => Failure::Runtime(format!("error: cannot finish the recording: {e}")),
+    }
 }
 
 /// Flushes the recording and, for `--save`, checks that the file is complete and renames it
@@ -672,8 +731,7 @@ fn finish_recording(
     args: &skidlab_viz::RecordArgs,
 ) -> Result<(), Failure> {
     let Some(r) = rec else { return Ok(()) };
-    r.finish()
-        .map_err(|e| Failure::Runtime(format!("error: cannot finish the recording: {e}")))?;
+    r.finish().map_err(viz_failure)?;
     // The file sink writes the footer when the last handle is dropped.
     drop(r);
     if let Some(p) = rrd {
@@ -733,25 +791,28 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         check_target("--json", p)?;
     }
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
-    let (rec, rrd) = open_recording(&a.record)?;
+    let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let v = skidlab::validate::validate_recorded(&spec, a.plant, &ctl, rec.as_ref())?;
-    finish_recording(rec, rrd, &a.record)?;
+    let recorded = no_viewer
+        .map_or(Ok(()), Err)
+        .and(finish_recording(rec, rrd, &a.record));
     skidlab::out!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
         let p = write_json_for("--json", p, &v)?;
         skidlab::outln!("wrote {}", p.display());
     }
-    match &v.run.error {
+    let stopped = match &v.run.error {
         None => Ok(()),
         Some(_) => Err(Failure::Runtime(format!(
             "error: the validated run stopped early: {}",
             skidlab::runner::stop_line(&v.run)
         ))),
-    }
+    };
+    all_of(recorded, stopped)
 }
 
 fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
-    use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep};
+    use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep_counted};
     if !a.merge.is_empty() {
         let (p, n) = merge(&a.merge, &a.out)?;
         skidlab::outln!(
@@ -803,17 +864,44 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         restart: a.restart,
     };
     let t0 = std::time::Instant::now();
-    let (p, n) = sweep(&sc, &spec, &cases, &plan, &a.out)?;
+    let c = sweep_counted(&sc, &spec, &cases, &plan, &a.out)?;
     let secs = t0.elapsed().as_secs_f64();
-    let png = skidlab::sweep::write_validity_map(&p, &a.out.join("validity.png"))?;
-    skidlab::outln!("wrote {}", png.display());
-    skidlab::outln!(
-        "ran {n} of {} cases in {secs:.1} s ({:.3} cases/s, {} jobs); wrote {}",
-        cases.len(),
-        n as f64 / secs.max(1e-9),
-        a.jobs,
-        p.display()
-    );
+    // A sweep stopped by a signal before its first case has nothing to draw.
+    if c.left() == 0 || c.already_done + c.ran > 0 {
+        let png = skidlab::sweep::write_validity_map(&c.path, &a.out.join("validity.png"))?;
+        skidlab::outln!("wrote {}", png.display());
+    }
+    let of = if c.cases == cases.len() {
+        format!("{} cases", c.cases)
+    } else {
+        format!("{} cases (shard of {})", c.cases, cases.len())
+    };
+    if c.ran == 0 && c.left() == 0 {
+        skidlab::outln!(
+            "{} of {of} already done, nothing to run; wrote {}",
+            c.already_done,
+            c.path.display()
+        );
+    } else {
+        let before = if c.already_done > 0 {
+            format!(" ({} already done)", c.already_done)
+        } else {
+            String::new()
+        };
+        skidlab::outln!(
+            "ran {} of {of}{before} in {secs:.1} s ({:.3} cases/s, {} jobs); wrote {}",
+            c.ran,
+            c.ran as f64 / secs.max(1e-9),
+            a.jobs,
+            c.path.display()
+        );
+    }
+    if c.left() > 0 {
+        return Err(Failure::Runtime(format!(
+            "error: interrupted by a signal: {} of {of} not run; the same command resumes the sweep",
+            c.left()
+        )));
+    }
     Ok(())
 }
 
