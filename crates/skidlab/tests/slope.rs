@@ -40,15 +40,19 @@ fn validate(scenario: &std::path::Path, tag: &str) -> serde_json::Value {
 fn the_slope_model_predicts_rapier_and_the_level_model_does_not() {
     let root = common::root();
     let with = validate(&root.join("scenarios/slope-circle.toml"), "slope");
-    // The same scenario with `model = "flat"`, written next to it so its robot path resolves.
+    // The same scenario with `model = "flat"`, in the temp folder with its robot's absolute path.
     let text = std::fs::read_to_string(root.join("scenarios/slope-circle.toml")).expect("read");
-    assert!(text.contains("model = \"slope\""));
-    let flat_path = root.join(format!("scenarios/.slope-flat-{}.toml", std::process::id()));
-    std::fs::write(
-        &flat_path,
-        text.replace("model = \"slope\"", "model = \"flat\""),
-    )
-    .expect("w");
+    assert!(text.contains("model = \"slope\"") && text.contains("\"../robots/p3at.urdf\""));
+    let robot = root.join("robots/p3at.urdf");
+    let flat_text = text
+        .replace("model = \"slope\"", "model = \"flat\"")
+        .replace(
+            "\"../robots/p3at.urdf\"",
+            &format!("{:?}", robot.display().to_string()),
+        );
+    let flat_path =
+        std::env::temp_dir().join(format!("skidlab-slope-flat-{}.toml", std::process::id()));
+    std::fs::write(&flat_path, flat_text).expect("write the level variant");
     let flat = validate(&flat_path, "flat");
     let _ = std::fs::remove_file(&flat_path);
     let e_slope = mean_of(&with, "prediction_planar_1s");
