@@ -171,6 +171,19 @@ pub enum PlantError {
     },
 }
 
+impl PlantError {
+    /// What went wrong in one short human line, without the state dump of the full message
+    /// (`tilt 60.1° > 60°`, `state became non-finite`).
+    pub fn summary(&self) -> String {
+        match self {
+            PlantError::NonFinite { .. } => "state became non-finite".into(),
+            PlantError::Envelope { reason, .. } => reason.clone(),
+            PlantError::Interrupted { .. } => "interrupted by a signal".into(),
+            PlantError::Integrator { reason, .. } => format!("integrator failed: {reason}"),
+        }
+    }
+}
+
 /// A plant block: torques in, truth out. Implementations sub-step internally.
 pub trait Plant {
     /// Name used in outputs (`reduced`, `planar`, `rapier`).

@@ -67,6 +67,9 @@ pub struct RunSummary {
     /// Divergence diagnostic.
     #[serde(default)]
     pub error: Option<String>,
+    /// Why the run stopped early, in one human line (`tilt 60.1° > 60°`), if it did.
+    #[serde(default)]
+    pub stop_reason: Option<String>,
 }
 
 impl MetricsSummary {

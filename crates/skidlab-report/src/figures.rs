@@ -8,6 +8,11 @@ use plotters::prelude::*;
 use crate::ReportError;
 use crate::data::{MetricsSummary, Row, Run, reference_derivatives, runs};
 
+/// Height of one row of the legend strip [px].
+const LEGEND_ROW_PX: u32 = 22;
+/// Width of one column of the legend strip [px].
+const LEGEND_COL_PX: u32 = 300;
+
 /// Pixel size of every figure (width, height).
 pub const FIGURE_SIZE: (u32, u32) = (1200, 800);
 
@@ -18,12 +23,113 @@ const LOG_FLOOR: f64 = 1e-12;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-/// One polyline of a panel.
+/// One polyline of a panel. Labels are not drawn in the panel: the figure has one legend
+/// strip below its panels ([`Key`]), so no legend covers data.
 struct Line {
-    label: String,
     color: RGBColor,
     pts: Vec<(f64, f64)>,
     dashed: bool,
+    /// The run stopped early: a cross marks its last point, where it stopped.
+    stopped: bool,
+}
+
+/// One entry of a figure's legend strip.
+struct Key {
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+}
+
+/// What every figure draws from: the runs, their summaries and the reference ζ*(t).
+pub(crate) struct Figure<'a> {
+    rs: Vec<Run<'a>>,
+    m: &'a MetricsSummary,
+    /// ζ*(t) over the whole scenario: the caller's samples, else those of the longest run.
+    reference: Vec<(f64, [f64; 2])>,
+}
+
+impl<'a> Figure<'a> {
+    /// Groups `rows` into runs; `reference` (t, ζ*) may be empty, and then the reference is
+    /// that of the run with the latest last sample, so that it is drawn whole whenever one
+    /// run completed.
+    pub(crate) fn new(
+        rows: &'a [Row],
+        m: &'a MetricsSummary,
+        reference: &[(f64, [f64; 2])],
+    ) -> Self {
+        let rs = runs(rows);
+        let reference = if reference.is_empty() {
+            rs.iter()
+                .max_by(|a, b| last_t(a).total_cmp(&last_t(b)))
+                .map(|r| r.rows.iter().map(|row| (row.t_s, row.ref_m)).collect())
+                .unwrap_or_default()
+        } else {
+            reference.to_vec()
+        };
+        Self { rs, m, reference }
+    }
+
+    /// The time a run stopped early at (its last sample), `None` if it completed.
+    fn stopped_at(&self, r: &Run<'_>) -> Option<f64> {
+        self.m
+            .run(r.plant, r.controller)
+            .filter(|s| s.error.is_some())
+            .map(|_| last_t(r))
+    }
+
+    /// The solid line of a run, in its colour, marked where it stopped.
+    fn run_line(&self, r: &Run<'_>, pts: Vec<(f64, f64)>) -> Line {
+        Line {
+            color: run_color(r.plant, r.controller),
+            pts,
+            dashed: false,
+            stopped: self.stopped_at(r).is_some(),
+        }
+    }
+
+    /// The legend entry of a run: `plant / controller`, and where it stopped.
+    fn run_key(&self, r: &Run<'_>) -> Key {
+        let label = match self.stopped_at(r) {
+            Some(t) => format!("{} — stopped at {t:.1} s (×)", run_label(r)),
+            None => run_label(r),
+        };
+        Key {
+            label,
+            color: run_color(r.plant, r.controller),
+            dashed: false,
+        }
+    }
+
+    /// Legend entries of every run, then the reference if drawn.
+    fn keys(&self, with_reference: bool) -> Vec<Key> {
+        let mut keys: Vec<Key> = self.rs.iter().map(|r| self.run_key(r)).collect();
+        if with_reference {
+            keys.push(reference_key());
+        }
+        keys
+    }
+
+    /// The dashed reference line, mapped by `f` from (t, ζ*).
+    fn reference_line(&self, f: impl Fn(f64, [f64; 2]) -> (f64, f64)) -> Line {
+        Line {
+            color: REF_COLOR,
+            pts: points(self.reference.iter().map(|&(t, p)| f(t, p))),
+            dashed: true,
+            stopped: false,
+        }
+    }
+}
+
+fn last_t(r: &Run<'_>) -> f64 {
+    r.rows.last().map_or(f64::NEG_INFINITY, |row| row.t_s)
+}
+
+fn reference_key() -> Key {
+    Key {
+        label: "reference ζ*".into(),
+        color: REF_COLOR,
+        dashed: true,
+    }
 }
 
 fn pe(e: impl std::fmt::Display) -> ReportError {
@@ -34,16 +140,6 @@ fn pe(e: impl std::fmt::Display) -> ReportError {
 fn run_color(plant: &str, controller: &str) -> RGBColor {
     let [r, g, b] = skidlab_core::style::run_rgb(plant, controller);
     RGBColor(r, g, b)
-}
-
-/// The solid line of a run, in its colour.
-fn run_line(r: &Run<'_>, label: String, pts: Vec<(f64, f64)>) -> Line {
-    Line {
-        label,
-        color: run_color(r.plant, r.controller),
-        pts,
-        dashed: false,
-    }
 }
 
 const REF_COLOR: RGBColor = RGBColor(20, 20, 20);
@@ -102,7 +198,6 @@ fn linear_panel(
     y_desc: &str,
     lines: &[Line],
     equal: bool,
-    legend: SeriesLabelPosition,
 ) -> Result<(), ReportError> {
     let (mut x0, mut x1) = range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)), 0.04);
     let (mut y0, mut y1) = range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)), 0.06);
@@ -144,16 +239,6 @@ fn linear_panel(
     for l in lines {
         draw_line(&mut chart, l)?;
     }
-    if lines.iter().any(|l| !l.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(legend)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(150, 150, 150))
-            .draw()
-            .map_err(pe)?;
-    }
     Ok(())
 }
 
@@ -164,12 +249,10 @@ fn log_panel(
     x_desc: &str,
     y_desc: &str,
     lines: &[Line],
-    legend: SeriesLabelPosition,
 ) -> Result<(), ReportError> {
     let lines: Vec<Line> = lines
         .iter()
         .map(|l| Line {
-            label: l.label.clone(),
             color: l.color,
             pts: l
                 .pts
@@ -178,6 +261,7 @@ fn log_panel(
                 .map(|&(x, y)| (x, y.max(LOG_FLOOR)))
                 .collect(),
             dashed: l.dashed,
+            stopped: l.stopped,
         })
         .collect();
     let (x0, x1) = range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)), 0.02);
@@ -215,66 +299,117 @@ fn log_panel(
         let style = l.color.stroke_width(2);
         chart
             .draw_series(LineSeries::new(l.pts.iter().copied(), style))
-            .map_err(pe)?
-            .label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-    }
-    if lines.iter().any(|l| !l.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(legend)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(150, 150, 150))
-            .draw()
             .map_err(pe)?;
+        if let Some(&end) = l.pts.last().filter(|_| l.stopped) {
+            chart
+                .draw_series(std::iter::once(Cross::new(end, 7, l.color.stroke_width(3))))
+                .map_err(pe)?;
+        }
     }
     Ok(())
 }
 
-fn draw_line<'a, DB: DrawingBackend + 'a>(
+fn draw_line<DB: DrawingBackend>(
     chart: &mut ChartContext<
-        'a,
+        '_,
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
     >,
     l: &Line,
 ) -> Result<(), ReportError> {
     let style = l.color.stroke_width(2);
-    let anno = if l.dashed {
+    if l.dashed {
         chart
             .draw_series(DashedLineSeries::new(l.pts.iter().copied(), 8, 6, style))
-            .map_err(|e| pe(format!("{e:?}")))?
+            .map_err(|e| pe(format!("{e:?}")))?;
     } else {
         chart
             .draw_series(LineSeries::new(l.pts.iter().copied(), style))
-            .map_err(|e| pe(format!("{e:?}")))?
-    };
-    if !l.label.is_empty() {
-        anno.label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            .map_err(|e| pe(format!("{e:?}")))?;
+    }
+    if let Some(&end) = l.pts.last().filter(|_| l.stopped) {
+        chart
+            .draw_series(std::iter::once(Cross::new(end, 7, l.color.stroke_width(3))))
+            .map_err(|e| pe(format!("{e:?}")))?;
     }
     Ok(())
 }
 
-fn new_root<'a>(path: &'a Path, title: &str) -> Result<(Area<'a>, Area<'a>), ReportError> {
+/// Columns and rows of a legend strip of `keys` across `width` pixels: a column is as wide as
+/// the longest label (about 7 px a character at the legend's 15 px font, plus the line
+/// sample), at least [`LEGEND_COL_PX`].
+fn legend_grid(keys: &[Key], width: u32) -> (usize, usize) {
+    let longest = keys
+        .iter()
+        .map(|k| k.label.chars().count())
+        .max()
+        .unwrap_or(0) as u32;
+    let col_px = (longest * 7 + 40).max(LEGEND_COL_PX);
+    let n = keys.len();
+    let cols = ((width / col_px) as usize).clamp(1, n.max(1));
+    (cols, n.div_ceil(cols))
+}
+
+/// The figure's title, its panel area and, below it, the legend strip with `keys`.
+fn new_root<'a>(
+    path: &'a Path,
+    title: &str,
+    keys: &[Key],
+) -> Result<(Area<'a>, Area<'a>), ReportError> {
     let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
     let inner = root.titled(title, ("sans-serif", 28)).map_err(pe)?;
-    Ok((root, inner))
+    if keys.is_empty() {
+        return Ok((root, inner));
+    }
+    let (w, h) = inner.dim_in_pixel();
+    let (_, rows) = legend_grid(keys, w);
+    let strip = (rows as u32 * LEGEND_ROW_PX + 12).min(h / 3);
+    let (panels, legend) = inner.split_vertically(h - strip);
+    draw_legend(&legend, keys)?;
+    Ok((root, panels))
+}
+
+/// Draws `keys` in columns: a short line in the run's colour (dashed for the reference),
+/// then the label.
+fn draw_legend(area: &Area<'_>, keys: &[Key]) -> Result<(), ReportError> {
+    let (w, _) = area.dim_in_pixel();
+    let (cols, rows) = legend_grid(keys, w);
+    let col_w = (w as usize / cols) as i32;
+    area.draw(&PathElement::new(
+        vec![(10, 2), (w as i32 - 10, 2)],
+        RGBColor(200, 200, 200),
+    ))
+    .map_err(pe)?;
+    for (i, k) in keys.iter().enumerate() {
+        let (c, r) = ((i / rows) as i32, (i % rows) as i32);
+        let x = 20 + c * col_w;
+        let y = 8 + r * LEGEND_ROW_PX as i32 + LEGEND_ROW_PX as i32 / 2;
+        let style = k.color.stroke_width(3);
+        if k.dashed {
+            for s in 0..3 {
+                area.draw(&PathElement::new(
+                    vec![(x + s * 10, y), (x + s * 10 + 6, y)],
+                    style,
+                ))
+                .map_err(pe)?;
+            }
+        } else {
+            area.draw(&PathElement::new(vec![(x, y), (x + 26, y)], style))
+                .map_err(pe)?;
+        }
+        area.draw(&Text::new(
+            k.label.clone(),
+            (x + 34, y - 8),
+            ("sans-serif", 15).into_font().color(&BLACK),
+        ))
+        .map_err(pe)?;
+    }
+    Ok(())
 }
 
 fn run_label(r: &Run<'_>) -> String {
     format!("{} / {}", r.plant, r.controller)
-}
-
-fn reference_line(r: &Run<'_>, f: impl Fn(&Row) -> (f64, f64)) -> Line {
-    Line {
-        label: "reference ζ*".into(),
-        color: REF_COLOR,
-        pts: points(r.rows.iter().map(|row| f(row))),
-        dashed: true,
-    }
 }
 
 fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
@@ -288,27 +423,24 @@ fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
 }
 
 /// Fig. 2: D in the plane against the reference, one panel per plant.
-pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
-    let rs = runs(rows);
-    let ps = plants(&rs);
+pub(crate) fn fig2_xy(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
+    let ps = plants(&f.rs);
     let (root, inner) = new_root(
         path,
         &format!(
             "Fig. 2 — output point D in the plane against ζ* ({})",
-            m.title()
+            f.m.title()
         ),
+        &f.keys(true),
     )?;
     let panels = inner.split_evenly((1, ps.len().max(1)));
     for (plant, area) in ps.iter().zip(&panels) {
-        let mine: Vec<&Run<'_>> = rs.iter().filter(|r| r.plant == *plant).collect();
         let mut lines = Vec::new();
-        for r in &mine {
+        for r in f.rs.iter().filter(|r| r.plant == *plant) {
             let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
-            lines.push(run_line(r, r.controller.to_string(), pts));
+            lines.push(f.run_line(r, pts));
         }
-        if let Some(longest) = mine.iter().max_by_key(|r| r.rows.len()) {
-            lines.push(reference_line(longest, |r| (r.ref_m[0], r.ref_m[1])));
-        }
+        lines.push(f.reference_line(|_, p| (p[0], p[1])));
         linear_panel(
             area,
             &format!("{plant} plant"),
@@ -316,35 +448,28 @@ pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(
             "y [m]",
             &lines,
             true,
-            SeriesLabelPosition::LowerRight,
         )?;
     }
     root.present().map_err(pe)
 }
 
 /// Fig. 3: x and y of D against time.
-pub(crate) fn fig3_x_y_time(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
-    let rs = runs(rows);
+pub(crate) fn fig3_x_y_time(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
     let (root, inner) = new_root(
         path,
-        &format!("Fig. 3 — coordinates of D against time ({})", m.title()),
+        &format!("Fig. 3 — coordinates of D against time ({})", f.m.title()),
+        &f.keys(true),
     )?;
     let panels = inner.split_evenly((2, 1));
     for (j, area) in panels.iter().enumerate() {
         let axis = ["x", "y"][j];
         let mut lines = Vec::new();
-        for r in &rs {
+        for r in &f.rs {
             let pts = points(r.rows.iter().map(|row| (row.t_s, row.zeta_m[j])));
-            lines.push(run_line(r, run_label(r), pts));
+            lines.push(f.run_line(r, pts));
         }
-        // The reference of the longest run, drawn last so it stays visible.
-        if let Some(longest) = rs.iter().max_by_key(|r| r.rows.len()) {
-            lines.push(reference_line(longest, |r| (r.t_s, r.ref_m[j])));
-        }
+        // The reference, drawn last so it stays visible.
+        lines.push(f.reference_line(|t, p| (t, p[j])));
         linear_panel(
             area,
             &format!("{axis} of D and of ζ*"),
@@ -352,22 +477,17 @@ pub(crate) fn fig3_x_y_time(
             &format!("{axis} [m]"),
             &lines,
             false,
-            SeriesLabelPosition::UpperRight,
         )?;
     }
     root.present().map_err(pe)
 }
 
 /// Fig. 4: errors of position and of its two estimated derivatives, log scale.
-pub(crate) fn fig4_errors_log(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
-    let rs = runs(rows);
+pub(crate) fn fig4_errors_log(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
     let (root, inner) = new_root(
         path,
-        &format!("Fig. 4 — tracking errors, log scale ({})", m.title()),
+        &format!("Fig. 4 — tracking errors, log scale ({})", f.m.title()),
+        &f.keys(false),
     )?;
     let panels = inner.split_evenly((3, 1));
     let titles = [
@@ -377,7 +497,7 @@ pub(crate) fn fig4_errors_log(
     ];
     for (k, area) in panels.iter().enumerate() {
         let mut lines = Vec::new();
-        for r in &rs {
+        for r in &f.rs {
             let (d1, d2) = reference_derivatives(&r.rows);
             let pts = r.rows.iter().enumerate().map(|(i, row)| {
                 let v = match k {
@@ -390,38 +510,41 @@ pub(crate) fn fig4_errors_log(
                 };
                 (row.t_s, v)
             });
-            lines.push(run_line(r, run_label(r), points(pts)));
+            lines.push(f.run_line(r, points(pts)));
         }
-        log_panel(
-            area,
-            titles[k].0,
-            "t [s]",
-            titles[k].1,
-            &lines,
-            SeriesLabelPosition::UpperRight,
-        )?;
+        log_panel(area, titles[k].0, "t [s]", titles[k].1, &lines)?;
     }
     root.present().map_err(pe)
 }
 
 /// Fig. 5: adaptive gains K(t), one panel per gain.
-pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
-    let rs = runs(rows);
+pub(crate) fn fig5_gains(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
+    let has_gains = |r: &Run<'_>| {
+        r.rows
+            .iter()
+            .any(|row| row.k_gain.iter().any(|g| g.is_finite()))
+    };
+    let keys: Vec<Key> =
+        f.rs.iter()
+            .filter(|r| has_gains(r))
+            .map(|r| f.run_key(r))
+            .collect();
     let (root, inner) = new_root(
         path,
-        &format!("Fig. 5 — feedback gains K(t) per axis ({})", m.title()),
+        &format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title()),
+        &keys,
     )?;
     let panels = inner.split_evenly((2, 3));
     let names = ["k_pos", "k_vel", "k_acc"];
     for (g, area) in panels.iter().enumerate() {
         let (axis, j) = (["x", "y"][g / 3], g % 3);
         let mut lines = Vec::new();
-        for r in &rs {
+        for r in &f.rs {
             let pts = points(r.rows.iter().map(|row| (row.t_s, row.k_gain[g])));
             if pts.is_empty() {
                 continue;
             }
-            lines.push(run_line(r, run_label(r), pts));
+            lines.push(f.run_line(r, pts));
         }
         let caption = if lines.is_empty() {
             format!("{} ({axis} axis): no gain logged", names[j])
@@ -435,59 +558,53 @@ pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Resul
             &format!("{} [-]", names[j]),
             &lines,
             false,
-            SeriesLabelPosition::LowerRight,
         )?;
     }
     root.present().map_err(pe)
 }
 
-/// Plants compared: D in the plane and the error against time, every run.
-pub(crate) fn plants_compare(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
-    let rs = runs(rows);
+/// Plants compared: D in the plane and the error against time, every run; the legend gives
+/// each run's final error, or where it stopped.
+pub(crate) fn plants_compare(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
+    // A stopped run keeps `run_key`'s "stopped at" label (its reason is in metrics.json's
+    // `stop_reason` and on stderr).
+    let mut keys: Vec<Key> =
+        f.rs.iter()
+            .map(|r| {
+                let mut k = f.run_key(r);
+                let fin = f.m.run(r.plant, r.controller).and_then(|s| s.final_error_m);
+                if let (None, Some(v)) = (f.stopped_at(r), fin) {
+                    k.label = format!("{} (final {v:.2e} m)", run_label(r));
+                }
+                k
+            })
+            .collect();
+    keys.push(reference_key());
     let (root, inner) = new_root(
         path,
         &format!(
             "Plants compared: rapier vs planar vs reduced ({})",
-            m.title()
+            f.m.title()
         ),
+        &keys,
     )?;
     let (left, right) = inner.split_horizontally(FIGURE_SIZE.0 * 9 / 20);
     let mut xy = Vec::new();
     let mut err = Vec::new();
-    for r in &rs {
+    for r in &f.rs {
         let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
-        xy.push(run_line(r, run_label(r), pts));
-        let fin = m
-            .run(r.plant, r.controller)
-            .and_then(|s| s.final_error_m)
-            .map(|v| format!(" (final {v:.2e} m)"))
-            .unwrap_or_default();
+        xy.push(f.run_line(r, pts));
         let pts = points(r.rows.iter().map(|row| (row.t_s, row.error_m)));
-        err.push(run_line(r, format!("{}{fin}", run_label(r)), pts));
+        err.push(f.run_line(r, pts));
     }
-    if let Some(longest) = rs.iter().max_by_key(|r| r.rows.len()) {
-        xy.push(reference_line(longest, |r| (r.ref_m[0], r.ref_m[1])));
-    }
-    linear_panel(
-        &left,
-        "D in the plane",
-        "x [m]",
-        "y [m]",
-        &xy,
-        true,
-        SeriesLabelPosition::LowerRight,
-    )?;
+    xy.push(f.reference_line(|_, p| (p[0], p[1])));
+    linear_panel(&left, "D in the plane", "x [m]", "y [m]", &xy, true)?;
     log_panel(
         &right,
         "tracking error ‖ζ − ζ*‖",
         "t [s]",
         "‖ζ − ζ*‖ [m]",
         &err,
-        SeriesLabelPosition::UpperRight,
     )?;
     root.present().map_err(pe)
 }

@@ -10,6 +10,12 @@
 //! | `fig5_gains.png` | the six gains K(t) (k_pos, k_vel, k_acc per axis) |
 //! | `plants_compare.png` | every plant and controller: D in the plane, and the error against time (log) |
 //!
+//! No legend is drawn over data: each figure has one legend strip below its panels. A run that
+//! stopped early (its `metrics.json` entry has an `error`) ends in a cross (×) where it stopped,
+//! and its legend entry says when (and, in `plants_compare.png`, why). The reference ζ* is drawn
+//! over the whole scenario: from the samples the caller passes
+//! ([`write_report_with_reference`]), else from the run with the latest last sample.
+//!
 //! ζ*' and ζ*'' come from the CSV columns `ref_d1_{x,y}_m_s` and `ref_d2_{x,y}_m_s2` when the
 //! file has them, else from central differences of the sampled reference.
 //!
@@ -101,9 +107,20 @@ pub fn write_report(
     metrics_json: &Path,
     out_dir: &Path,
 ) -> Result<Vec<PathBuf>, ReportError> {
+    write_report_with_reference(timeseries_csv, metrics_json, &[], out_dir)
+}
+
+/// [`write_report`] with the reference ζ* sampled over the whole scenario as (t [s], ζ* [m]),
+/// so that it is drawn whole even where every run stopped early.
+pub fn write_report_with_reference(
+    timeseries_csv: &Path,
+    metrics_json: &Path,
+    reference: &[(f64, [f64; 2])],
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, ReportError> {
     let rows = read_timeseries(timeseries_csv)?;
     let metrics = read_metrics(metrics_json)?;
-    write_report_rows(&rows, &metrics, out_dir)
+    draw_all(&rows, &metrics, reference, out_dir)
 }
 
 /// Writes the figures from rows already in memory.
@@ -112,12 +129,22 @@ pub fn write_report_rows(
     metrics: &MetricsSummary,
     out_dir: &Path,
 ) -> Result<Vec<PathBuf>, ReportError> {
+    draw_all(rows, metrics, &[], out_dir)
+}
+
+fn draw_all(
+    rows: &[Row],
+    metrics: &MetricsSummary,
+    reference: &[(f64, [f64; 2])],
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, ReportError> {
     if rows.is_empty() {
         return Err(ReportError::Empty);
     }
     register_fonts()?;
     std::fs::create_dir_all(out_dir).map_err(|e| ReportError::io(out_dir, e))?;
-    type Fig = fn(&[Row], &MetricsSummary, &Path) -> Result<(), ReportError>;
+    let figure = figures::Figure::new(rows, metrics, reference);
+    type Fig = fn(&figures::Figure<'_>, &Path) -> Result<(), ReportError>;
     let figs: [Fig; 5] = [
         figures::fig2_xy,
         figures::fig3_x_y_time,
@@ -128,7 +155,7 @@ pub fn write_report_rows(
     let mut out = Vec::with_capacity(figs.len());
     for (name, fig) in FIGURES.iter().zip(figs) {
         let path = out_dir.join(name);
-        fig(rows, metrics, &path)?;
+        fig(&figure, &path)?;
         out.push(path);
     }
     Ok(out)

@@ -73,6 +73,8 @@ pub enum SimError {
         t_s: f64,
         /// The plant's message.
         message: String,
+        /// The plant's one-line reason ([`PlantError::summary`]).
+        summary: String,
         /// Last torques applied.
         last_tau: WheelTorques,
     },
@@ -117,6 +119,24 @@ pub enum SimError {
         /// Rendering of the pose.
         pose: String,
     },
+}
+
+impl SimError {
+    /// Why the run stopped, for people, without the state dump that the full message
+    /// (`Display`) keeps: `tilt 60.1° > 60°`, `speed 12.000 m/s > 10 m/s`; an external
+    /// controller's failure keeps its whole diagnostic (sample, line sent, reply, stderr).
+    pub fn summary(&self) -> String {
+        match self {
+            SimError::Plant { summary, .. } => summary.clone(),
+            SimError::Diverged { reason, .. } => reason.clone(),
+            // The controller's own diagnostic (sample, line sent, reply, stderr tail) is what
+            // its author needs, and holds no plant state: kept whole.
+            SimError::ControllerFailed { message, .. } => message.clone(),
+            SimError::ControllerNonFinite { .. } => {
+                "the controller produced non-finite torques".into()
+            }
+        }
+    }
 }
 
 /// How a run ended.
@@ -268,6 +288,7 @@ fn plant_error(e: PlantError, t_s: f64, last_tau: WheelTorques) -> SimError {
     SimError::Plant {
         t_s,
         message: e.to_string(),
+        summary: e.summary(),
         last_tau,
     }
 }

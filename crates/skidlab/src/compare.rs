@@ -38,6 +38,10 @@ pub struct CompareRow {
     pub final_error_belief_high_m: f64,
     /// How the nominal run stopped, if it did.
     pub error: Option<String>,
+    /// One human line per run of this row (nominal, μ belief −20 %, +20 %) that stopped
+    /// early: what the exit rule prints.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stopped: Vec<String>,
 }
 
 /// What to compare.
@@ -70,7 +74,7 @@ fn one(
     plant: PlantKind,
     ctl: &ControllerChoice,
     belief: f64,
-) -> Result<skidlab_sim::Metrics, Failure> {
+) -> Result<(skidlab_sim::Metrics, Option<String>), Failure> {
     let ov = Overrides {
         robot: Some(robot.to_path_buf()),
         terrain: Some(terrain.to_string()),
@@ -81,11 +85,19 @@ fn one(
     let s = RunSpec::load(&plan.scenario, &ov)?;
     let mut p = s.make_plant(plant)?;
     let r = run_single(&s, plant, p.as_mut(), ctl, &mut [])?;
-    let mut m = r.metrics;
-    if r.error.is_some() {
+    let mut m = r.metrics.clone();
+    let stopped = r.error.is_some().then(|| {
+        format!(
+            "{} / {terrain} / μ belief {:+.0} %: {}",
+            robot.display(),
+            (belief - 1.0) * 100.0,
+            crate::runner::stop_line(&r)
+        )
+    });
+    if stopped.is_some() {
         m.final_error_m = f64::NAN;
     }
-    Ok(m)
+    Ok((m, stopped))
 }
 
 /// Runs the comparison; rows in (robot, terrain, plant, controller) order.
@@ -123,10 +135,21 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
                     let mut pl = s.make_plant(*p)?;
                     run_single(&s, *p, pl.as_mut(), c, &mut [])?
                 };
-                let low = one(plan, r, t, *p, c, 0.8)?;
-                let high = one(plan, r, t, *p, c, 1.2)?;
+                let (low, low_stop) = one(plan, r, t, *p, c, 0.8)?;
+                let (high, high_stop) = one(plan, r, t, *p, c, 1.2)?;
                 bar.inc();
                 let m = &nominal.metrics;
+                let nominal_stop = nominal.error.is_some().then(|| {
+                    format!(
+                        "{} / {t}: {}",
+                        r.display(),
+                        crate::runner::stop_line(&nominal)
+                    )
+                });
+                let stopped = [nominal_stop, low_stop, high_stop]
+                    .into_iter()
+                    .flatten()
+                    .collect();
                 Ok(CompareRow {
                     robot: r
                         .file_name()
@@ -147,6 +170,7 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
                     final_error_belief_low_m: low.final_error_m,
                     final_error_belief_high_m: high.final_error_m,
                     error: nominal.error.clone(),
+                    stopped,
                 })
             })
             .collect()

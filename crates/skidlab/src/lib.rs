@@ -13,6 +13,7 @@ pub mod error;
 pub mod output;
 pub mod params;
 pub mod progress;
+pub mod project;
 pub mod runner;
 pub mod spec;
 pub mod sweep;

@@ -1,5 +1,7 @@
-//! `skidlab`: the command-line tool. Exit codes: 0 success, 1 runtime failure (a run diverged,
-//! I/O), 2 bad input (scenario, URDF, command-line value).
+//! `skidlab`: the command-line tool. Exit codes (docs/exit-codes.md, the one place they are
+//! written down): 0 success, 1 runtime failure (a run under test stopped early, I/O, a
+//! signal), 2 bad input (scenario, URDF, command-line value). `--allow-stopped` makes a run
+//! that stopped early exit 0 in every command that runs closed loops.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,7 +55,16 @@ struct Cli {
     /// `sim.max_steps`); a run that needs more is refused before it starts.
     #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     max_steps: Option<u64>,
+    /// Exit 0 even when a run under test stopped early (diverged, left the envelope): for
+    /// sweeps and comparisons that treat a divergence as data. The one-line reasons are
+    /// still printed; an interrupted run still exits 1. Applies to run, report, validate,
+    /// compare and sweep.
+    #[arg(long, global = true)]
+    allow_stopped: bool,
 }
+
+/// `--allow-stopped`, set once in `main`.
+static ALLOW_STOPPED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[derive(Debug, Subcommand)]
 enum Cmd {
@@ -105,9 +116,11 @@ struct BenchArgs {
     /// Skip the integrator comparison on the analytic plants.
     #[arg(long)]
     skip_integrators: bool,
-    /// Scenario of the closed loops and the sweep.
-    #[arg(long, default_value = "scenarios/paper-circle.toml")]
-    scenario: PathBuf,
+    /// Scenario of the closed loops and the sweep [default: the project's
+    /// scenarios/paper-circle.toml, from the working directory or the checkout skidlab was
+    /// built from].
+    #[arg(long)]
+    scenario: Option<PathBuf>,
     /// Skip the recording cost.
     #[arg(long)]
     no_record: bool,
@@ -135,7 +148,10 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         physics_only: a.physics_only,
         skip_sweep: a.skip_sweep,
         skip_integrators: a.skip_integrators,
-        scenario: a.scenario.clone(),
+        scenario: match &a.scenario {
+            Some(p) => p.clone(),
+            None => skidlab::project::project_file("scenarios/paper-circle.toml", "--scenario")?,
+        },
         record: !a.no_record,
         mujoco_json: a.mujoco_json.clone(),
         python_json: a.python_json.clone(),
@@ -218,8 +234,19 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     print_summary(&report);
     let ts_path = ts.commit()?;
     let metrics = write_json_for("--out", &out.join("metrics.json"), &report)?;
+    // The reference over the whole scenario, so that it is drawn whole where runs stopped early.
+    let reference: Vec<(f64, [f64; 2])> = {
+        let ts = spec.sim.sample_period_s;
+        let n = (spec.sim.duration_s / ts).floor() as u64;
+        (0..=n)
+            .map(|k| {
+                let t = k as f64 * ts;
+                (t, spec.trajectory.eval(t).p_m)
+            })
+            .collect()
+    };
     let figs = skidlab::output::stage_files("--out", out.path(), |dir| {
-        skidlab_report::write_report(&ts_path, &metrics, dir)
+        skidlab_report::write_report_with_reference(&ts_path, &metrics, &reference, dir)
             .map_err(|e| format!("cannot draw the report: {e}"))
     })?;
     for f in figs {
@@ -232,13 +259,10 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
 struct CompareArgs {
     /// Scenario file.
     scenario: PathBuf,
-    /// Robot URDFs (comma-separated).
-    #[arg(
-        long,
-        alias = "robot",
-        default_value = "robots/p3at.urdf,robots/husky.urdf"
-    )]
-    robots: String,
+    /// Robot URDFs (comma-separated) [default: the project's robots/p3at.urdf and
+    /// robots/husky.urdf, from the working directory or the checkout skidlab was built from].
+    #[arg(long, alias = "robot")]
+    robots: Option<String>,
     /// Terrain presets (comma-separated, or `all`).
     #[arg(long, alias = "terrain", default_value = "all")]
     terrains: String,
@@ -304,9 +328,31 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
     if let Some(j) = &a.json {
         check_target("--json", j)?;
     }
+    let robots: Vec<PathBuf> = match &a.robots {
+        Some(r) => {
+            let robots: Vec<PathBuf> = list(r).into_iter().map(PathBuf::from).collect();
+            if robots.is_empty() {
+                return Err(Failure::Input(
+                    "error: invalid value `` for `--robots`: expected one or more URDF files"
+                        .into(),
+                ));
+            }
+            if let Some(p) = robots.iter().find(|p| !p.is_file()) {
+                return Err(Failure::Input(format!(
+                    "error: invalid value `{}` for `--robots`: no such file",
+                    p.display()
+                )));
+            }
+            robots
+        }
+        None => ["robots/p3at.urdf", "robots/husky.urdf"]
+            .iter()
+            .map(|r| skidlab::project::project_file(r, "--robots"))
+            .collect::<Result<_, _>>()?,
+    };
     let plan = ComparePlan {
         scenario: a.scenario.clone(),
-        robots: list(&a.robots).into_iter().map(PathBuf::from).collect(),
+        robots,
         terrains,
         plants: a.plants.0.clone(),
         controllers: a.controllers.0.clone(),
@@ -321,9 +367,21 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
     let p = skidlab::output::write_atomic_for("--out", &a.out, markdown(&plan, &rows).as_bytes())?;
     skidlab::outln!("wrote {} ({} rows)", p.display(), rows.len());
     if let Some(j) = &a.json {
-        write_json_for("--json", j, &rows)?;
+        let j = write_json_for("--json", j, &rows)?;
+        skidlab::outln!("wrote {}", j.display());
     }
-    Ok(())
+    let stopped: Vec<String> = rows
+        .iter()
+        .flat_map(|r| r.stopped.iter().cloned())
+        .collect();
+    exit_rule(
+        &stopped,
+        if a.json.is_some() {
+            "the full diagnostics are in the JSON"
+        } else {
+            "add --json FILE for the full diagnostics"
+        },
+    )
 }
 
 #[derive(Debug, clap::Args)]
@@ -747,9 +805,36 @@ fn finish_recording(
     Ok(())
 }
 
-/// The exit rule of every command that runs closed loops: exit 1 when a run stopped early
-/// (diverged or interrupted), after every output is written; one human line per such run on
-/// stderr, the full diagnostic (state, last torques) in metrics.json.
+/// The exit rule of every command that runs closed loops (`run`, `report`, `validate`,
+/// `compare`, `sweep`; docs/exit-codes.md): exit 1 when a run under test stopped early
+/// (diverged or interrupted), after every output is written, with one human line per such
+/// run on stderr; the full diagnostic (state, last torques) is in metrics.json or the JSON.
+/// `--allow-stopped` turns a divergence (not an interruption) into exit 0, lines kept.
+fn exit_rule(lines: &[String], where_: &str) -> Result<(), Failure> {
+    if lines.is_empty() {
+        return Ok(());
+    }
+    const SHOWN: usize = 12;
+    let mut text = lines
+        .iter()
+        .take(SHOWN)
+        .map(|l| format!("  {}", l.replace('\n', "\n    ")))
+        .collect::<Vec<_>>()
+        .join("\n");
+    if lines.len() > SHOWN {
+        text.push_str(&format!("\n  ... and {} more", lines.len() - SHOWN));
+    }
+    let head = format!("{} run(s) stopped early ({where_})", lines.len());
+    if ALLOW_STOPPED.load(std::sync::atomic::Ordering::Relaxed) && !skidlab::runner::interrupted() {
+        skidlab::output::print_err(&format!(
+            "note: {head}; exit 0 because of --allow-stopped:\n{text}\n"
+        ));
+        return Ok(());
+    }
+    Err(Failure::Runtime(format!("error: {head}:\n{text}")))
+}
+
+/// [`exit_rule`] for the runs of a report.
 fn stopped_early(report: &RunReport, wrote_metrics: bool) -> Result<(), Failure> {
     let failed: Vec<String> = report
         .runs
@@ -757,19 +842,12 @@ fn stopped_early(report: &RunReport, wrote_metrics: bool) -> Result<(), Failure>
         .filter(|r| r.error.is_some())
         .map(skidlab::runner::stop_line)
         .collect();
-    if failed.is_empty() {
-        return Ok(());
-    }
     let where_ = if wrote_metrics {
         "the full diagnostics are in metrics.json"
     } else {
         "add --out DIR for the full diagnostics in DIR/metrics.json"
     };
-    Err(Failure::Runtime(format!(
-        "error: {} run(s) stopped early ({where_}):\n{}",
-        failed.len(),
-        failed.join("\n")
-    )))
+    exit_rule(&failed, where_)
 }
 
 fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
@@ -803,10 +881,14 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     }
     let stopped = match &v.run.error {
         None => Ok(()),
-        Some(_) => Err(Failure::Runtime(format!(
-            "error: the validated run stopped early: {}",
-            skidlab::runner::stop_line(&v.run)
-        ))),
+        Some(_) => exit_rule(
+            &[skidlab::runner::stop_line(&v.run)],
+            if a.json.is_some() {
+                "the validated run; the full diagnostic is in the JSON"
+            } else {
+                "the validated run; add --json FILE for the full diagnostic"
+            },
+        ),
     };
     all_of(recorded, stopped)
 }
@@ -902,7 +984,10 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
             c.left()
         )));
     }
-    Ok(())
+    exit_rule(
+        &c.stopped,
+        "their rows have completed = false or a NaN final error; `skidlab validate` on one case gives its diagnostic",
+    )
 }
 
 fn main() -> ExitCode {
@@ -915,6 +1000,7 @@ fn main() -> ExitCode {
         }
     };
     skidlab::runner::install_interrupt_handler();
+    ALLOW_STOPPED.store(cli.allow_stopped, std::sync::atomic::Ordering::Relaxed);
     skidlab::output::set_follow_symlinks(cli.follow_symlinks);
     if let Some(n) = cli.max_steps {
         skidlab::bounds::set_max_steps(n);

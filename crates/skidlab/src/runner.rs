@@ -30,20 +30,27 @@ pub struct RunRecord {
     /// Metrics.
     #[serde(flatten)]
     pub metrics: skidlab_sim::Metrics,
-    /// Divergence diagnostic, if the run stopped early.
+    /// Divergence diagnostic, if the run stopped early: the full message with the state.
     pub error: Option<String>,
+    /// Why the run stopped early, in one human line (`tilt 60.1° > 60°`); absent when it
+    /// completed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<String>,
     /// The validator's report (spec sec. 8), for a run that had the validator attached
     /// (`run --validate`, or a rapier run into a recording).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation: Option<skidlab_validate::ValidationReport>,
 }
 
-/// One human line for a run that stopped early: `rapier / adaptive stopped at 15.9 s: plant
-/// `rapier` left its envelope ...: tilt 60.1° > 60°`, without the state dump that
-/// `metrics.json` keeps in `error`.
+/// One human line for a run that stopped early: `rapier / adaptive stopped at 15.9 s: tilt
+/// 60.1° > 60°` (its `stop_reason`), without the state dump that `metrics.json` keeps in
+/// `error`.
 pub fn stop_line(r: &RunRecord) -> String {
-    let why = r.error.as_deref().unwrap_or("completed");
-    let why = why.split("; state").next().unwrap_or(why).trim();
+    let why = r
+        .stop_reason
+        .as_deref()
+        .or(r.error.as_deref())
+        .unwrap_or("completed");
     format!(
         "{} / {} stopped at {:.1} s: {why}",
         r.plant, r.controller, r.metrics.t_end_s
@@ -315,6 +322,11 @@ pub fn run_with(
         .as_ref()
         .map(|e| e.to_string())
         .or(outcome.stopped.clone());
+    let stop_reason = outcome
+        .error
+        .as_ref()
+        .map(|e| e.summary())
+        .or(outcome.stopped.clone());
     let metrics = metrics
         .metrics()
         .cloned()
@@ -329,6 +341,7 @@ pub fn run_with(
         mu_belief: spec.nominal.mu,
         metrics,
         error,
+        stop_reason,
         validation: None,
     })
 }

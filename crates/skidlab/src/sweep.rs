@@ -553,6 +553,9 @@ pub struct SweepCounts {
     pub already_done: usize,
     /// Cases run now.
     pub ran: usize,
+    /// One human line per run that stopped early, over every case of the file
+    /// ([`stopped_lines`]).
+    pub stopped: Vec<String>,
 }
 
 impl SweepCounts {
@@ -631,7 +634,49 @@ pub fn sweep_counted(
         cases: in_shard,
         already_done: in_shard - n_todo,
         ran: ran.into_inner(),
+        stopped: stopped_lines(&header, &rows),
     })
+}
+
+/// One human line per run of a case that stopped early: the validated run (`completed` is
+/// `false`) and each controller whose final error is NaN, read off the rows themselves, so that
+/// a resumed sweep reports the same as the sweep that ran them.
+pub fn stopped_lines(header: &[String], rows: &Rows) -> Vec<String> {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(mu), Some(speed), Some(done), Some(with)) = (
+        col("mu"),
+        col("speed_m_s"),
+        col("completed"),
+        col("validated_with"),
+    ) else {
+        return Vec::new();
+    };
+    let finals: Vec<(usize, &str)> = header
+        .iter()
+        .enumerate()
+        .filter_map(|(i, h)| {
+            h.strip_prefix("final_error_")
+                .and_then(|c| c.strip_suffix("_m"))
+                .map(|c| (i, c))
+        })
+        .collect();
+    let mut out = Vec::new();
+    for (case, r) in rows {
+        let get = |i: usize| r.get(i).map_or("", String::as_str);
+        let what = format!("case {case} (μ = {}, speed {} m/s)", get(mu), get(speed));
+        let validated = get(with);
+        if get(done) == "false" {
+            out.push(format!(
+                "{what}: the validated run ({validated}) stopped early"
+            ));
+        }
+        for &(i, c) in &finals {
+            if get(i) == "NaN" && !(c == validated && get(done) == "false") {
+                out.push(format!("{what}: {c} stopped early"));
+            }
+        }
+    }
+    out
 }
 
 /// The rows of `sweep.csv` a sweep with fingerprint `meta` may keep; refuses rows of another

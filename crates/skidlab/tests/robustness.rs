@@ -38,7 +38,8 @@ fn divergence_stops_with_a_diagnostic_and_readable_outputs() {
     // One human line per stopped run on the terminal; the full state is in metrics.json.
     for needle in [
         "rapier / adaptive stopped at ",
-        "left its envelope at t = ",
+        // The reason, as `wheel rim speed 100.4 m/s > 100 m/s` or `tilt 60.6 deg > 60.0 deg`.
+        " > ",
         "metrics.json",
     ] {
         assert!(text.contains(needle), "diagnostic lacks `{needle}`: {text}");

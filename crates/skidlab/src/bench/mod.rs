@@ -17,7 +17,6 @@
 //!
 //! Each target of `docs/performance.md` is reported with pass/fail ([`TargetCheck`]).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,11 +27,19 @@ use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
 use skidlab_sim::{Flow, Observer, SampleRecord};
 
 use crate::error::Failure;
+
+mod os;
+mod table;
+mod targets;
+
 use crate::runner::run_single;
 use crate::spec::{Overrides, RunSpec, resolve};
 use crate::sweep::{GridRange, SweepPlan, grid, sweep};
+pub use os::peak_rss_mb;
+use os::{cpu_time_s, load_average, reset_peak_rss, thread_sched_s, with_sched_watch};
 use skidlab_core::{ControllerChoice, PlantKind};
 use skidlab_scenario::Scenario;
+use targets::targets;
 
 /// Integrators compared on the analytic plants (name, sub-step [s]), next to the scenario's
 /// own: the same closed loop, its speed, and its distance from a reference solution.
@@ -100,15 +107,11 @@ pub struct BenchOptions {
 }
 
 /// The default external controller of the pipe measurement: `python3
-/// examples/controllers/pd_d.py` from the source tree this binary was built from, or from the
-/// working directory.
+/// examples/controllers/pd_d.py` from the working directory, else from the source tree this
+/// binary was built from ([`crate::project::project_file`]).
 pub fn default_pipe_controller() -> String {
-    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/controllers/pd_d.py");
-    let p = if built.is_file() {
-        built
-    } else {
-        PathBuf::from("examples/controllers/pd_d.py")
-    };
+    let p = crate::project::project_file("examples/controllers/pd_d.py", "--pipe-controller")
+        .unwrap_or_else(|_| PathBuf::from("examples/controllers/pd_d.py"));
     format!("python3 '{}'", p.display())
 }
 
@@ -244,7 +247,7 @@ pub struct TargetCheck {
 }
 
 /// The report; every key carries its unit.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct BenchReport {
     /// skidlab version.
     pub skidlab_version: String,
@@ -343,132 +346,6 @@ pub struct BenchReport {
 
 fn runtime(e: impl std::fmt::Display) -> Failure {
     Failure::Runtime(format!("error: {e}"))
-}
-
-/// Peak resident set size of this process [MB] (VmHWM of `/proc/self/status`); `None` where
-/// there is no procfs.
-pub fn peak_rss_mb() -> Option<f64> {
-    status_kb("VmHWM:").map(|kb| kb / 1024.0)
-}
-
-fn status_kb(key: &str) -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with(key))?;
-    line[key.len()..]
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()
-}
-
-/// Resets VmHWM to the current RSS (`echo 5 > /proc/self/clear_refs`, Linux ≥ 4.0). Returns
-/// false if that is not possible (the peak then includes what came before).
-fn reset_peak_rss() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
-}
-
-/// Process CPU time, all threads including finished ones [s] (utime + stime of
-/// `/proc/self/stat`, at the usual 100 ticks/s); `None` without procfs.
-fn cpu_time_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = f.get(11)?.parse().ok()?;
-    let stime: f64 = f.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
-}
-
-/// This thread's (time on a CPU, time runnable but waiting for one) [s], from
-/// `/proc/thread-self/schedstat` (ns resolution); `None` without procfs.
-fn thread_sched_s() -> Option<(f64, f64)> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let mut f = s.split_whitespace();
-    let run: f64 = f.next()?.parse().ok()?;
-    let wait: f64 = f.next()?.parse().ok()?;
-    Some((run * 1e-9, wait * 1e-9))
-}
-
-/// (time on a CPU, time runnable but waiting for one) [s] of every thread of this process,
-/// by thread id.
-fn task_sched_s() -> std::collections::HashMap<String, (f64, f64)> {
-    let mut out = std::collections::HashMap::new();
-    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
-        return out;
-    };
-    for e in dir.flatten() {
-        let Ok(s) = std::fs::read_to_string(e.path().join("schedstat")) else {
-            continue;
-        };
-        let mut f = s.split_whitespace().map(|v| v.parse::<f64>().ok());
-        if let (Some(Some(run)), Some(Some(wait))) = (f.next(), f.next()) {
-            out.insert(
-                e.file_name().to_string_lossy().into_owned(),
-                (run * 1e-9, wait * 1e-9),
-            );
-        }
-    }
-    out
-}
-
-/// Watches the scheduler statistics of every thread of this process while `f` runs (threads
-/// that end before `f` returns are seen up to the last 10 ms poll). Returns `f`'s value and the
-/// summed (CPU time, time waiting for a CPU) [s] of the threads other than the watcher.
-fn with_sched_watch<T>(f: impl FnOnce() -> T) -> (T, Option<(f64, f64)>) {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::{Arc, Mutex};
-    let base = task_sched_s();
-    if base.is_empty() {
-        return (f(), None);
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let last = Arc::new(Mutex::new(base.clone()));
-    let watcher = {
-        let (stop, last) = (Arc::clone(&stop), Arc::clone(&last));
-        std::thread::spawn(move || {
-            let me = std::fs::read_link("/proc/thread-self")
-                .ok()
-                .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()));
-            loop {
-                let now = task_sched_s();
-                if let Ok(mut l) = last.lock() {
-                    l.extend(now);
-                }
-                if stop.load(Ordering::Relaxed) {
-                    break;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(10));
-            }
-            me
-        })
-    };
-    let v = f();
-    stop.store(true, Ordering::Relaxed);
-    let me = watcher.join().ok().flatten();
-    let Ok(mut l) = last.lock() else {
-        return (v, None);
-    };
-    l.extend(task_sched_s());
-    let mut sum = (0.0, 0.0);
-    for (tid, (run, wait)) in l.iter() {
-        if Some(tid) == me.as_ref() {
-            continue;
-        }
-        let (r0, w0) = base.get(tid).copied().unwrap_or((0.0, 0.0));
-        sum.0 += run - r0;
-        sum.1 += wait - w0;
-    }
-    (v, Some(sum))
-}
-
-fn load_average() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
 }
 
 /// Timings of the rapier step of one robot [µs per step]: (fastest batch, median batch).
@@ -900,46 +777,51 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
             .map(|n| n.get())
             .unwrap_or(1),
         load_average_start: load_average(),
-        bench_wall_s: 0.0,
-        physics_step_us_p3at: None,
-        physics_step_us_husky: None,
-        physics_step_us_p3at_median: None,
-        physics_step_us_husky_median: None,
-        controller_us_adaptive: None,
-        controller_us_robust: None,
-        rtf_reduced_adaptive: None,
-        rtf_reduced_robust: None,
-        rtf_planar_adaptive: None,
-        rtf_planar_robust: None,
-        rtf_rapier_adaptive: None,
-        rtf_rapier_robust: None,
-        runs: Vec::new(),
-        integrators: Vec::new(),
-        sweep_cases: None,
-        sweep_case_s: None,
-        sweep_cases_per_s_1_job: None,
-        sweep_cases_per_s_2_jobs: None,
-        sweep_speedup_2_jobs: None,
-        sweep_cpu_busy_1_job: None,
-        sweep_cpu_busy_2_jobs: None,
-        sweep_cpu_s_1_job: None,
-        sweep_cpu_s_2_jobs: None,
-        sweep_cpu_wait_s_1_job: None,
-        sweep_cpu_wait_s_2_jobs: None,
-        sweep_speedup_2_jobs_idle_estimate: None,
-        recording: None,
-        recording_unavailable: None,
-        mujoco_step_us: None,
-        physics_step_vs_mujoco: None,
-        python_callback_samples_per_s: None,
-        python_step_steps_per_s: None,
-        pipe_json_samples_per_s: None,
-        pipe_binary_samples_per_s: None,
-        pipe_note: None,
-        peak_rss_mb: None,
-        targets: Vec::new(),
+        ..Default::default()
     };
+    measure_physics(&mut r, opts)?;
+    if !opts.physics_only {
+        let ov = Overrides {
+            duration_s: opts.duration_s,
+            ..Overrides::default()
+        };
+        let scenario = Scenario::load(&opts.scenario)?;
+        let setup = resolve(&scenario, &ov)?;
+        match &opts.pipe_controller {
+            Some(cmd) => match pipe_rates(&setup, cmd) {
+                Ok((json, binary)) => {
+                    r.pipe_json_samples_per_s = Some(json);
+                    r.pipe_binary_samples_per_s = Some(binary);
+                }
+                Err(e) => r.pipe_note = Some(format!("not measured: {e}")),
+            },
+            None => r.pipe_note = Some("skipped (--skip-pipe)".into()),
+        }
+        measure_loops(&mut r, &setup, opts)?;
+        if !opts.skip_sweep {
+            measure_sweep(&mut r, &scenario, &setup, opts)?;
+        }
+        if opts.record {
+            let plain = r
+                .runs
+                .iter()
+                .find(|x| x.plant == "rapier" && x.controller == RECORDING_CONTROLLER)
+                .cloned()
+                .ok_or_else(|| runtime("the rapier run is missing"))?;
+            r.recording = Some(recording_cost(&setup, &plain)?);
+        } else {
+            r.recording_unavailable = Some("--no-record was given".into());
+        }
+    }
+    r.peak_rss_mb = peak_rss_mb();
+    r.bench_wall_s = t_start.elapsed().as_secs_f64();
+    r.targets = targets(&r);
+    Ok(r)
+}
 
+/// The physics step of each robot, and the figures read from `--mujoco-json` and
+/// `--python-json`.
+fn measure_physics(r: &mut BenchReport, opts: &BenchOptions) -> Result<(), Failure> {
     for robot in BENCH_ROBOTS {
         let path = opts.robots_dir.join(format!("{robot}.urdf"));
         let (min, med) = physics_step_us(&path, opts.physics_steps)?;
@@ -961,419 +843,69 @@ pub fn bench(opts: &BenchOptions) -> Result<BenchReport, Failure> {
         r.python_callback_samples_per_s = Some(cb);
         r.python_step_steps_per_s = Some(st);
     }
-
-    if !opts.physics_only {
-        let ov = Overrides {
-            duration_s: opts.duration_s,
-            ..Overrides::default()
-        };
-        let scenario = Scenario::load(&opts.scenario)?;
-        let setup = resolve(&scenario, &ov)?;
-        match &opts.pipe_controller {
-            Some(cmd) => match pipe_rates(&setup, cmd) {
-                Ok((json, binary)) => {
-                    r.pipe_json_samples_per_s = Some(json);
-                    r.pipe_binary_samples_per_s = Some(binary);
-                }
-                Err(e) => r.pipe_note = Some(format!("not measured: {e}")),
-            },
-            None => r.pipe_note = Some("skipped (--skip-pipe)".into()),
-        }
-
-        let mut poses = PoseLog::default();
-        for plant in BENCH_PLANTS {
-            for ctl in BENCH_CONTROLLERS {
-                let run = fastest_loop(&setup, plant, ctl, opts.repeats)?;
-                if plant == "reduced" && ctl == PAPER_CONTROLLER {
-                    // The poses of this loop feed the controller timing below.
-                    poses
-                        .poses
-                        .reserve((setup.sim.duration_s / setup.sim.sample_period_s) as usize + 2);
-                    closed_loop(&setup, plant, ctl, &mut [&mut poses])?;
-                }
-                let slot = match (plant, ctl) {
-                    ("reduced", PAPER_CONTROLLER) => &mut r.rtf_reduced_adaptive,
-                    ("reduced", _) => &mut r.rtf_reduced_robust,
-                    ("planar", PAPER_CONTROLLER) => &mut r.rtf_planar_adaptive,
-                    ("planar", _) => &mut r.rtf_planar_robust,
-                    (_, PAPER_CONTROLLER) => &mut r.rtf_rapier_adaptive,
-                    _ => &mut r.rtf_rapier_robust,
-                };
-                *slot = Some(run.rtf);
-                r.runs.push(run);
-            }
-        }
-        if !opts.skip_integrators {
-            r.integrators = integrator_runs(&setup, opts.repeats)?;
-        }
-        r.controller_us_adaptive = Some(controller_us(&setup, PAPER_CONTROLLER, &poses.poses)?);
-        r.controller_us_robust = Some(controller_us(&setup, "robust", &poses.poses)?);
-        drop(poses);
-
-        if !opts.skip_sweep {
-            let a = sweep_rate(&scenario, &setup, opts.sweep_cases, opts.sweep_case_s, 1)?;
-            let b = sweep_rate(&scenario, &setup, opts.sweep_cases, opts.sweep_case_s, 2)?;
-            let (one, two, cpu1, cpu2) = (a.cases_per_s, b.cases_per_s, a.cpu_s, b.cpu_s);
-            r.sweep_cpu_busy_1_job = a.cpu_busy;
-            r.sweep_cpu_busy_2_jobs = b.cpu_busy;
-            r.sweep_cpu_s_1_job = cpu1;
-            r.sweep_cpu_s_2_jobs = cpu2;
-            r.sweep_cpu_wait_s_1_job = a.cpu_wait_s;
-            r.sweep_cpu_wait_s_2_jobs = b.cpu_wait_s;
-            // With an even number of equal cases, an idle machine gives 2 × the CPU work ratio.
-            r.sweep_speedup_2_jobs_idle_estimate = cpu1.zip(cpu2).map(|(a, b)| 2.0 * a / b);
-            r.sweep_cases = Some(opts.sweep_cases.max(1));
-            r.sweep_case_s = Some(opts.sweep_case_s);
-            r.sweep_cases_per_s_1_job = Some(one);
-            r.sweep_cases_per_s_2_jobs = Some(two);
-            r.sweep_speedup_2_jobs = Some(two / one);
-        }
-
-        if opts.record {
-            let plain = r
-                .runs
-                .iter()
-                .find(|x| x.plant == "rapier" && x.controller == RECORDING_CONTROLLER)
-                .cloned()
-                .ok_or_else(|| runtime("the rapier run is missing"))?;
-            r.recording = Some(recording_cost(&setup, &plain)?);
-        } else {
-            r.recording_unavailable = Some("--no-record was given".into());
-        }
-    }
-
-    r.peak_rss_mb = peak_rss_mb();
-    r.bench_wall_s = t_start.elapsed().as_secs_f64();
-    r.targets = targets(&r);
-    Ok(r)
+    Ok(())
 }
 
-fn targets(r: &BenchReport) -> Vec<TargetCheck> {
-    let note = |plant: &str, ctl: &str| {
+/// The closed loops of every bench plant × controller (rows of `runs`, and their `rtf_*`
+/// fields), the integrator comparison, and the controllers' cost per sample replayed on the
+/// poses of the reduced plant's paper loop.
+fn measure_loops(r: &mut BenchReport, setup: &RunSpec, opts: &BenchOptions) -> Result<(), Failure> {
+    let mut poses = PoseLog::default();
+    for plant in BENCH_PLANTS {
+        for ctl in BENCH_CONTROLLERS {
+            let run = fastest_loop(setup, plant, ctl, opts.repeats)?;
+            if plant == "reduced" && ctl == PAPER_CONTROLLER {
+                // The poses of this loop feed the controller timing below.
+                poses
+                    .poses
+                    .reserve((setup.sim.duration_s / setup.sim.sample_period_s) as usize + 2);
+                closed_loop(setup, plant, ctl, &mut [&mut poses])?;
+            }
+            r.runs.push(run);
+        }
+    }
+    let rtf = |plant: &str, ctl: &str| {
         r.runs
             .iter()
-            .find(|x| x.plant == plant && x.controller == ctl && !x.completed)
-            .map(|x| {
-                format!(
-                    "the run stopped at t = {:.1} s (diverged); the figure covers that part",
-                    x.simulated_s
-                )
-            })
-    };
-    let mut t = Vec::new();
-    let rtf = [
-        (
-            "rapier",
-            PAPER_CONTROLLER,
-            r.rtf_rapier_adaptive,
-            100.0,
-            Some(200.0),
-        ),
-        ("rapier", "robust", r.rtf_rapier_robust, 100.0, Some(200.0)),
-        (
-            "reduced",
-            PAPER_CONTROLLER,
-            r.rtf_reduced_adaptive,
-            2000.0,
-            None,
-        ),
-        ("reduced", "robust", r.rtf_reduced_robust, 2000.0, None),
-        (
-            "planar",
-            PAPER_CONTROLLER,
-            r.rtf_planar_adaptive,
-            2000.0,
-            None,
-        ),
-        ("planar", "robust", r.rtf_planar_robust, 2000.0, None),
-    ];
-    for (plant, ctl, v, threshold, goal) in rtf {
-        let cpu = r
-            .runs
-            .iter()
             .find(|x| x.plant == plant && x.controller == ctl)
-            .and_then(|x| x.rtf_cpu);
-        let mut c = check(&format!("rtf_{plant}_{ctl}"), v, true, threshold, goal).with_cpu(cpu);
-        c.note = note(plant, ctl);
-        t.push(c);
+            .map(|x| x.rtf)
+    };
+    r.rtf_reduced_adaptive = rtf("reduced", PAPER_CONTROLLER);
+    r.rtf_reduced_robust = rtf("reduced", "robust");
+    r.rtf_planar_adaptive = rtf("planar", PAPER_CONTROLLER);
+    r.rtf_planar_robust = rtf("planar", "robust");
+    r.rtf_rapier_adaptive = rtf("rapier", PAPER_CONTROLLER);
+    r.rtf_rapier_robust = rtf("rapier", "robust");
+    if !opts.skip_integrators {
+        r.integrators = integrator_runs(setup, opts.repeats)?;
     }
-    t.push(
-        check(
-            "sweep_speedup_2_jobs",
-            r.sweep_speedup_2_jobs,
-            true,
-            1.8,
-            None,
-        )
-        .with_cpu(r.sweep_speedup_2_jobs_idle_estimate),
-    );
-    let rec = r.recording.as_ref();
-    t.push(check(
-        "recording.extra_wall_fraction",
-        rec.map(|c| c.extra_wall_fraction),
-        false,
-        0.25,
-        None,
-    ));
-    t.push(check(
-        "recording.peak_rss_mb_recorded",
-        rec.and_then(|c| c.peak_rss_mb_recorded),
-        false,
-        150.0,
-        None,
-    ));
-    t.push(check(
-        "physics_step_vs_mujoco",
-        r.physics_step_vs_mujoco,
-        false,
-        1.0,
-        None,
-    ));
-    // Issue 15: the pipe protocol at >= 20 000 samples/s (a 100 s run at 1 ms in <= 5 s),
-    // judged on the faster framing (the protocol offers both; NDJSON is the default).
-    t.push(check(
-        "pipe_samples_per_s",
-        match (r.pipe_json_samples_per_s, r.pipe_binary_samples_per_s) {
-            (Some(a), Some(b)) => Some(a.max(b)),
-            (a, b) => a.or(b),
-        },
-        true,
-        20_000.0,
-        None,
-    ));
-    // Issue 15: a 100 s run at 1 ms with a Python controller in <= 5 s; stepping from Python.
-    t.push(check(
-        "python_callback_samples_per_s",
-        r.python_callback_samples_per_s,
-        true,
-        20_000.0,
-        None,
-    ));
-    t.push(check(
-        "python_step_steps_per_s",
-        r.python_step_steps_per_s,
-        true,
-        50_000.0,
-        None,
-    ));
-    t
+    r.controller_us_adaptive = Some(controller_us(setup, PAPER_CONTROLLER, &poses.poses)?);
+    r.controller_us_robust = Some(controller_us(setup, "robust", &poses.poses)?);
+    Ok(())
 }
 
-fn opt(v: Option<f64>, prec: usize) -> String {
-    match v {
-        Some(x) => format!("{x:.prec$}"),
-        None => "-".into(),
-    }
-}
-
-impl BenchReport {
-    /// The readable table.
-    pub fn table(&self) -> String {
-        use skidlab_core::num::rounded;
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "skidlab bench {} ({} CPUs, load {} at start, {:.1} s)",
-            self.scenario,
-            self.cpus,
-            opt(self.load_average_start, 2),
-            self.bench_wall_s
-        );
-        let _ = writeln!(
-            s,
-            "physics step [µs/step, fastest / median batch]: p3at {} / {}, husky {} / {}",
-            opt(self.physics_step_us_p3at, 2),
-            opt(self.physics_step_us_p3at_median, 2),
-            opt(self.physics_step_us_husky, 2),
-            opt(self.physics_step_us_husky_median, 2)
-        );
-        if let Some(m) = self.mujoco_step_us {
-            let _ = writeln!(
-                s,
-                "mujoco step (p3at) {m:.2} µs; skidlab / mujoco = {}",
-                opt(self.physics_step_vs_mujoco, 2)
-            );
-        }
-        match (self.pipe_json_samples_per_s, &self.pipe_note) {
-            (Some(_), _) => {
-                let _ = writeln!(
-                    s,
-                    "pipe (external controller, {PIPE_SAMPLES} samples): NDJSON {} samples/s, binary framing {} samples/s",
-                    opt(self.pipe_json_samples_per_s, 0),
-                    opt(self.pipe_binary_samples_per_s, 0)
-                );
-            }
-            (None, Some(n)) => {
-                let _ = writeln!(s, "pipe (external controller): {n}");
-            }
-            (None, None) => {}
-        }
-        if self.python_callback_samples_per_s.is_some() {
-            let _ = writeln!(
-                s,
-                "python (bench_py.py): callable controller {} samples/s, Sim.step {} steps/s",
-                opt(self.python_callback_samples_per_s, 0),
-                opt(self.python_step_steps_per_s, 0)
-            );
-        }
-        if self.controller_us_adaptive.is_some() {
-            let _ = writeln!(
-                s,
-                "controller [µs/sample]: adaptive {}, robust {}",
-                opt(self.controller_us_adaptive, 3),
-                opt(self.controller_us_robust, 3)
-            );
-        }
-        if !self.runs.is_empty() {
-            let _ = writeln!(
-                s,
-                "{:<8} {:<10} {:>8} {:>9} {:>8} {:>9} {:>9} {:>10} {:>9} {:>13}",
-                "plant",
-                "controller",
-                "sim [s]",
-                "wall [s]",
-                "rtf [x]",
-                "wait [s]",
-                "cpu rtf",
-                "µs/sample",
-                "complete",
-                "final err [m]"
-            );
-            for x in &self.runs {
-                let _ = writeln!(
-                    s,
-                    "{:<8} {:<10} {:>8.1} {:>9.3} {:>8.0} {:>9} {:>9} {:>10.2} {:>9} {:>13.2e}",
-                    x.plant,
-                    x.controller,
-                    x.simulated_s,
-                    x.wall_s,
-                    x.rtf,
-                    opt(x.cpu_wait_s, 3),
-                    opt(x.rtf_cpu, 0),
-                    x.us_per_sample,
-                    x.completed,
-                    x.final_error_m
-                );
-            }
-        }
-        if !self.integrators.is_empty() {
-            let _ = writeln!(
-                s,
-                "integrators on the analytic plants (paper controller; deviation from {} at {} s):",
-                REFERENCE_INTEGRATOR.0, REFERENCE_INTEGRATOR.1
-            );
-            let _ = writeln!(
-                s,
-                "{:<8} {:<8} {:>10} {:>10} {:>8} {:>15} {:>13}",
-                "plant",
-                "method",
-                "step [s]",
-                "f/sample",
-                "rtf [x]",
-                "max dev. [m]",
-                "final err [m]"
-            );
-            for x in &self.integrators {
-                let _ = writeln!(
-                    s,
-                    "{:<8} {:<8} {:>10} {:>10} {:>8.0} {:>15.2e} {:>13.4e}{}",
-                    x.plant,
-                    x.integrator,
-                    x.plant_step_s.map_or("-".into(), |h| format!("{h:.1e}")),
-                    x.evaluations_per_sample
-                        .map_or("-".into(), |n| n.to_string()),
-                    x.rtf,
-                    x.max_position_deviation_m,
-                    x.final_error_m,
-                    if x.scenario_setting {
-                        "  (scenario)"
-                    } else {
-                        ""
-                    }
-                );
-            }
-        }
-        if let Some(n) = self.sweep_cases {
-            let _ = writeln!(
-                s,
-                "sweep ({n} cases of {} s, rapier, robust): 1 job {} cases/s, 2 jobs {} cases/s, speedup {}; CPUs busy {} / {}; CPU {} s / {} s, waiting for a CPU {} s / {} s; idle-machine speedup {}",
-                opt(self.sweep_case_s, 0),
-                opt(self.sweep_cases_per_s_1_job, 3),
-                opt(self.sweep_cases_per_s_2_jobs, 3),
-                opt(self.sweep_speedup_2_jobs, 2),
-                opt(self.sweep_cpu_busy_1_job, 2),
-                opt(self.sweep_cpu_busy_2_jobs, 2),
-                opt(self.sweep_cpu_s_1_job, 2),
-                opt(self.sweep_cpu_s_2_jobs, 2),
-                opt(self.sweep_cpu_wait_s_1_job, 2),
-                opt(self.sweep_cpu_wait_s_2_jobs, 2),
-                opt(self.sweep_speedup_2_jobs_idle_estimate, 2)
-            );
-        }
-        match (&self.recording, &self.recording_unavailable) {
-            (Some(c), _) => {
-                let _ = writeln!(
-                    s,
-                    "recording ({}): wall {:.3} s -> {:.3} s ({:+.1} %), CPU {:.2} s -> {:.2} s ({:+.1} %), peak RSS {} MB -> {} MB, {} bytes",
-                    c.sink,
-                    c.wall_s_plain,
-                    c.wall_s_recorded,
-                    100.0 * c.extra_wall_fraction,
-                    c.cpu_s_plain,
-                    c.cpu_s_recorded,
-                    100.0 * c.extra_cpu_fraction,
-                    opt(c.peak_rss_mb_plain, 1),
-                    opt(c.peak_rss_mb_recorded, 1),
-                    c.output_bytes
-                        .map(|b| b.to_string())
-                        .unwrap_or_else(|| "?".into())
-                );
-            }
-            (None, Some(why)) => {
-                let _ = writeln!(s, "recording: not measured: {why}");
-            }
-            (None, None) => {}
-        }
-        let _ = writeln!(s, "peak RSS of the bench: {} MB", opt(self.peak_rss_mb, 1));
-        let _ = writeln!(s, "targets:");
-        for t in &self.targets {
-            let verdict = match t.pass {
-                Some(true) => "pass",
-                Some(false) => "FAIL",
-                None => "n/a",
-            };
-            let goal = match (t.goal, t.goal_met) {
-                (Some(g), Some(m)) => {
-                    format!(
-                        " (goal {} {}: {})",
-                        t.comparison,
-                        rounded(g, 6),
-                        if m { "met" } else { "not met" }
-                    )
-                }
-                (Some(g), None) => format!(" (goal {} {})", t.comparison, rounded(g, 6)),
-                _ => String::new(),
-            };
-            let cpu = match (t.value_cpu, t.pass_cpu) {
-                (Some(v), Some(p)) => {
-                    format!(" [on CPU time {v:.3}: {}]", if p { "pass" } else { "FAIL" })
-                }
-                _ => String::new(),
-            };
-            let note = t
-                .note
-                .as_deref()
-                .map(|n| format!("; {n}"))
-                .unwrap_or_default();
-            let _ = writeln!(
-                s,
-                "  {verdict:<4} {:<32} {:>10} {} {}{goal}{cpu}{note}",
-                t.name,
-                opt(t.value, 3),
-                t.comparison,
-                rounded(t.threshold, 6)
-            );
-        }
-        s
-    }
+/// Sweep throughput with 1 and 2 jobs, with the CPU and scheduler figures that explain it.
+fn measure_sweep(
+    r: &mut BenchReport,
+    scenario: &Scenario,
+    setup: &RunSpec,
+    opts: &BenchOptions,
+) -> Result<(), Failure> {
+    let a = sweep_rate(scenario, setup, opts.sweep_cases, opts.sweep_case_s, 1)?;
+    let b = sweep_rate(scenario, setup, opts.sweep_cases, opts.sweep_case_s, 2)?;
+    let (one, two, cpu1, cpu2) = (a.cases_per_s, b.cases_per_s, a.cpu_s, b.cpu_s);
+    r.sweep_cpu_busy_1_job = a.cpu_busy;
+    r.sweep_cpu_busy_2_jobs = b.cpu_busy;
+    r.sweep_cpu_s_1_job = cpu1;
+    r.sweep_cpu_s_2_jobs = cpu2;
+    r.sweep_cpu_wait_s_1_job = a.cpu_wait_s;
+    r.sweep_cpu_wait_s_2_jobs = b.cpu_wait_s;
+    // With an even number of equal cases, an idle machine gives 2 × the CPU work ratio.
+    r.sweep_speedup_2_jobs_idle_estimate = cpu1.zip(cpu2).map(|(a, b)| 2.0 * a / b);
+    r.sweep_cases = Some(opts.sweep_cases.max(1));
+    r.sweep_case_s = Some(opts.sweep_case_s);
+    r.sweep_cases_per_s_1_job = Some(one);
+    r.sweep_cases_per_s_2_jobs = Some(two);
+    r.sweep_speedup_2_jobs = Some(two / one);
+    Ok(())
 }
