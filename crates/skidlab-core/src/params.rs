@@ -210,6 +210,10 @@ pub struct Slope {
     pub angle_rad: f64,
     /// Direction ψ of steepest ascent in the plane [rad].
     pub uphill_rad: f64,
+    /// h: height of the CoM above the ground [m], where the in-plane gravity acts. With
+    /// h > 0 the planar model shifts load downhill quasi-statically (spec sec. 2b,
+    /// [`Slope::load_transfer_n`]); 0 carries the static loads on cos α only.
+    pub com_height_m: f64,
 }
 
 impl Slope {
@@ -217,6 +221,7 @@ impl Slope {
     pub const FLAT: Slope = Slope {
         angle_rad: 0.0,
         uphill_rad: 0.0,
+        com_height_m: 0.0,
     };
 
     /// A slope; α must be finite and in [0, π/4] (45°), ψ finite.
@@ -238,7 +243,53 @@ impl Slope {
         Ok(Self {
             angle_rad,
             uphill_rad,
+            com_height_m: 0.0,
         })
+    }
+
+    /// The same slope with the quasi-static load transfer of a CoM `h_m` above the ground
+    /// (finite, >= 0).
+    pub fn with_com_height(self, h_m: f64) -> Result<Self, ParamError> {
+        Ok(Self {
+            com_height_m: non_negative("slope com_height_m", h_m)?,
+            ..self
+        })
+    }
+
+    /// Quasi-static load transfer at heading θ (spec sec. 2b) [N]: the load the front axle
+    /// gains from the rear, ΔN_front = m g_bx h / (l_f + l_r), and the left side from the right,
+    /// ΔN_left = m g_by h / (2 c), where g_b = R(θ)ᵀ g_plane is the in-plane gravity in the
+    /// body frame. They come from the pitch and roll moment balance of the in-plane gravity
+    /// m g_b acting at the CoM height h about the contact plane (the normal part does not
+    /// change the sums). Zero on level ground or with h = 0.
+    pub fn load_transfer_n(&self, p: &VehicleParams, theta_rad: f64) -> (f64, f64) {
+        if self.is_flat() || self.com_height_m == 0.0 {
+            return (0.0, 0.0);
+        }
+        let g = self.gravity_m_s2();
+        let (s, c) = theta_rad.sin_cos();
+        let gbx = c * g[0] + s * g[1];
+        let gby = -s * g[0] + c * g[1];
+        let mh = p.m() * self.com_height_m;
+        (mh * gbx / (p.l_f() + p.l_r()), mh * gby / (2.0 * p.c()))
+    }
+
+    /// The normal load of each wheel as the slope model sees it at heading θ [N], in
+    /// [`WheelId::ALL`] order: the static loads on cos α, plus half the axle transfer on each
+    /// front wheel (minus on each rear one) and half the side transfer on each left wheel
+    /// (minus on each right one) of [`Slope::load_transfer_n`]. A wheel whose load would be
+    /// negative (lifting off) is held at 0.
+    pub fn wheel_loads_n(&self, p: &VehicleParams, theta_rad: f64) -> [f64; 4] {
+        let (d_front, d_left) = self.load_transfer_n(p, theta_rad);
+        let cos_a = self.normal_scale();
+        let stat = p.static_loads_n();
+        let mut out = [0.0; 4];
+        for (k, id) in WheelId::ALL.iter().enumerate() {
+            let sx = if id.is_front() { 0.5 } else { -0.5 };
+            let sy = if id.is_left() { 0.5 } else { -0.5 };
+            out[k] = (stat[k] * cos_a + sx * d_front + sy * d_left).max(0.0);
+        }
+        out
     }
 
     /// True on level ground.
@@ -288,6 +339,39 @@ impl TerrainParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The transferred loads of spec sec. 2b balance the in-plane gravity's pitch and roll
+    /// moments at the CoM height and keep the normal sum m g cos α, at every heading.
+    #[test]
+    fn slope_load_transfer_balances_the_moments_of_in_plane_gravity() {
+        let p = VehicleParams::new(14.0, 0.3, 0.12, 0.14, 0.2, 0.11).expect("valid");
+        let h = 0.09;
+        let slope = Slope::new(10f64.to_radians(), 0.7)
+            .and_then(|s| s.with_com_height(h))
+            .expect("valid");
+        let g = slope.gravity_m_s2();
+        for k in 0..16 {
+            let theta = k as f64 * 0.4;
+            let n = slope.wheel_loads_n(&p, theta);
+            let (s, c) = theta.sin_cos();
+            let (gbx, gby) = (c * g[0] + s * g[1], -s * g[0] + c * g[1]);
+            let sum: f64 = n.iter().sum();
+            assert!((sum - 14.0 * GRAVITY_M_S2 * slope.normal_scale()).abs() < 1e-9);
+            let (mut mx, mut my) = (0.0, 0.0);
+            for (i, id) in WheelId::ALL.iter().enumerate() {
+                let (x, y) = p.wheel_xy_m(*id);
+                let n_flat = p.static_loads_n()[i] * slope.normal_scale();
+                mx += x * (n[i] - n_flat);
+                my += y * (n[i] - n_flat);
+            }
+            assert!((mx - 14.0 * gbx * h).abs() < 1e-9, "θ {theta}: {mx}");
+            assert!((my - 14.0 * gby * h).abs() < 1e-9, "θ {theta}: {my}");
+        }
+        // Level ground or no height: the static loads on cos α.
+        let bare = Slope::new(10f64.to_radians(), 0.7).expect("valid");
+        assert_eq!(bare.load_transfer_n(&p, 1.0), (0.0, 0.0));
+        assert!(Slope::FLAT.with_com_height(-1.0).is_err());
+    }
 
     #[test]
     fn static_loads_sum_to_weight_and_split_by_lever() {

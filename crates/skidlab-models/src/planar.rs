@@ -31,7 +31,11 @@ impl PlanarModel {
     /// World-frame Q(q̇, θ) of spec sec. 2 [N, N, N m].
     pub fn q_resist(&self, x: &PlanarState) -> [f64; 3] {
         let (vx, vy, w) = Self::body_velocity(x);
-        let r = resistance(&self.params, &self.terrain, vx, vy, w);
+        let r = if self.has_load_transfer() {
+            ResistanceModel::at_heading(&self.params, &self.terrain, x[2]).at(vx, vy, w)
+        } else {
+            resistance(&self.params, &self.terrain, vx, vy, w)
+        };
         let (s, c) = x[2].sin_cos();
         [
             r.f_rx_n * c - r.f_ry_n * s,
@@ -50,6 +54,18 @@ impl PlanarModel {
             s * sum,
             p.c() * (tau.tau_r_nm - tau.tau_l_nm) / p.r(),
         ]
+    }
+
+    /// True when the loads depend on the heading: a slope with a CoM height (spec sec. 2b).
+    pub fn has_load_transfer(&self) -> bool {
+        let sl = &self.terrain.slope;
+        !sl.is_flat() && sl.com_height_m > 0.0
+    }
+
+    /// The wheel loads the model carries at heading θ [N] (FL, FR, RL, RR): static, on
+    /// cos α, with the quasi-static load transfer of a slope (spec sec. 2b).
+    pub fn wheel_loads_n(&self, theta_rad: f64) -> [f64; 4] {
+        self.terrain.slope.wheel_loads_n(&self.params, theta_rad)
     }
 
     /// The in-plane part of gravity m g_plane [N, N, 0] (zero on level ground; spec sec. 2b).
@@ -86,6 +102,9 @@ impl PlanarModel {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarKernel {
     res: ResistanceModel,
+    /// With a load transfer (spec sec. 2b) the loads depend on θ: the model to rebuild the
+    /// resistance from at each evaluation; `None` on level ground or without a CoM height.
+    transfer: Option<PlanarModel>,
     /// In-plane gravity acceleration (x, y) [m/s²]; zero on level ground.
     g_plane: [f64; 2],
     inv_m: f64,
@@ -101,6 +120,7 @@ impl PlanarKernel {
         let g = model.terrain.slope.gravity_m_s2();
         Self {
             res: ResistanceModel::new(p, &model.terrain),
+            transfer: model.has_load_transfer().then_some(*model),
             g_plane: [g[0], g[1]],
             inv_m: 1.0 / p.m(),
             inv_i: 1.0 / p.i(),
@@ -120,7 +140,7 @@ impl PlanarKernel {
         let (s, c) = x[2].sin_cos();
         let rot = nalgebra::Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         let vb = rot.transpose() * nalgebra::Vector3::new(x[3], x[4], x[5]);
-        let jr = self.res.jacobian(vb[0], vb[1], vb[2]);
+        let jr = self.res_at(x[2]).jacobian(vb[0], vb[1], vb[2]);
         let minv = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
             self.inv_m, self.inv_m, self.inv_i,
         ));
@@ -133,6 +153,15 @@ impl PlanarKernel {
         }
     }
 
+    /// The resistance's factors at heading θ: fixed, or rebuilt from the transferred loads.
+    #[inline]
+    fn res_at(&self, theta_rad: f64) -> ResistanceModel {
+        match &self.transfer {
+            None => self.res,
+            Some(m) => ResistanceModel::at_heading(&m.params, &m.terrain, theta_rad),
+        }
+    }
+
     /// q̈ = M⁻¹ (B τ − Q) of spec sec. 2; sin/cos from a nearby heading.
     #[inline]
     pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques, heading: &HeadingRef) -> PlanarState {
@@ -140,7 +169,7 @@ impl PlanarKernel {
         // Body velocities, resistance in the body frame, rotated back: Q of spec sec. 2.
         let vx = c * x[3] + s * x[4];
         let vy = -s * x[3] + c * x[4];
-        let r = self.res.at(vx, vy, x[5]);
+        let r = self.res_at(x[2]).at(vx, vy, x[5]);
         let q = [
             r.f_rx_n * c - r.f_ry_n * s,
             r.f_rx_n * s + r.f_ry_n * c,

@@ -46,8 +46,20 @@ impl ResistanceModel {
     /// The constant factors for a vehicle on a terrain (static loads of spec sec. 1; on a
     /// slope, carried on cos α: spec sec. 2b).
     pub fn new(p: &VehicleParams, t: &TerrainParams) -> Self {
+        Self::with_loads(p, t, p.static_loads_n().map(|n| n * t.slope.normal_scale()))
+    }
+
+    /// The constant factors at heading θ: the wheel loads of the slope model with its
+    /// quasi-static load transfer ([`skidlab_core::Slope::wheel_loads_n`]; the same as
+    /// [`ResistanceModel::new`] when the slope has no CoM height or is level).
+    pub fn at_heading(p: &VehicleParams, t: &TerrainParams, theta_rad: f64) -> Self {
+        Self::with_loads(p, t, t.slope.wheel_loads_n(p, theta_rad))
+    }
+
+    /// The constant factors for given wheel loads N_FL, N_FR, N_RL, N_RR [N].
+    pub fn with_loads(p: &VehicleParams, t: &TerrainParams, loads_n: [f64; 4]) -> Self {
         // WheelId::ALL order: FL, FR, RL, RR.
-        let [n_fl, n_fr, n_rl, n_rr] = p.static_loads_n().map(|n| n * t.slope.normal_scale());
+        let [n_fl, n_fr, n_rl, n_rr] = loads_n;
         Self {
             mu_n_front: t.mu * (n_fl + n_fr),
             mu_n_rear: t.mu * (n_rl + n_rr),

@@ -127,6 +127,15 @@ pub struct SlopeSpec {
     /// What the planar model assumes.
     #[serde(default)]
     pub model: SlopeModel,
+    /// With `model = "slope"`: shift load downhill quasi-statically, with the CoM height
+    /// from the URDF (spec sec. 2b; default true). `false` carries the static loads on cos α
+    /// only, to measure what the transfer adds.
+    #[serde(default = "yes")]
+    pub load_transfer: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// What the planar analytic model assumes of a slope.

@@ -288,6 +288,18 @@ pub struct ParamsReport {
 }
 
 impl Vehicle {
+    /// h: height of the combined CoM above the wheels' contact plane [m] (the CoM's z in
+    /// the base frame minus the mean of each rolling collision's lowest point); clamped at 0.
+    pub fn com_height_m(&self) -> f64 {
+        let ground = self
+            .wheels
+            .iter()
+            .map(|w| w.centre_in_base_m[2] - w.radius_m)
+            .sum::<f64>()
+            / 4.0;
+        (self.com_in_base_m[2] - ground).max(0.0)
+    }
+
     /// The wheel with the given id.
     pub fn wheel(&self, id: WheelId) -> &WheelInfo {
         match id {

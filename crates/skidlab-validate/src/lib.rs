@@ -489,10 +489,9 @@ impl Validator {
             self.check("no_longitudinal_slip", worst, tol, worst <= tol);
         }
         if let Some(n) = t.normal_load_n {
-            let st = self
-                .p
-                .static_loads_n()
-                .map(|n| n * self.model.slope.normal_scale());
+            // The loads the model carries: static on cos α, with the slope model's
+            // quasi-static transfer at this heading when it has one (spec sec. 2b).
+            let st = self.model.slope.wheel_loads_n(&self.p, t.theta_rad);
             let worst = (0..4)
                 .map(|i| ((n[i] - st[i]) / st[i]).abs())
                 .fold(0.0, f64::max);

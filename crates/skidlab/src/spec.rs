@@ -466,10 +466,16 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let terrain = TerrainParams::new(base.mu, base.f_r, eps)
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
     // The planar model sees the slope unless the scenario asks for the level model.
-    let model_slope = match &s.terrain.slope {
-        Some(sl) if sl.model == skidlab_scenario::SlopeModel::Flat => skidlab_core::Slope::FLAT,
-        _ => terrain_map.slope,
-    };
+    // With the transfer, the in-plane gravity acts at the URDF's CoM height (spec sec. 2b).
+    let model_slope =
+        match &s.terrain.slope {
+            Some(sl) if sl.model == skidlab_scenario::SlopeModel::Flat => skidlab_core::Slope::FLAT,
+            Some(sl) if sl.load_transfer => terrain_map
+                .slope
+                .with_com_height(vehicle.com_height_m())
+                .map_err(|e| Failure::Input(format!("error: {}: {e}", robot_path.display())))?,
+            _ => terrain_map.slope,
+        };
     let terrain = terrain.with_slope(model_slope);
     let belief = ov.mu_belief_scale.unwrap_or(s.controller.mu_belief_scale);
     check_override("--mu-belief", belief, true)?;
