@@ -5,6 +5,7 @@
 //! Symbols follow the spec; every field carries its unit in its name.
 
 pub mod block;
+pub mod ground;
 pub mod io;
 pub mod kinds;
 pub mod kinematics;
@@ -19,6 +20,7 @@ pub use block::{
     ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, RefSample, Reference,
     WheelTorques,
 };
+pub use ground::{FrictionRaster, GridSource, Ground, GroundError, HeightGrid};
 pub use kinds::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
     IntegratorKind, PlantKind, UnknownKind, WheelContact,

@@ -125,6 +125,14 @@ pub struct TerrainMap {
     /// The ground plane's slope (issue 17; [`crate::Slope::FLAT`]: level). The physics plant
     /// tilts gravity by it, in the plane's frame.
     pub slope: crate::Slope,
+    /// The ground's shape in the plane's frame (issue 17; [`crate::Ground::Plane`]: the plane
+    /// z = 0). Only the physics plant sees it.
+    #[serde(skip_serializing_if = "crate::Ground::is_plane")]
+    pub ground: crate::Ground,
+    /// A raster of μ (and f_r) that replaces the base material where it lies (regions still
+    /// override it); `None`: no raster.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_raster: Option<crate::FrictionRaster>,
 }
 
 impl TerrainMap {
@@ -134,7 +142,26 @@ impl TerrainMap {
             base,
             regions: Vec::new(),
             slope: crate::Slope::FLAT,
+            ground: crate::Ground::Plane,
+            friction_raster: None,
         }
+    }
+
+    /// (μ, f_r) under the ground point (x, y): the last region that contains it, else the
+    /// friction raster where it lies, else the base material. Without a raster this is
+    /// [`Self::material_at`]'s μ and f_r.
+    pub fn friction_at(&self, x: f64, y: f64) -> (f64, f64) {
+        if let Some(r) = self.regions.iter().rev().find(|r| r.shape.contains(x, y)) {
+            return (r.material.mu, r.material.f_r);
+        }
+        if let Some(v) = self
+            .friction_raster
+            .as_ref()
+            .and_then(|fr| fr.at(x, y, self.base.f_r))
+        {
+            return v;
+        }
+        (self.base.mu, self.base.f_r)
     }
 
     /// Material under the ground point (x, y) [m].
@@ -170,6 +197,8 @@ mod tests {
                 material: ice.clone(),
             }],
             slope: crate::Slope::FLAT,
+            ground: crate::Ground::Plane,
+            friction_raster: None,
         };
         assert_eq!(map.material_at(1.5, 0.0).name, "ice");
         assert_eq!(map.material_at(0.5, 0.0).name, "asphalt");

@@ -59,7 +59,7 @@ impl PhysicsHooks for TerrainHook {
         *m.friction = if self.frictionless.load(Ordering::Relaxed) {
             0.0
         } else {
-            self.terrain.material_at(p.x as f64, p.y as f64).mu as Real
+            self.terrain.friction_at(p.x as f64, p.y as f64).0 as Real
         };
         if let Some(v) = creep {
             for sc in m.solver_contacts.iter_mut() {

@@ -13,5 +13,5 @@ mod plant;
 pub use options::{
     DriveMode, Envelope, FrictionChoice, JointKind, RapierOptions, WheelGeometry, WheelInertia,
 };
-pub use plant::{BuildError, PlanarPose, RapierPlant, WheelContact};
+pub use plant::{Attitude, BuildError, PlanarPose, RapierPlant, WheelContact};
 pub use skidlab_urdf::{Vehicle, WheelInfo};

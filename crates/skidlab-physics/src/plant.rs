@@ -11,6 +11,7 @@ use crate::options::{DriveMode, FrictionChoice, RapierOptions};
 use skidlab_urdf::Vehicle;
 
 mod build;
+mod ground;
 
 /// Why a plant could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -60,6 +61,21 @@ impl PlanarPose {
             theta_rad,
         }
     }
+}
+
+/// Attitude of the chassis ([`RapierPlant::attitude`]), in the ground plane's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attitude {
+    /// Roll: the chassis y (left) axis above the horizontal, positive left side up [rad].
+    pub roll_rad: f64,
+    /// Pitch: the chassis x (forward) axis above the horizontal, positive nose up [rad].
+    pub pitch_rad: f64,
+    /// Angle of the chassis z axis from the vertical [rad].
+    pub tilt_rad: f64,
+    /// Surface height under the chassis CoM [m].
+    pub ground_height_m: f64,
+    /// Height of the chassis body's CoM [m].
+    pub com_height_m: f64,
 }
 
 /// Per-wheel contact readout of the last step.
@@ -247,6 +263,43 @@ impl RapierPlant {
             .unwrap_or(f64::NAN)
     }
 
+    /// Surface height under the chassis CoM [m] (0 on the plane, without a lookup).
+    fn ground_under_chassis_m(&self) -> f64 {
+        let g = &self.hook.terrain.ground;
+        if g.is_plane() {
+            return 0.0;
+        }
+        self.chassis_body()
+            .map(|b| {
+                let c = b.center_of_mass();
+                g.height_at(c.x as f64, c.y as f64)
+            })
+            .unwrap_or(0.0)
+    }
+
+    /// The chassis attitude now: roll, pitch and tilt from the vertical, and the surface
+    /// height under the CoM (issue 17; the pose stays planar, this is what it leaves out).
+    pub fn attitude(&self) -> Attitude {
+        let Some(cb) = self.chassis_body() else {
+            return Attitude {
+                roll_rad: f64::NAN,
+                pitch_rad: f64::NAN,
+                tilt_rad: f64::NAN,
+                ground_height_m: f64::NAN,
+                com_height_m: f64::NAN,
+            };
+        };
+        let rot = *cb.rotation();
+        let (fwd, left, up) = (rot * Vector::X, rot * Vector::Y, rot * Vector::Z);
+        Attitude {
+            roll_rad: (left.z as f64).clamp(-1.0, 1.0).asin(),
+            pitch_rad: (fwd.z as f64).clamp(-1.0, 1.0).asin(),
+            tilt_rad: (up.z as f64).clamp(-1.0, 1.0).acos(),
+            ground_height_m: self.ground_under_chassis_m(),
+            com_height_m: self.chassis_height(),
+        }
+    }
+
     fn chassis_yaw(&self) -> f64 {
         self.chassis_body()
             .map(|b| yaw_of(b.rotation()))
@@ -380,12 +433,12 @@ impl RapierPlant {
                 out.normal_load_n = n_sum * inv_dt;
                 out.friction_world_n = f.map(|v| v * inv_dt);
                 out.point_m = p.map(|v| v / n_sum);
-                let mat = self
+                let (mu, f_r) = self
                     .hook
                     .terrain
-                    .material_at(out.point_m[0], out.point_m[1]);
-                out.mu = mat.mu;
-                out.f_r = mat.f_r;
+                    .friction_at(out.point_m[0], out.point_m[1]);
+                out.mu = mu;
+                out.f_r = f_r;
             }
             self.contacts[k] = out;
         }
@@ -504,13 +557,25 @@ impl RapierPlant {
         let up = *cb.rotation() * Vector::Z;
         let tilt = (up.z as f64).clamp(-1.0, 1.0).acos();
         if tilt > env.max_tilt_rad {
+            // On a shaped ground (issue 17) the stop is named a tip-over, with the attitude.
+            // On the plane the message stays the one that existing outputs hold.
+            if self.hook.terrain.ground.is_plane() {
+                return Err(envelope(format!(
+                    "tilt {:.1} deg > {:.1} deg",
+                    tilt.to_degrees(),
+                    env.max_tilt_rad.to_degrees()
+                )));
+            }
+            let a = self.attitude();
             return Err(envelope(format!(
-                "tilt {:.1} deg > {:.1} deg",
+                "tip-over at t = {t_s:.3} s: roll {:.1} deg, pitch {:.1} deg (tilt {:.1} deg > {:.1} deg)",
+                a.roll_rad.to_degrees(),
+                a.pitch_rad.to_degrees(),
                 tilt.to_degrees(),
                 env.max_tilt_rad.to_degrees()
             )));
         }
-        let dz = self.chassis_height() - self.settled_height_m;
+        let dz = self.chassis_height() - self.ground_under_chassis_m() - self.settled_height_m;
         if dz.abs() > env.max_height_change_m {
             return Err(envelope(format!(
                 "height change {dz:.3} m beyond ±{} m",

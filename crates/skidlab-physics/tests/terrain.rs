@@ -27,6 +27,8 @@ fn wheels_feel_an_ice_strip() {
             material: ice.clone(),
         }],
         slope: skidlab_core::Slope::FLAT,
+        ground: skidlab_core::Ground::Plane,
+        friction_raster: None,
     };
     let mut p = RapierPlant::from_urdf_path(
         robot("p3at"),

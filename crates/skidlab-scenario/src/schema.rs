@@ -108,6 +108,121 @@ pub struct TerrainSpec {
     /// `[terrain.slope]`: the ground plane tilted (issue 17); none: level.
     #[serde(default)]
     pub slope: Option<SlopeSpec>,
+    /// `[terrain.ground]`: the ground's shape (issue 17); none: the plane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground: Option<GroundSpec>,
+    /// `[terrain.friction_map]`: a raster of μ (and f_r); none: no raster.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_map: Option<FrictionMapSpec>,
+}
+
+/// `[terrain.ground]`, tagged by `kind`: the ground's shape in the plane's frame (on top of
+/// `[terrain.slope]` if both are given). Only the physics plant sees it; the analytic plants
+/// are flat models. Grids (`rough`, `heightfield`) lie south-west corner at `origin_m`
+/// (default: centred on the origin); outside a grid the ground is z = 0.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum GroundSpec {
+    /// The plane z = 0 (the same as no `[terrain.ground]`).
+    Plane,
+    /// Level up to a straight edge, a ramp rising at `angle_deg` to `height_m`, a level
+    /// plateau beyond.
+    Ramp {
+        /// Rise angle [deg], in (0, 45].
+        angle_deg: f64,
+        /// Height of the plateau [m], in (0, 10].
+        height_m: f64,
+        /// A point of the ramp's foot [m] (default the origin).
+        #[serde(default)]
+        edge_m: [f64; 2],
+        /// Direction in which it rises [deg], from +x counter-clockwise (default 0).
+        #[serde(default)]
+        direction_deg: f64,
+    },
+    /// Level up to a straight edge, a vertical step (a curb) up to `height_m`, level beyond.
+    Step {
+        /// Step height [m], in (0, 1].
+        height_m: f64,
+        /// A point of the edge [m] (default the origin).
+        #[serde(default)]
+        edge_m: [f64; 2],
+        /// Direction that crosses the edge upwards [deg] (default 0).
+        #[serde(default)]
+        direction_deg: f64,
+    },
+    /// A seeded random surface: Gaussian-filtered white noise with a Gaussian autocorrelation
+    /// exp(−r²/ℓ²), scaled to RMS `rms_height_m` (`skidlab_core::ground::rough_grid`).
+    Rough {
+        /// RMS height [m], in [0, 1].
+        rms_height_m: f64,
+        /// Correlation length ℓ [m] (> 0).
+        correlation_length_m: f64,
+        /// Seed of the surface (default 1; independent of `sim.seed`).
+        #[serde(default = "default_ground_seed")]
+        seed: u64,
+        /// Node spacing [m] (default ℓ / 4).
+        #[serde(default)]
+        cell_m: Option<f64>,
+        /// Extent (x, y) [m] (default 20 × 20).
+        #[serde(default = "default_rough_size")]
+        size_m: [f64; 2],
+        /// South-west corner [m] (default: centred on the origin).
+        #[serde(default)]
+        origin_m: Option<[f64; 2]>,
+    },
+    /// Heights from a file: a grayscale PNG (16- or 8-bit; height = value / max × scale +
+    /// offset) or a CSV grid of numbers (height = value × scale + offset). Seen from above
+    /// like a map: the first row is the north edge (largest y), the first column the west
+    /// edge; one value per node.
+    Heightfield {
+        /// The file, relative to the scenario file (`.png` or `.csv`).
+        file: String,
+        /// Node spacing [m] (> 0).
+        cell_m: f64,
+        /// Height of the largest PNG value, or factor of the CSV values [m] (default 1).
+        #[serde(default = "one_m")]
+        height_scale_m: f64,
+        /// Added to every height [m] (default 0).
+        #[serde(default)]
+        height_offset_m: f64,
+        /// South-west corner [m] (default: centred on the origin).
+        #[serde(default)]
+        origin_m: Option<[f64; 2]>,
+    },
+}
+
+/// `[terrain.friction_map]`: μ (and optionally f_r) per cell from a grayscale PNG (value /
+/// max × scale) or a CSV grid (value × scale), laid out like `[terrain.ground]`'s heightfield
+/// (first row north). Inside the raster it replaces the base material; regions override it.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionMapSpec {
+    /// The μ raster, relative to the scenario file (`.png` or `.csv`).
+    pub mu_file: String,
+    /// μ of the largest PNG value, or factor of the CSV values (default 1).
+    #[serde(default = "one_m")]
+    pub mu_scale: f64,
+    /// An f_r raster of the same size (default: the base material's f_r everywhere).
+    #[serde(default)]
+    pub f_r_file: Option<String>,
+    /// f_r of the largest PNG value, or factor of the CSV values (default 1).
+    #[serde(default = "one_m")]
+    pub f_r_scale: f64,
+    /// Cell side [m] (> 0).
+    pub cell_m: f64,
+    /// South-west corner [m] (default: centred on the origin).
+    #[serde(default)]
+    pub origin_m: Option<[f64; 2]>,
+}
+
+fn default_ground_seed() -> u64 {
+    1
+}
+fn default_rough_size() -> [f64; 2] {
+    [20.0, 20.0]
+}
+fn one_m() -> f64 {
+    1.0
 }
 
 /// `[terrain.slope]`: a plane tilted by `angle_deg` whose steepest ascent points along
@@ -156,6 +271,8 @@ impl Default for TerrainSpec {
             eps_sgn_m_s: default_eps(),
             regions: vec![],
             slope: None,
+            ground: None,
+            friction_map: None,
         }
     }
 }
@@ -722,6 +839,7 @@ impl Scenario {
         self.check_vehicle(&mut d);
         self.check_terrain(&mut d);
         self.check_regions(&mut d);
+        self.check_ground(&mut d);
         self.check_sim(&mut d);
         self.check_trajectory(&mut d);
         self.check_controller(&mut d);
@@ -801,6 +919,10 @@ impl Scenario {
             (&["estimator", "k"][..], 4),
             (&["estimator", "lipschitz"][..], 2),
             (&["estimator", "levant_lambda"][..], 3),
+            (&["terrain", "ground", "edge_m"][..], 2),
+            (&["terrain", "ground", "size_m"][..], 2),
+            (&["terrain", "ground", "origin_m"][..], 2),
+            (&["terrain", "friction_map", "origin_m"][..], 2),
         ] {
             want(key, &key.join("."), n);
         }
@@ -890,6 +1012,198 @@ impl Scenario {
                     ),
                 ));
             }
+        }
+    }
+
+    /// `[terrain.ground]` and `[terrain.friction_map]`: the numbers and that the files exist
+    /// (their content is read and checked by the runner's resolve).
+    fn check_ground(&self, d: &mut Vec<Diagnostic>) {
+        let t = &self.spec.terrain;
+        let k = |f: &'static str| ["terrain", "ground", f];
+        let in_range =
+            |d: &mut Vec<Diagnostic>, f: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool| {
+                let ok = v.is_finite() && v <= hi && (v > lo || (!open_lo && v == lo));
+                if !ok {
+                    let l = if open_lo { "(" } else { "[" };
+                    d.push(self.diag_at(
+                        &k(f),
+                        format!(
+                            "terrain.ground.{f} = {}: must be a number in {l}{}, {}]",
+                            short(v),
+                            short(lo),
+                            short(hi)
+                        ),
+                    ));
+                }
+            };
+        let finite2 = |d: &mut Vec<Diagnostic>, f: &'static str, v: &[f64; 2]| {
+            if !v.iter().all(|x| x.is_finite()) {
+                d.push(self.diag_at(
+                    &k(f),
+                    format!("terrain.ground.{f} = {} must be finite", short_list(v)),
+                ));
+            }
+        };
+        let finite = |d: &mut Vec<Diagnostic>, f: &'static str, v: f64| {
+            if !v.is_finite() {
+                d.push(self.diag_at(
+                    &k(f),
+                    format!("terrain.ground.{f} = {} must be finite", short(v)),
+                ));
+            }
+        };
+        match &t.ground {
+            None | Some(GroundSpec::Plane) => {}
+            Some(GroundSpec::Ramp {
+                angle_deg,
+                height_m,
+                edge_m,
+                direction_deg,
+            }) => {
+                in_range(d, "angle_deg", *angle_deg, 0.0, 45.0, true);
+                in_range(d, "height_m", *height_m, 0.0, 10.0, true);
+                finite2(d, "edge_m", edge_m);
+                finite(d, "direction_deg", *direction_deg);
+            }
+            Some(GroundSpec::Step {
+                height_m,
+                edge_m,
+                direction_deg,
+            }) => {
+                in_range(d, "height_m", *height_m, 0.0, 1.0, true);
+                finite2(d, "edge_m", edge_m);
+                finite(d, "direction_deg", *direction_deg);
+            }
+            Some(GroundSpec::Rough {
+                rms_height_m,
+                correlation_length_m,
+                cell_m,
+                size_m,
+                origin_m,
+                ..
+            }) => {
+                in_range(d, "rms_height_m", *rms_height_m, 0.0, 1.0, false);
+                in_range(
+                    d,
+                    "correlation_length_m",
+                    *correlation_length_m,
+                    0.0,
+                    100.0,
+                    true,
+                );
+                if let Some(c) = cell_m {
+                    in_range(d, "cell_m", *c, 0.0, 10.0, true);
+                }
+                if !size_m
+                    .iter()
+                    .all(|s| s.is_finite() && *s > 0.0 && *s <= 900.0)
+                {
+                    d.push(self.diag_at(
+                        &k("size_m"),
+                        format!(
+                            "terrain.ground.size_m = {}: both must be numbers in (0, 900] m",
+                            short_list(size_m)
+                        ),
+                    ));
+                }
+                if let Some(o) = origin_m {
+                    finite2(d, "origin_m", o);
+                }
+            }
+            Some(GroundSpec::Heightfield {
+                file,
+                cell_m,
+                height_scale_m,
+                height_offset_m,
+                origin_m,
+            }) => {
+                self.check_input_file(d, &k("file"), "terrain.ground.file", file);
+                in_range(d, "cell_m", *cell_m, 0.0, 10.0, true);
+                finite(d, "height_scale_m", *height_scale_m);
+                finite(d, "height_offset_m", *height_offset_m);
+                if let Some(o) = origin_m {
+                    finite2(d, "origin_m", o);
+                }
+            }
+        }
+        if let Some(fm) = &t.friction_map {
+            let k = |f: &'static str| ["terrain", "friction_map", f];
+            self.check_input_file(
+                d,
+                &k("mu_file"),
+                "terrain.friction_map.mu_file",
+                &fm.mu_file,
+            );
+            if let Some(f) = &fm.f_r_file {
+                self.check_input_file(d, &k("f_r_file"), "terrain.friction_map.f_r_file", f);
+            }
+            for (f, v) in [
+                ("cell_m", fm.cell_m),
+                ("mu_scale", fm.mu_scale),
+                ("f_r_scale", fm.f_r_scale),
+            ] {
+                let ok = v.is_finite() && if f == "cell_m" { v > 0.0 } else { v >= 0.0 };
+                if !ok {
+                    let want = if f == "cell_m" { "> 0" } else { ">= 0" };
+                    d.push(self.diag_at(
+                        &k(f),
+                        format!(
+                            "terrain.friction_map.{f} = {} must be a finite number {want}",
+                            short(v)
+                        ),
+                    ));
+                }
+            }
+            if let Some(o) = &fm.origin_m
+                && !o.iter().all(|x| x.is_finite())
+            {
+                d.push(self.diag_at(
+                    &k("origin_m"),
+                    format!(
+                        "terrain.friction_map.origin_m = {} must be finite",
+                        short_list(o)
+                    ),
+                ));
+            }
+        }
+    }
+
+    /// A data file named by `key` must exist (relative to the scenario file) and end in
+    /// `.png` or `.csv`.
+    fn check_input_file(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, file: &str) {
+        let p = self.data_path(file);
+        let ext = p
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        if file.trim().is_empty() {
+            d.push(self.diag_at(
+                key,
+                format!("{name} is empty: expected a .png or .csv file"),
+            ));
+        } else if ext != "png" && ext != "csv" {
+            d.push(self.diag_at(
+                key,
+                format!("{name} = \"{file}\": expected a .png or .csv file"),
+            ));
+        } else if !p.is_file() {
+            d.push(self.diag_at(
+                key,
+                format!(
+                    "{name} = \"{file}\": no such file `{}` (paths are relative to the scenario file)",
+                    p.display()
+                ),
+            ));
+        }
+    }
+
+    /// A data file's path (heightfield, friction map), resolved against the scenario's folder.
+    pub fn data_path(&self, file: &str) -> PathBuf {
+        let r = Path::new(file);
+        if r.is_absolute() {
+            r.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(r)
         }
     }
 

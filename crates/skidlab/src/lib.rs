@@ -10,6 +10,7 @@ pub mod build;
 pub mod compare;
 pub mod drive;
 pub mod error;
+pub mod ground;
 pub mod output;
 pub mod params;
 pub mod progress;

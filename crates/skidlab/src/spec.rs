@@ -268,6 +268,8 @@ fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure>
         base,
         regions,
         slope: resolve_slope(sc)?,
+        ground: crate::ground::resolve_ground(sc)?,
+        friction_raster: crate::ground::resolve_friction_map(sc)?,
     })
 }
 

@@ -342,8 +342,19 @@ impl RapierPlant {
     ) -> Result<Self, BuildError> {
         validate(&options, &pose)?;
         let mut world = new_world(&options, &terrain.slope);
-        let ground = insert_ground(&mut world, &terrain, &options);
-        let at = placement(vehicle, &pose);
+        let ground = if terrain.ground.is_plane() {
+            insert_ground(&mut world, &terrain, &options)
+        } else {
+            super::ground::insert_shaped_ground(&mut world, &terrain, &options)?
+        };
+        let mut at = placement(vehicle, &pose);
+        // On a shaped ground the vehicle starts above the surface under its wheels and
+        // settles onto it.
+        let lift = super::ground::lift_m(vehicle, &at, &terrain.ground);
+        if lift > 0.0 {
+            at.translation.z += lift as Real;
+        }
+        let level_start = super::ground::level_under_wheels(vehicle, &at, &terrain.ground);
         let masses = MassSplit::new(vehicle, &options);
         let chassis = insert_chassis(&mut world, &vehicle.chassis, &at, masses.chassis);
         let wheels = insert_wheels(&mut world, vehicle, &at, chassis, &masses, &options)?;
@@ -369,7 +380,7 @@ impl RapierPlant {
             contacts: [WheelContact::none(); 4],
             truth: PlantTruth::default(),
         };
-        plant.settle(pose.theta_rad)?;
+        plant.settle(pose.theta_rad, level_start)?;
         Ok(plant)
     }
 
@@ -377,10 +388,12 @@ impl RapierPlant {
     /// the first two thirds, so that the drop onto four rigid wheels locks no
     /// self-equilibrated lateral friction into the contacts (what is left, the contact creep
     /// of `RapierOptions::stick_creep_m_s` relaxes); then sets t = 0.
-    fn settle(&mut self, theta_rad: f64) -> Result<(), BuildError> {
+    /// Frictionless settling needs `level` ground under the wheels (else the vehicle would
+    /// slide down the local slope): off level ground it settles with friction throughout.
+    fn settle(&mut self, theta_rad: f64, level: bool) -> Result<(), BuildError> {
         let drive = self.options.drive;
         self.apply_drive_mode(drive);
-        self.settled_height_m = self.chassis_height();
+        self.settled_height_m = self.chassis_height() - self.ground_under_chassis_m();
         // On a slope the vehicle settles under the normal part of gravity only, so that it
         // starts at rest at its pose at t = 0; the in-plane part is switched on after.
         let full_gravity = self.world.gravity;
@@ -392,7 +405,7 @@ impl RapierPlant {
             }
             let n = (self.options.settle_s / self.options.dt_s).round() as u64;
             let zero = WheelTorques::default();
-            self.hook.frictionless.store(true, Ordering::Relaxed);
+            self.hook.frictionless.store(level, Ordering::Relaxed);
             for k in 0..n {
                 // A signal cuts the settling short (the run then stops at its first sample).
                 if k.is_multiple_of(skidlab_core::stop::STOP_CHECK_EVERY)
@@ -411,7 +424,7 @@ impl RapierPlant {
         }
         self.world.gravity = full_gravity;
         self.steps = 0;
-        self.settled_height_m = self.chassis_height();
+        self.settled_height_m = self.chassis_height() - self.ground_under_chassis_m();
         let yaw = self.chassis_yaw();
         self.theta_unwrapped = theta_rad + wrap(yaw - theta_rad);
         self.last_yaw = yaw;

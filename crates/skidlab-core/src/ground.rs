@@ -1,0 +1,594 @@
+//! Ground geometry and friction rasters (issue 17): what `[terrain.ground]` and
+//! `[terrain.friction_map]` resolve to. Everything is in the ground plane's frame (x, y in the
+//! plane of `[terrain.slope]`, z along its normal; level ground: the world frame), so a ramp
+//! or a heightfield may also sit on a tilted plane.
+//!
+//! The physics plant builds its collider from a [`Ground`]; the analytic plants never see it
+//! (they are flat models). [`Ground::height_at`] gives the surface height anywhere, the same
+//! surface the collider has (grids: the same two triangles per cell).
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+/// Largest number of nodes of a height grid or cells of a friction raster (4 million: a
+/// 2000 × 2000 grid, 32 MB of heights).
+pub const MAX_GRID_NODES: usize = 4_000_000;
+
+/// Largest μ of a friction raster (the scenario's limit of every μ).
+pub const MAX_RASTER_MU: f64 = 10.0;
+
+/// Why a ground or a raster could not be built. The message names the value; the caller adds
+/// the file and the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct GroundError(pub String);
+
+fn err<T>(m: String) -> Result<T, GroundError> {
+    Err(GroundError(m))
+}
+
+/// A regular grid of heights at its nodes, in the plane's frame. Node (i, j) sits at
+/// (x0 + i cell, y0 + j cell), i = 0..nx along +x, j = 0..ny along +y; each cell is two
+/// triangles split along the diagonal from (i+1, j) to (i, j+1) (the physics collider's
+/// triangles). Outside the grid the ground is z = 0, joined to the grid's border by a ring of
+/// triangles that slope to zero at the edge of the ground.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeightGrid {
+    /// Position (x0, y0) of node (0, 0), the grid's south-west corner [m].
+    pub origin_m: [f64; 2],
+    /// Node spacing [m].
+    pub cell_m: f64,
+    /// Nodes along x.
+    pub nx: usize,
+    /// Nodes along y.
+    pub ny: usize,
+    /// Heights [m], index j nx + i.
+    #[serde(skip)]
+    heights_m: Arc<[f64]>,
+}
+
+impl HeightGrid {
+    /// A grid; at least 2 × 2 nodes, at most [`MAX_GRID_NODES`], a finite cell > 0, finite
+    /// origin and heights.
+    pub fn new(
+        origin_m: [f64; 2],
+        cell_m: f64,
+        nx: usize,
+        ny: usize,
+        heights_m: Vec<f64>,
+    ) -> Result<Self, GroundError> {
+        if !(cell_m.is_finite() && cell_m > 0.0) {
+            return err(format!(
+                "cell size {} m must be a finite number > 0",
+                crate::num::short(cell_m)
+            ));
+        }
+        if !origin_m.iter().all(|v| v.is_finite()) {
+            return err(format!(
+                "origin {} must be finite",
+                crate::num::short_list(&origin_m)
+            ));
+        }
+        if nx < 2 || ny < 2 {
+            return err(format!("{nx} × {ny} nodes: a grid needs at least 2 × 2"));
+        }
+        if nx.saturating_mul(ny) > MAX_GRID_NODES {
+            return err(format!(
+                "{nx} × {ny} nodes is above the limit of {MAX_GRID_NODES} nodes"
+            ));
+        }
+        if heights_m.len() != nx * ny {
+            return err(format!("{} heights for {nx} × {ny} nodes", heights_m.len()));
+        }
+        if let Some(k) = heights_m.iter().position(|h| !h.is_finite()) {
+            return err(format!(
+                "height {} at node ({}, {}) is not finite",
+                crate::num::short(heights_m[k]),
+                k % nx,
+                k / nx
+            ));
+        }
+        Ok(Self {
+            origin_m,
+            cell_m,
+            nx,
+            ny,
+            heights_m: heights_m.into(),
+        })
+    }
+
+    /// Heights [m], index j nx + i (node (i, j)).
+    pub fn heights_m(&self) -> &[f64] {
+        &self.heights_m
+    }
+
+    /// Height of node (i, j) [m].
+    pub fn node_m(&self, i: usize, j: usize) -> f64 {
+        self.heights_m[j * self.nx + i]
+    }
+
+    /// Extent (x, y) of the grid [m].
+    pub fn size_m(&self) -> [f64; 2] {
+        [
+            (self.nx - 1) as f64 * self.cell_m,
+            (self.ny - 1) as f64 * self.cell_m,
+        ]
+    }
+
+    /// True if (x, y) lies on the grid (its border included).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let [w, h] = self.size_m();
+        let (u, v) = (x - self.origin_m[0], y - self.origin_m[1]);
+        (0.0..=w).contains(&u) && (0.0..=h).contains(&v)
+    }
+
+    /// Height of the triangulated surface at (x, y) [m]; `None` off the grid.
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        if !self.contains(x, y) {
+            return None;
+        }
+        let u = (x - self.origin_m[0]) / self.cell_m;
+        let v = (y - self.origin_m[1]) / self.cell_m;
+        let i = (u.floor() as usize).min(self.nx - 2);
+        let j = (v.floor() as usize).min(self.ny - 2);
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let a = self.node_m(i, j);
+        let b = self.node_m(i + 1, j);
+        let c = self.node_m(i, j + 1);
+        let d = self.node_m(i + 1, j + 1);
+        Some(if fu + fv <= 1.0 {
+            a + fu * (b - a) + fv * (c - a)
+        } else {
+            d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
+        })
+    }
+
+    /// Root mean square of the heights about their mean [m].
+    pub fn rms_m(&self) -> f64 {
+        let n = self.heights_m.len() as f64;
+        let mean = self.heights_m.iter().sum::<f64>() / n;
+        (self
+            .heights_m
+            .iter()
+            .map(|h| (h - mean).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    }
+
+    /// Lowest and highest height [m].
+    pub fn range_m(&self) -> [f64; 2] {
+        self.heights_m
+            .iter()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], h| {
+                [lo.min(*h), hi.max(*h)]
+            })
+    }
+}
+
+/// How a [`HeightGrid`] came about (for outputs and messages).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum GridSource {
+    /// A seeded random surface ([`rough_grid`]).
+    Rough {
+        /// RMS height [m].
+        rms_height_m: f64,
+        /// Correlation length [m].
+        correlation_length_m: f64,
+        /// Seed.
+        seed: u64,
+    },
+    /// A file (16-bit grayscale PNG or CSV).
+    File {
+        /// The path as given.
+        path: String,
+    },
+}
+
+/// The ground's shape, in the plane's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub enum Ground {
+    /// The plane z = 0 (the default; rapier's ground cuboid of before issue 17).
+    #[default]
+    Plane,
+    /// z = 0 up to a straight edge, then a ramp rising at `angle_rad` to `height_m`, then a
+    /// level plateau at `height_m`.
+    Ramp {
+        /// Rise angle [rad], in (0, π/4].
+        angle_rad: f64,
+        /// Height of the plateau [m], > 0.
+        height_m: f64,
+        /// A point of the ramp's foot (the edge) [m].
+        edge_m: [f64; 2],
+        /// Direction in which the ramp rises, from +x counter-clockwise [rad].
+        direction_rad: f64,
+    },
+    /// z = 0 up to a straight edge, then a vertical step (a curb) up to `height_m`, level
+    /// beyond.
+    Step {
+        /// Height of the step [m], > 0.
+        height_m: f64,
+        /// A point of the edge [m].
+        edge_m: [f64; 2],
+        /// Direction that crosses the edge upwards, from +x counter-clockwise [rad].
+        direction_rad: f64,
+    },
+    /// A height grid (rough ground or a heightfield file).
+    Grid {
+        /// The heights.
+        grid: HeightGrid,
+        /// Where they came from.
+        source: GridSource,
+    },
+}
+
+impl Ground {
+    /// True for the plane z = 0.
+    pub fn is_plane(&self) -> bool {
+        matches!(self, Ground::Plane)
+    }
+
+    /// Surface height at (x, y) [m] (0 on the plane and off a grid).
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        match self {
+            Ground::Plane => 0.0,
+            Ground::Ramp {
+                angle_rad,
+                height_m,
+                edge_m,
+                direction_rad,
+            } => {
+                let s = along(x, y, edge_m, *direction_rad);
+                (s * angle_rad.tan()).clamp(0.0, *height_m)
+            }
+            Ground::Step {
+                height_m,
+                edge_m,
+                direction_rad,
+            } => {
+                if along(x, y, edge_m, *direction_rad) >= 0.0 {
+                    *height_m
+                } else {
+                    0.0
+                }
+            }
+            Ground::Grid { grid, .. } => grid.height_at(x, y).unwrap_or(0.0),
+        }
+    }
+
+    /// Local slope of the surface at (x, y) [rad], from central differences over `h_m`.
+    pub fn slope_at_rad(&self, x: f64, y: f64, h_m: f64) -> f64 {
+        if self.is_plane() {
+            return 0.0;
+        }
+        let gx = (self.height_at(x + h_m, y) - self.height_at(x - h_m, y)) / (2.0 * h_m);
+        let gy = (self.height_at(x, y + h_m) - self.height_at(x, y - h_m)) / (2.0 * h_m);
+        gx.hypot(gy).atan()
+    }
+
+    /// The kind's name as in the scenario (`plane`, `ramp`, `step`, `rough`, `heightfield`).
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Ground::Plane => "plane",
+            Ground::Ramp { .. } => "ramp",
+            Ground::Step { .. } => "step",
+            Ground::Grid {
+                source: GridSource::Rough { .. },
+                ..
+            } => "rough",
+            Ground::Grid { .. } => "heightfield",
+        }
+    }
+}
+
+/// Signed distance of (x, y) past the edge through `edge_m`, along `direction_rad` [m].
+fn along(x: f64, y: f64, edge_m: &[f64; 2], direction_rad: f64) -> f64 {
+    let (s, c) = direction_rad.sin_cos();
+    (x - edge_m[0]) * c + (y - edge_m[1]) * s
+}
+
+/// splitmix64: a small, fixed generator, so that a seed gives the same surface on every
+/// platform and every version of every dependency.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in (0, 1].
+    fn unit(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box–Muller, one of the pair).
+    fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.unit(), self.unit());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// A seeded random surface: Gaussian-filtered white noise. Independent standard normal values
+/// at the nodes (splitmix64, Box–Muller; the grid padded by three kernel widths so the border
+/// is not smoother than the inside) are convolved with a Gaussian kernel of standard deviation
+/// ℓ/2, which gives the surface a Gaussian autocorrelation exp(−r²/ℓ²) (1/e at r = ℓ, the
+/// correlation length); then the mean is removed and the heights are scaled to RMS exactly
+/// `rms_height_m` over the grid. The same arguments give the same heights, bit for bit.
+pub fn rough_grid(
+    rms_height_m: f64,
+    correlation_length_m: f64,
+    cell_m: f64,
+    origin_m: [f64; 2],
+    size_m: [f64; 2],
+    seed: u64,
+) -> Result<HeightGrid, GroundError> {
+    if !(rms_height_m.is_finite() && rms_height_m >= 0.0) {
+        return err(format!(
+            "RMS height {} m must be a finite number >= 0",
+            crate::num::short(rms_height_m)
+        ));
+    }
+    if !(correlation_length_m.is_finite() && correlation_length_m > 0.0) {
+        return err(format!(
+            "correlation length {} m must be a finite number > 0",
+            crate::num::short(correlation_length_m)
+        ));
+    }
+    if !(cell_m.is_finite() && cell_m > 0.0) {
+        return err(format!(
+            "cell size {} m must be a finite number > 0",
+            crate::num::short(cell_m)
+        ));
+    }
+    if !size_m.iter().all(|s| s.is_finite() && *s > 0.0) {
+        return err(format!(
+            "size {} m must be finite and > 0",
+            crate::num::short_list(&size_m)
+        ));
+    }
+    let nodes = |s: f64| (s / cell_m).round() + 1.0;
+    let (fx, fy) = (nodes(size_m[0]), nodes(size_m[1]));
+    if fx * fy > MAX_GRID_NODES as f64 {
+        return err(format!(
+            "{fx} × {fy} nodes (size / cell) is above the limit of {MAX_GRID_NODES} nodes"
+        ));
+    }
+    let (nx, ny) = (fx as usize, fy as usize);
+    let sigma_cells = 0.5 * correlation_length_m / cell_m;
+    let r = (3.0 * sigma_cells).ceil() as usize;
+    if r > 2000 {
+        return err(format!(
+            "correlation length {} m is more than 4000 cells of {} m",
+            crate::num::short(correlation_length_m),
+            crate::num::short(cell_m)
+        ));
+    }
+    let kernel: Vec<f64> = (0..=2 * r)
+        .map(|k| {
+            let d = k as f64 - r as f64;
+            (-0.5 * d * d / (sigma_cells * sigma_cells).max(1e-300)).exp()
+        })
+        .collect();
+    let (px, py) = (nx + 2 * r, ny + 2 * r);
+    let mut rng = SplitMix64(seed);
+    let noise: Vec<f64> = (0..px * py).map(|_| rng.normal()).collect();
+    // Separable convolution: along x (padded rows → nx columns), then along y.
+    let mut along_x = vec![0.0; nx * py];
+    for j in 0..py {
+        for i in 0..nx {
+            along_x[j * nx + i] = (0..=2 * r).map(|k| kernel[k] * noise[j * px + i + k]).sum();
+        }
+    }
+    let mut h = vec![0.0; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            h[j * nx + i] = (0..=2 * r)
+                .map(|k| kernel[k] * along_x[(j + k) * nx + i])
+                .sum();
+        }
+    }
+    let n = h.len() as f64;
+    let mean = h.iter().sum::<f64>() / n;
+    let rms = (h.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let scale = if rms > 0.0 { rms_height_m / rms } else { 0.0 };
+    for v in &mut h {
+        *v = (*v - mean) * scale;
+    }
+    HeightGrid::new(origin_m, cell_m, nx, ny, h)
+}
+
+/// A raster of μ (and optionally f_r) over the ground plane: cell (i, j) covers
+/// [x0 + i cell, x0 + (i+1) cell) × [y0 + j cell, y0 + (j+1) cell), i = 0..nx along +x,
+/// j = 0..ny along +y. Inside it replaces the base material; regions still override it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrictionRaster {
+    /// South-west corner (x0, y0) [m].
+    pub origin_m: [f64; 2],
+    /// Cell side [m].
+    pub cell_m: f64,
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// μ per cell, index j nx + i.
+    #[serde(skip)]
+    mu: Arc<[f64]>,
+    /// f_r per cell, if given.
+    #[serde(skip)]
+    f_r: Option<Arc<[f64]>>,
+    /// Where it came from.
+    pub path: String,
+}
+
+impl FrictionRaster {
+    /// A raster; μ in [0, [`MAX_RASTER_MU`]], f_r finite and >= 0, same size for both.
+    pub fn new(
+        origin_m: [f64; 2],
+        cell_m: f64,
+        nx: usize,
+        ny: usize,
+        mu: Vec<f64>,
+        f_r: Option<Vec<f64>>,
+        path: String,
+    ) -> Result<Self, GroundError> {
+        let mu_max = MAX_RASTER_MU;
+        if !(cell_m.is_finite() && cell_m > 0.0) {
+            return err(format!(
+                "cell size {} m must be a finite number > 0",
+                crate::num::short(cell_m)
+            ));
+        }
+        if !origin_m.iter().all(|v| v.is_finite()) {
+            return err(format!(
+                "origin {} must be finite",
+                crate::num::short_list(&origin_m)
+            ));
+        }
+        if nx == 0 || ny == 0 || nx.saturating_mul(ny) > MAX_GRID_NODES {
+            return err(format!(
+                "{nx} × {ny} cells: need at least one and at most {MAX_GRID_NODES}"
+            ));
+        }
+        if mu.len() != nx * ny {
+            return err(format!("{} values of mu for {nx} × {ny} cells", mu.len()));
+        }
+        if let Some(k) = mu
+            .iter()
+            .position(|m| !(m.is_finite() && (0.0..=mu_max).contains(m)))
+        {
+            return err(format!(
+                "mu = {} at cell ({}, {}) must be a friction coefficient in [0, {}]",
+                crate::num::short(mu[k]),
+                k % nx,
+                k / nx,
+                crate::num::short(mu_max)
+            ));
+        }
+        if let Some(f) = &f_r {
+            if f.len() != nx * ny {
+                return err(format!(
+                    "{} values of f_r for {nx} × {ny} cells of mu",
+                    f.len()
+                ));
+            }
+            if let Some(k) = f.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                return err(format!(
+                    "f_r = {} at cell ({}, {}) must be a finite number >= 0",
+                    crate::num::short(f[k]),
+                    k % nx,
+                    k / nx
+                ));
+            }
+        }
+        Ok(Self {
+            origin_m,
+            cell_m,
+            nx,
+            ny,
+            mu: mu.into(),
+            f_r: f_r.map(Into::into),
+            path,
+        })
+    }
+
+    /// The cell index under (x, y), if on the raster.
+    fn cell(&self, x: f64, y: f64) -> Option<usize> {
+        let u = ((x - self.origin_m[0]) / self.cell_m).floor();
+        let v = ((y - self.origin_m[1]) / self.cell_m).floor();
+        (u >= 0.0 && v >= 0.0 && u < self.nx as f64 && v < self.ny as f64)
+            .then(|| v as usize * self.nx + u as usize)
+    }
+
+    /// (μ, f_r) at (x, y), f_r from `base_f_r` where the raster has none; `None` off the raster.
+    pub fn at(&self, x: f64, y: f64, base_f_r: f64) -> Option<(f64, f64)> {
+        self.cell(x, y).map(|k| {
+            (
+                self.mu[k],
+                self.f_r.as_ref().map(|f| f[k]).unwrap_or(base_f_r),
+            )
+        })
+    }
+
+    /// μ per cell, index j nx + i.
+    pub fn mu(&self) -> &[f64] {
+        &self.mu
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_interpolates_on_its_triangles() {
+        // A tilted plane z = 0.1 x + 0.2 y is reproduced exactly by either triangle.
+        let (nx, ny) = (4, 3);
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| 0.1 * (k % nx) as f64 * 0.5 + 0.2 * (k / nx) as f64 * 0.5)
+            .collect();
+        let g = HeightGrid::new([1.0, -1.0], 0.5, nx, ny, h).expect("grid");
+        for (x, y) in [(1.1, -0.9), (1.4, -0.6), (2.4, -0.01), (2.5, 0.0)] {
+            let want = 0.1 * (x - 1.0) + 0.2 * (y + 1.0);
+            let got = g.height_at(x, y).expect("on the grid");
+            assert!((got - want).abs() < 1e-12, "({x}, {y}): {got} vs {want}");
+        }
+        assert!(g.height_at(0.9, 0.0).is_none());
+        assert!(HeightGrid::new([0.0; 2], 0.0, 2, 2, vec![0.0; 4]).is_err());
+        assert!(HeightGrid::new([0.0; 2], 1.0, 2, 2, vec![0.0, f64::NAN, 0.0, 0.0]).is_err());
+    }
+
+    #[test]
+    fn rough_grid_is_seeded_and_has_its_rms() {
+        let a = rough_grid(0.02, 0.4, 0.05, [-2.0, -2.0], [4.0, 4.0], 7).expect("a");
+        let b = rough_grid(0.02, 0.4, 0.05, [-2.0, -2.0], [4.0, 4.0], 7).expect("b");
+        let c = rough_grid(0.02, 0.4, 0.05, [-2.0, -2.0], [4.0, 4.0], 8).expect("c");
+        assert_eq!(a.heights_m(), b.heights_m());
+        assert_ne!(a.heights_m(), c.heights_m());
+        assert!((a.rms_m() - 0.02).abs() < 1e-12);
+        assert_eq!((a.nx, a.ny), (81, 81));
+        // Correlation: neighbours one cell apart are close to exp(−(0.05/0.4)²) = 0.985.
+        let mut num = 0.0;
+        for j in 0..a.ny {
+            for i in 0..a.nx - 1 {
+                num += a.node_m(i, j) * a.node_m(i + 1, j);
+            }
+        }
+        let rho = num / ((a.ny * (a.nx - 1)) as f64 * 0.02 * 0.02);
+        assert!(rho > 0.95 && rho < 1.0, "rho {rho}");
+    }
+
+    #[test]
+    fn ramp_and_step_heights() {
+        let ramp = Ground::Ramp {
+            angle_rad: 10f64.to_radians(),
+            height_m: 0.2,
+            edge_m: [1.0, 0.0],
+            direction_rad: 0.0,
+        };
+        assert_eq!(ramp.height_at(0.5, 3.0), 0.0);
+        assert!((ramp.height_at(1.5, 0.0) - 0.5 * 10f64.to_radians().tan()).abs() < 1e-12);
+        assert_eq!(ramp.height_at(9.0, 0.0), 0.2);
+        let step = Ground::Step {
+            height_m: 0.05,
+            edge_m: [0.0, 2.0],
+            direction_rad: std::f64::consts::FRAC_PI_2,
+        };
+        assert_eq!(step.height_at(0.0, 1.9), 0.0);
+        assert_eq!(step.height_at(5.0, 2.1), 0.05);
+    }
+
+    #[test]
+    fn raster_lookup() {
+        let r = FrictionRaster::new([0.0, 0.0], 1.0, 2, 1, vec![0.8, 0.1], None, "m.csv".into())
+            .expect("raster");
+        assert_eq!(r.at(0.5, 0.5, 0.02), Some((0.8, 0.02)));
+        assert_eq!(r.at(1.5, 0.5, 0.02), Some((0.1, 0.02)));
+        assert_eq!(r.at(2.5, 0.5, 0.02), None);
+        assert_eq!(r.at(-0.1, 0.5, 0.02), None);
+    }
+}

@@ -1,0 +1,218 @@
+//! Shaped ground (issue 17): the one fixed ground collider for a ramp, a step or a height
+//! grid, so that the contact hook and the contact readout stay those of the plane (one ground
+//! collider handle). The plane itself keeps `build::insert_ground`'s cuboid.
+//!
+//! - Ramp and step: a compound of cuboids (ball–cuboid contacts are analytic, also far from
+//!   the origin in f32): the plane's cuboid, the step's block (or the ramp's inclined slab
+//!   and its plateau block).
+//! - Grid: a triangle mesh of the grid's cells (two triangles per cell, split as
+//!   [`skidlab_core::HeightGrid::height_at`] does) and a ring of triangles from its border to
+//!   the corners of the ground at z = 0, with rapier's internal-edge fix.
+
+use rapier3d::prelude::*;
+use skidlab_core::{Ground, HeightGrid, TerrainMap};
+use skidlab_urdf::Vehicle;
+
+use super::BuildError;
+use crate::options::RapierOptions;
+
+/// Thickness of a ramp's inclined slab [m] (its lower part is hidden in the plane's cuboid
+/// and under the plateau).
+const RAMP_SLAB_M: Real = 0.5;
+
+fn ground_collider(shape: ColliderBuilder, terrain: &TerrainMap) -> ColliderBuilder {
+    shape
+        .friction(terrain.base.mu as Real)
+        .friction_combine_rule(CoefficientCombineRule::Multiply)
+        .restitution(0.0)
+        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+}
+
+/// A cuboid of half extents `h` turned by `yaw` about z, centred at world `c`, in the frame
+/// of the ground body at z = −0.5.
+fn block(h: [Real; 3], c: [Real; 3], rot: Rotation) -> (Pose, SharedShape) {
+    (
+        Pose::from_parts(Vector::new(c[0], c[1], c[2] + 0.5), rot),
+        SharedShape::cuboid(h[0], h[1], h[2]),
+    )
+}
+
+/// Inserts the ground collider of a shaped ground (not the plane).
+pub(super) fn insert_shaped_ground(
+    world: &mut PhysicsWorld,
+    terrain: &TerrainMap,
+    o: &RapierOptions,
+) -> Result<ColliderHandle, BuildError> {
+    let half = o.ground_half_extent_m as Real;
+    let plane = || block([half, half, 0.5], [0.0, 0.0, -0.5], Rotation::IDENTITY);
+    let (shape, body_z) = match &terrain.ground {
+        Ground::Plane => (ColliderBuilder::cuboid(half, half, 0.5), -0.5),
+        Ground::Step {
+            height_m,
+            edge_m,
+            direction_rad,
+        } => {
+            let (s, c) = direction_rad.sin_cos();
+            let h = *height_m as Real;
+            let at = |d: f64| {
+                [
+                    (edge_m[0] + d * c) as Real,
+                    (edge_m[1] + d * s) as Real,
+                    0.5 * h,
+                ]
+            };
+            let rot = Rotation::from_rotation_z(*direction_rad as Real);
+            let step = block([half, half, 0.5 * h], at(half as f64), rot);
+            (ColliderBuilder::compound(vec![plane(), step]), -0.5)
+        }
+        Ground::Ramp {
+            angle_rad,
+            height_m,
+            edge_m,
+            direction_rad,
+        } => {
+            let (s, c) = direction_rad.sin_cos();
+            let (sa, ca) = angle_rad.sin_cos();
+            let h = *height_m;
+            let run = h / angle_rad.tan();
+            let yaw = Rotation::from_rotation_z(*direction_rad as Real);
+            let t = RAMP_SLAB_M as f64;
+            // The slab's top face runs from the edge (z = 0) to the plateau's edge (z = h).
+            let d_c = 0.5 * run + 0.5 * t * sa;
+            let z_c = 0.5 * h - 0.5 * t * ca;
+            let slab = block(
+                [(0.5 * h / sa) as Real, half, 0.5 * RAMP_SLAB_M],
+                [
+                    (edge_m[0] + d_c * c) as Real,
+                    (edge_m[1] + d_c * s) as Real,
+                    z_c as Real,
+                ],
+                yaw * Rotation::from_rotation_y(-*angle_rad as Real),
+            );
+            let d_p = run + half as f64;
+            let plateau = block(
+                [half, half, (0.5 * h) as Real],
+                [
+                    (edge_m[0] + d_p * c) as Real,
+                    (edge_m[1] + d_p * s) as Real,
+                    (0.5 * h) as Real,
+                ],
+                yaw,
+            );
+            (
+                ColliderBuilder::compound(vec![plane(), slab, plateau]),
+                -0.5,
+            )
+        }
+        Ground::Grid { grid, .. } => (grid_mesh(grid, half)?, 0.0),
+    };
+    let body = world
+        .bodies
+        .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, body_z)));
+    Ok(world
+        .colliders
+        .insert_with_parent(ground_collider(shape, terrain), body, &mut world.bodies))
+}
+
+/// The grid's triangles and the ring out to the ground's corners (all counter-clockwise seen
+/// from above, so every normal points up).
+fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> {
+    let (nx, ny) = (g.nx, g.ny);
+    let [w, h] = g.size_m();
+    let [x0, y0] = g.origin_m;
+    let f = half as f64 - 1.0;
+    if x0 <= -f || y0 <= -f || x0 + w >= f || y0 + h >= f {
+        return Err(BuildError::Option(format!(
+            "the height grid [{x0}, {}] × [{y0}, {}] m reaches beyond the ground (±{f} m)",
+            x0 + w,
+            y0 + h
+        )));
+    }
+    let mut v: Vec<Vector> = Vec::with_capacity(nx * ny + 4);
+    for j in 0..ny {
+        for i in 0..nx {
+            v.push(Vector::new(
+                (x0 + i as f64 * g.cell_m) as Real,
+                (y0 + j as f64 * g.cell_m) as Real,
+                g.node_m(i, j) as Real,
+            ));
+        }
+    }
+    let id = |i: usize, j: usize| (j * nx + i) as u32;
+    let far = v.len() as u32;
+    let fr = f as Real;
+    for (x, y) in [(-fr, -fr), (fr, -fr), (fr, fr), (-fr, fr)] {
+        v.push(Vector::new(x, y, 0.0));
+    }
+    let (fsw, fse, fne, fnw) = (far, far + 1, far + 2, far + 3);
+    let mut t: Vec<[u32; 3]> = Vec::with_capacity(2 * (nx - 1) * (ny - 1) + 2 * (nx + ny) + 4);
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i, j + 1), id(i + 1, j + 1));
+            t.push([a, b, c]);
+            t.push([b, d, c]);
+        }
+    }
+    for i in 0..nx - 1 {
+        t.push([fsw, id(i + 1, 0), id(i, 0)]);
+        t.push([fne, id(i, ny - 1), id(i + 1, ny - 1)]);
+    }
+    for j in 0..ny - 1 {
+        t.push([fse, id(nx - 1, j + 1), id(nx - 1, j)]);
+        t.push([fnw, id(0, j), id(0, j + 1)]);
+    }
+    t.push([fsw, fse, id(nx - 1, 0)]);
+    t.push([fse, fne, id(nx - 1, ny - 1)]);
+    t.push([fne, fnw, id(0, ny - 1)]);
+    t.push([fnw, fsw, id(0, 0)]);
+    ColliderBuilder::trimesh_with_flags(v, t, TriMeshFlags::MERGE_DUPLICATE_VERTICES)
+        .map_err(|e| BuildError::Option(format!("the height grid's triangle mesh: {e}")))
+}
+
+/// Surface heights within a wheel radius of each wheel centre (the centre and 16 points on
+/// the circle), for the wheels of the vehicle at `at`.
+fn heights_under_wheels(v: &Vehicle, at: &Pose, ground: &Ground) -> Vec<f64> {
+    let mut out = Vec::with_capacity(4 * 17);
+    for w in &v.wheels {
+        let c = at.transform_point(Vector::new(
+            w.centre_in_base_m[0] as Real,
+            w.centre_in_base_m[1] as Real,
+            w.centre_in_base_m[2] as Real,
+        ));
+        let r = w.radius_m;
+        for k in 0..=16 {
+            let (dx, dy) = if k == 16 {
+                (0.0, 0.0)
+            } else {
+                let a = k as f64 * std::f64::consts::TAU / 16.0;
+                (r * a.cos(), r * a.sin())
+            };
+            out.push(ground.height_at(c.x as f64 + dx, c.y as f64 + dy));
+        }
+    }
+    out
+}
+
+/// How far to raise the vehicle placed for the plane so that no wheel starts below the
+/// surface: nothing if the surface under every wheel is at or below z = 0, else its highest
+/// point within a wheel radius of a wheel centre, plus 1 mm.
+pub(super) fn lift_m(v: &Vehicle, at: &Pose, ground: &Ground) -> f64 {
+    if ground.is_plane() {
+        return 0.0;
+    }
+    let top = heights_under_wheels(v, at, ground)
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max);
+    if top > 0.0 { top + 1e-3 } else { 0.0 }
+}
+
+/// True if the surface is level (one height) within a wheel radius of every wheel centre:
+/// then the vehicle settles as on the plane (frictionless first); on a local slope it would
+/// slide, so it settles with friction.
+pub(super) fn level_under_wheels(v: &Vehicle, at: &Pose, ground: &Ground) -> bool {
+    if ground.is_plane() {
+        return true;
+    }
+    let h = heights_under_wheels(v, at, ground);
+    h.iter().all(|x| *x == h[0])
+}

@@ -1,0 +1,415 @@
+//! `[terrain.ground]` and `[terrain.friction_map]` → [`Ground`] and [`FrictionRaster`]
+//! (issue 17): the rough surface generated, heightfield and raster files read (a grayscale PNG
+//! of 8 or 16 bits, or a CSV grid). Every problem is an input error pointing at the key, with
+//! the file, the field and the value; nothing here panics on a bad file.
+
+use std::path::Path;
+
+use skidlab_core::ground::{MAX_GRID_NODES, rough_grid};
+use skidlab_core::num::short;
+use skidlab_core::{FrictionRaster, GridSource, Ground, HeightGrid};
+use skidlab_scenario::{GroundSpec, Scenario};
+
+use crate::error::Failure;
+
+/// Largest heightfield or raster file [bytes] (64 MiB: a 2000 × 2000 16-bit PNG is at most
+/// 8 MB, its CSV about 30 MB).
+pub const MAX_DATA_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Grids and rasters must lie within this distance of the origin [m] (the physics ground is
+/// ±500 m by default).
+pub const MAX_GRID_REACH_M: f64 = 490.0;
+
+/// Values of a data file, as rows seen from above (row 0 the north edge): PNG values divided
+/// by the largest value of their bit depth, CSV values as written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataGrid {
+    /// Values per row.
+    pub columns: usize,
+    /// Rows.
+    pub rows: usize,
+    /// Values, row after row from the north (index r × columns + c).
+    pub values: Vec<f64>,
+}
+
+impl DataGrid {
+    /// The value at the node (i, j) counted from the south-west (i along x, j along y).
+    fn from_south_west(&self, i: usize, j: usize) -> f64 {
+        self.values[(self.rows - 1 - j) * self.columns + i]
+    }
+
+    /// The values re-ordered from the south-west, index j × columns + i.
+    pub fn south_west_values(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.values.len());
+        for j in 0..self.rows {
+            for i in 0..self.columns {
+                v.push(self.from_south_west(i, j));
+            }
+        }
+        v
+    }
+}
+
+/// Reads a PNG (by its `.png` extension) or CSV grid; the message says what is wrong with it.
+pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
+    let bytes = skidlab_core::io::read_input(path, MAX_DATA_BYTES).map_err(|e| e.to_string())?;
+    let png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if png {
+        read_png(bytes)
+    } else {
+        let text =
+            String::from_utf8(bytes).map_err(|e| format!("the file is not UTF-8 text: {e}"))?;
+        read_csv(&text)
+    }
+}
+
+fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| format!("not a readable PNG: {e}"))?;
+    let info = reader.info();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let (color, depth) = (info.color_type, info.bit_depth);
+    if color != png::ColorType::Grayscale
+        || !matches!(depth, png::BitDepth::Eight | png::BitDepth::Sixteen)
+    {
+        return Err(format!(
+            "a {color:?} PNG of {} bits per sample; expected 8- or 16-bit grayscale",
+            depth as u8
+        ));
+    }
+    if w.saturating_mul(h) > MAX_GRID_NODES {
+        return Err(format!(
+            "{w} × {h} pixels is above the limit of {MAX_GRID_NODES} pixels"
+        ));
+    }
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| format!("{w} × {h} pixels is too large to decode"))?;
+    let mut buf = vec![0u8; size];
+    let frame = reader
+        .next_frame(&mut buf)
+        .map_err(|e| format!("not a readable PNG: {e}"))?;
+    let data = &buf[..frame.buffer_size()];
+    let line = frame.line_size;
+    let sixteen = depth == png::BitDepth::Sixteen;
+    let mut values = Vec::with_capacity(w * h);
+    for r in 0..h {
+        let row = data
+            .get(r * line..r * line + line)
+            .ok_or_else(|| "the PNG's image data is shorter than its size".to_string())?;
+        for c in 0..w {
+            let v = if sixteen {
+                u16::from_be_bytes([row[2 * c], row[2 * c + 1]]) as f64 / 65535.0
+            } else {
+                row[c] as f64 / 255.0
+            };
+            values.push(v);
+        }
+    }
+    Ok(DataGrid {
+        columns: w,
+        rows: h,
+        values,
+    })
+}
+
+fn read_csv(text: &str) -> Result<DataGrid, String> {
+    let mut values = Vec::new();
+    let mut columns = 0usize;
+    let mut first_line = 0usize;
+    let mut rows = 0usize;
+    for (n, line) in text.lines().enumerate() {
+        let line_no = n + 1;
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let cells: Vec<&str> = t.split(',').map(str::trim).collect();
+        if rows == 0 {
+            columns = cells.len();
+            first_line = line_no;
+        } else if cells.len() != columns {
+            return Err(format!(
+                "line {line_no} has {} values, line {first_line} has {columns}: every row needs the same number",
+                cells.len()
+            ));
+        }
+        for (c, cell) in cells.iter().enumerate() {
+            let v: f64 = cell.parse().map_err(|_| {
+                format!(
+                    "line {line_no}, column {}: `{}` is not a number",
+                    c + 1,
+                    cell.chars().take(40).collect::<String>()
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(format!(
+                    "line {line_no}, column {}: {} is not a finite number",
+                    c + 1,
+                    short(v)
+                ));
+            }
+            values.push(v);
+        }
+        rows += 1;
+        if values.len() > MAX_GRID_NODES {
+            return Err(format!(
+                "more than {MAX_GRID_NODES} values (at line {line_no})"
+            ));
+        }
+    }
+    if rows == 0 {
+        return Err("no values (an empty grid)".into());
+    }
+    Ok(DataGrid {
+        columns,
+        rows,
+        values,
+    })
+}
+
+/// The grid's south-west corner: given, or centred on the origin.
+fn corner(origin_m: Option<[f64; 2]>, size_m: [f64; 2]) -> [f64; 2] {
+    origin_m.unwrap_or([-0.5 * size_m[0], -0.5 * size_m[1]])
+}
+
+/// A grid's extent must stay on the physics ground.
+fn check_reach(
+    sc: &Scenario,
+    key: &[&str],
+    what: &str,
+    origin: [f64; 2],
+    size: [f64; 2],
+) -> Result<(), Failure> {
+    let far = [
+        origin[0].abs(),
+        origin[1].abs(),
+        (origin[0] + size[0]).abs(),
+        (origin[1] + size[1]).abs(),
+    ]
+    .iter()
+    .fold(0.0f64, |m, v| m.max(*v));
+    if far > MAX_GRID_REACH_M {
+        return Err(sc
+            .error_at(
+                key,
+                format!(
+                    "{what} spans x in [{}, {}] m, y in [{}, {}] m: it must stay within ±{} m of the origin",
+                    short(origin[0]),
+                    short(origin[0] + size[0]),
+                    short(origin[1]),
+                    short(origin[1] + size[1]),
+                    short(MAX_GRID_REACH_M)
+                ),
+            )
+            .into());
+    }
+    Ok(())
+}
+
+/// The ground's shape of `[terrain.ground]` (the plane without it).
+pub fn resolve_ground(sc: &Scenario) -> Result<Ground, Failure> {
+    let Some(g) = &sc.spec.terrain.ground else {
+        return Ok(Ground::Plane);
+    };
+    let key = ["terrain", "ground"];
+    Ok(match g {
+        GroundSpec::Plane => Ground::Plane,
+        GroundSpec::Ramp {
+            angle_deg,
+            height_m,
+            edge_m,
+            direction_deg,
+        } => Ground::Ramp {
+            angle_rad: angle_deg.to_radians(),
+            height_m: *height_m,
+            edge_m: *edge_m,
+            direction_rad: direction_deg.to_radians(),
+        },
+        GroundSpec::Step {
+            height_m,
+            edge_m,
+            direction_deg,
+        } => Ground::Step {
+            height_m: *height_m,
+            edge_m: *edge_m,
+            direction_rad: direction_deg.to_radians(),
+        },
+        GroundSpec::Rough {
+            rms_height_m,
+            correlation_length_m,
+            seed,
+            cell_m,
+            size_m,
+            origin_m,
+        } => {
+            let cell = cell_m.unwrap_or(0.25 * correlation_length_m);
+            let origin = corner(*origin_m, *size_m);
+            check_reach(sc, &key, "terrain.ground (rough)", origin, *size_m)?;
+            let grid = rough_grid(
+                *rms_height_m,
+                *correlation_length_m,
+                cell,
+                origin,
+                *size_m,
+                *seed,
+            )
+            .map_err(|e| {
+                Failure::from(sc.error_at(&key, format!("terrain.ground (rough): {e}")))
+            })?;
+            Ground::Grid {
+                grid,
+                source: GridSource::Rough {
+                    rms_height_m: *rms_height_m,
+                    correlation_length_m: *correlation_length_m,
+                    seed: *seed,
+                },
+            }
+        }
+        GroundSpec::Heightfield {
+            file,
+            cell_m,
+            height_scale_m,
+            height_offset_m,
+            origin_m,
+        } => {
+            let fkey = ["terrain", "ground", "file"];
+            let path = sc.data_path(file);
+            let bad = |m: String| -> Failure {
+                sc.error_at(
+                    &fkey,
+                    format!(
+                        "terrain.ground.file = \"{file}\" (`{}`): {m}",
+                        path.display()
+                    ),
+                )
+                .into()
+            };
+            let data = read_data_grid(&path).map_err(bad)?;
+            if data.columns < 2 || data.rows < 2 {
+                return Err(bad(format!(
+                    "{} × {} values: a heightfield needs at least 2 × 2",
+                    data.columns, data.rows
+                )));
+            }
+            let heights: Vec<f64> = data
+                .south_west_values()
+                .iter()
+                .map(|v| v * height_scale_m + height_offset_m)
+                .collect();
+            let size = [
+                (data.columns - 1) as f64 * cell_m,
+                (data.rows - 1) as f64 * cell_m,
+            ];
+            let origin = corner(*origin_m, size);
+            check_reach(
+                sc,
+                &fkey,
+                &format!("terrain.ground.file = \"{file}\""),
+                origin,
+                size,
+            )?;
+            let grid = HeightGrid::new(origin, *cell_m, data.columns, data.rows, heights)
+                .map_err(|e| bad(e.to_string()))?;
+            Ground::Grid {
+                grid,
+                source: GridSource::File { path: file.clone() },
+            }
+        }
+    })
+}
+
+/// The friction raster of `[terrain.friction_map]` (none without it); without `f_r_file` the
+/// base material's f_r holds on it.
+pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Failure> {
+    let Some(fm) = &sc.spec.terrain.friction_map else {
+        return Ok(None);
+    };
+    let read = |field: &str, file: &str, scale: f64| -> Result<DataGrid, Failure> {
+        let path = sc.data_path(file);
+        let mut g = read_data_grid(&path).map_err(|m| {
+            Failure::from(sc.error_at(
+                &["terrain", "friction_map", field],
+                format!(
+                    "terrain.friction_map.{field} = \"{file}\" (`{}`): {m}",
+                    path.display()
+                ),
+            ))
+        })?;
+        for v in &mut g.values {
+            *v *= scale;
+        }
+        Ok(g)
+    };
+    let mu = read("mu_file", &fm.mu_file, fm.mu_scale)?;
+    let f_r = match &fm.f_r_file {
+        Some(f) => {
+            let g = read("f_r_file", f, fm.f_r_scale)?;
+            if (g.columns, g.rows) != (mu.columns, mu.rows) {
+                return Err(sc
+                    .error_at(
+                        &["terrain", "friction_map", "f_r_file"],
+                        format!(
+                            "terrain.friction_map.f_r_file = \"{f}\": {} × {} cells, but mu_file has {} × {}",
+                            g.columns, g.rows, mu.columns, mu.rows
+                        ),
+                    )
+                    .into());
+            }
+            Some(g.south_west_values())
+        }
+        None => None,
+    };
+    let size = [mu.columns as f64 * fm.cell_m, mu.rows as f64 * fm.cell_m];
+    let origin = corner(fm.origin_m, size);
+    let key = ["terrain", "friction_map", "mu_file"];
+    check_reach(sc, &key, "terrain.friction_map", origin, size)?;
+    FrictionRaster::new(
+        origin,
+        fm.cell_m,
+        mu.columns,
+        mu.rows,
+        mu.south_west_values(),
+        f_r,
+        fm.mu_file.clone(),
+    )
+    .map(Some)
+    .map_err(|e| {
+        sc.error_at(
+            &key,
+            format!("terrain.friction_map.mu_file = \"{}\": {e}", fm.mu_file),
+        )
+        .into()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_rows_and_errors() {
+        let g = read_csv("# heights\n1, 2, 3\n4,5,6\n\n").expect("grid");
+        assert_eq!((g.columns, g.rows), (3, 2));
+        // Row 0 is the north edge: the south-west node is the first value of the last row.
+        assert_eq!(g.south_west_values(), vec![4.0, 5.0, 6.0, 1.0, 2.0, 3.0]);
+        let e = read_csv("1,2\n3\n").expect_err("ragged");
+        assert!(e.contains("line 2 has 1 values"), "{e}");
+        let e = read_csv("1,nan\n").expect_err("nan");
+        assert!(e.contains("line 1, column 2: NaN"), "{e}");
+        let e = read_csv("1,x\n").expect_err("text");
+        assert!(e.contains("`x` is not a number"), "{e}");
+        assert!(read_csv("\n# only a comment\n").is_err());
+    }
+
+    #[test]
+    fn png_that_is_not_png() {
+        let e = read_png(b"not a png at all".to_vec()).expect_err("garbage");
+        assert!(e.contains("not a readable PNG"), "{e}");
+    }
+}

@@ -1,0 +1,518 @@
+//! Issue 17, shaped ground (`[terrain.ground]`) and friction rasters (`[terrain.friction_map]`):
+//! what each of the three ground scenarios shows on rapier, that each runs on every plant, that
+//! a flat heightfield file gives the plane's metrics, and that a friction raster gives the
+//! same run as the equivalent region. The thresholds come from the runs measured in
+//! docs/terrain.md (the numbers are in the comments); each test prints what it measured.
+
+use std::path::{Path, PathBuf};
+
+use skidlab::runner::run_single;
+use skidlab::{Overrides, RunSpec};
+use skidlab_core::{
+    ControllerChoice, ControllerKind, Plant, PlantError, PlantKind, PlantTruth, WheelTorques,
+};
+use skidlab_physics::{DriveMode, RapierPlant};
+
+mod common;
+
+/// One control sample of a rapier run, as the probe saw it after the advance.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    t_s: f64,
+    x_m: f64,
+    pitch_rad: f64,
+    roll_rad: f64,
+    tilt_rad: f64,
+    ground_m: f64,
+    com_z_m: f64,
+    error_m: f64,
+}
+
+/// The rapier plant with a record of its attitude and of the tracking error after every
+/// advance (what `metrics.json` does not hold: the pose stays planar).
+struct Probe {
+    inner: RapierPlant,
+    reference: skidlab_control::Trajectory,
+    d0_m: f64,
+    samples: Vec<Sample>,
+}
+
+impl Plant for Probe {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn truth(&self) -> PlantTruth {
+        self.inner.truth()
+    }
+    fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
+        let r = self.inner.advance(tau, dt_s);
+        let t = self.inner.truth();
+        let a = self.inner.attitude();
+        let p = self.reference.eval(t.t_s).p_m;
+        let (s, c) = t.theta_rad.sin_cos();
+        let d = [t.x_m + self.d0_m * c, t.y_m + self.d0_m * s];
+        self.samples.push(Sample {
+            t_s: t.t_s,
+            x_m: t.x_m,
+            pitch_rad: a.pitch_rad,
+            roll_rad: a.roll_rad,
+            tilt_rad: a.tilt_rad,
+            ground_m: a.ground_height_m,
+            com_z_m: a.com_height_m,
+            error_m: (d[0] - p[0]).hypot(d[1] - p[1]),
+        });
+        r
+    }
+}
+
+/// `robust` on rapier through the runner, with the probe as the plant.
+fn probe_run(spec: &RunSpec) -> (skidlab::RunRecord, Vec<Sample>, f64) {
+    let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
+    let z0 = inner.attitude().com_height_m;
+    let mut probe = Probe {
+        inner,
+        reference: spec.trajectory.clone(),
+        d0_m: spec.d0_m,
+        samples: Vec::new(),
+    };
+    let ctl: ControllerChoice = ControllerKind::Robust.into();
+    let rec = run_single(spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
+    (rec, probe.samples, z0)
+}
+
+fn load(p: &Path) -> RunSpec {
+    RunSpec::load(p, &Overrides::default()).expect("scenario resolves")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("skidlab-ground-{}-{name}", std::process::id()))
+}
+
+/// `skidlab run SC --plant all --controller robust`: exit 0 and three completed runs.
+fn runs_on_all_plants(scenario: &str, duration: &str) -> serde_json::Value {
+    let out = tmp(&format!("all-{}", scenario.replace('/', "_")));
+    let (code, text) = common::skidlab(&[
+        "run",
+        scenario,
+        "--plant",
+        "all",
+        "--controller",
+        "robust",
+        "--duration",
+        duration,
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{scenario}: {text}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).expect("metrics"))
+            .expect("json");
+    let _ = std::fs::remove_dir_all(&out);
+    let runs = m["runs"].as_array().expect("runs");
+    let plants: Vec<&str> = runs.iter().filter_map(|r| r["plant"].as_str()).collect();
+    assert_eq!(plants, ["reduced", "planar", "rapier"], "{scenario}");
+    for r in runs {
+        assert_eq!(r["completed"], true, "{scenario}: {r}");
+    }
+    m
+}
+
+fn deg(x: f64) -> f64 {
+    x.to_degrees()
+}
+
+/// The ramp (10°, 0.2 m plateau, foot at x = 1 m): rapier's pitch follows the ramp while both
+/// axles are on it, the vehicle ends on the plateau, and `robust` (which assumes level ground)
+/// keeps tracking.
+///
+/// Measured (12 s): see the printed line and docs/terrain.md.
+#[test]
+fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
+    let path = common::root().join("scenarios/ramp-climb.toml");
+    let spec = load(&path);
+    let (rec, s, z0) = probe_run(&spec);
+    assert!(rec.metrics.completed, "{:?}", rec.error);
+    // Both axles on the incline: the CoM between the foot + l_r and the top − l_f (with 5 cm
+    // for the wheels' roll-over at the kinks).
+    let on_ramp: Vec<&Sample> = s
+        .iter()
+        .filter(|x| x.x_m > 1.0 + 0.14 + 0.05 && x.x_m < 2.134 - 0.12 - 0.05)
+        .collect();
+    assert!(on_ramp.len() > 500, "{} samples on the ramp", on_ramp.len());
+    let mean_pitch = on_ramp.iter().map(|x| x.pitch_rad).sum::<f64>() / on_ramp.len() as f64;
+    let peak_pitch = s.iter().map(|x| x.pitch_rad).fold(f64::MIN, f64::max);
+    let peak_roll = s.iter().map(|x| x.roll_rad.abs()).fold(0.0, f64::max);
+    let climb_err = on_ramp.iter().map(|x| x.error_m).fold(0.0, f64::max);
+    let last = s.last().expect("samples");
+    let rise = last.com_z_m - z0;
+    eprintln!(
+        "ramp: mean pitch on the ramp {:.3} deg, peak {:.3} deg, peak |roll| {:.4} deg, \
+         peak error on the ramp {:.4} m, final error {:.4} m, rms {:.4} m, CoM rise {:.4} m, \
+         ground under CoM at the end {:.3} m, x at the end {:.3} m",
+        deg(mean_pitch),
+        deg(peak_pitch),
+        deg(peak_roll),
+        climb_err,
+        rec.metrics.final_error_m,
+        rec.metrics.rms_error_m,
+        rise,
+        last.ground_m,
+        last.x_m
+    );
+    assert!(
+        (deg(mean_pitch) - 10.0).abs() < 0.5,
+        "mean pitch {}",
+        deg(mean_pitch)
+    );
+    assert!(deg(peak_pitch) < 12.0, "peak pitch {}", deg(peak_pitch));
+    assert_eq!(last.ground_m, 0.2, "not on the plateau at the end");
+    assert!((rise - 0.2).abs() < 0.01, "CoM rose {rise} m");
+    assert!(climb_err < 0.05, "robust's error on the ramp {climb_err} m");
+    assert!(
+        rec.metrics.final_error_m < 0.02,
+        "final error {}",
+        rec.metrics.final_error_m
+    );
+    runs_on_all_plants("scenarios/ramp-climb.toml", "12");
+}
+
+/// The curb (3 cm, below the 0.11 m wheel radius, at x = 1 m): the vehicle climbs it, the tilt
+/// peak is reported, and `robust` recovers its tracking after the impact. A 5 cm curb tips the
+/// vehicle over backwards, and the stop says so.
+#[test]
+fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
+    let path = common::root().join("scenarios/curb-crossing.toml");
+    let spec = load(&path);
+    let (rec, s, z0) = probe_run(&spec);
+    assert!(rec.metrics.completed, "{:?}", rec.error);
+    let peak = s
+        .iter()
+        .copied()
+        .max_by(|a, b| a.tilt_rad.total_cmp(&b.tilt_rad))
+        .expect("samples");
+    let peak_pitch = s.iter().map(|x| x.pitch_rad).fold(f64::MIN, f64::max);
+    let min_pitch = s.iter().map(|x| x.pitch_rad).fold(f64::MAX, f64::min);
+    let peak_err = s.iter().map(|x| x.error_m).fold(0.0, f64::max);
+    let last = s.last().expect("samples");
+    let rise = last.com_z_m - z0;
+    eprintln!(
+        "curb: peak tilt {:.3} deg at t = {:.3} s (x = {:.3} m), pitch in [{:.3}, {:.3}] deg, \
+         peak error {:.4} m, final error {:.4} m, rms {:.4} m, CoM rise {:.4} m, x at the end {:.3} m",
+        deg(peak.tilt_rad),
+        peak.t_s,
+        peak.x_m,
+        deg(min_pitch),
+        deg(peak_pitch),
+        peak_err,
+        rec.metrics.final_error_m,
+        rec.metrics.rms_error_m,
+        rise,
+        last.x_m
+    );
+    assert_eq!(last.ground_m, 0.03, "not on top of the curb at the end");
+    assert!((rise - 0.03).abs() < 0.005, "CoM rose {rise} m");
+    assert!(deg(peak.tilt_rad) > 5.0 && deg(peak.tilt_rad) < 25.0);
+    assert!(
+        rec.metrics.final_error_m < 0.02,
+        "final error {}",
+        rec.metrics.final_error_m
+    );
+    runs_on_all_plants("scenarios/curb-crossing.toml", "10");
+    // The 5 cm curb: a tip-over, named, with the pitch and the time.
+    let high = variant(
+        "scenarios/curb-crossing.toml",
+        "[terrain.ground]\nkind = \"step\"\nheight_m = 0.05\nedge_m = [1.0, 0.0]\n",
+        "curb5",
+    );
+    let (code, text) = common::skidlab(&[
+        "run",
+        high.to_str().expect("utf-8"),
+        "--plant",
+        "rapier",
+        "--controller",
+        "robust",
+    ]);
+    let _ = std::fs::remove_file(&high);
+    eprintln!("curb 5 cm: {}", text.lines().last().unwrap_or_default());
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("tip-over at t = ") && text.contains("pitch 6"),
+        "{text}"
+    );
+}
+
+fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
+    v["validation"]["assumptions"]
+        .as_array()
+        .expect("assumptions")
+        .iter()
+        .find(|a| a["name"] == name)
+        .and_then(|a| a["mean"].as_f64())
+        .unwrap_or_else(|| panic!("{name} missing"))
+}
+
+fn validate_json(scenario: &Path, tag: &str, duration: &str) -> serde_json::Value {
+    let json = tmp(&format!("{tag}.json"));
+    let (code, out) = common::skidlab(&[
+        "validate",
+        scenario.to_str().expect("utf-8"),
+        "--duration",
+        duration,
+        "--json",
+        json.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let v = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    let _ = std::fs::remove_file(&json);
+    v
+}
+
+/// A scenario's text with the robot's path made absolute and `[terrain.ground]` replaced by
+/// `ground` (an empty string removes it), written to the temp folder.
+fn variant(scenario: &str, ground: &str, tag: &str) -> PathBuf {
+    let root = common::root();
+    let text = std::fs::read_to_string(root.join(scenario)).expect("read");
+    let robot = root.join("robots/p3at.urdf");
+    let mut text = text.replace(
+        "\"../robots/p3at.urdf\"",
+        &format!("{:?}", robot.display().to_string()),
+    );
+    if let Some(a) = text.find("[terrain.ground]") {
+        let b = a + text[a..]
+            .find("\n[sim]")
+            .expect("[sim] after [terrain.ground]");
+        text.replace_range(a..b, ground);
+    } else {
+        let a = text.find("[sim]").expect("[sim]");
+        text.insert_str(a, &format!("{ground}\n"));
+    }
+    let p = tmp(&format!("{tag}.toml"));
+    std::fs::write(&p, text).expect("write the variant");
+    p
+}
+
+/// Rough grass (2 cm RMS, 0.4 m correlation): the flat planar model's 1 s prediction of rapier
+/// is worse than on the level grass, and `robust` still tracks.
+#[test]
+fn rough_grass_spoils_the_flat_models_prediction() {
+    let root = common::root();
+    let rough = validate_json(
+        &root.join("scenarios/rough-grass-circle.toml"),
+        "rough",
+        "10",
+    );
+    let level_path = variant("scenarios/rough-grass-circle.toml", "", "level");
+    let level = validate_json(&level_path, "level", "10");
+    let _ = std::fs::remove_file(&level_path);
+    let e_rough = mean_of(&rough, "prediction_planar_1s");
+    let e_level = mean_of(&level, "prediction_planar_1s");
+    let e_rough_05 = mean_of(&rough, "prediction_planar_0.5s");
+    let e_level_05 = mean_of(&level, "prediction_planar_0.5s");
+    let fin = rough["run"]["final_error_m"].as_f64().expect("final error");
+    let fin_level = level["run"]["final_error_m"].as_f64().expect("final error");
+    eprintln!(
+        "rough: planar 1 s prediction {e_rough:.4} m (level grass {e_level:.4} m), 0.5 s \
+         {e_rough_05:.4} m (level {e_level_05:.4} m); robust final error {fin:.4} m (level {fin_level:.4} m)"
+    );
+    assert!(
+        e_rough > 1.5 * e_level,
+        "rough {e_rough} vs level {e_level}"
+    );
+    assert!(fin < 0.05, "robust ends {fin} m off on rough grass");
+    runs_on_all_plants("scenarios/rough-grass-circle.toml", "5");
+}
+
+/// Writes a 16-bit grayscale PNG of `w` × `h` pixels, all `value`.
+fn write_png(path: &Path, w: u32, h: u32, value: u16) {
+    let f = std::fs::File::create(path).expect("create png");
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Sixteen);
+    let mut wr = enc.write_header().expect("header");
+    let data: Vec<u8> = (0..w * h).flat_map(|_| value.to_be_bytes()).collect();
+    wr.write_image_data(&data).expect("data");
+}
+
+fn rapier_metrics(scenario: &Path, tag: &str) -> serde_json::Value {
+    let out = tmp(tag);
+    let (code, text) = common::skidlab(&[
+        "run",
+        scenario.to_str().expect("utf-8"),
+        "--plant",
+        "rapier",
+        "--controller",
+        "robust",
+        "--duration",
+        "5",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).expect("metrics"))
+            .expect("json");
+    let _ = std::fs::remove_dir_all(&out);
+    m["runs"][0].clone()
+}
+
+/// A flat 16-bit PNG heightfield (121 × 121 nodes of 0.1 m, all zero) under the paper circle
+/// gives the plane's metrics to rounding.
+#[test]
+fn a_flat_png_heightfield_gives_the_planes_metrics() {
+    let png_path = tmp("flat.png");
+    write_png(&png_path, 121, 121, 0);
+    let ground = format!(
+        "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\ncell_m = 0.1\nheight_scale_m = 0.5\n",
+        png_path.display().to_string()
+    );
+    let with = variant("scenarios/paper-circle.toml", &ground, "hf");
+    let plane = variant("scenarios/paper-circle.toml", "", "plane");
+    let a = rapier_metrics(&with, "hf-out");
+    let b = rapier_metrics(&plane, "plane-out");
+    for p in [&png_path, &with, &plane] {
+        let _ = std::fs::remove_file(p);
+    }
+    let mut worst = 0.0f64;
+    for k in [
+        "rms_error_m",
+        "final_error_m",
+        "control_energy",
+        "max_abs_torque_nm",
+    ] {
+        let (x, y) = (
+            a[k].as_f64().expect("number"),
+            b[k].as_f64().expect("number"),
+        );
+        let rel = (x - y).abs() / y.abs().max(1e-12);
+        eprintln!("heightfield vs plane: {k} {x} vs {y} (relative {rel:.2e})");
+        worst = worst.max(rel);
+    }
+    assert_eq!(a["completed"], true);
+    assert!(worst < 1e-3, "largest relative difference {worst}");
+}
+
+/// The ice strip of `scenarios/ice-patch-asphalt.toml` as a μ / f_r raster (CSV, 0.4 m cells
+/// whose edges fall on the strip's) gives the same rapier run as the region.
+#[test]
+fn a_friction_raster_gives_the_same_run_as_the_region() {
+    let mu = tmp("mu.csv");
+    let fr = tmp("f_r.csv");
+    // 5 columns from x = −1.0, 6 rows from y = 0.8; the first row is the north one (y 2.8–3.2).
+    let rows_mu = [
+        "0.8,0.8,0.8,0.8,0.8",
+        "0.8,0.08,0.08,0.08,0.8",
+        "0.8,0.08,0.08,0.08,0.8",
+        "0.8,0.08,0.08,0.08,0.8",
+        "0.8,0.08,0.08,0.08,0.8",
+        "0.8,0.8,0.8,0.8,0.8",
+    ];
+    std::fs::write(&mu, rows_mu.join("\n")).expect("mu");
+    std::fs::write(
+        &fr,
+        rows_mu
+            .iter()
+            .map(|r| r.replace("0.08", "0.01").replace("0.8", "0.015"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    )
+    .expect("f_r");
+    let root = common::root();
+    let text =
+        std::fs::read_to_string(root.join("scenarios/ice-patch-asphalt.toml")).expect("read");
+    let robot = root.join("robots/p3at.urdf");
+    let text = text.replace(
+        "\"../robots/p3at.urdf\"",
+        &format!("{:?}", robot.display().to_string()),
+    );
+    let a = text.find("[[terrain.regions]]").expect("region");
+    let b = a + text[a..].find("\n[sim]").expect("[sim]");
+    let raster = format!(
+        "[terrain.friction_map]\nmu_file = {:?}\nf_r_file = {:?}\ncell_m = 0.4\norigin_m = [-1.0, 0.8]\n",
+        mu.display().to_string(),
+        fr.display().to_string()
+    );
+    let mut with_raster = text.clone();
+    with_raster.replace_range(a..b, &raster);
+    let p_region = tmp("region.toml");
+    let p_raster = tmp("raster.toml");
+    std::fs::write(&p_region, &text).expect("write");
+    std::fs::write(&p_raster, &with_raster).expect("write");
+    let out = |p: &Path, tag: &str| {
+        let o = tmp(tag);
+        let (code, t) = common::skidlab(&[
+            "run",
+            p.to_str().expect("utf-8"),
+            "--plant",
+            "rapier",
+            "--controller",
+            "robust",
+            "--duration",
+            "10",
+            "--out",
+            o.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, 0, "{t}");
+        let m = std::fs::read_to_string(o.join("metrics.json")).expect("metrics");
+        let ts = std::fs::read_to_string(o.join("timeseries.csv")).expect("timeseries");
+        let _ = std::fs::remove_dir_all(&o);
+        (m, ts)
+    };
+    let (m_region, ts_region) = out(&p_region, "region-out");
+    let (m_raster, ts_raster) = out(&p_raster, "raster-out");
+    for p in [&mu, &fr, &p_region, &p_raster] {
+        let _ = std::fs::remove_file(p);
+    }
+    // metrics.json names the scenario file; the runs must agree.
+    let runs = |m: &str| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(m).expect("json")["runs"].clone()
+    };
+    assert_eq!(runs(&m_region), runs(&m_raster));
+    assert_eq!(ts_region, ts_raster);
+}
+
+/// Diagnostic (not a check): `DIAG_SCENARIO=path cargo test ... -- --ignored diag --nocapture`
+/// prints the rapier run's wheel loads and spins every 0.1 s.
+#[test]
+#[ignore]
+fn diag() {
+    let p = std::env::var("DIAG_SCENARIO").expect("DIAG_SCENARIO");
+    let spec = load(Path::new(&p));
+    let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
+    struct P2(RapierPlant, u64);
+    impl Plant for P2 {
+        fn name(&self) -> &str {
+            self.0.name()
+        }
+        fn truth(&self) -> PlantTruth {
+            self.0.truth()
+        }
+        fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
+            let r = self.0.advance(tau, dt_s);
+            self.1 += 1;
+            if self.1 % 100 == 0 || r.is_err() {
+                let t = self.0.truth();
+                let a = self.0.attitude();
+                let c = self.0.wheel_contacts();
+                eprintln!(
+                    "t {:.2} x {:.3} y {:.3} tau {:.2} {:.2} N {:?} w {:?} z {:?} tilt {:.2} g {:.4} zc {:.4}",
+                    t.t_s,
+                    t.x_m,
+                    t.y_m,
+                    tau.tau_l_nm,
+                    tau.tau_r_nm,
+                    c.map(|c| (c.normal_load_n * 10.0).round() / 10.0),
+                    t.wheel_speed_rad_s.map(|w| w.map(|v| v.round())),
+                    c.map(|c| (c.point_m[2] * 1e4).round() / 1e4),
+                    a.tilt_rad.to_degrees(),
+                    a.ground_height_m,
+                    a.com_height_m
+                );
+            }
+            r
+        }
+    }
+    let mut probe = P2(inner, 0);
+    let ctl: ControllerChoice = ControllerKind::Robust.into();
+    let rec = run_single(&spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
+    eprintln!("{:?}", rec.error);
+}
