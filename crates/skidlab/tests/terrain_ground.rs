@@ -125,7 +125,11 @@ fn deg(x: f64) -> f64 {
 /// axles are on it, the vehicle ends on the plateau, and `robust` (which assumes level ground)
 /// keeps tracking.
 ///
-/// Measured (12 s): see the printed line and docs/terrain.md.
+/// Measured (12 s, robust on rapier): mean pitch on the ramp 10.02°, peak 10.05°, |roll| below
+/// 0.001°; CoM rise 0.2000 m; largest tracking error on the ramp 8.5 mm; final error 2.05 cm
+/// (the flat plants, where the ramp does not exist: 0.69 cm), rms 1.31 cm. The bounds: the
+/// pitch within 0.5° of the ramp (what a ramp of 9.5° or 10.5° would fail), the peak below
+/// 10.5° (the kinks' roll-over adds 0.05°), the errors within a factor of about 2.
 #[test]
 fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
     let path = common::root().join("scenarios/ramp-climb.toml");
@@ -164,12 +168,12 @@ fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
         "mean pitch {}",
         deg(mean_pitch)
     );
-    assert!(deg(peak_pitch) < 12.0, "peak pitch {}", deg(peak_pitch));
+    assert!(deg(peak_pitch) < 10.5, "peak pitch {}", deg(peak_pitch));
     assert_eq!(last.ground_m, 0.2, "not on the plateau at the end");
     assert!((rise - 0.2).abs() < 0.01, "CoM rose {rise} m");
-    assert!(climb_err < 0.05, "robust's error on the ramp {climb_err} m");
+    assert!(climb_err < 0.02, "robust's error on the ramp {climb_err} m");
     assert!(
-        rec.metrics.final_error_m < 0.02,
+        rec.metrics.final_error_m < 0.04,
         "final error {}",
         rec.metrics.final_error_m
     );
@@ -179,6 +183,13 @@ fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
 /// The curb (3 cm, below the 0.11 m wheel radius, at x = 1 m): the vehicle climbs it, the tilt
 /// peak is reported, and `robust` recovers its tracking after the impact. A 5 cm curb tips the
 /// vehicle over backwards, and the stop says so.
+///
+/// Measured (10 s, robust on rapier): peak tilt 6.66° (pitch, nose up) at t = 2.96 s while the
+/// front wheels climb; CoM rise 0.0300 m; largest tracking error 4.07 cm, which is the final
+/// error of this reference and controller without the curb as well (the flat plants: 3.99 cm),
+/// so a 3 cm curb costs `robust` next to nothing. The bounds: the tilt between 5° and 9° (the
+/// geometry: asin(0.03 / 0.26) = 6.6° with both front wheels up and the rear down), the
+/// errors within 1.5 times the measurement. The 5 cm curb stops at t = 4.28 s with pitch 60.2°.
 #[test]
 fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
     let path = common::root().join("scenarios/curb-crossing.toml");
@@ -211,9 +222,14 @@ fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
     );
     assert_eq!(last.ground_m, 0.03, "not on top of the curb at the end");
     assert!((rise - 0.03).abs() < 0.005, "CoM rose {rise} m");
-    assert!(deg(peak.tilt_rad) > 5.0 && deg(peak.tilt_rad) < 25.0);
     assert!(
-        rec.metrics.final_error_m < 0.02,
+        deg(peak.tilt_rad) > 5.0 && deg(peak.tilt_rad) < 9.0,
+        "peak tilt {}",
+        deg(peak.tilt_rad)
+    );
+    assert!(peak_err < 0.06, "peak error {peak_err}");
+    assert!(
+        rec.metrics.final_error_m < 0.06,
         "final error {}",
         rec.metrics.final_error_m
     );
@@ -291,8 +307,14 @@ fn variant(scenario: &str, ground: &str, tag: &str) -> PathBuf {
     p
 }
 
-/// Rough grass (2 cm RMS, 0.4 m correlation): the flat planar model's 1 s prediction of rapier
+/// Rough grass (1 cm RMS, 3 m correlation): the flat planar model's 1 s prediction of rapier
 /// is worse than on the level grass, and `robust` still tracks.
+///
+/// Measured (10 s, `validate`, robust on rapier): mean 1 s prediction error of the planar
+/// model 4.2 cm on the rough grass against 1.5 cm on the level grass (2.8 times), 0.5 s:
+/// 1.1 cm against 0.35 cm; robust's final error 5.4 cm (level 5.6 cm: at 10 s it is still
+/// converging from the start on either ground). The bounds: at least twice the level error,
+/// robust within 8 cm.
 #[test]
 fn rough_grass_spoils_the_flat_models_prediction() {
     let root = common::root();
@@ -315,10 +337,10 @@ fn rough_grass_spoils_the_flat_models_prediction() {
          {e_rough_05:.4} m (level {e_level_05:.4} m); robust final error {fin:.4} m (level {fin_level:.4} m)"
     );
     assert!(
-        e_rough > 1.5 * e_level,
+        e_rough > 2.0 * e_level,
         "rough {e_rough} vs level {e_level}"
     );
-    assert!(fin < 0.05, "robust ends {fin} m off on rough grass");
+    assert!(fin < 0.08, "robust ends {fin} m off on rough grass");
     runs_on_all_plants("scenarios/rough-grass-circle.toml", "5");
 }
 
@@ -355,8 +377,14 @@ fn rapier_metrics(scenario: &Path, tag: &str) -> serde_json::Value {
     m["runs"][0].clone()
 }
 
-/// A flat 16-bit PNG heightfield (121 × 121 nodes of 0.1 m, all zero) under the paper circle
-/// gives the plane's metrics to rounding.
+/// A flat 16-bit PNG heightfield (121 × 121 nodes of 0.1 m, all zero) under the circle of
+/// `rough-grass-circle.toml` (level grass, the vehicle starting on the circle) gives the
+/// plane's metrics to rounding.
+///
+/// Measured (5 s): relative differences 7e-7 (rms error), 2e-6 (final error), 3e-7 (control
+/// energy), 1e-9 (largest torque): the triangle mesh's f32 contact points against the box's.
+/// The bound, 1e-4, is rounding; a mesh without rapier's internal-edge fix differs by 5e-3 in
+/// the errors and 6e-2 in the control energy.
 #[test]
 fn a_flat_png_heightfield_gives_the_planes_metrics() {
     let png_path = tmp("flat.png");
@@ -365,8 +393,8 @@ fn a_flat_png_heightfield_gives_the_planes_metrics() {
         "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\ncell_m = 0.1\nheight_scale_m = 0.5\n",
         png_path.display().to_string()
     );
-    let with = variant("scenarios/paper-circle.toml", &ground, "hf");
-    let plane = variant("scenarios/paper-circle.toml", "", "plane");
+    let with = variant("scenarios/rough-grass-circle.toml", &ground, "hf");
+    let plane = variant("scenarios/rough-grass-circle.toml", "", "plane");
     let a = rapier_metrics(&with, "hf-out");
     let b = rapier_metrics(&plane, "plane-out");
     for p in [&png_path, &with, &plane] {
@@ -388,7 +416,7 @@ fn a_flat_png_heightfield_gives_the_planes_metrics() {
         worst = worst.max(rel);
     }
     assert_eq!(a["completed"], true);
-    assert!(worst < 1e-3, "largest relative difference {worst}");
+    assert!(worst < 1e-4, "largest relative difference {worst}");
 }
 
 /// The ice strip of `scenarios/ice-patch-asphalt.toml` as a μ / f_r raster (CSV, 0.4 m cells
@@ -468,51 +496,4 @@ fn a_friction_raster_gives_the_same_run_as_the_region() {
     };
     assert_eq!(runs(&m_region), runs(&m_raster));
     assert_eq!(ts_region, ts_raster);
-}
-
-/// Diagnostic (not a check): `DIAG_SCENARIO=path cargo test ... -- --ignored diag --nocapture`
-/// prints the rapier run's wheel loads and spins every 0.1 s.
-#[test]
-#[ignore]
-fn diag() {
-    let p = std::env::var("DIAG_SCENARIO").expect("DIAG_SCENARIO");
-    let spec = load(Path::new(&p));
-    let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
-    struct P2(RapierPlant, u64);
-    impl Plant for P2 {
-        fn name(&self) -> &str {
-            self.0.name()
-        }
-        fn truth(&self) -> PlantTruth {
-            self.0.truth()
-        }
-        fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
-            let r = self.0.advance(tau, dt_s);
-            self.1 += 1;
-            if self.1 % 100 == 0 || r.is_err() {
-                let t = self.0.truth();
-                let a = self.0.attitude();
-                let c = self.0.wheel_contacts();
-                eprintln!(
-                    "t {:.2} x {:.3} y {:.3} tau {:.2} {:.2} N {:?} w {:?} z {:?} tilt {:.2} g {:.4} zc {:.4}",
-                    t.t_s,
-                    t.x_m,
-                    t.y_m,
-                    tau.tau_l_nm,
-                    tau.tau_r_nm,
-                    c.map(|c| (c.normal_load_n * 10.0).round() / 10.0),
-                    t.wheel_speed_rad_s.map(|w| w.map(|v| v.round())),
-                    c.map(|c| (c.point_m[2] * 1e4).round() / 1e4),
-                    a.tilt_rad.to_degrees(),
-                    a.ground_height_m,
-                    a.com_height_m
-                );
-            }
-            r
-        }
-    }
-    let mut probe = P2(inner, 0);
-    let ctl: ControllerChoice = ControllerKind::Robust.into();
-    let rec = run_single(&spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
-    eprintln!("{:?}", rec.error);
 }

@@ -165,7 +165,7 @@ fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> 
     t.push([fse, fne, id(nx - 1, ny - 1)]);
     t.push([fne, fnw, id(0, ny - 1)]);
     t.push([fnw, fsw, id(0, 0)]);
-    ColliderBuilder::trimesh_with_flags(v, t, TriMeshFlags::MERGE_DUPLICATE_VERTICES)
+    ColliderBuilder::trimesh_with_flags(v, t, TriMeshFlags::FIX_INTERNAL_EDGES)
         .map_err(|e| BuildError::Option(format!("the height grid's triangle mesh: {e}")))
 }
 
