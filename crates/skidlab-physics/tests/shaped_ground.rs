@@ -1,0 +1,147 @@
+//! Issue 17, shaped ground: the vehicle is placed and settled on the surface under its start
+//! pose (a step's top, a ramp's incline, a tilted height grid), at rest, with its loads summing
+//! to the weight; and a grid that leaves the ground is refused.
+
+mod common;
+
+use common::*;
+use skidlab_core::{GRAVITY_M_S2, Ground, HeightGrid, Plant, TerrainMap, WheelTorques};
+use skidlab_physics::{PlanarPose, RapierOptions, RapierPlant};
+
+fn on(ground: Ground, pose: PlanarPose) -> RapierPlant {
+    let mut t: TerrainMap = uniform(0.8, 0.015);
+    t.ground = ground;
+    RapierPlant::from_urdf_path(robot("p3at"), t, pose, RapierOptions::default())
+        .expect("plant builds")
+}
+
+/// The CoM height above the surface under it, on the plane.
+fn clearance_on_plane() -> f64 {
+    let p = on(Ground::Plane, PlanarPose::new(0.0, 0.0, 0.0));
+    let a = p.attitude();
+    a.com_height_m - a.ground_height_m
+}
+
+fn weight_n(p: &RapierPlant) -> f64 {
+    p.vehicle().params.m() * GRAVITY_M_S2
+}
+
+/// On top of a 5 cm step (started 1 m past its edge): the same clearance as on the plane, level,
+/// at rest, the loads carrying the weight. Measured: clearance equal to the plane's within
+/// 1e-5 m, tilt below 1e-4°, load sum within 0.1 % of m g.
+#[test]
+fn settles_on_top_of_a_step() {
+    let c0 = clearance_on_plane();
+    let step = Ground::Step {
+        height_m: 0.05,
+        edge_m: [-1.0, 0.0],
+        direction_rad: 0.0,
+    };
+    let mut p = on(step, PlanarPose::new(0.0, 0.0, 0.3));
+    let a = p.attitude();
+    assert_eq!(a.ground_height_m, 0.05);
+    assert!(
+        (a.com_height_m - a.ground_height_m - c0).abs() < 1e-4,
+        "clearance {} vs {c0}",
+        a.com_height_m - a.ground_height_m
+    );
+    assert!(a.tilt_rad.to_degrees() < 0.01, "tilt {}", a.tilt_rad);
+    let loads: f64 = p.static_loads_measured().iter().sum();
+    eprintln!(
+        "step: clearance {:.6} m (plane {c0:.6} m), tilt {:.2e} deg, loads / m g {:.5}",
+        a.com_height_m - a.ground_height_m,
+        a.tilt_rad.to_degrees(),
+        loads / weight_n(&p)
+    );
+    assert!((loads / weight_n(&p) - 1.0).abs() < 0.01, "loads {loads}");
+    // At rest: half a second of zero torque moves it less than a millimetre.
+    let t0 = p.truth();
+    p.advance(&WheelTorques::default(), 0.5).expect("advance");
+    let t1 = p.truth();
+    assert!((t1.x_m - t0.x_m).hypot(t1.y_m - t0.y_m) < 1e-3);
+}
+
+/// On a 10° ramp (the whole vehicle on the incline, heading uphill): pitched by the ramp's angle.
+/// The wheels are free in torque mode, so it rolls back; the attitude is read at t = 0.
+#[test]
+fn settles_on_a_ramp_pitched_by_its_angle() {
+    let ramp = Ground::Ramp {
+        angle_rad: 10f64.to_radians(),
+        height_m: 1.0,
+        edge_m: [-1.0, 0.0],
+        direction_rad: 0.0,
+    };
+    let p = on(ramp, PlanarPose::new(0.0, 0.0, 0.0));
+    let a = p.attitude();
+    eprintln!(
+        "ramp: pitch {:.4} deg, roll {:.2e} deg",
+        a.pitch_rad.to_degrees(),
+        a.roll_rad.to_degrees()
+    );
+    assert!(
+        (a.pitch_rad.to_degrees() - 10.0).abs() < 0.2,
+        "pitch {}",
+        a.pitch_rad.to_degrees()
+    );
+    assert!(a.roll_rad.abs().to_degrees() < 0.1);
+}
+
+/// A height grid tilted 2° about x (rising along +y): the vehicle heading +x rolls by 2°, sits
+/// at the grid's height with the plane's clearance (measured along the surface normal: cos 2°).
+#[test]
+fn settles_on_a_tilted_grid() {
+    let c0 = clearance_on_plane();
+    let slope = 2f64.to_radians().tan();
+    let (nx, ny, cell) = (41, 41, 0.1);
+    let h: Vec<f64> = (0..nx * ny)
+        .map(|k| 0.1 + slope * ((k / nx) as f64 * cell - 2.0))
+        .collect();
+    let grid = HeightGrid::new([-2.0, -2.0], cell, nx, ny, h).expect("grid");
+    let g = Ground::Grid {
+        grid,
+        source: skidlab_core::GridSource::File {
+            path: "test".into(),
+        },
+    };
+    let p = on(g, PlanarPose::new(0.0, 0.0, 0.0));
+    let a = p.attitude();
+    eprintln!(
+        "grid: roll {:.4} deg, pitch {:.2e} deg, vertical clearance {:.6} m (plane {c0:.6} m)",
+        a.roll_rad.to_degrees(),
+        a.pitch_rad.to_degrees(),
+        a.com_height_m - a.ground_height_m
+    );
+    assert!(
+        (a.roll_rad.to_degrees() - 2.0).abs() < 0.05,
+        "roll {}",
+        a.roll_rad.to_degrees()
+    );
+    assert!(a.pitch_rad.to_degrees().abs() < 0.05);
+    // The CoM sits above the surface point under it by about c0 / cos 2° (vertical clearance).
+    let dz = a.com_height_m - a.ground_height_m;
+    assert!(
+        (dz - c0 / 2f64.to_radians().cos()).abs() < 2e-3,
+        "{dz} vs {c0}"
+    );
+}
+
+/// A grid reaching beyond the physics ground is refused with a message, not a panic.
+#[test]
+fn a_grid_beyond_the_ground_is_refused() {
+    let grid = HeightGrid::new([495.0, 0.0], 1.0, 10, 10, vec![0.0; 100]).expect("grid");
+    let mut t = uniform(0.8, 0.015);
+    t.ground = Ground::Grid {
+        grid,
+        source: skidlab_core::GridSource::File {
+            path: "test".into(),
+        },
+    };
+    let e = RapierPlant::from_urdf_path(
+        robot("p3at"),
+        t,
+        PlanarPose::new(0.0, 0.0, 0.0),
+        RapierOptions::default(),
+    )
+    .expect_err("refused");
+    assert!(e.to_string().contains("beyond the ground"), "{e}");
+}
