@@ -27,8 +27,8 @@ fn weight_n(p: &RapierPlant) -> f64 {
 }
 
 /// On top of a 5 cm step (started 1 m past its edge): the same clearance as on the plane, level,
-/// at rest, the loads carrying the weight. Measured: clearance equal to the plane's within
-/// 1e-5 m, tilt below 1e-4°, load sum within 0.1 % of m g.
+/// at rest, the loads carrying the weight. Measured: clearance 3 µm from the plane's (bound
+/// 0.1 mm), tilt 0, load sum 1.0007 m g (bound 1 %).
 #[test]
 fn settles_on_top_of_a_step() {
     let c0 = clearance_on_plane();
@@ -63,6 +63,8 @@ fn settles_on_top_of_a_step() {
 
 /// On a 10° ramp (the whole vehicle on the incline, heading uphill): pitched by the ramp's angle.
 /// The wheels are free in torque mode, so it rolls back; the attitude is read at t = 0.
+/// Measured: pitch 9.997° (bound 0.2°), roll 0.05° (bound 0.1°; it rolls back a little while it
+/// settles with friction).
 #[test]
 fn settles_on_a_ramp_pitched_by_its_angle() {
     let ramp = Ground::Ramp {
@@ -88,6 +90,8 @@ fn settles_on_a_ramp_pitched_by_its_angle() {
 
 /// A height grid tilted 2° about x (rising along +y): the vehicle heading +x rolls by 2°, sits
 /// at the grid's height with the plane's clearance (measured along the surface normal: cos 2°).
+/// Measured: roll 2.003° (bound 0.05°), pitch 0.011° (bound 0.05°), vertical clearance 8 µm from
+/// c0 / cos 2° (bound 0.1 mm).
 #[test]
 fn settles_on_a_tilted_grid() {
     let c0 = clearance_on_plane();
@@ -120,7 +124,7 @@ fn settles_on_a_tilted_grid() {
     // The CoM sits above the surface point under it by about c0 / cos 2° (vertical clearance).
     let dz = a.com_height_m - a.ground_height_m;
     assert!(
-        (dz - c0 / 2f64.to_radians().cos()).abs() < 2e-3,
+        (dz - c0 / 2f64.to_radians().cos()).abs() < 1e-4,
         "{dz} vs {c0}"
     );
 }
