@@ -229,6 +229,57 @@ impl Ground {
         matches!(self, Ground::Plane)
     }
 
+    /// Checks the numbers of a ramp or a step (a grid is checked when it is built): finite,
+    /// heights > 0 (at most 10 m), a ramp's angle in (0, π/4].
+    pub fn check(&self) -> Result<(), GroundError> {
+        let finite = |e: &[f64; 2], d: f64| e.iter().all(|v| v.is_finite()) && d.is_finite();
+        match self {
+            Ground::Plane | Ground::Grid { .. } => Ok(()),
+            Ground::Ramp {
+                angle_rad,
+                height_m,
+                edge_m,
+                direction_rad,
+            } => {
+                if !(angle_rad.is_finite()
+                    && *angle_rad > 0.0
+                    && *angle_rad <= std::f64::consts::FRAC_PI_4)
+                {
+                    return err(format!(
+                        "ramp angle {} rad must be in (0, pi/4]",
+                        crate::num::short(*angle_rad)
+                    ));
+                }
+                if !(height_m.is_finite() && *height_m > 0.0 && *height_m <= 10.0) {
+                    return err(format!(
+                        "ramp height {} m must be in (0, 10]",
+                        crate::num::short(*height_m)
+                    ));
+                }
+                if !finite(edge_m, *direction_rad) {
+                    return err("ramp edge and direction must be finite".into());
+                }
+                Ok(())
+            }
+            Ground::Step {
+                height_m,
+                edge_m,
+                direction_rad,
+            } => {
+                if !(height_m.is_finite() && *height_m > 0.0 && *height_m <= 10.0) {
+                    return err(format!(
+                        "step height {} m must be in (0, 10]",
+                        crate::num::short(*height_m)
+                    ));
+                }
+                if !finite(edge_m, *direction_rad) {
+                    return err("step edge and direction must be finite".into());
+                }
+                Ok(())
+            }
+        }
+    }
+
     /// Surface height at (x, y) [m] (0 on the plane and off a grid).
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
         match self {
@@ -368,13 +419,27 @@ pub fn rough_grid(
             crate::num::short(cell_m)
         ));
     }
+    let (px, py) = (nx + 2 * r, ny + 2 * r);
+    let taps = (2 * r + 1) as f64;
+    let work = (nx * py + nx * ny) as f64 * taps;
+    if (px * py) as f64 > 4.0 * MAX_GRID_NODES as f64 || work > 2e9 {
+        return err(format!(
+            "a correlation length of {} m over {nx} × {ny} nodes of {} m needs {:.1e} filter \
+             operations on {:.1e} noise values: above the limits of 2e9 and {:.0e}; use larger \
+             cells or a smaller surface",
+            crate::num::short(correlation_length_m),
+            crate::num::short(cell_m),
+            work,
+            (px * py) as f64,
+            4.0 * MAX_GRID_NODES as f64
+        ));
+    }
     let kernel: Vec<f64> = (0..=2 * r)
         .map(|k| {
             let d = k as f64 - r as f64;
             (-0.5 * d * d / (sigma_cells * sigma_cells).max(1e-300)).exp()
         })
         .collect();
-    let (px, py) = (nx + 2 * r, ny + 2 * r);
     let mut rng = SplitMix64(seed);
     let noise: Vec<f64> = (0..px * py).map(|_| rng.normal()).collect();
     // Separable convolution: along x (padded rows → nx columns), then along y.
@@ -560,6 +625,10 @@ mod tests {
         }
         let rho = num / ((a.ny * (a.nx - 1)) as f64 * 0.02 * 0.02);
         assert!(rho > 0.95 && rho < 1.0, "rho {rho}");
+        // Too much filtering work is an error, not a minute of computing.
+        let e = rough_grid(0.01, 50.0, 0.1, [0.0; 2], [100.0, 100.0], 1).expect_err("work");
+        assert!(e.0.contains("filter operations"), "{e}");
+        assert!(rough_grid(0.01, 1.0, 0.25, [0.0; 2], [0.01, 0.01], 1).is_err());
     }
 
     #[test]

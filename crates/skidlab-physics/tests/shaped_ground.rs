@@ -149,3 +149,23 @@ fn a_grid_beyond_the_ground_is_refused() {
     .expect_err("refused");
     assert!(e.to_string().contains("beyond the ground"), "{e}");
 }
+
+/// A ramp of angle 0 (its run would be infinite) is refused, not built.
+#[test]
+fn a_flat_ramp_is_refused() {
+    let mut t = uniform(0.8, 0.015);
+    t.ground = Ground::Ramp {
+        angle_rad: 0.0,
+        height_m: 0.2,
+        edge_m: [1.0, 0.0],
+        direction_rad: 0.0,
+    };
+    let e = RapierPlant::from_urdf_path(
+        robot("p3at"),
+        t,
+        PlanarPose::new(0.0, 0.0, 0.0),
+        RapierOptions::default(),
+    )
+    .expect_err("refused");
+    assert!(e.to_string().contains("ramp angle 0 rad"), "{e}");
+}

@@ -43,6 +43,10 @@ pub(super) fn insert_shaped_ground(
     terrain: &TerrainMap,
     o: &RapierOptions,
 ) -> Result<ColliderHandle, BuildError> {
+    terrain
+        .ground
+        .check()
+        .map_err(|e| BuildError::Option(format!("ground: {e}")))?;
     let half = o.ground_half_extent_m as Real;
     let plane = || block([half, half, 0.5], [0.0, 0.0, -0.5], Rotation::IDENTITY);
     let (shape, body_z) = match &terrain.ground {
