@@ -34,7 +34,7 @@ pub struct DataGrid {
 
 impl DataGrid {
     /// The value at the node (i, j) counted from the south-west (i along x, j along y).
-    fn from_south_west(&self, i: usize, j: usize) -> f64 {
+    fn at_south_west(&self, i: usize, j: usize) -> f64 {
         self.values[(self.rows - 1 - j) * self.columns + i]
     }
 
@@ -43,7 +43,7 @@ impl DataGrid {
         let mut v = Vec::with_capacity(self.values.len());
         for j in 0..self.rows {
             for i in 0..self.columns {
-                v.push(self.from_south_west(i, j));
+                v.push(self.at_south_west(i, j));
             }
         }
         v
