@@ -48,9 +48,8 @@ fn true_states_track_the_circle_to_rounding_error_on_the_reduced_plant() {
         for k in 0..=100_000u64 {
             let t = k as f64 * 1e-3;
             let truth = plant.truth();
-            let (z, eta1, eta2) = ctl.oracle_estimate(&truth);
+            let (tau, trace) = ctl.control_oracle(t, &truth);
             let zeta = output_point(truth.x_m, truth.y_m, truth.theta_rad, s.d0_m);
-            let (tau, trace) = ctl.control_from(t, truth.theta_rad, zeta, &z, eta1, eta2);
             let err = (zeta[0] - trace.zeta_ref_m[0]).hypot(zeta[1] - trace.zeta_ref_m[1]);
             if t >= 60.0 {
                 worst_late = worst_late.max(err);

@@ -8,8 +8,8 @@ use crate::estimator::{Differentiator, LevantConfig, LevantRed, StaConfig, StepB
 use crate::paper::{Eta2Source, Law, PaperConfig, PaperController};
 use crate::reference::Trajectory;
 use crate::{
-    CascadeConfig, CascadeController, DobConfig, DobController, IcrAdaptiveConfig,
-    IcrAdaptiveController, IntegralConfig, IntegralController, RobustController,
+    CascadeConfig, CascadeController, ControlBasis, DobConfig, DobController, IcrAdaptiveConfig,
+    IcrAdaptiveController, IntegralConfig, IntegralController,
 };
 
 /// The estimator of the paper's controllers, resolved from the scenario.
@@ -74,6 +74,19 @@ pub struct ControlContext {
 }
 
 impl ControlContext {
+    /// The basis of the remedy controllers: vehicle, terrain belief, d0, reference, T_s and
+    /// the loop's torque limit.
+    pub fn basis(&self) -> ControlBasis {
+        ControlBasis {
+            params: self.params,
+            nominal: self.nominal,
+            d0_m: self.d0_m,
+            reference: self.trajectory.clone(),
+            sample_period_s: self.sample_period_s,
+            torque_limit_nm: self.torque_limit_nm,
+        }
+    }
+
     /// `robust`'s torque limit: the tighter of the loop's limit and its traction limit.
     pub fn robust_torque_limit_nm(&self) -> Option<f64> {
         let (p, f) = (&self.params, self.traction_limit_factor);
@@ -94,64 +107,41 @@ fn boxed<C: Controller + 'static, E: std::fmt::Display>(
 
 /// Builds a built-in controller. The error is the constructor's own message.
 pub fn build(kind: ControllerKind, ctx: &ControlContext) -> Result<Box<dyn Controller>, String> {
-    let (p, n, d0, ts) = (ctx.params, ctx.nominal, ctx.d0_m, ctx.sample_period_s);
-    let tr = ctx.trajectory.clone();
-    let limit = ctx.torque_limit_nm;
+    let b = ctx.basis();
     match kind {
-        ControllerKind::Robust => {
-            let cfg = CascadeConfig {
-                torque_limit_nm: ctx.robust_torque_limit_nm(),
-                ..CascadeConfig::robust()
-            };
-            boxed(RobustController::with_config(p, n, d0, tr, ts, cfg))
-        }
-        ControllerKind::Cascade => {
-            let cfg = CascadeConfig {
-                torque_limit_nm: limit,
-                ..CascadeConfig::default()
-            };
-            boxed(CascadeController::new(p, n, d0, tr, ts, cfg))
-        }
-        ControllerKind::Dob => {
-            let cfg = DobConfig {
-                torque_limit_nm: limit,
-                ..DobConfig::default()
-            };
-            boxed(DobController::new(p, n, d0, tr, ts, cfg))
-        }
-        ControllerKind::Integral => {
-            let cfg = IntegralConfig {
-                torque_limit_nm: limit,
-                ..IntegralConfig::default()
-            };
-            boxed(IntegralController::new(p, n, d0, tr, ts, cfg))
-        }
+        ControllerKind::Robust => boxed(CascadeController::robust(ControlBasis {
+            torque_limit_nm: ctx.robust_torque_limit_nm(),
+            ..b
+        })),
+        ControllerKind::Cascade => boxed(CascadeController::new(b, CascadeConfig::default())),
+        ControllerKind::Dob => boxed(DobController::new(b, DobConfig::default())),
+        ControllerKind::Integral => boxed(IntegralController::new(b, IntegralConfig::default())),
         ControllerKind::IcrAdaptive => {
-            let cfg = IcrAdaptiveConfig {
-                torque_limit_nm: limit,
-                ..IcrAdaptiveConfig::default()
-            };
-            boxed(IcrAdaptiveController::new(p, n, d0, tr, ts, cfg))
+            boxed(IcrAdaptiveController::new(b, IcrAdaptiveConfig::default()))
         }
-        ControllerKind::Adaptive | ControllerKind::StateFeedback => {
-            let law = if kind == ControllerKind::Adaptive {
-                Law::Adaptive {
-                    gamma: ctx.adaptive.gamma,
-                    sigma: ctx.adaptive.sigma,
-                    q_diag: ctx.adaptive.q_diag,
-                }
-            } else {
-                Law::StateFeedback
-            };
-            let cfg = PaperConfig {
-                d0_m: d0,
-                eta1_min_m_s: ctx.eta1_min_m_s,
-                k0: ctx.k0,
-                law,
-                nominal: n,
-                eta2_source: ctx.eta2_source,
-            };
-            boxed(PaperController::new(p, cfg, tr, ctx.estimator.build(), ts))
-        }
+        ControllerKind::Adaptive | ControllerKind::StateFeedback => paper(kind, ctx),
     }
+}
+
+/// Builds one of the paper's controllers (`adaptive` or `state-feedback`).
+fn paper(kind: ControllerKind, ctx: &ControlContext) -> Result<Box<dyn Controller>, String> {
+    let law = if kind == ControllerKind::Adaptive {
+        Law::Adaptive {
+            gamma: ctx.adaptive.gamma,
+            sigma: ctx.adaptive.sigma,
+            q_diag: ctx.adaptive.q_diag,
+        }
+    } else {
+        Law::StateFeedback
+    };
+    let cfg = PaperConfig {
+        d0_m: ctx.d0_m,
+        eta1_min_m_s: ctx.eta1_min_m_s,
+        k0: ctx.k0,
+        law,
+        nominal: ctx.nominal,
+        eta2_source: ctx.eta2_source,
+    };
+    let (p, tr, ts) = (ctx.params, ctx.trajectory.clone(), ctx.sample_period_s);
+    boxed(PaperController::new(p, cfg, tr, ctx.estimator.build(), ts))
 }

@@ -49,15 +49,13 @@
 //! reference's yaw acceleration fed forward (ω̇_ff); steering priority under a torque limit.
 
 use serde::Serialize;
-use skidlab_core::{
-    ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
-};
+use skidlab_core::{ControlTrace, Controller, PoseSample, TerrainParams, WheelTorques};
 
 use crate::common::{
-    RobustError, TorqueMap, check_d0, clamp_norm, finite_or_zero, non_negative, positive, rotate,
-    rotate_back, saturate, saturate_yaw_priority, wrap_angle_rad,
+    ControlBasis, RobustError, TorqueMap, check_d0, clamp_norm, finite_or_zero, non_negative,
+    positive, rotate, rotate_back, saturate, saturate_yaw_priority, wrap_angle_rad,
 };
-use crate::eso::{ChainEso, EsoConfig};
+use crate::eso::ChainEso;
 use crate::reference::Trajectory;
 
 /// Where the outer loop keeps its integral of the output error.
@@ -146,9 +144,6 @@ pub struct CascadeConfig {
     pub icr_time_constant_s: f64,
     /// x̂_ICR is updated only while |ω̂| exceeds this [rad/s].
     pub icr_omega_gate_rad_s: f64,
-    /// The controller's own torque limit per side [N m]; `None` for none. Keep it at or below
-    /// the simulator's limit so the observers see the applied torques.
-    pub torque_limit_nm: Option<f64>,
     /// Under the limit, keep the torque difference (yaw moment) first and give up forward
     /// force (steering priority); otherwise clamp each side like the simulator.
     pub yaw_priority: bool,
@@ -161,7 +156,7 @@ impl Default for CascadeConfig {
     /// w_reg 0.05 m/s, |ω*| ≤ 2 rad/s, k_v = k_ω = 8 /s, |a| ≤ 2 m/s², |ω̇| ≤ 6 rad/s², no ω̇_ref
     /// feedforward, observers at 40 rad/s with a body-fixed X, Y disturbance, the torque law
     /// with the nominal friction at the estimated velocities (spec sec. 3 as written), no ICR
-    /// feedforward, no torque limit (per-side clamp if one is set).
+    /// feedforward, a per-side clamp under the basis's torque limit.
     fn default() -> Self {
         Self {
             kp_1_s: 1.0,
@@ -187,7 +182,6 @@ impl Default for CascadeConfig {
             friction_ff_eps_m_s: 5e-3,
             icr_time_constant_s: 1.0,
             icr_omega_gate_rad_s: 0.05,
-            torque_limit_nm: None,
             yaw_priority: false,
         }
     }
@@ -237,9 +231,6 @@ impl CascadeConfig {
         positive("icr_time_constant_s", self.icr_time_constant_s)?;
         positive("friction_ff_eps_m_s", self.friction_ff_eps_m_s)?;
         non_negative("icr_omega_gate_rad_s", self.icr_omega_gate_rad_s)?;
-        if let Some(l) = self.torque_limit_nm {
-            positive("torque_limit_nm", l)?;
-        }
         Ok(())
     }
 }
@@ -277,6 +268,8 @@ pub struct CascadeController {
     d0_m: f64,
     reference: Trajectory,
     sample_period_s: f64,
+    /// The controller's own torque limit per side [N m].
+    torque_limit_nm: Option<f64>,
     eso_xy: ChainEso<2>,
     eso_yaw: ChainEso<1>,
     /// Integral state (body or world frame) [m s].
@@ -291,20 +284,23 @@ pub struct CascadeController {
 }
 
 impl CascadeController {
-    /// Builds the controller from the vehicle, the controller's terrain belief (μ, f_r, ε),
-    /// d0 (output point and the torque law's ICR, 0 < d0 < l_f) [m], the reference of D, the
-    /// sample period [s] and the settings.
-    pub fn new(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-        cfg: CascadeConfig,
-    ) -> Result<Self, RobustError> {
+    /// Builds the controller from its basis (vehicle, terrain belief μ, f_r, ε, d0: output
+    /// point and the torque law's ICR, reference, sample period) and the settings.
+    pub fn new(basis: ControlBasis, cfg: CascadeConfig) -> Result<Self, RobustError> {
+        let ControlBasis {
+            params,
+            nominal,
+            d0_m,
+            reference,
+            sample_period_s,
+            torque_limit_nm,
+        } = basis;
         check_d0(&params, d0_m)?;
         positive("sample_period_s", sample_period_s)?;
         cfg.check()?;
+        if let Some(l) = torque_limit_nm {
+            positive("torque_limit_nm", l)?;
+        }
         let frictionless = TerrainParams {
             mu: 0.0,
             f_r: 0.0,
@@ -314,22 +310,8 @@ impl CascadeController {
             FrictionFeedforward::Estimated => nominal,
             _ => frictionless,
         };
-        let eso_xy = ChainEso::new(
-            EsoConfig {
-                n_states: 3,
-                input_index: 1,
-                bandwidth_rad_s: cfg.eso_xy_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
-        let eso_yaw = ChainEso::new(
-            EsoConfig {
-                n_states: 3,
-                input_index: 1,
-                bandwidth_rad_s: cfg.eso_yaw_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
+        let eso_xy = ChainEso::chain(3, 1, cfg.eso_xy_bandwidth_rad_s, sample_period_s)?;
+        let eso_yaw = ChainEso::chain(3, 1, cfg.eso_yaw_bandwidth_rad_s, sample_period_s)?;
         let channels = [
             "vy_hat_m_s",
             "omega_hat_rad_s",
@@ -339,19 +321,16 @@ impl CascadeController {
         ]
         .map(|n| (n.to_string(), f64::NAN))
         .to_vec();
+        let ff_terrain = TerrainParams {
+            eps_sgn_m_s: nominal.eps_sgn_m_s.max(cfg.friction_ff_eps_m_s),
+            ..nominal
+        };
         Ok(Self {
             channels,
             name: "cascade".to_string(),
             cfg,
             map: TorqueMap::new(params, belief, d0_m),
-            friction_map: TorqueMap::new(
-                params,
-                TerrainParams {
-                    eps_sgn_m_s: nominal.eps_sgn_m_s.max(cfg.friction_ff_eps_m_s),
-                    ..nominal
-                },
-                d0_m,
-            ),
+            friction_map: TorqueMap::new(params, ff_terrain, d0_m),
             frictionless_map: TorqueMap::new(params, frictionless, d0_m),
             x_icr_m: d0_m,
             l_f_m: params.l_f(),
@@ -359,6 +338,7 @@ impl CascadeController {
             d0_m,
             reference,
             sample_period_s,
+            torque_limit_nm,
             eso_xy,
             eso_yaw,
             integral_m_s: [0.0; 2],
@@ -366,24 +346,6 @@ impl CascadeController {
             theta_prev_rad: None,
             est: CascadeEstimate::default(),
         })
-    }
-
-    /// The default settings ([`CascadeConfig::default`]).
-    pub fn with_defaults(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-    ) -> Result<Self, RobustError> {
-        Self::new(
-            params,
-            nominal,
-            d0_m,
-            reference,
-            sample_period_s,
-            CascadeConfig::default(),
-        )
     }
 
     /// Renames the controller (outputs use [`Controller::name`]).
@@ -465,51 +427,47 @@ impl CascadeController {
         }
     }
 
-    fn control(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
-        let cfg = self.cfg;
-        let d0 = self.d0_m;
-        let e = self.est;
-        let th = e.theta_rad;
-        let (s, c) = th.sin_cos();
-        let e1 = [c, s];
-        let e2 = [-s, c];
+    /// ζ̂ and ζ̂' of the output point from the X, Y observer and ω̂ at the estimated heading.
+    fn output_estimate(&self, e1: [f64; 2], e2: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        let (d0, om) = (self.d0_m, self.est.omega_rad_s);
         let p = [self.eso_xy.state(0, 0), self.eso_xy.state(1, 0)];
         let v = [self.eso_xy.state(0, 1), self.eso_xy.state(1, 1)];
-        let zeta_hat = [p[0] + d0 * c, p[1] + d0 * s];
-        let zeta_d1 = [
-            v[0] + d0 * e.omega_rad_s * e2[0],
-            v[1] + d0 * e.omega_rad_s * e2[1],
-        ];
-        let refs = self.reference.eval(pose.t_s);
-        let delta = [zeta_hat[0] - refs.p_m[0], zeta_hat[1] - refs.p_m[1]];
-        let delta_d1 = [zeta_d1[0] - refs.d1_m_s[0], zeta_d1[1] - refs.d1_m_s[1]];
-        // Saturated proportional term and its time derivative.
+        let zeta_hat = [p[0] + d0 * e1[0], p[1] + d0 * e1[1]];
+        let zeta_d1 = [v[0] + d0 * om * e2[0], v[1] + d0 * om * e2[1]];
+        (zeta_hat, zeta_d1)
+    }
+
+    /// The saturated proportional correction Kp sat(Δ) and its time derivative.
+    fn proportional_term(&self, delta: [f64; 2], delta_d1: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        let cfg = &self.cfg;
         let kp = cfg.kp_1_s;
         let dn = delta[0].hypot(delta[1]);
         let rmax = cfg.v_correction_max_m_s / kp;
-        let (pterm, pterm_d1) = if dn <= rmax {
-            (
+        if dn <= rmax {
+            return (
                 [kp * delta[0], kp * delta[1]],
                 [kp * delta_d1[0], kp * delta_d1[1]],
-            )
-        } else {
-            let u = [delta[0] / dn, delta[1] / dn];
-            let radial = u[0] * delta_d1[0] + u[1] * delta_d1[1];
-            let k = cfg.v_correction_max_m_s / dn;
-            (
-                [
-                    cfg.v_correction_max_m_s * u[0],
-                    cfg.v_correction_max_m_s * u[1],
-                ],
-                [
-                    k * (delta_d1[0] - radial * u[0]),
-                    k * (delta_d1[1] - radial * u[1]),
-                ],
-            )
-        };
-        // Integral term (world frame) and its derivative.
-        let ki = cfg.ki_1_s2;
-        let (iterm, iterm_d1) = match cfg.integral_frame {
+            );
+        }
+        let u = [delta[0] / dn, delta[1] / dn];
+        let radial = u[0] * delta_d1[0] + u[1] * delta_d1[1];
+        let k = cfg.v_correction_max_m_s / dn;
+        (
+            [
+                cfg.v_correction_max_m_s * u[0],
+                cfg.v_correction_max_m_s * u[1],
+            ],
+            [
+                k * (delta_d1[0] - radial * u[0]),
+                k * (delta_d1[1] - radial * u[1]),
+            ],
+        )
+    }
+
+    /// The integral correction Ki I in the world frame and its time derivative.
+    fn integral_term(&self) -> ([f64; 2], [f64; 2]) {
+        let (ki, th, om) = (self.cfg.ki_1_s2, self.est.theta_rad, self.est.omega_rad_s);
+        match self.cfg.integral_frame {
             IntegralFrame::Off => ([0.0; 2], [0.0; 2]),
             IntegralFrame::World => (
                 [ki * self.integral_m_s[0], ki * self.integral_m_s[1]],
@@ -519,71 +477,82 @@ impl CascadeController {
                 let ib = [ki * self.integral_m_s[0], ki * self.integral_m_s[1]];
                 let iw = rotate(th, ib);
                 // d/dt R I = ω S R I (+ R İ, left out: the integrand is small and switched).
-                (iw, [-e.omega_rad_s * iw[1], e.omega_rad_s * iw[0]])
+                (iw, [-om * iw[1], om * iw[0]])
             }
-        };
-        let w = [
-            refs.d1_m_s[0] - pterm[0] - iterm[0],
-            refs.d1_m_s[1] - pterm[1] - iterm[1],
-        ];
-        let w_d1 = [
-            refs.d2_m_s2[0] - pterm_d1[0] - iterm_d1[0],
-            refs.d2_m_s2[1] - pterm_d1[1] - iterm_d1[1],
-        ];
+        }
+    }
+
+    /// The unicycle realisation of the velocity demand w (and ẇ): the commanded yaw rate ω*,
+    /// forward speed v* and its derivative v̇*; updates x̂_ICR when it is fed forward.
+    fn steer(
+        &mut self,
+        w: [f64; 2],
+        w_d1: [f64; 2],
+        om_ref: [f64; 2],
+        zeta_d1: [f64; 2],
+    ) -> Command {
+        let cfg = self.cfg;
+        let e = self.est;
+        let (s, c) = e.theta_rad.sin_cos();
+        let (e1, e2) = ([c, s], [-s, c]);
         let w2 = w[0] * w[0] + w[1] * w[1];
         let reg2 = cfg.w_reg_m_s * cfg.w_reg_m_s;
         let psi_w = w[1].atan2(w[0]);
         let psi_w_d1 = (w[0] * w_d1[1] - w[1] * w_d1[0]) / (w2 + reg2);
         // ICR feedforward: D moves with v e1 + (d0 − x̂) ω e2, so the heading should lag the
         // demand by δ = atan2((d0 − x̂) ω_ref, |w|), ω_ref the reference's yaw rate.
-        let (om_ref, om_ref_d1) = reference_yaw_rate(&refs, cfg.w_reg_m_s);
+        let [om_ref, om_ref_d1] = om_ref;
         let (delta_ff, delta_ff_d1) = if cfg.icr_feedforward {
             self.update_icr(e.omega_rad_s, e2, zeta_d1);
             let wn = (w2 + reg2).sqrt();
-            let lever = d0 - self.x_icr_m;
+            let lever = self.d0_m - self.x_icr_m;
             let b = lever * om_ref;
             let g = 1.0 / (1.0 + (b / wn).powi(2));
             (b.atan2(wn), g * lever * om_ref_d1 / wn)
         } else {
             (0.0, 0.0)
         };
-        let phi = wrap_angle_rad(psi_w - delta_ff - th);
-        let omega_cmd = (psi_w_d1 - delta_ff_d1 + cfg.k_heading_1_s * phi * w2 / (w2 + reg2))
+        let phi = wrap_angle_rad(psi_w - delta_ff - e.theta_rad);
+        let omega = (psi_w_d1 - delta_ff_d1 + cfg.k_heading_1_s * phi * w2 / (w2 + reg2))
             .clamp(-cfg.omega_max_rad_s, cfg.omega_max_rad_s);
-        let v_cmd = e1[0] * w[0] + e1[1] * w[1];
+        let v = e1[0] * w[0] + e1[1] * w[1];
         // d/dt (e1·w) = ω e2·w + e1·ẇ.
-        let v_cmd_d1 =
+        let v_d1 =
             e.omega_rad_s * (e2[0] * w[0] + e2[1] * w[1]) + e1[0] * w_d1[0] + e1[1] * w_d1[1];
-        // Inner loops with disturbance cancellation.
-        let a_fb = (v_cmd_d1 + cfg.k_speed_1_s * (v_cmd - e.vx_m_s))
+        Command {
+            v_m_s: v,
+            v_d1_m_s2: v_d1,
+            omega_rad_s: omega,
+            omega_ref_d1_rad_s2: om_ref_d1,
+        }
+    }
+
+    /// The inner speed and yaw-rate loops with disturbance cancellation through the torque law
+    /// (plus the commanded friction feedforward), the controller's saturation, and the
+    /// accelerations the applied torques command (told to the observers). Returns the torques
+    /// before and after the saturation and whether it acted.
+    fn inner_loops(&mut self, cmd: &Command) -> (WheelTorques, WheelTorques, bool) {
+        let cfg = self.cfg;
+        let e = self.est;
+        let d0 = self.d0_m;
+        let a_fb = (cmd.v_d1_m_s2 + cfg.k_speed_1_s * (cmd.v_m_s - e.vx_m_s))
             .clamp(-cfg.accel_max_m_s2, cfg.accel_max_m_s2);
-        let alpha_fb = (cfg.yaw_accel_feedforward * om_ref_d1
-            + cfg.k_yaw_1_s * (omega_cmd - e.omega_rad_s))
+        let alpha_fb = (cfg.yaw_accel_feedforward * cmd.omega_ref_d1_rad_s2
+            + cfg.k_yaw_1_s * (cmd.omega_rad_s - e.omega_rad_s))
             .clamp(-cfg.yaw_accel_max_rad_s2, cfg.yaw_accel_max_rad_s2);
         let u1 = a_fb - e.dist_x_m_s2;
         let alpha = alpha_fb - e.dist_yaw_rad_s2;
         let eta = [e.vx_m_s, -d0 * e.omega_rad_s];
-        let ff = match cfg.friction_feedforward {
-            FrictionFeedforward::Commanded => {
-                let eta_cmd = [v_cmd, -d0 * omega_cmd];
-                let a = self.friction_map.torques(eta_cmd, [0.0, 0.0]);
-                let b = self.frictionless_map.torques(eta_cmd, [0.0, 0.0]);
-                finite_or_zero(WheelTorques::new(
-                    a.tau_l_nm - b.tau_l_nm,
-                    a.tau_r_nm - b.tau_r_nm,
-                ))
-            }
-            _ => WheelTorques::default(),
-        };
+        let ff = self.friction_feedforward(cmd);
         let base = self.map.torques(eta, [u1, -d0 * alpha]);
         let raw = finite_or_zero(WheelTorques::new(
             base.tau_l_nm + ff.tau_l_nm,
             base.tau_r_nm + ff.tau_r_nm,
         ));
         let (tau, saturated) = if cfg.yaw_priority {
-            saturate_yaw_priority(raw, cfg.torque_limit_nm)
+            saturate_yaw_priority(raw, self.torque_limit_nm)
         } else {
-            saturate(raw, cfg.torque_limit_nm)
+            saturate(raw, self.torque_limit_nm)
         };
         let ua = self.map.accel(
             eta,
@@ -594,25 +563,74 @@ impl CascadeController {
         } else {
             [0.0; 2]
         };
-        // Conditional integration with clamping (anti-windup).
-        if cfg.integral_frame != IntegralFrame::Off
+        (raw, tau, saturated)
+    }
+
+    /// The nominal friction at the commanded velocities (v*, ω*) with the regularised sgn, if
+    /// [`FrictionFeedforward::Commanded`]; zero otherwise.
+    fn friction_feedforward(&self, cmd: &Command) -> WheelTorques {
+        if self.cfg.friction_feedforward != FrictionFeedforward::Commanded {
+            return WheelTorques::default();
+        }
+        let eta_cmd = [cmd.v_m_s, -self.d0_m * cmd.omega_rad_s];
+        let a = self.friction_map.torques(eta_cmd, [0.0, 0.0]);
+        let b = self.frictionless_map.torques(eta_cmd, [0.0, 0.0]);
+        finite_or_zero(WheelTorques::new(
+            a.tau_l_nm - b.tau_l_nm,
+            a.tau_r_nm - b.tau_r_nm,
+        ))
+    }
+
+    /// Conditional integration of the error Δ with clamping (anti-windup): only while the
+    /// torques are not saturated and |Δ| is below the enable radius.
+    fn integrate(&mut self, delta: [f64; 2], saturated: bool) {
+        let cfg = self.cfg;
+        let ki = cfg.ki_1_s2;
+        let dn = delta[0].hypot(delta[1]);
+        let enabled = cfg.integral_frame != IntegralFrame::Off
             && ki > 0.0
             && !saturated
-            && dn < cfg.integral_enable_m
-        {
-            let raw = match cfg.integral_frame {
-                IntegralFrame::Body => rotate_back(th, delta),
-                _ => delta,
-            };
-            let im = cfg.integrand_max_m;
-            let integrand = [raw[0].clamp(-im, im), raw[1].clamp(-im, im)];
-            let imax = cfg.integral_max_m_s / ki;
-            let next = [
-                self.integral_m_s[0] + self.sample_period_s * integrand[0],
-                self.integral_m_s[1] + self.sample_period_s * integrand[1],
-            ];
-            self.integral_m_s = clamp_norm(next, imax);
+            && dn < cfg.integral_enable_m;
+        if !enabled {
+            return;
         }
+        let raw = match cfg.integral_frame {
+            IntegralFrame::Body => rotate_back(self.est.theta_rad, delta),
+            _ => delta,
+        };
+        let im = cfg.integrand_max_m;
+        let integrand = [raw[0].clamp(-im, im), raw[1].clamp(-im, im)];
+        let imax = cfg.integral_max_m_s / ki;
+        let next = [
+            self.integral_m_s[0] + self.sample_period_s * integrand[0],
+            self.integral_m_s[1] + self.sample_period_s * integrand[1],
+        ];
+        self.integral_m_s = clamp_norm(next, imax);
+    }
+
+    /// One control sample on the observers' estimates: outer loop (demand w), heading and
+    /// speed commands, inner loops, integral; the trace and the channels.
+    fn control(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
+        let d0 = self.d0_m;
+        let (s, c) = self.est.theta_rad.sin_cos();
+        let (zeta_hat, zeta_d1) = self.output_estimate([c, s], [-s, c]);
+        let refs = self.reference.eval(pose.t_s);
+        let delta = [zeta_hat[0] - refs.p_m[0], zeta_hat[1] - refs.p_m[1]];
+        let delta_d1 = [zeta_d1[0] - refs.d1_m_s[0], zeta_d1[1] - refs.d1_m_s[1]];
+        let (pterm, pterm_d1) = self.proportional_term(delta, delta_d1);
+        let (iterm, iterm_d1) = self.integral_term();
+        let w = [
+            refs.d1_m_s[0] - pterm[0] - iterm[0],
+            refs.d1_m_s[1] - pterm[1] - iterm[1],
+        ];
+        let w_d1 = [
+            refs.d2_m_s2[0] - pterm_d1[0] - iterm_d1[0],
+            refs.d2_m_s2[1] - pterm_d1[1] - iterm_d1[1],
+        ];
+        let (om_ref, om_ref_d1) = reference_yaw_rate(&refs, self.cfg.w_reg_m_s);
+        let cmd = self.steer(w, w_d1, [om_ref, om_ref_d1], zeta_d1);
+        let (raw, tau, saturated) = self.inner_loops(&cmd);
+        self.integrate(delta, saturated);
         let zeta_m = [
             pose.x_m + d0 * pose.theta_rad.cos(),
             pose.y_m + d0 * pose.theta_rad.sin(),
@@ -626,10 +644,11 @@ impl CascadeController {
             zeta_ref_m: refs.p_m,
             zeta_ref_d1_m_s: refs.d1_m_s,
             zeta_ref_d2_m_s2: refs.d2_m_s2,
-            eta1_m_s: e.vx_m_s,
+            eta1_m_s: self.est.vx_m_s,
             tau_raw: raw,
             ..ControlTrace::default()
         };
+        let e = self.est;
         for (slot, v) in self.channels.iter_mut().zip([
             e.vy_m_s,
             e.omega_rad_s,
@@ -641,6 +660,19 @@ impl CascadeController {
         }
         (tau, trace)
     }
+}
+
+/// The unicycle command of the outer loop at one sample.
+#[derive(Debug, Clone, Copy)]
+struct Command {
+    /// v* [m/s].
+    v_m_s: f64,
+    /// v̇* [m/s²].
+    v_d1_m_s2: f64,
+    /// ω* [rad/s].
+    omega_rad_s: f64,
+    /// The reference's yaw acceleration ω̇_ref [rad/s²].
+    omega_ref_d1_rad_s2: f64,
 }
 
 /// The reference's own yaw rate ω_ref = (ζ*' × ζ*'') / |ζ*'|² and its derivative, with |ζ*'|²

@@ -6,6 +6,34 @@ use skidlab_core::{TerrainParams, VehicleParams, WheelTorques};
 use skidlab_models::torque_law;
 
 use crate::eso::EsoError;
+use crate::reference::Trajectory;
+
+/// What every remedy controller is built from: the vehicle, the controller's terrain belief
+/// (μ, f_r, ε), d0 (output point, 0 < d0 < l_f) [m], the reference of D and the sample period
+/// [s]. Each remedy adds its own settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlBasis {
+    /// Vehicle parameters.
+    pub params: VehicleParams,
+    /// The controller's belief of the terrain.
+    pub nominal: TerrainParams,
+    /// d0 [m].
+    pub d0_m: f64,
+    /// The reference of D.
+    pub reference: Trajectory,
+    /// Control sample period T_s [s].
+    pub sample_period_s: f64,
+    /// The controller's own torque limit per side [N m] (`None`: none); set it to the loop's
+    /// limit, so that the controller tells its observers the torques actually applied.
+    pub torque_limit_nm: Option<f64>,
+}
+
+impl ControlBasis {
+    /// The torque map of the spec sec. 3 law at d0 with the terrain belief.
+    pub fn torque_map(&self) -> TorqueMap {
+        TorqueMap::new(self.params, self.nominal, self.d0_m)
+    }
+}
 
 /// A setting that cannot make a robust controller.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -5,10 +5,13 @@
 //! torque law's ICR and friction (`icr-adaptive`).
 
 use nalgebra::Vector2;
-use skidlab_core::{VehicleParams, WheelTorques};
+use skidlab_core::{ControlTrace, VehicleParams, WheelTorques};
 use skidlab_models::linearise::{alpha, alpha_inv_apply, beta, regularise_eta1};
 
-use crate::common::{RobustError, TorqueMap, check_d0, finite_or_zero, positive, saturate};
+use crate::common::{
+    ControlBasis, RobustError, TorqueMap, check_d0, finite_or_zero, positive, saturate,
+};
+use crate::eso::ChainEso;
 use crate::estimator::Estimate;
 use crate::paper::{K0_PAPER, PaperConfig};
 use crate::reference::{RefSample, Trajectory};
@@ -54,14 +57,11 @@ impl DflCore {
     /// sample period, and a positive η1 floor (`None`: [`default_eta1_min_m_s`] for k0's
     /// acceleration gain).
     pub fn new(
-        params: &VehicleParams,
-        d0_m: f64,
+        basis: &ControlBasis,
         k0: [f64; 3],
-        reference: Trajectory,
-        sample_period_s: f64,
         eta1_min_m_s: Option<f64>,
-        torque_limit_nm: Option<f64>,
     ) -> Result<Self, RobustError> {
+        let (params, d0_m, sample_period_s) = (&basis.params, basis.d0_m, basis.sample_period_s);
         check_d0(params, d0_m)?;
         positive("sample_period_s", sample_period_s)?;
         let eta1_min_m_s = match eta1_min_m_s {
@@ -72,11 +72,26 @@ impl DflCore {
             d0_m,
             eta1_min_m_s,
             k0,
-            reference,
+            reference: basis.reference.clone(),
             sample_period_s,
-            torque_limit_nm,
+            torque_limit_nm: basis.torque_limit_nm,
             xi_m_s2: 0.0,
         })
+    }
+
+    /// One sample's chain quantities: the measured ζ, the observer's estimate of (ζ, ζ', ζ''),
+    /// (η1, η2) from it, the reference and the error Δ.
+    pub fn sample(&self, t_s: f64, theta_rad: f64, zeta_m: [f64; 2], z: Estimate) -> DflSample {
+        let (eta1_m_s, eta2_m_s) = self.eta(theta_rad, &z);
+        let (refs, delta) = self.error(t_s, &z);
+        DflSample {
+            zeta_m,
+            z,
+            refs,
+            delta,
+            eta1_m_s,
+            eta2_m_s,
+        }
     }
 
     /// (η1, η2) from an estimate (spec sec. 4): η1 = ζ̂'·e1, η2 = −d0 (ζ̂''·e2) / η̄1.
@@ -90,16 +105,7 @@ impl DflCore {
 
     /// The reference and the error Δ = (ζ̂ − ζ*, ζ̂' − ζ*', ζ̂'' − ζ*'') per axis.
     pub fn error(&self, t_s: f64, z: &Estimate) -> (RefSample, [[f64; 3]; 2]) {
-        let refs = self.reference.eval(t_s);
-        let mut d = [[0.0; 3]; 2];
-        for j in 0..2 {
-            d[j] = [
-                z.p_m[j] - refs.p_m[j],
-                z.d1_m_s[j] - refs.d1_m_s[j],
-                z.d2_m_s2[j] - refs.d2_m_s2[j],
-            ];
-        }
-        (refs, d)
+        chain_error(&self.reference, t_s, z)
     }
 
     /// r = ζ*''' + K0 Δ per axis (spec sec. 6).
@@ -151,6 +157,78 @@ impl DflCore {
                 r
             },
             xi_m_s2: xi,
+        }
+    }
+}
+
+/// The reference at t and the error Δ = (ζ̂ − ζ*, ζ̂' − ζ*', ζ̂'' − ζ*'') per axis.
+pub(crate) fn chain_error(
+    reference: &Trajectory,
+    t_s: f64,
+    z: &Estimate,
+) -> (RefSample, [[f64; 3]; 2]) {
+    let refs = reference.eval(t_s);
+    let mut d = [[0.0; 3]; 2];
+    for j in 0..2 {
+        d[j] = [
+            z.p_m[j] - refs.p_m[j],
+            z.d1_m_s[j] - refs.d1_m_s[j],
+            z.d2_m_s2[j] - refs.d2_m_s2[j],
+        ];
+    }
+    (refs, d)
+}
+
+/// The (ζ, ζ', ζ'') estimate of a two-axis chain observer (its first three states).
+pub(crate) fn chain_estimate(eso: &ChainEso<2>) -> Estimate {
+    Estimate {
+        p_m: [eso.state(0, 0), eso.state(1, 0)],
+        d1_m_s: [eso.state(0, 1), eso.state(1, 1)],
+        d2_m_s2: [eso.state(0, 2), eso.state(1, 2)],
+    }
+}
+
+/// The chain quantities of one control sample of a DFL controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DflSample {
+    /// Measured ζ [m].
+    pub zeta_m: [f64; 2],
+    /// Estimate of (ζ, ζ', ζ'').
+    pub z: Estimate,
+    /// Reference at this sample.
+    pub refs: RefSample,
+    /// Error Δ per axis.
+    pub delta: [[f64; 3]; 2],
+    /// η1 used [m/s].
+    pub eta1_m_s: f64,
+    /// η2 used [m/s].
+    pub eta2_m_s: f64,
+}
+
+impl DflSample {
+    /// The trace of this sample with the jerk command r, ξ, the gains per axis and the torques
+    /// before saturation.
+    pub fn trace(
+        &self,
+        r_m_s3: [f64; 2],
+        xi_m_s2: f64,
+        k_gain: [[f64; 3]; 2],
+        tau_raw: WheelTorques,
+    ) -> ControlTrace {
+        ControlTrace {
+            zeta_m: self.zeta_m,
+            zeta_hat_m: self.z.p_m,
+            zeta_d1_hat_m_s: self.z.d1_m_s,
+            zeta_d2_hat_m_s2: self.z.d2_m_s2,
+            zeta_ref_m: self.refs.p_m,
+            zeta_ref_d1_m_s: self.refs.d1_m_s,
+            zeta_ref_d2_m_s2: self.refs.d2_m_s2,
+            r_m_s3,
+            eta1_m_s: self.eta1_m_s,
+            eta2_m_s: self.eta2_m_s,
+            xi_m_s2,
+            k_gain,
+            tau_raw,
         }
     }
 }

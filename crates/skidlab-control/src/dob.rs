@@ -19,17 +19,13 @@
 //! and with them the sampled algebraic loop of spec sec. 9 item 2 (η1 floor).
 
 use serde::Serialize;
-use skidlab_core::{
-    ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
-};
+use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 use skidlab_models::linearise::output_point;
 
-use crate::common::{RobustError, TorqueMap, positive};
-use crate::dfl::DflCore;
-use crate::eso::{ChainEso, EsoConfig};
-use crate::estimator::Estimate;
+use crate::common::{ControlBasis, RobustError, TorqueMap, positive};
+use crate::dfl::{DflCore, chain_estimate};
+use crate::eso::ChainEso;
 use crate::paper::K0_PAPER;
-use crate::reference::Trajectory;
 
 /// Settings of the `dob` controller. Defaults: see [`DobConfig::default`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -44,13 +40,11 @@ pub struct DobConfig {
     pub dist_max_m_s3: f64,
     /// η1 floor in α⁻¹ and in η2 [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
-    /// The controller's own torque limit per side [N m].
-    pub torque_limit_nm: Option<f64>,
 }
 
 impl Default for DobConfig {
     /// Paper K0, observer at 5 rad/s with a body-fixed disturbance, |d̂| ≤ 5 m/s³, default η1
-    /// floor, no torque limit. (At 10 rad/s the P3-AT class kept a 0.25 m limit cycle on the
+    /// floor. (At 10 rad/s the P3-AT class kept a 0.25 m limit cycle on the
     /// planar plant, at 20 rad/s the Husky class diverged: see docs/robust-control.md.)
     fn default() -> Self {
         Self {
@@ -59,7 +53,6 @@ impl Default for DobConfig {
             body_fixed_disturbance: true,
             dist_max_m_s3: 5.0,
             eta1_min_m_s: None,
-            torque_limit_nm: None,
         }
     }
 }
@@ -76,60 +69,20 @@ pub struct DobController {
 }
 
 impl DobController {
-    /// Builds the controller from the vehicle, the controller's terrain belief, d0 [m], the
-    /// reference of D, the sample period [s] and the settings.
-    pub fn new(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-        cfg: DobConfig,
-    ) -> Result<Self, RobustError> {
-        let core = DflCore::new(
-            &params,
-            d0_m,
-            cfg.k0,
-            reference,
-            sample_period_s,
-            cfg.eta1_min_m_s,
-            cfg.torque_limit_nm,
-        )?;
+    /// Builds the controller from its basis (vehicle, terrain belief, d0, reference, sample
+    /// period) and the settings.
+    pub fn new(basis: ControlBasis, cfg: DobConfig) -> Result<Self, RobustError> {
+        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s)?;
         positive("dist_max_m_s3", cfg.dist_max_m_s3)?;
-        let eso = ChainEso::new(
-            EsoConfig {
-                n_states: 4,
-                input_index: 2,
-                bandwidth_rad_s: cfg.eso_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
+        let eso = ChainEso::chain(4, 2, cfg.eso_bandwidth_rad_s, basis.sample_period_s)?;
         Ok(Self {
             cfg,
             core,
-            map: TorqueMap::new(params, nominal, d0_m),
+            map: basis.torque_map(),
             eso,
             r_applied: [0.0; 2],
             theta_prev_rad: None,
         })
-    }
-
-    /// The default settings ([`DobConfig::default`]).
-    pub fn with_defaults(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-    ) -> Result<Self, RobustError> {
-        Self::new(
-            params,
-            nominal,
-            d0_m,
-            reference,
-            sample_period_s,
-            DobConfig::default(),
-        )
     }
 
     /// The settings.
@@ -161,37 +114,19 @@ impl Controller for DobController {
             _ => None,
         };
         self.eso.update(zeta, self.r_applied, rot);
-        let z = Estimate {
-            p_m: [self.eso.state(0, 0), self.eso.state(1, 0)],
-            d1_m_s: [self.eso.state(0, 1), self.eso.state(1, 1)],
-            d2_m_s2: [self.eso.state(0, 2), self.eso.state(1, 2)],
-        };
-        let (eta1, eta2) = self.core.eta(pose.theta_rad, &z);
-        let (refs, delta) = self.core.error(pose.t_s, &z);
-        let mut r = self.core.state_feedback(&refs, &delta);
+        let z = chain_estimate(&self.eso);
+        let smp = self.core.sample(pose.t_s, pose.theta_rad, zeta, z);
+        let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
         let dm = self.cfg.dist_max_m_s3;
         for j in 0..2 {
             r[j] -= self.eso.state(j, 3).clamp(-dm, dm);
         }
+        let (eta1, eta2) = (smp.eta1_m_s, smp.eta2_m_s);
         let a = self.core.actuate(pose.theta_rad, eta1, eta2, r, &self.map);
         // The observer's known input is the jerk the applied torques command (cancellation
         // included): ζ''' = r + d.
         self.r_applied = a.r_applied;
-        let trace = ControlTrace {
-            zeta_m: zeta,
-            zeta_hat_m: z.p_m,
-            zeta_d1_hat_m_s: z.d1_m_s,
-            zeta_d2_hat_m_s2: z.d2_m_s2,
-            zeta_ref_m: refs.p_m,
-            zeta_ref_d1_m_s: refs.d1_m_s,
-            zeta_ref_d2_m_s2: refs.d2_m_s2,
-            r_m_s3: r,
-            eta1_m_s: eta1,
-            eta2_m_s: eta2,
-            xi_m_s2: a.xi_m_s2,
-            k_gain: [self.cfg.k0, self.cfg.k0],
-            tau_raw: a.raw,
-        };
-        (a.tau, trace)
+        let k = self.cfg.k0;
+        (a.tau, smp.trace(r, a.xi_m_s2, [k, k], a.raw))
     }
 }

@@ -192,6 +192,21 @@ impl<const AXES: usize> ChainEso<AXES> {
         })
     }
 
+    /// [`ChainEso::new`] of a chain of `n_states` with the input at `input_index`.
+    pub fn chain(
+        n_states: usize,
+        input_index: usize,
+        bandwidth_rad_s: f64,
+        sample_period_s: f64,
+    ) -> Result<Self, EsoError> {
+        let cfg = EsoConfig {
+            n_states,
+            input_index,
+            bandwidth_rad_s,
+        };
+        Self::new(cfg, sample_period_s)
+    }
+
     /// The settings.
     pub fn config(&self) -> &EsoConfig {
         &self.cfg

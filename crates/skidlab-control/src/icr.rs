@@ -27,12 +27,11 @@ use skidlab_core::{
 };
 use skidlab_models::linearise::output_point;
 
-use crate::common::{RobustError, TorqueMap, non_negative, positive};
-use crate::dfl::DflCore;
-use crate::eso::{ChainEso, EsoConfig};
+use crate::common::{ControlBasis, RobustError, TorqueMap, non_negative, positive};
+use crate::dfl::{DflCore, chain_estimate};
+use crate::eso::ChainEso;
 use crate::estimator::Estimate;
 use crate::paper::K0_PAPER;
-use crate::reference::Trajectory;
 
 /// Settings of the `icr-adaptive` controller. Defaults: see [`IcrAdaptiveConfig::default`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -57,14 +56,12 @@ pub struct IcrAdaptiveConfig {
     pub mu_bounds: [f64; 2],
     /// η1 floor [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
-    /// The controller's own torque limit per side [N m].
-    pub torque_limit_nm: Option<f64>,
 }
 
 impl Default for IcrAdaptiveConfig {
     /// Paper K0, ζ observer 20 rad/s, heading observer 20 rad/s, x̂_ICR filtered over 0.5 s while
     /// |ω̂| > 0.05 rad/s and kept in [0.1, 0.99] l_f, γ = 2, h0 = 1 N m, μ̂ in [0.5, 2] μ,
-    /// default η1 floor, no torque limit.
+    /// default η1 floor.
     fn default() -> Self {
         Self {
             k0: K0_PAPER,
@@ -77,8 +74,34 @@ impl Default for IcrAdaptiveConfig {
             mu_norm_nm: 1.0,
             mu_bounds: [0.5, 2.0],
             eta1_min_m_s: None,
-            torque_limit_nm: None,
         }
+    }
+}
+
+impl IcrAdaptiveConfig {
+    /// Checks the settings of the estimators.
+    fn check(&self) -> Result<(), RobustError> {
+        positive("icr_time_constant_s", self.icr_time_constant_s)?;
+        non_negative("omega_gate_rad_s", self.omega_gate_rad_s)?;
+        non_negative("mu_gain", self.mu_gain)?;
+        positive("mu_norm_nm", self.mu_norm_nm)?;
+        positive("icr_bounds_lf[0]", self.icr_bounds_lf[0])?;
+        positive("mu_bounds[0]", self.mu_bounds[0])?;
+        if self.icr_bounds_lf[1] < self.icr_bounds_lf[0] || self.icr_bounds_lf[1] >= 1.0 {
+            return Err(RobustError::Setting {
+                name: "icr_bounds_lf[1]",
+                value: self.icr_bounds_lf[1],
+                expect: "in [icr_bounds_lf[0], 1)",
+            });
+        }
+        if self.mu_bounds[1] < self.mu_bounds[0] {
+            return Err(RobustError::Setting {
+                name: "mu_bounds[1]",
+                value: self.mu_bounds[1],
+                expect: ">= mu_bounds[0]",
+            });
+        }
+        Ok(())
     }
 }
 
@@ -98,92 +121,26 @@ pub struct IcrAdaptiveController {
 }
 
 impl IcrAdaptiveController {
-    /// Builds the controller from the vehicle, the controller's terrain belief (the start of
-    /// μ̂), d0 [m] (output point and the start of x̂_ICR), the reference of D, the sample
-    /// period [s] and the settings.
-    pub fn new(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-        cfg: IcrAdaptiveConfig,
-    ) -> Result<Self, RobustError> {
-        let core = DflCore::new(
-            &params,
-            d0_m,
-            cfg.k0,
-            reference,
-            sample_period_s,
-            cfg.eta1_min_m_s,
-            cfg.torque_limit_nm,
-        )?;
-        positive("icr_time_constant_s", cfg.icr_time_constant_s)?;
-        non_negative("omega_gate_rad_s", cfg.omega_gate_rad_s)?;
-        non_negative("mu_gain", cfg.mu_gain)?;
-        positive("mu_norm_nm", cfg.mu_norm_nm)?;
-        positive("icr_bounds_lf[0]", cfg.icr_bounds_lf[0])?;
-        positive("mu_bounds[0]", cfg.mu_bounds[0])?;
-        if cfg.icr_bounds_lf[1] < cfg.icr_bounds_lf[0] || cfg.icr_bounds_lf[1] >= 1.0 {
-            return Err(RobustError::Setting {
-                name: "icr_bounds_lf[1]",
-                value: cfg.icr_bounds_lf[1],
-                expect: "in [icr_bounds_lf[0], 1)",
-            });
-        }
-        if cfg.mu_bounds[1] < cfg.mu_bounds[0] {
-            return Err(RobustError::Setting {
-                name: "mu_bounds[1]",
-                value: cfg.mu_bounds[1],
-                expect: ">= mu_bounds[0]",
-            });
-        }
-        let eso = ChainEso::new(
-            EsoConfig {
-                n_states: 3,
-                input_index: 2,
-                bandwidth_rad_s: cfg.eso_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
-        let heading = ChainEso::new(
-            EsoConfig {
-                n_states: 3,
-                input_index: 1,
-                bandwidth_rad_s: cfg.heading_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
+    /// Builds the controller from its basis (vehicle, terrain belief: the start of μ̂, d0:
+    /// output point and the start of x̂_ICR, reference, sample period) and the settings.
+    pub fn new(basis: ControlBasis, cfg: IcrAdaptiveConfig) -> Result<Self, RobustError> {
+        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s)?;
+        cfg.check()?;
+        let ts = basis.sample_period_s;
+        let eso = ChainEso::chain(3, 2, cfg.eso_bandwidth_rad_s, ts)?;
+        let heading = ChainEso::chain(3, 1, cfg.heading_bandwidth_rad_s, ts)?;
         Ok(Self {
             cfg,
-            params,
-            nominal,
+            params: basis.params,
+            nominal: basis.nominal,
             core,
             eso,
             heading,
             r_applied: [0.0; 2],
             yaw_accel_applied_rad_s2: 0.0,
-            x_icr_m: d0_m,
-            mu_hat: nominal.mu,
+            x_icr_m: basis.d0_m,
+            mu_hat: basis.nominal.mu,
         })
-    }
-
-    /// The default settings ([`IcrAdaptiveConfig::default`]).
-    pub fn with_defaults(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-    ) -> Result<Self, RobustError> {
-        Self::new(
-            params,
-            nominal,
-            d0_m,
-            reference,
-            sample_period_s,
-            IcrAdaptiveConfig::default(),
-        )
     }
 
     /// The settings.
@@ -225,42 +182,28 @@ impl Controller for IcrAdaptiveController {
     }
 
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
-        let cfg = self.cfg;
-        let p = self.params;
         let th = pose.theta_rad;
         let d0 = self.core.d0_m;
-        let ts = self.core.sample_period_s;
         let zeta = output_point(pose.x_m, pose.y_m, th, d0);
         self.eso.update(zeta, self.r_applied, None);
         self.heading
             .update([th], [self.yaw_accel_applied_rad_s2], None);
-        let z = Estimate {
-            p_m: [self.eso.state(0, 0), self.eso.state(1, 0)],
-            d1_m_s: [self.eso.state(0, 1), self.eso.state(1, 1)],
-            d2_m_s2: [self.eso.state(0, 2), self.eso.state(1, 2)],
-        };
+        let z = chain_estimate(&self.eso);
         let omega = self.heading.state(0, 1);
         let yaw_dist = self.heading.state(0, 2);
-        let (s, c) = th.sin_cos();
-        // x̂_ICR = d0 − (ζ̂'·e2) / ω̂, filtered, where the yaw rate is not small.
-        if omega.abs() > cfg.omega_gate_rad_s {
-            let lat = -s * z.d1_m_s[0] + c * z.d1_m_s[1];
-            let raw = d0 - lat / omega;
-            if raw.is_finite() {
-                let lo = cfg.icr_bounds_lf[0] * p.l_f();
-                let hi = cfg.icr_bounds_lf[1] * p.l_f();
-                let k = ts / (cfg.icr_time_constant_s + ts);
-                self.x_icr_m += k * (raw.clamp(lo, hi) - self.x_icr_m);
-            }
-        }
+        self.update_icr(th, omega, &z);
         let a_icr = self.x_icr_m;
-        let map = TorqueMap::new(p, self.terrain(self.mu_hat, self.nominal.f_r), a_icr);
-        let (eta1, _) = self.core.eta(th, &z);
+        let map = TorqueMap::new(
+            self.params,
+            self.terrain(self.mu_hat, self.nominal.f_r),
+            a_icr,
+        );
+        let mut smp = self.core.sample(pose.t_s, th, zeta, z);
         // The DFL's η2 at d0 from the measured yaw rate: η2 = −d0 ω.
-        let eta2 = -d0 * omega;
-        let (refs, delta) = self.core.error(pose.t_s, &z);
-        let r = self.core.state_feedback(&refs, &delta);
-        let a = self.core.actuate(th, eta1, eta2, r, &map);
+        smp.eta2_m_s = -d0 * omega;
+        let eta1 = smp.eta1_m_s;
+        let r = self.core.state_feedback(&smp.refs, &smp.delta);
+        let a = self.core.actuate(th, eta1, smp.eta2_m_s, r, &map);
         self.r_applied = a.r_applied;
         // Yaw acceleration the applied torques intend in the model at a: η̇2 = −a ω̇.
         let eta_map = [eta1, -a_icr * omega];
@@ -270,36 +213,45 @@ impl Controller for IcrAdaptiveController {
         } else {
             0.0
         };
-        // μ̂ law on the residual yaw moment.
-        if cfg.mu_gain > 0.0 {
-            let m1 = TorqueMap::new(p, self.terrain(1.0, 0.0), a_icr);
-            let m0 = TorqueMap::new(p, self.terrain(0.0, 0.0), a_icr);
-            let u = [a.xi_m_s2, ua[1]];
-            let h = yaw_moment_nm(&p, &m1.torques(eta_map, u))
-                - yaw_moment_nm(&p, &m0.torques(eta_map, u));
-            let m_res = -(p.i() + p.m() * a_icr * a_icr) * yaw_dist;
-            let step = cfg.mu_gain * m_res * h / (h * h + cfg.mu_norm_nm * cfg.mu_norm_nm);
-            if step.is_finite() {
-                let lo = cfg.mu_bounds[0] * self.nominal.mu;
-                let hi = cfg.mu_bounds[1] * self.nominal.mu;
-                self.mu_hat = (self.mu_hat + ts * step).clamp(lo, hi);
-            }
+        self.update_mu(eta_map, [a.xi_m_s2, ua[1]], yaw_dist);
+        let k = self.cfg.k0;
+        (a.tau, smp.trace(r, a.xi_m_s2, [k, k], a.raw))
+    }
+}
+
+impl IcrAdaptiveController {
+    /// x̂_ICR = d0 − (ζ̂'·e2) / ω̂, filtered, where the yaw rate is not small.
+    fn update_icr(&mut self, theta_rad: f64, omega: f64, z: &Estimate) {
+        let cfg = &self.cfg;
+        let (s, c) = theta_rad.sin_cos();
+        let lat = -s * z.d1_m_s[0] + c * z.d1_m_s[1];
+        let raw = self.core.d0_m - lat / omega;
+        if omega.abs() > cfg.omega_gate_rad_s && raw.is_finite() {
+            let lo = cfg.icr_bounds_lf[0] * self.params.l_f();
+            let hi = cfg.icr_bounds_lf[1] * self.params.l_f();
+            let ts = self.core.sample_period_s;
+            let k = ts / (cfg.icr_time_constant_s + ts);
+            self.x_icr_m += k * (raw.clamp(lo, hi) - self.x_icr_m);
         }
-        let trace = ControlTrace {
-            zeta_m: zeta,
-            zeta_hat_m: z.p_m,
-            zeta_d1_hat_m_s: z.d1_m_s,
-            zeta_d2_hat_m_s2: z.d2_m_s2,
-            zeta_ref_m: refs.p_m,
-            zeta_ref_d1_m_s: refs.d1_m_s,
-            zeta_ref_d2_m_s2: refs.d2_m_s2,
-            r_m_s3: r,
-            eta1_m_s: eta1,
-            eta2_m_s: eta2,
-            xi_m_s2: a.xi_m_s2,
-            k_gain: [cfg.k0, cfg.k0],
-            tau_raw: a.raw,
-        };
-        (a.tau, trace)
+    }
+
+    /// The μ̂ law on the residual yaw moment, at (η, u) of the torque law at x̂_ICR.
+    fn update_mu(&mut self, eta_map: [f64; 2], u: [f64; 2], yaw_dist: f64) {
+        let cfg = self.cfg;
+        if !cfg.mu_gain.is_finite() || cfg.mu_gain <= 0.0 {
+            return;
+        }
+        let (p, a_icr) = (self.params, self.x_icr_m);
+        let m1 = TorqueMap::new(p, self.terrain(1.0, 0.0), a_icr);
+        let m0 = TorqueMap::new(p, self.terrain(0.0, 0.0), a_icr);
+        let h =
+            yaw_moment_nm(&p, &m1.torques(eta_map, u)) - yaw_moment_nm(&p, &m0.torques(eta_map, u));
+        let m_res = -(p.i() + p.m() * a_icr * a_icr) * yaw_dist;
+        let step = cfg.mu_gain * m_res * h / (h * h + cfg.mu_norm_nm * cfg.mu_norm_nm);
+        if step.is_finite() {
+            let lo = cfg.mu_bounds[0] * self.nominal.mu;
+            let hi = cfg.mu_bounds[1] * self.nominal.mu;
+            self.mu_hat = (self.mu_hat + self.core.sample_period_s * step).clamp(lo, hi);
+        }
     }
 }

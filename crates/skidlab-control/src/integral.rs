@@ -18,19 +18,15 @@
 //! [`crate::eso`]).
 
 use serde::Serialize;
-use skidlab_core::{
-    ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
-};
+use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 use skidlab_models::linearise::output_point;
 
 use crate::cascade::IntegralFrame;
 use crate::common::{
-    RobustError, TorqueMap, clamp_norm, non_negative, positive, rotate, rotate_back,
+    ControlBasis, RobustError, TorqueMap, clamp_norm, non_negative, positive, rotate, rotate_back,
 };
-use crate::dfl::DflCore;
-use crate::eso::{ChainEso, EsoConfig};
-use crate::estimator::Estimate;
-use crate::reference::Trajectory;
+use crate::dfl::{DflCore, chain_estimate};
+use crate::eso::ChainEso;
 
 /// Gains of (s + 1)(s² + √2 s + 1)(s + 0.5) = s⁴ + 2.9142 s³ + 3.6213 s² + 2.2071 s + 0.5:
 /// [k_I, k_pos, k_vel, k_acc].
@@ -53,13 +49,11 @@ pub struct IntegralConfig {
     pub eso_bandwidth_rad_s: f64,
     /// η1 floor [m/s]; `None`: [`crate::dfl::default_eta1_min_m_s`].
     pub eta1_min_m_s: Option<f64>,
-    /// The controller's own torque limit per side [N m].
-    pub torque_limit_nm: Option<f64>,
 }
 
 impl Default for IntegralConfig {
     /// [`K_INTEGRAL_DEFAULT`], body frame, integrating within 0.2 m, integrand ±1 cm, |k_I I|
-    /// ≤ 1 m/s³, observer at 20 rad/s, default η1 floor, no torque limit.
+    /// ≤ 1 m/s³, observer at 20 rad/s, default η1 floor.
     fn default() -> Self {
         Self {
             k: K_INTEGRAL_DEFAULT,
@@ -69,7 +63,6 @@ impl Default for IntegralConfig {
             integral_max_m_s3: 1.0,
             eso_bandwidth_rad_s: 20.0,
             eta1_min_m_s: None,
-            torque_limit_nm: None,
         }
     }
 }
@@ -86,62 +79,23 @@ pub struct IntegralController {
 }
 
 impl IntegralController {
-    /// Builds the controller from the vehicle, the controller's terrain belief, d0 [m], the
-    /// reference of D, the sample period [s] and the settings.
-    pub fn new(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-        cfg: IntegralConfig,
-    ) -> Result<Self, RobustError> {
-        let core = DflCore::new(
-            &params,
-            d0_m,
-            [cfg.k[1], cfg.k[2], cfg.k[3]],
-            reference,
-            sample_period_s,
-            cfg.eta1_min_m_s,
-            cfg.torque_limit_nm,
-        )?;
+    /// Builds the controller from its basis (vehicle, terrain belief, d0, reference, sample
+    /// period) and the settings.
+    pub fn new(basis: ControlBasis, cfg: IntegralConfig) -> Result<Self, RobustError> {
+        let k3 = [cfg.k[1], cfg.k[2], cfg.k[3]];
+        let core = DflCore::new(&basis, k3, cfg.eta1_min_m_s)?;
         non_negative("integral_enable_m", cfg.integral_enable_m)?;
         positive("integrand_max_m", cfg.integrand_max_m)?;
         non_negative("integral_max_m_s3", cfg.integral_max_m_s3)?;
-        let eso = ChainEso::new(
-            EsoConfig {
-                n_states: 3,
-                input_index: 2,
-                bandwidth_rad_s: cfg.eso_bandwidth_rad_s,
-            },
-            sample_period_s,
-        )?;
+        let eso = ChainEso::chain(3, 2, cfg.eso_bandwidth_rad_s, basis.sample_period_s)?;
         Ok(Self {
             cfg,
             core,
-            map: TorqueMap::new(params, nominal, d0_m),
+            map: basis.torque_map(),
             eso,
             r_applied: [0.0; 2],
             integral_m_s: [0.0; 2],
         })
-    }
-
-    /// The default settings ([`IntegralConfig::default`]).
-    pub fn with_defaults(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-    ) -> Result<Self, RobustError> {
-        Self::new(
-            params,
-            nominal,
-            d0_m,
-            reference,
-            sample_period_s,
-            IntegralConfig::default(),
-        )
     }
 
     /// The settings.
@@ -162,63 +116,61 @@ impl Controller for IntegralController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let cfg = self.cfg;
         let th = pose.theta_rad;
-        let d0 = self.core.d0_m;
-        let zeta = output_point(pose.x_m, pose.y_m, th, d0);
+        let zeta = output_point(pose.x_m, pose.y_m, th, self.core.d0_m);
         self.eso.update(zeta, self.r_applied, None);
-        let z = Estimate {
-            p_m: [self.eso.state(0, 0), self.eso.state(1, 0)],
-            d1_m_s: [self.eso.state(0, 1), self.eso.state(1, 1)],
-            d2_m_s2: [self.eso.state(0, 2), self.eso.state(1, 2)],
-        };
-        let (eta1, eta2) = self.core.eta(th, &z);
-        let (refs, delta) = self.core.error(pose.t_s, &z);
-        let mut r = self.core.state_feedback(&refs, &delta);
-        let ki = cfg.k[0];
-        let iterm = match cfg.frame {
-            IntegralFrame::Off => [0.0; 2],
-            IntegralFrame::World => [ki * self.integral_m_s[0], ki * self.integral_m_s[1]],
-            IntegralFrame::Body => {
-                rotate(th, [ki * self.integral_m_s[0], ki * self.integral_m_s[1]])
-            }
-        };
+        let smp = self
+            .core
+            .sample(pose.t_s, th, zeta, chain_estimate(&self.eso));
+        let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
+        let iterm = self.integral_term(th);
         r[0] += iterm[0];
         r[1] += iterm[1];
-        let a = self.core.actuate(th, eta1, eta2, r, &self.map);
+        let a = self
+            .core
+            .actuate(th, smp.eta1_m_s, smp.eta2_m_s, r, &self.map);
         self.r_applied = a.r_applied;
-        let pos_err = [delta[0][0], delta[1][0]];
-        if cfg.frame != IntegralFrame::Off
-            && ki != 0.0
-            && !a.saturated
-            && pos_err[0].hypot(pos_err[1]) < cfg.integral_enable_m
-        {
-            let raw = match cfg.frame {
-                IntegralFrame::Body => rotate_back(th, pos_err),
-                _ => pos_err,
-            };
-            let im = cfg.integrand_max_m;
-            let h = self.core.sample_period_s;
-            let next = [
-                self.integral_m_s[0] + h * raw[0].clamp(-im, im),
-                self.integral_m_s[1] + h * raw[1].clamp(-im, im),
-            ];
-            self.integral_m_s = clamp_norm(next, cfg.integral_max_m_s3 / ki.abs());
+        let pos_err = [smp.delta[0][0], smp.delta[1][0]];
+        if !a.saturated {
+            self.integrate(th, pos_err);
         }
         let k3 = [cfg.k[1], cfg.k[2], cfg.k[3]];
-        let trace = ControlTrace {
-            zeta_m: zeta,
-            zeta_hat_m: z.p_m,
-            zeta_d1_hat_m_s: z.d1_m_s,
-            zeta_d2_hat_m_s2: z.d2_m_s2,
-            zeta_ref_m: refs.p_m,
-            zeta_ref_d1_m_s: refs.d1_m_s,
-            zeta_ref_d2_m_s2: refs.d2_m_s2,
-            r_m_s3: r,
-            eta1_m_s: eta1,
-            eta2_m_s: eta2,
-            xi_m_s2: a.xi_m_s2,
-            k_gain: [k3, k3],
-            tau_raw: a.raw,
+        (a.tau, smp.trace(r, a.xi_m_s2, [k3, k3], a.raw))
+    }
+}
+
+impl IntegralController {
+    /// k_I I in the world frame [m/s³].
+    fn integral_term(&self, theta_rad: f64) -> [f64; 2] {
+        let ki = self.cfg.k[0];
+        let i = [ki * self.integral_m_s[0], ki * self.integral_m_s[1]];
+        match self.cfg.frame {
+            IntegralFrame::Off => [0.0; 2],
+            IntegralFrame::World => i,
+            IntegralFrame::Body => rotate(theta_rad, i),
+        }
+    }
+
+    /// Conditional integration of the position error with clamping (anti-windup); called only
+    /// while the torques are not saturated.
+    fn integrate(&mut self, theta_rad: f64, pos_err: [f64; 2]) {
+        let cfg = self.cfg;
+        let ki = cfg.k[0];
+        let enabled = cfg.frame != IntegralFrame::Off
+            && ki != 0.0
+            && pos_err[0].hypot(pos_err[1]) < cfg.integral_enable_m;
+        if !enabled {
+            return;
+        }
+        let raw = match cfg.frame {
+            IntegralFrame::Body => rotate_back(theta_rad, pos_err),
+            _ => pos_err,
         };
-        (a.tau, trace)
+        let im = cfg.integrand_max_m;
+        let h = self.core.sample_period_s;
+        let next = [
+            self.integral_m_s[0] + h * raw[0].clamp(-im, im),
+            self.integral_m_s[1] + h * raw[1].clamp(-im, im),
+        ];
+        self.integral_m_s = clamp_norm(next, cfg.integral_max_m_s3 / ki.abs());
     }
 }

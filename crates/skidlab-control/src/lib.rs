@@ -27,9 +27,8 @@ pub mod robust;
 pub use cascade::{
     CascadeConfig, CascadeController, CascadeEstimate, FrictionFeedforward, IntegralFrame,
 };
-pub use common::{RobustError, TorqueMap, wrap_angle_rad};
+pub use common::{ControlBasis, RobustError, TorqueMap, wrap_angle_rad};
 pub use dob::{DobConfig, DobController};
 pub use eso::{ChainEso, EsoConfig, EsoError};
 pub use icr::{IcrAdaptiveConfig, IcrAdaptiveController};
 pub use integral::{IntegralConfig, IntegralController, K_INTEGRAL_DEFAULT};
-pub use robust::RobustController;

@@ -5,11 +5,12 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
 use skidlab_core::{
-    ControlTrace, Controller, PlantTruth, PoseSample, TerrainParams, VehicleParams, WheelTorques,
+    ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
 };
 use skidlab_models::linearise::{alpha_inv_apply, beta, output_point, regularise_eta1};
 use skidlab_models::torque_law;
 
+use crate::dfl::{DflSample, chain_error};
 use crate::estimator::{Differentiator, Estimate};
 use crate::lyapunov::solve_lyapunov;
 use crate::reference::Trajectory;
@@ -189,7 +190,8 @@ impl PaperController {
 
     /// The true (ζ, ζ', ζ'') of a reduced-model truth, with the controller's own ξ as η̇1
     /// (exact on the reduced plant driven by the torque law). For diagnosis only.
-    pub fn oracle_estimate(&self, truth: &PlantTruth) -> (Estimate, f64, f64) {
+    #[cfg(feature = "test-support")]
+    pub fn oracle_estimate(&self, truth: &skidlab_core::PlantTruth) -> (Estimate, f64, f64) {
         let d0 = self.cfg.d0_m;
         let (s, c) = truth.theta_rad.sin_cos();
         let eta1 = truth.vx_m_s;
@@ -209,10 +211,22 @@ impl PaperController {
         )
     }
 
+    /// One control sample on the true state of a reduced-model truth at t [s] (the oracle
+    /// tests): [`PaperController::oracle_estimate`] in place of the estimator.
+    #[cfg(feature = "test-support")]
+    pub fn control_oracle(
+        &mut self,
+        t_s: f64,
+        truth: &skidlab_core::PlantTruth,
+    ) -> (WheelTorques, ControlTrace) {
+        let zeta = output_point(truth.x_m, truth.y_m, truth.theta_rad, self.cfg.d0_m);
+        let (z, eta1, eta2) = self.oracle_estimate(truth);
+        self.control(t_s, truth.theta_rad, zeta, &z, eta1, eta2)
+    }
+
     /// The control law from (θ, ζ estimate, η1, η2) at time t: returns the torques and trace and
-    /// advances ξ and K by one sample. Used by [`Controller::update`] with estimates and by the
-    /// oracle tests with true states.
-    pub fn control_from(
+    /// advances ξ and K by one sample.
+    fn control(
         &mut self,
         t_s: f64,
         theta_rad: f64,
@@ -223,15 +237,11 @@ impl PaperController {
     ) -> (WheelTorques, ControlTrace) {
         let ts = self.sample_period_s;
         let d0 = self.cfg.d0_m;
-        let refs = self.reference.eval(t_s);
+        let (refs, delta) = chain_error(&self.reference, t_s, z);
         let mut r = [0.0; 2];
         let k0 = Vector3::from(self.cfg.k0);
         for j in 0..2 {
-            let delta = Vector3::new(
-                z.p_m[j] - refs.p_m[j],
-                z.d1_m_s[j] - refs.d1_m_s[j],
-                z.d2_m_s2[j] - refs.d2_m_s2[j],
-            );
+            let delta = Vector3::from(delta[j]);
             r[j] = refs.d3_m_s3[j] + self.k[j].dot(&delta);
             if let Law::Adaptive { gamma, sigma, .. } = self.cfg.law {
                 let bpd = (self.p * delta)[2];
@@ -248,21 +258,16 @@ impl PaperController {
             [eta1, eta2],
             [self.xi_m_s2, v[1]],
         );
-        let trace = ControlTrace {
+        let sample = DflSample {
             zeta_m: zeta_meas,
-            zeta_hat_m: z.p_m,
-            zeta_d1_hat_m_s: z.d1_m_s,
-            zeta_d2_hat_m_s2: z.d2_m_s2,
-            zeta_ref_m: refs.p_m,
-            zeta_ref_d1_m_s: refs.d1_m_s,
-            zeta_ref_d2_m_s2: refs.d2_m_s2,
-            r_m_s3: r,
+            z: *z,
+            refs,
+            delta,
             eta1_m_s: eta1,
             eta2_m_s: eta2,
-            xi_m_s2: self.xi_m_s2,
-            k_gain: [self.k[0].into(), self.k[1].into()],
-            tau_raw: tau,
         };
+        let k_gain = [self.k[0].into(), self.k[1].into()];
+        let trace = sample.trace(r, self.xi_m_s2, k_gain, tau);
         self.xi_m_s2 += ts * v[0];
         self.r_prev = r;
         (tau, trace)
@@ -285,6 +290,6 @@ impl Controller for PaperController {
         if let Some(h) = self.heading.as_mut() {
             eta2 = -self.cfg.d0_m * h.update(pose.t_s, pose.theta_rad);
         }
-        self.control_from(pose.t_s, pose.theta_rad, zeta, &z, eta1, eta2)
+        self.control(pose.t_s, pose.theta_rad, zeta, &z, eta1, eta2)
     }
 }

@@ -14,85 +14,13 @@
 //! singular at rest; and it stays within a few millimetres under sensor noise, torque noise,
 //! actuator lag and sensor delay, the unmodelled effects the rapier plant adds.
 
-use skidlab_core::{
-    ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
-};
+use crate::cascade::{CascadeConfig, CascadeController};
+use crate::common::{ControlBasis, RobustError};
 
-use crate::cascade::{CascadeConfig, CascadeController, CascadeEstimate};
-use crate::common::RobustError;
-use crate::reference::Trajectory;
-
-/// The `robust` controller: a [`CascadeController`] with [`CascadeConfig::robust`].
-#[derive(Debug, Clone)]
-pub struct RobustController {
-    inner: CascadeController,
-}
-
-impl RobustController {
-    /// Builds the controller from the vehicle, the controller's terrain belief (μ, f_r, ε;
-    /// only used as a feedforward), d0 (output point, 0 < d0 < l_f) [m], the reference of D
-    /// and the sample period [s], with [`CascadeConfig::robust`] (no torque limit).
-    pub fn new(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-    ) -> Result<Self, RobustError> {
-        Self::with_config(
-            params,
-            nominal,
-            d0_m,
-            reference,
-            sample_period_s,
-            CascadeConfig::robust(),
-        )
-    }
-
-    /// The same with other settings (e.g. [`CascadeConfig::robust`] with a torque limit).
-    pub fn with_config(
-        params: VehicleParams,
-        nominal: TerrainParams,
-        d0_m: f64,
-        reference: Trajectory,
-        sample_period_s: f64,
-        cfg: CascadeConfig,
-    ) -> Result<Self, RobustError> {
-        let inner = CascadeController::new(params, nominal, d0_m, reference, sample_period_s, cfg)?
-            .with_name("robust");
-        Ok(Self { inner })
-    }
-
-    /// The settings.
-    pub fn config(&self) -> &CascadeConfig {
-        self.inner.config()
-    }
-
-    /// The observers' estimates at the last sample.
-    pub fn estimate(&self) -> &CascadeEstimate {
-        self.inner.estimate()
-    }
-
-    /// x̂_ICR [m].
-    pub fn x_icr_m(&self) -> f64 {
-        self.inner.x_icr_m()
-    }
-}
-
-impl Controller for RobustController {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-
-    fn estimator_name(&self) -> &str {
-        self.inner.estimator_name()
-    }
-
-    fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
-        self.inner.update(pose)
-    }
-
-    fn channels(&self) -> &[(String, f64)] {
-        self.inner.channels()
+impl CascadeController {
+    /// The `robust` controller: a [`CascadeController`] named `robust` with
+    /// [`CascadeConfig::robust`].
+    pub fn robust(basis: ControlBasis) -> Result<Self, RobustError> {
+        Ok(Self::new(basis, CascadeConfig::robust())?.with_name("robust"))
     }
 }

@@ -5,9 +5,9 @@
 #[path = "robust_support.rs"]
 mod support;
 
-use skidlab_control::{CascadeConfig, RobustController};
+use skidlab_control::{CascadeController, ControlBasis};
 use skidlab_sim::{Metrics, SensorConfig};
-use support::{PlantKind, Robot, TS, asphalt, belief, circle, run_case, summary};
+use support::{PlantKind, Robot, asphalt, basis, belief, circle, noisy_sensor, run_case, summary};
 
 fn run_robust(
     robot: Robot,
@@ -16,19 +16,11 @@ fn run_robust(
     sensor: SensorConfig,
     torque_limit_nm: Option<f64>,
 ) -> Metrics {
-    let cfg = CascadeConfig {
+    let b = ControlBasis {
         torque_limit_nm,
-        ..CascadeConfig::robust()
+        ..basis(robot, belief(asphalt(), mu_scale), circle())
     };
-    let mut c = RobustController::with_config(
-        robot.params(),
-        belief(asphalt(), mu_scale),
-        robot.d0_m(),
-        circle(),
-        TS,
-        cfg,
-    )
-    .expect("robust");
+    let mut c = CascadeController::robust(b).expect("robust");
     let m = run_case(robot, kind, &mut c, sensor, 100.0, torque_limit_nm, &mut []);
     eprintln!(
         "{} {} mu x{mu_scale} {sensor:?} limit {torque_limit_nm:?}: {}",
@@ -85,11 +77,7 @@ fn robust_tolerates_a_twenty_percent_mu_belief_error() {
 /// within 3 %.
 #[test]
 fn robust_with_sensor_noise_stays_within_three_sigma() {
-    let sensor = SensorConfig {
-        sigma_pos_m: 1e-3,
-        sigma_theta_rad: 1e-3,
-        delay_samples: 0,
-    };
+    let sensor = noisy_sensor();
     for robot in Robot::ALL {
         for kind in PlantKind::ALL {
             for mu in [1.0, 0.8, 1.2] {

@@ -9,32 +9,24 @@ mod support;
 
 use skidlab_control::{
     CascadeConfig, CascadeController, DobController, FrictionFeedforward, IcrAdaptiveController,
-    IntegralController, IntegralFrame, RobustController,
+    IntegralController, IntegralFrame,
 };
 use skidlab_core::Controller;
-use skidlab_sim::{Metrics, SensorConfig};
-use support::{PlantKind, Robot, TS, asphalt, belief, circle, run_case};
+use skidlab_sim::Metrics;
+use support::{PlantKind, Robot, asphalt, basis, belief, circle, robust_on_circle, run_plain};
 
 /// The μ belief factors compared.
 const BELIEFS: [f64; 3] = [1.0, 0.8, 1.2];
 
 fn make(name: &str, robot: Robot, mu_scale: f64) -> Box<dyn Controller> {
-    let (p, n, d0, tr) = (
-        robot.params(),
-        belief(asphalt(), mu_scale),
-        robot.d0_m(),
-        circle(),
-    );
+    let b = basis(robot, belief(asphalt(), mu_scale), circle());
+    let d = Default::default();
     match name {
-        "dob" => Box::new(DobController::with_defaults(p, n, d0, tr, TS).expect("dob")),
-        "integral" => {
-            Box::new(IntegralController::with_defaults(p, n, d0, tr, TS).expect("integral"))
-        }
-        "icr-adaptive" => {
-            Box::new(IcrAdaptiveController::with_defaults(p, n, d0, tr, TS).expect("icr"))
-        }
-        "cascade" => Box::new(CascadeController::with_defaults(p, n, d0, tr, TS).expect("cascade")),
-        _ => Box::new(RobustController::new(p, n, d0, tr, TS).expect("robust")),
+        "dob" => Box::new(DobController::new(b, d).expect("dob")),
+        "integral" => Box::new(IntegralController::new(b, d).expect("integral")),
+        "icr-adaptive" => Box::new(IcrAdaptiveController::new(b, d).expect("icr")),
+        "cascade" => Box::new(CascadeController::new(b, d).expect("cascade")),
+        _ => Box::new(robust_on_circle(robot, mu_scale)),
     }
 }
 
@@ -52,15 +44,7 @@ fn compare(name: &str) -> Vec<(Robot, PlantKind, f64, Metrics)> {
             for mu in BELIEFS {
                 let mut c = make(name, robot, mu);
                 assert_eq!(c.name(), name);
-                let m = run_case(
-                    robot,
-                    kind,
-                    c.as_mut(),
-                    SensorConfig::default(),
-                    100.0,
-                    None,
-                    &mut [],
-                );
+                let m = run_plain(robot, kind, c.as_mut());
                 let status = if m.completed { "" } else { " (diverged)" };
                 println!(
                     "| {name} | {} | {} | {mu:.1} | {:.2e}{status} | {} | {} | {:.1} | {:.0} |",
@@ -79,13 +63,19 @@ fn compare(name: &str) -> Vec<(Robot, PlantKind, f64, Metrics)> {
     out
 }
 
+/// Runs [`compare`] for `name` over every robot, plant and belief (a measurement: the rows of
+/// docs/robust-control.md).
+fn measure(name: &str) {
+    let rows = compare(name);
+    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
+}
+
 /// A measurement, not a check: prints the rows of docs/robust-control.md for `dob` (36 runs
 /// of 100 s). Run with `--ignored --nocapture`.
 #[test]
 #[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_dob() {
-    let rows = compare("dob");
-    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
+    measure("dob");
 }
 
 /// A measurement, not a check: prints the rows of docs/robust-control.md for `integral` (36 runs
@@ -93,8 +83,7 @@ fn compare_dob() {
 #[test]
 #[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_integral() {
-    let rows = compare("integral");
-    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
+    measure("integral");
 }
 
 /// A measurement, not a check: prints the rows of docs/robust-control.md for `icr-adaptive` (36 runs
@@ -102,8 +91,7 @@ fn compare_integral() {
 #[test]
 #[ignore = "measurement for docs/robust-control.md; run with --ignored --nocapture"]
 fn compare_icr_adaptive() {
-    let rows = compare("icr-adaptive");
-    assert_eq!(rows.len(), 2 * 2 * BELIEFS.len());
+    measure("icr-adaptive");
 }
 
 /// The reproduced cascade and `robust` track every case: measured final errors 3e-14 to
@@ -169,24 +157,9 @@ fn cascade_ablations() {
     for (label, cfg) in variants {
         for robot in Robot::ALL {
             for kind in PlantKind::ALL {
-                let mut c = CascadeController::new(
-                    robot.params(),
-                    asphalt(),
-                    robot.d0_m(),
-                    circle(),
-                    TS,
-                    cfg,
-                )
-                .expect("cascade");
-                let m = run_case(
-                    robot,
-                    kind,
-                    &mut c,
-                    SensorConfig::default(),
-                    100.0,
-                    None,
-                    &mut [],
-                );
+                let mut c = CascadeController::new(basis(robot, asphalt(), circle()), cfg)
+                    .expect("cascade");
+                let m = run_plain(robot, kind, &mut c);
                 assert!(m.completed, "{label}: {m:?}");
                 println!(
                     "| {label} | {} | {} | {:.2e} | {} | {} | {:.1} |",

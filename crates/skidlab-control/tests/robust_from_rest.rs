@@ -3,10 +3,12 @@
 #[path = "robust_support.rs"]
 mod support;
 
-use skidlab_control::{RobustController, Trajectory};
+use skidlab_control::{CascadeController, Trajectory};
 use skidlab_core::{Controller, PoseSample};
 use skidlab_sim::{Flow, Observer, SampleRecord, SensorConfig};
-use support::{PlantKind, Robot, TS, asphalt, belief, circle, run_case};
+use support::{
+    PlantKind, Robot, TS, asphalt, basis, circle, noisy_sensor, robust_on_circle, run_case,
+};
 
 /// Records the largest raw torque and whether anything the controller returned was
 /// non-finite, and a hash of the bits of every torque.
@@ -56,11 +58,7 @@ impl Observer for Watch {
 /// speed loop's acceleration limit of 2 m/s²).
 #[test]
 fn never_nan_and_torques_bounded_from_rest() {
-    let noisy = SensorConfig {
-        sigma_pos_m: 1e-3,
-        sigma_theta_rad: 1e-3,
-        delay_samples: 0,
-    };
+    let noisy = noisy_sensor();
     for robot in Robot::ALL {
         let bound = match robot {
             Robot::P3at => 10.0,
@@ -69,14 +67,7 @@ fn never_nan_and_torques_bounded_from_rest() {
         for kind in PlantKind::ALL {
             for mu in [0.8, 1.0, 1.2] {
                 for sensor in [SensorConfig::default(), noisy] {
-                    let mut c = RobustController::new(
-                        robot.params(),
-                        belief(asphalt(), mu),
-                        robot.d0_m(),
-                        circle(),
-                        TS,
-                    )
-                    .expect("robust");
+                    let mut c = robust_on_circle(robot, mu);
                     let mut w = Watch::default();
                     let m = run_case(robot, kind, &mut c, sensor, 20.0, None, &mut [&mut w]);
                     let case = format!("{} {} mu x{mu} {sensor:?}", robot.label(), kind.label());
@@ -103,8 +94,7 @@ fn a_standing_reference_at_rest_is_held_without_nan() {
             t_start_s: 0.0,
             duration_s: 1.0,
         };
-        let mut c =
-            RobustController::new(robot.params(), asphalt(), d0, still, TS).expect("robust");
+        let mut c = CascadeController::robust(basis(robot, asphalt(), still)).expect("robust");
         let mut pose = PoseSample {
             k: 0,
             t_s: 0.0,
@@ -130,8 +120,7 @@ fn a_standing_reference_at_rest_is_held_without_nan() {
 #[test]
 fn non_finite_poses_never_give_non_finite_torques() {
     let robot = Robot::P3at;
-    let mut c = RobustController::new(robot.params(), asphalt(), robot.d0_m(), circle(), TS)
-        .expect("robust");
+    let mut c = robust_on_circle(robot, 1.0);
     for k in 0..3000u64 {
         let bad = k == 0 || k % 700 == 3;
         let pose = PoseSample {
@@ -150,16 +139,11 @@ fn non_finite_poses_never_give_non_finite_torques() {
 /// sensor noise is seeded).
 #[test]
 fn runs_are_deterministic() {
-    let noisy = SensorConfig {
-        sigma_pos_m: 1e-3,
-        sigma_theta_rad: 1e-3,
-        delay_samples: 0,
-    };
+    let noisy = noisy_sensor();
     let mut hashes = Vec::new();
     for _ in 0..2 {
         let robot = Robot::Husky;
-        let mut c = RobustController::new(robot.params(), asphalt(), robot.d0_m(), circle(), TS)
-            .expect("robust");
+        let mut c = robust_on_circle(robot, 1.0);
         let mut w = Watch::default();
         run_case(
             robot,

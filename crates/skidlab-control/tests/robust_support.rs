@@ -2,7 +2,7 @@
 //! tests): the paper circle on the planar and reduced plants for both robots of issue 9.
 #![allow(dead_code)]
 
-use skidlab_control::Trajectory;
+use skidlab_control::{CascadeController, ControlBasis, Trajectory};
 use skidlab_core::{Controller, Plant, TerrainParams, VehicleParams};
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{Metrics, MetricsObserver, Observer, PoseSensor, SensorConfig, SimConfig, run};
@@ -88,6 +88,34 @@ pub fn circle() -> Trajectory {
 /// Control sample period [s].
 pub const TS: f64 = 1e-3;
 
+/// What a controller of `robot` is built from: its parameters, the terrain belief, d0 = l_f/2,
+/// the reference and [`TS`], no torque limit.
+pub fn basis(robot: Robot, nominal: TerrainParams, reference: Trajectory) -> ControlBasis {
+    ControlBasis {
+        params: robot.params(),
+        nominal,
+        d0_m: robot.d0_m(),
+        reference,
+        sample_period_s: TS,
+        torque_limit_nm: None,
+    }
+}
+
+/// `robust` (no torque limit of its own) on the paper circle with the μ belief scaled by
+/// `mu_scale`.
+pub fn robust_on_circle(robot: Robot, mu_scale: f64) -> CascadeController {
+    CascadeController::robust(basis(robot, belief(asphalt(), mu_scale), circle())).expect("robust")
+}
+
+/// Sensor noise σ_pos = 1 mm, σ_θ = 1 mrad, no delay.
+pub fn noisy_sensor() -> SensorConfig {
+    SensorConfig {
+        sigma_pos_m: 1e-3,
+        sigma_theta_rad: 1e-3,
+        delay_samples: 0,
+    }
+}
+
 /// A plant at rest at the origin heading +x, RK4 with 0.1 ms sub-steps.
 pub fn plant(robot: Robot, kind: PlantKind, terrain: TerrainParams) -> Box<dyn Plant> {
     let params = robot.params();
@@ -138,6 +166,19 @@ pub fn run_case(
     let m = metrics.metrics().expect("finished").clone();
     assert!(out.error.is_none() || !m.completed, "{out:?}");
     m
+}
+
+/// [`run_case`] of 100 s with a perfect sensor and no torque limit.
+pub fn run_plain(robot: Robot, kind: PlantKind, ctl: &mut dyn Controller) -> Metrics {
+    run_case(
+        robot,
+        kind,
+        ctl,
+        SensorConfig::default(),
+        100.0,
+        None,
+        &mut [],
+    )
 }
 
 /// A one-line summary of a run.

@@ -5,10 +5,10 @@
 #[path = "robust_support.rs"]
 mod support;
 
-use skidlab_control::{RobustController, Trajectory};
+use skidlab_control::{CascadeController, Trajectory};
 use skidlab_core::{Plant, PlantError, PlantTruth, WheelTorques};
 use skidlab_sim::{Metrics, MetricsObserver, PoseSensor, SensorConfig, SimConfig, run};
-use support::{PlantKind, Robot, TS, asphalt, circle, plant};
+use support::{PlantKind, Robot, TS, asphalt, basis, circle, noisy_sensor, plant};
 
 /// A plant behind a first-order actuator (time constant `tc_s`) that adds uniform torque
 /// noise of ±`noise_nm` per side and per sample (deterministic LCG).
@@ -63,8 +63,7 @@ fn run_on(
     sensor: SensorConfig,
     duration_s: f64,
 ) -> Metrics {
-    let mut c = RobustController::new(robot.params(), asphalt(), robot.d0_m(), tr.clone(), TS)
-        .expect("robust");
+    let mut c = CascadeController::robust(basis(robot, asphalt(), tr.clone())).expect("robust");
     let mut p = Actuated {
         inner: plant(robot, kind, asphalt()),
         tau: WheelTorques::default(),
@@ -102,6 +101,17 @@ fn torque_scale(robot: Robot) -> f64 {
     }
 }
 
+/// [`run_on`] on the paper circle for 100 s.
+fn on_circle(
+    robot: Robot,
+    kind: PlantKind,
+    tc_s: f64,
+    noise_nm: f64,
+    sensor: SensorConfig,
+) -> Metrics {
+    run_on(robot, kind, &circle(), tc_s, noise_nm, sensor, 100.0)
+}
+
 /// A 100 ms first-order lag between command and wheel torque, which the controller does not
 /// model: still below the 1 cm target. Measured: final error 4.8e-13 m (Husky planar) to
 /// 1.8 mm (P3-AT planar), settling 4.6-5.4 s. (With the inner gains of the reproduced cascade,
@@ -111,15 +121,7 @@ fn torque_scale(robot: Robot) -> f64 {
 fn robust_tolerates_a_100_ms_actuator_lag() {
     for robot in Robot::ALL {
         for kind in PlantKind::ALL {
-            let m = run_on(
-                robot,
-                kind,
-                &circle(),
-                0.1,
-                0.0,
-                SensorConfig::default(),
-                100.0,
-            );
+            let m = on_circle(robot, kind, 0.1, 0.0, SensorConfig::default());
             assert!(m.completed, "{m:?}");
             assert!(
                 m.final_error_m < 0.01,
@@ -137,22 +139,10 @@ fn robust_tolerates_a_100_ms_actuator_lag() {
 /// 2.3-3.3 mm.
 #[test]
 fn robust_rejects_torque_noise() {
-    let sensor = SensorConfig {
-        sigma_pos_m: 1e-3,
-        sigma_theta_rad: 1e-3,
-        delay_samples: 0,
-    };
+    let sensor = noisy_sensor();
     for robot in Robot::ALL {
         for kind in PlantKind::ALL {
-            let m = run_on(
-                robot,
-                kind,
-                &circle(),
-                0.0,
-                2.0 * torque_scale(robot),
-                sensor,
-                100.0,
-            );
+            let m = on_circle(robot, kind, 0.0, 2.0 * torque_scale(robot), sensor);
             assert!(m.completed, "{m:?}");
             assert!(
                 m.final_error_m < 5e-3,

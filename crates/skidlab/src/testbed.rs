@@ -3,7 +3,7 @@
 //!
 //! ```no_run
 //! use skidlab::{Plant, Testbed};
-//! # fn my_controller() -> skidlab_control::RobustController { unimplemented!() }
+//! # fn my_controller() -> skidlab_control::CascadeController { unimplemented!() }
 //! let report = Testbed::from_scenario("scenarios/paper-circle.toml")?
 //!     .plant(Plant::Rapier)
 //!     .out("out/mine")
