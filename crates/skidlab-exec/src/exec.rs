@@ -23,7 +23,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use skidlab_control::Trajectory;
-use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
+use skidlab_core::{ControlTrace, Controller, PoseSample, RefSample, WheelTorques};
 
 use crate::protocol::{
     END_LINE, Framing, Handshake, Ready, encode_sample, encode_sample_binary, end_record_binary,
@@ -595,6 +595,108 @@ fn check_timeout(name: &str, v: f64) -> Result<Duration, String> {
     }
 }
 
+/// A started child: its pipes and the thread that forwards its stderr.
+struct Started {
+    child: Child,
+    pid: u32,
+    stdin: ChildStdin,
+    stdout: ChildStdout,
+    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    stderr_done: Receiver<()>,
+}
+
+/// Checks what [`ExecController::spawn`] is given: a command, finite positive timeouts, the
+/// handshake's trajectory.
+fn check_config(
+    cfg: &ExecConfig,
+    handshake: &Handshake,
+    trajectory: &Trajectory,
+) -> Result<(), ExecFailure> {
+    if cfg.command.trim().is_empty() {
+        return Err(ExecFailure::Config("the command is empty".into()));
+    }
+    for (n, v) in [
+        ("startup_timeout_s", cfg.startup_timeout_s),
+        ("sample_timeout_s", cfg.sample_timeout_s),
+        ("end_timeout_s", cfg.end_timeout_s),
+    ] {
+        check_timeout(n, v).map_err(ExecFailure::Config)?;
+    }
+    if *trajectory != handshake.trajectory {
+        return Err(ExecFailure::Config(
+            "the trajectory differs from the handshake's".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Creates the transcript file, if one is asked for.
+fn open_transcript(cfg: &ExecConfig) -> Result<Option<BufWriter<File>>, ExecFailure> {
+    let Some(p) = &cfg.transcript else {
+        return Ok(None);
+    };
+    let f = File::create(p).map_err(|e| {
+        ExecFailure::Config(format!("cannot create transcript {}: {e}", p.display()))
+    })?;
+    Ok(Some(BufWriter::new(f)))
+}
+
+/// Starts `sh -c COMMAND` in a process group of its own with piped stdio, its stdin
+/// non-blocking and a thread forwarding its stderr; kills it again if any of that fails.
+fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
+    let mut cmd = Command::new("sh");
+    cmd.arg("-c")
+        .arg(&cfg.command)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0);
+    if let Some(d) = &cfg.working_dir {
+        cmd.current_dir(d);
+    }
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| ExecFailure::Spawn(format!("sh -c: {e}")))?;
+    let pid = child.id();
+    let (Some(stdin), Some(stdout), Some(stderr)) =
+        (child.stdin.take(), child.stdout.take(), child.stderr.take())
+    else {
+        kill_group(pid);
+        let _ = child.wait();
+        return Err(ExecFailure::Spawn("pipes not available".into()));
+    };
+    let tail = Arc::new(Mutex::new(VecDeque::new()));
+    let (done_tx, done_rx) = sync_channel(1);
+    let started = set_nonblocking(stdin.as_raw_fd())
+        .map_err(|e| format!("cannot make its stdin non-blocking: {e}"))
+        .and_then(|()| {
+            let (prefix, sink, tail, n) = (
+                cfg.stderr_prefix.clone(),
+                cfg.stderr.clone(),
+                tail.clone(),
+                cfg.stderr_tail_lines,
+            );
+            thread::Builder::new()
+                .name("ctrl-stderr".into())
+                .spawn(move || stderr_reader(stderr, prefix, sink, tail, n, done_tx))
+                .map(|_| ())
+                .map_err(|e| format!("cannot start a thread: {e}"))
+        });
+    if let Err(e) = started {
+        kill_group(pid);
+        let _ = child.wait();
+        return Err(ExecFailure::Spawn(e));
+    }
+    Ok(Started {
+        child,
+        pid,
+        stdin,
+        stdout,
+        stderr_tail: tail,
+        stderr_done: done_rx,
+    })
+}
+
 impl ExecController {
     /// Starts `sh -c COMMAND`, sends the handshake and waits for the ready line. The
     /// trajectory must be the handshake's: the controller evaluates ζ_ref and its three
@@ -615,81 +717,17 @@ impl ExecController {
                 stderr_tail: Vec::new(),
             }))
         };
-        if cfg.command.trim().is_empty() {
-            return Err(bare(ExecFailure::Config("the command is empty".into())));
-        }
-        for (n, v) in [
-            ("startup_timeout_s", cfg.startup_timeout_s),
-            ("sample_timeout_s", cfg.sample_timeout_s),
-            ("end_timeout_s", cfg.end_timeout_s),
-        ] {
-            check_timeout(n, v).map_err(|e| bare(ExecFailure::Config(e)))?;
-        }
-        if trajectory != handshake.trajectory {
-            return Err(bare(ExecFailure::Config(
-                "the trajectory differs from the handshake's".into(),
-            )));
-        }
-        let transcript = match &cfg.transcript {
-            Some(p) => Some(BufWriter::new(File::create(p).map_err(|e| {
-                bare(ExecFailure::Config(format!(
-                    "cannot create transcript {}: {e}",
-                    p.display()
-                )))
-            })?)),
-            None => None,
-        };
-        let mut cmd = Command::new("sh");
-        cmd.arg("-c")
-            .arg(&cfg.command)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .process_group(0);
-        if let Some(d) = &cfg.working_dir {
-            cmd.current_dir(d);
-        }
-        let mut child = cmd
-            .spawn()
-            .map_err(|e| bare(ExecFailure::Spawn(format!("sh -c: {e}"))))?;
-        let pid = child.id();
-        let (Some(stdin), Some(stdout), Some(stderr)) =
-            (child.stdin.take(), child.stdout.take(), child.stderr.take())
-        else {
-            kill_group(pid);
-            let _ = child.wait();
-            return Err(bare(ExecFailure::Spawn("pipes not available".into())));
-        };
-        let tail = Arc::new(Mutex::new(VecDeque::new()));
-        let (done_tx, done_rx) = sync_channel(1);
-        let started = set_nonblocking(stdin.as_raw_fd())
-            .map_err(|e| format!("cannot make its stdin non-blocking: {e}"))
-            .and_then(|()| {
-                let (prefix, sink, tail, n) = (
-                    cfg.stderr_prefix.clone(),
-                    cfg.stderr.clone(),
-                    tail.clone(),
-                    cfg.stderr_tail_lines,
-                );
-                thread::Builder::new()
-                    .name("ctrl-stderr".into())
-                    .spawn(move || stderr_reader(stderr, prefix, sink, tail, n, done_tx))
-                    .map(|_| ())
-                    .map_err(|e| format!("cannot start a thread: {e}"))
-            });
-        if let Err(e) = started {
-            kill_group(pid);
-            let _ = child.wait();
-            return Err(bare(ExecFailure::Spawn(e)));
-        }
+        check_config(cfg, &handshake, &trajectory).map_err(bare)?;
+        let transcript = open_transcript(cfg).map_err(bare)?;
+        let s = start_child(cfg).map_err(bare)?;
         let mut c = Self {
             cfg: cfg.clone(),
-            child,
-            pid,
-            stdin: Some(stdin),
-            stdout: LineReader::new(stdout),
-            stderr_tail: tail,
-            stderr_done: done_rx,
+            child: s.child,
+            pid: s.pid,
+            stdin: Some(s.stdin),
+            stdout: LineReader::new(s.stdout),
+            stderr_tail: s.stderr_tail,
+            stderr_done: s.stderr_done,
             d0_m: handshake.d0_m,
             trajectory,
             ready: Ready::default(),
@@ -1001,6 +1039,19 @@ fn write_all_by(
     Ok(())
 }
 
+/// The trace of an external controller (the pipe's, a Python callable's): the measured D at
+/// d0 [m] and the reference; everything else unknown (NaN).
+pub fn external_trace(pose: &PoseSample, r: &RefSample, d0_m: f64) -> ControlTrace {
+    let (s, c) = pose.theta_rad.sin_cos();
+    ControlTrace {
+        zeta_m: [pose.x_m + d0_m * c, pose.y_m + d0_m * s],
+        zeta_ref_m: r.p_m,
+        zeta_ref_d1_m_s: r.d1_m_s,
+        zeta_ref_d2_m_s2: r.d2_m_s2,
+        ..ControlTrace::default()
+    }
+}
+
 impl Drop for ExecController {
     fn drop(&mut self) {
         self.finish();
@@ -1022,14 +1073,7 @@ impl Controller for ExecController {
 
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let r = self.trajectory.eval(pose.t_s);
-        let (s, c) = pose.theta_rad.sin_cos();
-        let trace = ControlTrace {
-            zeta_m: [pose.x_m + self.d0_m * c, pose.y_m + self.d0_m * s],
-            zeta_ref_m: r.p_m,
-            zeta_ref_d1_m_s: r.d1_m_s,
-            zeta_ref_d2_m_s2: r.d2_m_s2,
-            ..ControlTrace::default()
-        };
+        let trace = external_trace(pose, &r, self.d0_m);
         let nan = WheelTorques::new(f64::NAN, f64::NAN);
         if self.failure.is_some() {
             return (nan, trace);

@@ -18,8 +18,8 @@ pub mod rate;
 
 pub use exec::{
     ExecConfig, ExecController, ExecError, ExecErrorDetails, ExecFailure, FailureProbe,
-    SharedLines, StderrSink,
+    SharedLines, StderrSink, external_trace,
 };
 pub use pd::{PD_TRACE, PdGains, PdLaw, PdOnD, PdStep};
-pub use protocol::{Handshake, PROTOCOL_VERSION, Ready};
+pub use protocol::{Handshake, PROTOCOL_VERSION, Ready, sample_fields};
 pub use rate::{PipeRate, measure_pipe_rate, pose_on_reference};

@@ -261,27 +261,54 @@ fn obj_at<'a>(v: &'a Value, key: &str) -> Result<&'a Value, String> {
     }
 }
 
+/// The pose keys of a sample, in protocol order (after `k`).
+pub const SAMPLE_POSE_KEYS: [&str; 4] = ["t_s", "x_m", "y_m", "theta_rad"];
+
+/// The keys of a sample's reference (`ref`), in protocol order, each an (x, y) pair.
+pub const SAMPLE_REF_KEYS: [&str; 4] = ["p_m", "d1_m_s", "d2_m_s2", "d3_m_s3"];
+
+/// The values of a sample after k, in protocol order: t_s, x_m, y_m, θ (the
+/// [`SAMPLE_POSE_KEYS`]), then ζ*, ζ*', ζ*'', ζ*''' as (x, y) pairs (the [`SAMPLE_REF_KEYS`]).
+/// Both framings and the Python bindings send these.
+pub fn sample_fields(pose: &PoseSample, r: &RefSample) -> [f64; 12] {
+    [
+        pose.t_s,
+        pose.x_m,
+        pose.y_m,
+        pose.theta_rad,
+        r.p_m[0],
+        r.p_m[1],
+        r.d1_m_s[0],
+        r.d1_m_s[1],
+        r.d2_m_s2[0],
+        r.d2_m_s2[1],
+        r.d3_m_s3[0],
+        r.d3_m_s3[1],
+    ]
+}
+
 /// Writes the sample line of sample k (without the newline) into `out` (cleared first).
 pub fn encode_sample(out: &mut String, pose: &PoseSample, r: &RefSample) {
     out.clear();
     out.push_str("{\"type\":\"sample\",\"k\":");
     let _ = write!(out, "{}", pose.k);
-    out.push_str(",\"t_s\":");
-    push_f64(out, pose.t_s);
-    out.push_str(",\"x_m\":");
-    push_f64(out, pose.x_m);
-    out.push_str(",\"y_m\":");
-    push_f64(out, pose.y_m);
-    out.push_str(",\"theta_rad\":");
-    push_f64(out, pose.theta_rad);
-    out.push_str(",\"ref\":{\"p_m\":");
-    push_pair(out, r.p_m);
-    out.push_str(",\"d1_m_s\":");
-    push_pair(out, r.d1_m_s);
-    out.push_str(",\"d2_m_s2\":");
-    push_pair(out, r.d2_m_s2);
-    out.push_str(",\"d3_m_s3\":");
-    push_pair(out, r.d3_m_s3);
+    let f = sample_fields(pose, r);
+    for (key, v) in SAMPLE_POSE_KEYS.iter().zip(f) {
+        out.push_str(",\"");
+        out.push_str(key);
+        out.push_str("\":");
+        push_f64(out, v);
+    }
+    out.push_str(",\"ref\":{");
+    for (i, key) in SAMPLE_REF_KEYS.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push('"');
+        out.push_str(key);
+        out.push_str("\":");
+        push_pair(out, [f[4 + 2 * i], f[5 + 2 * i]]);
+    }
     out.push_str("}}");
 }
 
@@ -371,20 +398,7 @@ pub fn reply_record_bytes(n_trace: usize) -> usize {
 pub fn encode_sample_binary(out: &mut Vec<u8>, pose: &PoseSample, r: &RefSample) {
     out.clear();
     out.extend_from_slice(&pose.k.to_le_bytes());
-    for v in [
-        pose.t_s,
-        pose.x_m,
-        pose.y_m,
-        pose.theta_rad,
-        r.p_m[0],
-        r.p_m[1],
-        r.d1_m_s[0],
-        r.d1_m_s[1],
-        r.d2_m_s2[0],
-        r.d2_m_s2[1],
-        r.d3_m_s3[0],
-        r.d3_m_s3[1],
-    ] {
+    for v in sample_fields(pose, r) {
         out.extend_from_slice(&v.to_le_bytes());
     }
 }

@@ -234,14 +234,7 @@ impl Controller for PyController {
         // The trace of an external controller (as the pipe's): the measured D and the
         // reference; its torques before saturation.
         let r = self.trajectory.eval(pose.t_s);
-        let (s, c) = pose.theta_rad.sin_cos();
-        let trace = ControlTrace {
-            zeta_m: [pose.x_m + self.d0_m * c, pose.y_m + self.d0_m * s],
-            zeta_ref_m: r.p_m,
-            zeta_ref_d1_m_s: r.d1_m_s,
-            zeta_ref_d2_m_s2: r.d2_m_s2,
-            ..ControlTrace::default()
-        };
+        let trace = skidlab_exec::external_trace(pose, &r, self.d0_m);
         let nan = WheelTorques::new(f64::NAN, f64::NAN);
         if self.failure.borrow().is_some() {
             return (nan, trace);

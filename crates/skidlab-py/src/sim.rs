@@ -193,19 +193,11 @@ impl Sim {
 
     fn obs_array(&self) -> [f64; 11] {
         match &self.last {
-            Some((_, p, r)) => [
-                p.x_m,
-                p.y_m,
-                p.theta_rad,
-                r.p_m[0],
-                r.p_m[1],
-                r.d1_m_s[0],
-                r.d1_m_s[1],
-                r.d2_m_s2[0],
-                r.d2_m_s2[1],
-                r.d3_m_s3[0],
-                r.d3_m_s3[1],
-            ],
+            Some((_, p, r)) => {
+                // The pipe's sample fields without t_s.
+                let f = skidlab_exec::sample_fields(p, r);
+                std::array::from_fn(|i| f[i + 1])
+            }
             None => [f64::NAN; 11],
         }
     }
