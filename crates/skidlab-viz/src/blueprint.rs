@@ -38,16 +38,9 @@ pub(crate) fn blueprint() -> Blueprint {
         .with_contents(["$origin/**"]);
     let log = TextLogView::new("Validation log").with_origin("/log");
     let right = Vertical::new([grid.into(), log.into()]).with_row_shares([0.88, 0.12]);
-    Blueprint::new(Horizontal::new([world.into(), right.into()]).with_column_shares([0.45, 0.55]))
-        .with_time_panel(
-            TimePanel::new()
-                .with_timeline(TIMELINE)
-                .with_play_state(PlayState::Following),
-        )
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_auto_views(false)
-        .with_auto_layout(false)
+    with_panels(Blueprint::new(
+        Horizontal::new([world.into(), right.into()]).with_column_shares([0.45, 0.55]),
+    ))
 }
 
 /// What a view of the per-run layout shows.
@@ -286,14 +279,19 @@ pub(crate) fn blueprint_for_runs(tabs: &[TabSpec]) -> Blueprint {
                 .into()
         })
         .collect();
-    Blueprint::new(Tabs::new(tab_containers))
-        .with_time_panel(
-            TimePanel::new()
-                .with_timeline(TIMELINE)
-                .with_play_state(PlayState::Following),
-        )
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_auto_views(false)
-        .with_auto_layout(false)
+    with_panels(Blueprint::new(Tabs::new(tab_containers)))
+}
+
+/// The panels of every skidlab blueprint: the time panel on `sim_time` following the newest
+/// data, the blueprint and selection panels collapsed, no automatic views or layout.
+fn with_panels(bp: Blueprint) -> Blueprint {
+    bp.with_time_panel(
+        TimePanel::new()
+            .with_timeline(TIMELINE)
+            .with_play_state(PlayState::Following),
+    )
+    .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+    .with_auto_views(false)
+    .with_auto_layout(false)
 }

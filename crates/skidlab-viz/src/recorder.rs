@@ -158,6 +158,125 @@ struct Slots {
     est_vel: usize,
 }
 
+/// Logs D and the controller's assumed ICR (d0) beside the CoM, in the base_link frame.
+fn log_markers(stream: &RecordingStream, run: &RunInfo<'_>) -> Result<(), VizError> {
+    let com = run.vehicle.com_in_base_m;
+    let path = format!("{}/markers", paths::vehicle(run.plant, run.controller));
+    stream
+        .log_static(
+            path.as_str(),
+            &Points3D::new([
+                [(com[0] + run.d0_m) as f32, com[1] as f32, 0.0],
+                [com[0] as f32, com[1] as f32, 0.0],
+            ])
+            .with_colors([rgba([200, 30, 200, 255]), rgba([20, 20, 20, 255])])
+            .with_radii([0.012])
+            .with_labels(["d0", "CoM"])
+            .with_show_labels(false),
+        )
+        .map_err(|e| log_err(&path, e))
+}
+
+/// Logs the static styles of a run's 3D entities; their positions come as columns (see
+/// `Frames`).
+fn log_styles(stream: &RecordingStream, p: &str, c: &str) -> Result<(), VizError> {
+    let color = run_color(p, c);
+    let root = paths::run_root(p, c);
+    let styles: [(String, &dyn rerun::AsComponents); 4] = [
+        (
+            format!("{root}/point_d"),
+            &Points3D::update_fields()
+                .with_colors([rgba(color)])
+                .with_radii([0.02]),
+        ),
+        (
+            format!("{root}/icr"),
+            &Points3D::update_fields()
+                .with_colors([rgba(color), rgba([20, 20, 20, 255])])
+                .with_radii([0.03, 0.015])
+                .with_labels(["ICR", "x_ICR"])
+                .with_show_labels(false),
+        ),
+        (
+            format!("{root}/velocity"),
+            &Arrows3D::update_fields().with_colors([rgba([20, 20, 20, 255])]),
+        ),
+        (
+            format!("{root}/trail"),
+            &LineStrips3D::update_fields()
+                .with_colors([rgba(color)])
+                .with_radii([rerun::Radius::new_ui_points(1.0)]),
+        ),
+    ];
+    for (path, a) in styles {
+        stream
+            .log_static(path.as_str(), a)
+            .map_err(|e| log_err(&path, e))?;
+    }
+    Ok(())
+}
+
+impl Slots {
+    /// Registers the scalar series of run (p, c) in `series`, each named `p/c <series>`.
+    fn register(series: &mut SeriesBuffer, p: &str, c: &str) -> Self {
+        let color = run_color(p, c);
+        let run_name = format!("{p}/{c}");
+        let names = |list: &[&str]| -> Vec<String> {
+            list.iter().map(|n| format!("{run_name} {n}")).collect()
+        };
+        let wheel_names = names(&WheelId::ALL.map(|w| w.label()));
+        let wheel_refs: Vec<&str> = wheel_names.iter().map(String::as_str).collect();
+        let gain_names = names(&GAIN_NAMES);
+        let gain_refs: Vec<&str> = gain_names.iter().map(String::as_str).collect();
+        let tau_names = names(&["τ_L", "τ_R"]);
+        let tau_refs: Vec<&str> = tau_names.iter().map(String::as_str).collect();
+        let pos_names = names(&["x", "y"]);
+        let pos_refs: Vec<&str> = pos_names.iter().map(String::as_str).collect();
+        let xy_colors = [GAIN_COLORS[0], GAIN_COLORS[3]];
+        let group = |g: &str| paths::run_group(p, c, g);
+        Self {
+            error: series.slot(
+                paths::run_plot("tracking", "error", p, c),
+                &[&run_name],
+                &[color],
+            ),
+            x_icr: series.slot(
+                paths::run_plot("icr", "x_icr", p, c),
+                &[&run_name],
+                &[color],
+            ),
+            icr_bounds: series.slot(
+                paths::ICR_BOUNDS.into(),
+                &["d0", "l_f", "−l_r"],
+                &[[200, 30, 200, 255], [90, 90, 90, 255], [90, 90, 90, 255]],
+            ),
+            slip: series.slot(group("slip"), &wheel_refs, &WHEEL_COLORS),
+            loads: series.slot(group("loads"), &wheel_refs, &WHEEL_COLORS),
+            static_loads: series.slot(
+                paths::STATIC_LOADS.into(),
+                &["static N_front", "static N_rear"],
+                &[[60, 60, 60, 255], [150, 150, 150, 255]],
+            ),
+            torques: series.slot(
+                group("torques"),
+                &tau_refs,
+                &[color, with_alpha(color, 140)],
+            ),
+            gains: series.slot(group("gains"), &gain_refs, &GAIN_COLORS),
+            est_pos: series.slot(
+                format!("{}/position", group("estimator")),
+                &pos_refs,
+                &xy_colors,
+            ),
+            est_vel: series.slot(
+                format!("{}/velocity", group("estimator")),
+                &pos_refs,
+                &xy_colors,
+            ),
+        }
+    }
+}
+
 /// Buffered 3D columns of one run: one row per recorded sample, sent with the series.
 #[derive(Debug, Default)]
 struct Frames {
@@ -240,111 +359,10 @@ impl RerunRecorder {
         let chassis = opts.chassis.unwrap_or_else(|| ChassisBox::from_vehicle(v));
         let ghost = opts.ghost.unwrap_or(p != "rapier");
         scene::log_vehicle(&stream, p, c, v, &chassis, ghost)?;
-        // D and the controller's assumed ICR, in the base_link frame.
-        let com = v.com_in_base_m;
-        let path = format!("{}/markers", paths::vehicle(p, c));
-        stream
-            .log_static(
-                path.as_str(),
-                &Points3D::new([
-                    [(com[0] + run.d0_m) as f32, com[1] as f32, 0.0],
-                    [com[0] as f32, com[1] as f32, 0.0],
-                ])
-                .with_colors([rgba([200, 30, 200, 255]), rgba([20, 20, 20, 255])])
-                .with_radii([0.012])
-                .with_labels(["d0", "CoM"])
-                .with_show_labels(false),
-            )
-            .map_err(|e| log_err(&path, e))?;
-
-        let color = run_color(p, c);
-        let root = paths::run_root(p, c);
-        // Styles are static; the positions come as columns (see `Frames`).
-        let styles: [(String, &dyn rerun::AsComponents); 4] = [
-            (
-                format!("{root}/point_d"),
-                &Points3D::update_fields()
-                    .with_colors([rgba(color)])
-                    .with_radii([0.02]),
-            ),
-            (
-                format!("{root}/icr"),
-                &Points3D::update_fields()
-                    .with_colors([rgba(color), rgba([20, 20, 20, 255])])
-                    .with_radii([0.03, 0.015])
-                    .with_labels(["ICR", "x_ICR"])
-                    .with_show_labels(false),
-            ),
-            (
-                format!("{root}/velocity"),
-                &Arrows3D::update_fields().with_colors([rgba([20, 20, 20, 255])]),
-            ),
-            (
-                format!("{root}/trail"),
-                &LineStrips3D::update_fields()
-                    .with_colors([rgba(color)])
-                    .with_radii([rerun::Radius::new_ui_points(1.0)]),
-            ),
-        ];
-        for (path, a) in styles {
-            stream
-                .log_static(path.as_str(), a)
-                .map_err(|e| log_err(&path, e))?;
-        }
-        let run_name = format!("{p}/{c}");
+        log_markers(&stream, &run)?;
+        log_styles(&stream, p, c)?;
         let mut series = SeriesBuffer::default();
-        let names = |list: &[&str]| -> Vec<String> {
-            list.iter().map(|n| format!("{run_name} {n}")).collect()
-        };
-        let wheel_names = names(&WheelId::ALL.map(|w| w.label()));
-        let wheel_refs: Vec<&str> = wheel_names.iter().map(String::as_str).collect();
-        let gain_names = names(&GAIN_NAMES);
-        let gain_refs: Vec<&str> = gain_names.iter().map(String::as_str).collect();
-        let tau_names = names(&["τ_L", "τ_R"]);
-        let tau_refs: Vec<&str> = tau_names.iter().map(String::as_str).collect();
-        let pos_names = names(&["x", "y"]);
-        let pos_refs: Vec<&str> = pos_names.iter().map(String::as_str).collect();
-        let xy_colors = [GAIN_COLORS[0], GAIN_COLORS[3]];
-        let slots = Slots {
-            error: series.slot(
-                paths::run_plot("tracking", "error", p, c),
-                &[&run_name],
-                &[color],
-            ),
-            x_icr: series.slot(
-                paths::run_plot("icr", "x_icr", p, c),
-                &[&run_name],
-                &[color],
-            ),
-            icr_bounds: series.slot(
-                paths::ICR_BOUNDS.into(),
-                &["d0", "l_f", "−l_r"],
-                &[[200, 30, 200, 255], [90, 90, 90, 255], [90, 90, 90, 255]],
-            ),
-            slip: series.slot(paths::run_group(p, c, "slip"), &wheel_refs, &WHEEL_COLORS),
-            loads: series.slot(paths::run_group(p, c, "loads"), &wheel_refs, &WHEEL_COLORS),
-            static_loads: series.slot(
-                paths::STATIC_LOADS.into(),
-                &["static N_front", "static N_rear"],
-                &[[60, 60, 60, 255], [150, 150, 150, 255]],
-            ),
-            torques: series.slot(
-                paths::run_group(p, c, "torques"),
-                &tau_refs,
-                &[color, with_alpha(color, 140)],
-            ),
-            gains: series.slot(paths::run_group(p, c, "gains"), &gain_refs, &GAIN_COLORS),
-            est_pos: series.slot(
-                format!("{}/position", paths::run_group(p, c, "estimator")),
-                &pos_refs,
-                &xy_colors,
-            ),
-            est_vel: series.slot(
-                format!("{}/velocity", paths::run_group(p, c, "estimator")),
-                &pos_refs,
-                &xy_colors,
-            ),
-        };
+        let slots = Slots::register(&mut series, p, c);
         let z_axle = v.wheels.iter().map(|w| w.origin_in_base_m[2]).sum::<f64>() / 4.0;
         let every_s = opts.record_every_s.unwrap_or(rec.record_every_s()).max(0.0);
         Ok(Self {
@@ -386,27 +404,6 @@ impl RerunRecorder {
             &Recording::from_stream(self.rec.clone()),
             &self.plant,
             &self.controller,
-        )
-    }
-
-    /// Logs one validation quantity of this run (see [`ValidationLogger::log_validation`]).
-    pub fn log_validation(
-        &self,
-        t_s: f64,
-        name: &str,
-        value: f64,
-        threshold: f64,
-        holds: bool,
-    ) -> Result<(), VizError> {
-        log_validation_to(
-            &self.rec,
-            &self.plant,
-            &self.controller,
-            t_s,
-            name,
-            value,
-            threshold,
-            holds,
         )
     }
 
@@ -645,34 +642,6 @@ impl Observer for RerunRecorder {
     }
 }
 
-/// Logs a validation quantity directly (not buffered).
-#[allow(clippy::too_many_arguments)]
-fn log_validation_to(
-    rec: &RecordingStream,
-    plant: &str,
-    controller: &str,
-    t_s: f64,
-    name: &str,
-    value: f64,
-    threshold: f64,
-    holds: bool,
-) -> Result<(), VizError> {
-    rec.set_duration_secs(TIMELINE, t_s);
-    for (series, v) in [
-        ("value", value),
-        ("threshold", threshold),
-        ("holds", if holds { 1.0 } else { 0.0 }),
-    ] {
-        if !v.is_finite() {
-            continue;
-        }
-        let path = paths::validation(name, plant, controller, series);
-        rec.log(path.as_str(), &Scalars::single(v))
-            .map_err(|e| log_err(&path, e))?;
-    }
-    Ok(())
-}
-
 /// The hook a validator calls to log validation quantities (‖f̂‖² against f⁺, x_ICR against
 /// its interval, verdicts) of one run, under
 /// `/plots/validation/{name}/{plant}/{controller}/{value,threshold,holds}`; a verdict change
@@ -820,16 +789,20 @@ impl ValidationLogger {
         threshold: f64,
         holds: bool,
     ) -> Result<(), VizError> {
-        log_validation_to(
-            &self.rec,
-            &self.plant,
-            &self.controller,
-            t_s,
-            name,
-            value,
-            threshold,
-            holds,
-        )?;
+        self.rec.set_duration_secs(TIMELINE, t_s);
+        for (series, v) in [
+            ("value", value),
+            ("threshold", threshold),
+            ("holds", if holds { 1.0 } else { 0.0 }),
+        ] {
+            if !v.is_finite() {
+                continue;
+            }
+            let path = paths::validation(name, &self.plant, &self.controller, series);
+            self.rec
+                .log(path.as_str(), &Scalars::single(v))
+                .map_err(|e| log_err(&path, e))?;
+        }
         if self.last.iter().all(|(n, _, _)| n != name) {
             self.name_series(name)?;
         }

@@ -2,7 +2,7 @@
 
 use rerun::components::FillMode;
 use rerun::{Boxes3D, Cylinders3D, LineStrips3D, Mesh3D, RecordingStream};
-use skidlab_core::{RegionShape, TerrainMap};
+use skidlab_core::{Region, RegionShape, TerrainMap};
 use skidlab_urdf::Vehicle;
 
 use crate::VizError;
@@ -58,6 +58,27 @@ pub(crate) fn log_world(
             .chain([[0.0, 0.0]]),
         1.5,
     );
+    log_ground(rec, terrain, b)?;
+    for (i, region) in terrain.regions.iter().enumerate() {
+        log_region(rec, i, region)?;
+    }
+    let strip: Vec<[f32; 3]> = reference_xy_m
+        .iter()
+        .map(|p| [p[0] as f32, p[1] as f32, 0.005])
+        .collect();
+    rec.log_static(
+        paths::REFERENCE,
+        &LineStrips3D::new([strip])
+            .with_colors([rgba([200, 30, 200, 255])])
+            .with_radii([rerun::Radius::new_ui_points(1.5)])
+            .with_labels(["reference ζ*"]),
+    )
+    .map_err(|e| log_err(paths::REFERENCE, e))
+}
+
+/// Logs the ground slab over the bounds `b` (x_min, x_max, y_min, y_max), coloured by the
+/// base material's μ.
+fn log_ground(rec: &RecordingStream, terrain: &TerrainMap, b: [f64; 4]) -> Result<(), VizError> {
     let base = &terrain.base;
     rec.log_static(
         paths::GROUND,
@@ -77,77 +98,66 @@ pub(crate) fn log_world(
         .with_fill_mode(FillMode::Solid)
         .with_labels([format!("{} μ={:.2}", base.name, base.mu)]),
     )
-    .map_err(|e| log_err(paths::GROUND, e))?;
+    .map_err(|e| log_err(paths::GROUND, e))
+}
 
-    for (i, region) in terrain.regions.iter().enumerate() {
-        let path = format!("{}/{i}", paths::TERRAIN);
-        let label = format!("{} μ={:.2}", region.material.name, region.material.mu);
-        let color = rgba(mu_color(region.material.mu));
-        match &region.shape {
-            RegionShape::Rect {
-                x_min_m,
-                x_max_m,
-                y_min_m,
-                y_max_m,
-            } => rec.log_static(
+/// Logs terrain region `i`: a patch just above the ground, coloured by its μ (a rectangle as
+/// a box, a polygon as a triangulated mesh with an outline).
+fn log_region(rec: &RecordingStream, i: usize, region: &Region) -> Result<(), VizError> {
+    let path = format!("{}/{i}", paths::TERRAIN);
+    let label = format!("{} μ={:.2}", region.material.name, region.material.mu);
+    let color = rgba(mu_color(region.material.mu));
+    match &region.shape {
+        RegionShape::Rect {
+            x_min_m,
+            x_max_m,
+            y_min_m,
+            y_max_m,
+        } => rec.log_static(
+            path.as_str(),
+            &Boxes3D::from_centers_and_sizes(
+                [[
+                    (0.5 * (x_min_m + x_max_m)) as f32,
+                    (0.5 * (y_min_m + y_max_m)) as f32,
+                    0.5 * PATCH_Z_M,
+                ]],
+                [[
+                    (x_max_m - x_min_m) as f32,
+                    (y_max_m - y_min_m) as f32,
+                    PATCH_Z_M,
+                ]],
+            )
+            .with_colors([color])
+            .with_fill_mode(FillMode::Solid)
+            .with_labels([label]),
+        ),
+        RegionShape::Polygon { vertices_m } => {
+            let pos: Vec<[f32; 3]> = vertices_m
+                .iter()
+                .map(|v| [v[0] as f32, v[1] as f32, PATCH_Z_M])
+                .collect();
+            let tris = triangulate(vertices_m);
+            rec.log_static(
                 path.as_str(),
-                &Boxes3D::from_centers_and_sizes(
-                    [[
-                        (0.5 * (x_min_m + x_max_m)) as f32,
-                        (0.5 * (y_min_m + y_max_m)) as f32,
-                        0.5 * PATCH_Z_M,
-                    ]],
-                    [[
-                        (x_max_m - x_min_m) as f32,
-                        (y_max_m - y_min_m) as f32,
-                        PATCH_Z_M,
-                    ]],
-                )
-                .with_colors([color])
-                .with_fill_mode(FillMode::Solid)
-                .with_labels([label]),
-            ),
-            RegionShape::Polygon { vertices_m } => {
-                let pos: Vec<[f32; 3]> = vertices_m
-                    .iter()
-                    .map(|v| [v[0] as f32, v[1] as f32, PATCH_Z_M])
-                    .collect();
-                let tris = triangulate(vertices_m);
+                &Mesh3D::new(pos.clone())
+                    .with_triangle_indices(tris)
+                    .with_albedo_factor(color),
+            )
+            .and_then(|()| {
+                let mut outline = pos;
+                if let Some(first) = outline.first().copied() {
+                    outline.push(first);
+                }
                 rec.log_static(
-                    path.as_str(),
-                    &Mesh3D::new(pos.clone())
-                        .with_triangle_indices(tris)
-                        .with_albedo_factor(color),
+                    format!("{path}/outline"),
+                    &LineStrips3D::new([outline])
+                        .with_colors([rgba([60, 60, 60, 255])])
+                        .with_labels([label]),
                 )
-                .and_then(|()| {
-                    let mut outline = pos;
-                    if let Some(first) = outline.first().copied() {
-                        outline.push(first);
-                    }
-                    rec.log_static(
-                        format!("{path}/outline"),
-                        &LineStrips3D::new([outline])
-                            .with_colors([rgba([60, 60, 60, 255])])
-                            .with_labels([label]),
-                    )
-                })
-            }
+            })
         }
-        .map_err(|e| log_err(&path, e))?;
     }
-
-    let strip: Vec<[f32; 3]> = reference_xy_m
-        .iter()
-        .map(|p| [p[0] as f32, p[1] as f32, 0.005])
-        .collect();
-    rec.log_static(
-        paths::REFERENCE,
-        &LineStrips3D::new([strip])
-            .with_colors([rgba([200, 30, 200, 255])])
-            .with_radii([rerun::Radius::new_ui_points(1.5)])
-            .with_labels(["reference ζ*"]),
-    )
-    .map_err(|e| log_err(paths::REFERENCE, e))
+    .map_err(|e| log_err(&path, e))
 }
 
 /// Logs the chassis box and the wheel cylinders of one run's vehicle (static, in the
