@@ -552,94 +552,25 @@ fn finish(
     let total = combine(&lumps);
     let (m, com) = (total.m, total.com);
     let yaw_inertia = total.inertia[2][2];
-
-    let radii = wheels.clone().map(|w| w.radius_m);
-    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
-    let r_max = radii.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if r_max - r_min > RADIUS_TOLERANCE_M {
-        return Err(UrdfError::RadiusMismatch {
-            path,
-            links: wheels.iter().map(|w| w.link_name.clone()).collect(),
-            radii_m: radii,
-        });
-    }
-    let radius = radii.iter().sum::<f64>() / 4.0;
-    let [fl, fr, rl, rr] = &wheels;
-    let x = |w: &WheelInfo| w.centre_in_base_m[0];
-    let y = |w: &WheelInfo| w.centre_in_base_m[1];
-    for (left, right) in [(fl, fr), (rl, rr)] {
-        if !(y(left) > com[1] && y(right) < com[1]) {
-            return Err(UrdfError::NotSkidSteer {
-                path,
-                reason: format!(
-                    "wheels are not on both sides of the CoM (y_com = {} m): joint `{}` at \
-                     y = {} m should be left (+y) of it, joint `{}` at y = {} m right (-y)",
-                    com[1],
-                    left.joint_name,
-                    y(left),
-                    right.joint_name,
-                    y(right)
-                ),
-            });
-        }
-    }
-    let x_front = 0.5 * (x(fl) + x(fr));
-    let x_rear = 0.5 * (x(rl) + x(rr));
-    let l_f = x_front - com[0];
-    let l_r = com[0] - x_rear;
-    for (l, what, xa, a, b) in [
-        ("l_f", "behind the front", x_front, fl, fr),
-        ("l_r", "ahead of the rear", x_rear, rl, rr),
-    ] {
-        let v = if l == "l_f" { l_f } else { l_r };
-        if v.is_nan() || v <= 0.0 {
-            return Err(UrdfError::NotSkidSteer {
-                path,
-                reason: format!(
-                    "the CoM (x = {} m) is not {what} axle (x = {xa} m from joints `{}`, \
-                     `{}`): {l} = {v} m must be > 0",
-                    com[0], a.joint_name, b.joint_name
-                ),
-            });
-        }
-    }
-    let y_left = 0.5 * (y(fl) + y(rl));
-    let y_right = 0.5 * (y(fr) + y(rr));
-    let c = 0.25 * ((y(fl) - y(fr)) + (y(rl) - y(rr)));
-    let params = VehicleParams::new(m, yaw_inertia, l_f, l_r, c, radius).map_err(|source| {
-        UrdfError::Params {
+    let radius = common_radius(&path, &wheels)?;
+    check_sides(&path, &wheels, com)?;
+    let axles = Axles::of(&path, &wheels, com)?;
+    let params = VehicleParams::new(m, yaw_inertia, axles.l_f, axles.l_r, axles.c, radius)
+        .map_err(|source| UrdfError::Params {
             path: path.clone(),
             source,
-        }
-    })?;
+        })?;
+    let (y_left, y_right) = (axles.y_left, axles.y_right);
     let lateral_offset_m = com[1] - 0.5 * (y_left + y_right);
-    let loads = static_loads_n(m, [com[0], com[1]], x_front, x_rear, y_left, y_right);
-    let track = y_left - y_right;
-    if lateral_offset_m.abs() > 0.01 * track {
-        let model = params.static_loads_n();
-        let worst = (0..4)
-            .map(|k| (loads[k] - model[k]).abs())
-            .fold(0.0, f64::max);
-        cx.warn(
-            None,
-            format!(
-                "the CoM is {:.4} m {} of the middle of the wheels ({:.1} % of the track {:.4} m, \
-                 above 1 %): the static loads below include it (left {:.1} N, right {:.1} N), \
-                 the Caracciolo model assumes the CoM on the centre line (its static loads \
-                 differ by up to {worst:.1} N per wheel)",
-                lateral_offset_m.abs(),
-                if lateral_offset_m > 0.0 {
-                    "left"
-                } else {
-                    "right"
-                },
-                100.0 * lateral_offset_m.abs() / track,
-                track,
-                loads[0] + loads[2],
-                loads[1] + loads[3],
-            ),
-        );
-    }
+    let loads = static_loads_n(
+        m,
+        [com[0], com[1]],
+        axles.x_front,
+        axles.x_rear,
+        y_left,
+        y_right,
+    );
+    warn_lateral_offset(&mut cx, &params, lateral_offset_m, y_left - y_right, &loads);
     let torque_limit = torque_limit(&wheels, m, radius);
     crate::plausible::check(&mut cx, &chassis, &wheels, radius);
     Ok(Vehicle {
@@ -657,6 +588,135 @@ fn finish(
         torque_limit,
         warnings: cx.warnings,
     })
+}
+
+/// The wheel radius R: the mean of the four, which must agree within
+/// [`RADIUS_TOLERANCE_M`].
+fn common_radius(path: &str, wheels: &[WheelInfo; 4]) -> Result<f64, UrdfError> {
+    let radii = wheels.clone().map(|w| w.radius_m);
+    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
+    let r_max = radii.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if r_max - r_min > RADIUS_TOLERANCE_M {
+        return Err(UrdfError::RadiusMismatch {
+            path: path.to_owned(),
+            links: wheels.iter().map(|w| w.link_name.clone()).collect(),
+            radii_m: radii,
+        });
+    }
+    Ok(radii.iter().sum::<f64>() / 4.0)
+}
+
+/// Checks that each axle has its left wheel at +y and its right wheel at −y of the CoM.
+fn check_sides(path: &str, wheels: &[WheelInfo; 4], com: [f64; 3]) -> Result<(), UrdfError> {
+    let [fl, fr, rl, rr] = wheels;
+    let y = |w: &WheelInfo| w.centre_in_base_m[1];
+    for (left, right) in [(fl, fr), (rl, rr)] {
+        if !(y(left) > com[1] && y(right) < com[1]) {
+            return Err(UrdfError::NotSkidSteer {
+                path: path.to_owned(),
+                reason: format!(
+                    "wheels are not on both sides of the CoM (y_com = {} m): joint `{}` at \
+                     y = {} m should be left (+y) of it, joint `{}` at y = {} m right (-y)",
+                    com[1],
+                    left.joint_name,
+                    y(left),
+                    right.joint_name,
+                    y(right)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The axles' positions in the base frame and the arms of the CoM.
+struct Axles {
+    /// x of the front and rear axles [m].
+    x_front: f64,
+    x_rear: f64,
+    /// y of the left and right wheel lines [m].
+    y_left: f64,
+    y_right: f64,
+    /// l_f, l_r: the CoM's distances to the front and rear axles [m] (both > 0).
+    l_f: f64,
+    l_r: f64,
+    /// c: half the track [m].
+    c: f64,
+}
+
+impl Axles {
+    /// The axles of the four wheels; an error if the CoM is not between them.
+    fn of(path: &str, wheels: &[WheelInfo; 4], com: [f64; 3]) -> Result<Self, UrdfError> {
+        let [fl, fr, rl, rr] = wheels;
+        let x = |w: &WheelInfo| w.centre_in_base_m[0];
+        let y = |w: &WheelInfo| w.centre_in_base_m[1];
+        let x_front = 0.5 * (x(fl) + x(fr));
+        let x_rear = 0.5 * (x(rl) + x(rr));
+        let l_f = x_front - com[0];
+        let l_r = com[0] - x_rear;
+        for (l, what, xa, a, b) in [
+            ("l_f", "behind the front", x_front, fl, fr),
+            ("l_r", "ahead of the rear", x_rear, rl, rr),
+        ] {
+            let v = if l == "l_f" { l_f } else { l_r };
+            if v.is_nan() || v <= 0.0 {
+                return Err(UrdfError::NotSkidSteer {
+                    path: path.to_owned(),
+                    reason: format!(
+                        "the CoM (x = {} m) is not {what} axle (x = {xa} m from joints `{}`, \
+                         `{}`): {l} = {v} m must be > 0",
+                        com[0], a.joint_name, b.joint_name
+                    ),
+                });
+            }
+        }
+        Ok(Self {
+            x_front,
+            x_rear,
+            y_left: 0.5 * (y(fl) + y(rl)),
+            y_right: 0.5 * (y(fr) + y(rr)),
+            l_f,
+            l_r,
+            c: 0.25 * ((y(fl) - y(fr)) + (y(rl) - y(rr))),
+        })
+    }
+}
+
+/// Warns when the CoM is more than 1 % of the track off the middle of the wheels: the static
+/// loads include the offset, the Caracciolo model does not.
+fn warn_lateral_offset(
+    cx: &mut Ctx<'_>,
+    params: &VehicleParams,
+    lateral_offset_m: f64,
+    track: f64,
+    loads: &[f64; 4],
+) {
+    if lateral_offset_m.abs() <= 0.01 * track {
+        return;
+    }
+    let model = params.static_loads_n();
+    let worst = (0..4)
+        .map(|k| (loads[k] - model[k]).abs())
+        .fold(0.0, f64::max);
+    cx.warn(
+        None,
+        format!(
+            "the CoM is {:.4} m {} of the middle of the wheels ({:.1} % of the track {:.4} m, \
+             above 1 %): the static loads below include it (left {:.1} N, right {:.1} N), \
+             the Caracciolo model assumes the CoM on the centre line (its static loads \
+             differ by up to {worst:.1} N per wheel)",
+            lateral_offset_m.abs(),
+            if lateral_offset_m > 0.0 {
+                "left"
+            } else {
+                "right"
+            },
+            100.0 * lateral_offset_m.abs() / track,
+            track,
+            loads[0] + loads[2],
+            loads[1] + loads[3],
+        ),
+    );
 }
 
 /// Twice the smallest wheel-joint effort per side when all four give one, else m g R.

@@ -194,37 +194,31 @@ fn wheel_on_a_movable_link_is_locked_with_a_warning() {
     assert!(v.warnings[0].at.is_some());
 }
 
+/// The reason of the `InvalidTree` error that `urdf` gives (panics on anything else).
+fn invalid_tree_reason(urdf: &str) -> String {
+    match parse_vehicle(urdf, "t") {
+        Err(UrdfError::InvalidTree { reason, .. }) => reason,
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The tricky robot with one more fixed joint from `parent` to `child`.
+fn with_extra_joint(parent: &str, child: &str) -> String {
+    tricky().replace(
+        "</robot>",
+        &format!(
+            r#"<joint name="extra" type="fixed"><parent link="{parent}"/><child link="{child}"/></joint></robot>"#
+        ),
+    )
+}
+
 #[test]
 fn duplicate_names_and_loops() {
     let dup = tricky().replace(r#"<link name="payload">"#, r#"<link name="axle_mount">"#);
-    assert!(matches!(
-        parse_vehicle(&dup, "t"),
-        Err(UrdfError::InvalidTree { .. })
-    ));
-    let two_parents = tricky().replace(
-        "</robot>",
-        r#"<joint name="extra" type="fixed"><parent link="base_link"/><child link="payload"/></joint></robot>"#,
-    );
-    match parse_vehicle(&two_parents, "t") {
-        Err(UrdfError::InvalidTree { reason, .. }) => assert!(reason.contains("payload")),
-        other => panic!("{other:?}"),
-    }
-    let self_loop = tricky().replace(
-        "</robot>",
-        r#"<joint name="extra" type="fixed"><parent link="base_footprint"/><child link="base_footprint"/></joint></robot>"#,
-    );
-    assert!(matches!(
-        parse_vehicle(&self_loop, "t"),
-        Err(UrdfError::InvalidTree { .. })
-    ));
-    let cycle = tricky().replace(
-        "</robot>",
-        r#"<joint name="extra" type="fixed"><parent link="payload"/><child link="base_footprint"/></joint></robot>"#,
-    );
-    assert!(matches!(
-        parse_vehicle(&cycle, "t"),
-        Err(UrdfError::InvalidTree { .. })
-    ));
+    invalid_tree_reason(&dup);
+    assert!(invalid_tree_reason(&with_extra_joint("base_link", "payload")).contains("payload"));
+    invalid_tree_reason(&with_extra_joint("base_footprint", "base_footprint"));
+    invalid_tree_reason(&with_extra_joint("payload", "base_footprint"));
 }
 
 #[test]

@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-use quick_xml::events::{BytesStart, Event};
+use quick_xml::events::{BytesEnd, BytesStart, Event};
 use serde::Serialize;
 
 use crate::UrdfError;
@@ -167,22 +167,96 @@ struct Frame {
     pos: Pos,
 }
 
+/// The state of the pass: open elements, what has been found, text ranges to blank.
+struct Scanner<'a> {
+    path: &'a str,
+    stack: Vec<Frame>,
+    out: Scan,
+    blank: Vec<(usize, usize)>,
+    current_link: Option<String>,
+    saw_robot: bool,
+}
+
+impl Scanner<'_> {
+    /// A syntax error at `pos` in `element`.
+    fn err(&self, pos: Pos, element: &str, message: String) -> UrdfError {
+        UrdfError::Syntax {
+            path: self.path.to_owned(),
+            line: pos.line,
+            column: pos.column,
+            element: element.to_owned(),
+            message,
+        }
+    }
+
+    /// An opening (or empty) element at `pos`: depth limit, the root must be `<robot>`, the
+    /// checks of a URDF element; pushed unless it is empty.
+    fn open(&mut self, e: &BytesStart<'_>, is_empty: bool, pos: Pos) -> Result<(), UrdfError> {
+        let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+        if self.stack.len() + 1 > MAX_DEPTH {
+            return Err(self.err(
+                pos,
+                &name,
+                format!("elements nested deeper than {MAX_DEPTH} levels"),
+            ));
+        }
+        let parent = self.stack.last();
+        let parent_name = parent.map(|f| f.name.clone()).unwrap_or_default();
+        let urdf = match parent {
+            None => true,
+            Some(p) => p.urdf && URDF_ELEMENTS.contains(&name.as_str()),
+        };
+        if parent.is_none() {
+            if name != "robot" {
+                return Err(self.err(
+                    pos,
+                    &name,
+                    format!("the root element is <{name}>; a URDF's root is <robot>"),
+                ));
+            }
+            self.saw_robot = true;
+        }
+        if urdf {
+            check_element(
+                e,
+                &name,
+                &parent_name,
+                pos,
+                &mut self.out,
+                &mut self.current_link,
+            )
+            .map_err(|m| self.err(pos, &name, m))?;
+        }
+        if !is_empty {
+            self.stack.push(Frame { name, urdf, pos });
+        } else if name == "link" && parent_name == "robot" {
+            self.current_link = None;
+        }
+        Ok(())
+    }
+
+    /// A closing element.
+    fn close(&mut self, e: &BytesEnd<'_>) {
+        let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+        self.stack.pop();
+        if name == "link" && self.stack.len() == 1 {
+            self.current_link = None;
+        }
+    }
+}
+
 /// Runs the pass over `text`; `path` labels errors.
 pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
     let lines = Lines::new(text);
     let mut reader = quick_xml::Reader::from_str(text);
     reader.config_mut().check_end_names = true;
-    let mut stack: Vec<Frame> = Vec::new();
-    let mut out = Scan::default();
-    let mut blank: Vec<(usize, usize)> = Vec::new();
-    let mut current_link: Option<String> = None;
-    let mut saw_robot = false;
-    let err = |pos: Pos, element: &str, message: String| UrdfError::Syntax {
-        path: path.to_owned(),
-        line: pos.line,
-        column: pos.column,
-        element: element.to_owned(),
-        message,
+    let mut sc = Scanner {
+        path,
+        stack: Vec::new(),
+        out: Scan::default(),
+        blank: Vec::new(),
+        current_link: None,
+        saw_robot: false,
     };
     loop {
         let start = reader.buffer_position();
@@ -190,70 +264,31 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
             Ok(e) => e,
             Err(e) => {
                 let pos = lines.pos(reader.error_position());
-                let element = stack.last().map(|f| f.name.as_str()).unwrap_or("document");
-                return Err(err(pos, element, format!("malformed XML: {e}")));
+                let element = sc
+                    .stack
+                    .last()
+                    .map(|f| f.name.as_str())
+                    .unwrap_or("document");
+                return Err(sc.err(pos, element, format!("malformed XML: {e}")));
             }
         };
         let pos = lines.pos(start);
         match event {
-            Event::Start(_) | Event::Empty(_) => {
-                let (e, is_empty) = match &event {
-                    Event::Start(e) => (e, false),
-                    Event::Empty(e) => (e, true),
-                    _ => continue,
-                };
-                let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
-                if stack.len() + 1 > MAX_DEPTH {
-                    return Err(err(
-                        pos,
-                        &name,
-                        format!("elements nested deeper than {MAX_DEPTH} levels"),
-                    ));
-                }
-                let parent = stack.last();
-                let parent_name = parent.map(|f| f.name.as_str()).unwrap_or("");
-                if parent.is_none() {
-                    if name != "robot" {
-                        return Err(err(
-                            pos,
-                            &name,
-                            format!("the root element is <{name}>; a URDF's root is <robot>"),
-                        ));
-                    }
-                    saw_robot = true;
-                }
-                let urdf = match parent {
-                    None => true,
-                    Some(p) => p.urdf && URDF_ELEMENTS.contains(&name.as_str()),
-                };
-                if urdf {
-                    check_element(e, &name, parent_name, pos, &mut out, &mut current_link)
-                        .map_err(|m| err(pos, &name, m))?;
-                }
-                if !is_empty {
-                    stack.push(Frame { name, urdf, pos });
-                } else if name == "link" && parent_name == "robot" {
-                    current_link = None;
-                }
-            }
-            Event::End(e) => {
-                let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
-                stack.pop();
-                if name == "link" && stack.len() == 1 {
-                    current_link = None;
-                }
-            }
+            Event::Start(e) => sc.open(&e, false, pos)?,
+            Event::Empty(e) => sc.open(&e, true, pos)?,
+            Event::End(e) => sc.close(&e),
             Event::Text(t) => {
-                if let Some(top) = stack.last()
+                if let Some(top) = sc.stack.last()
                     && top.urdf
                 {
                     let end = reader.buffer_position();
-                    ignore_text(&t, &top.name, (start, end), &lines, &mut blank, &mut out);
+                    let (blank, out) = (&mut sc.blank, &mut sc.out);
+                    ignore_text(&t, &top.name, (start, end), &lines, blank, out);
                 }
             }
             Event::Eof => {
-                if let Some(open) = stack.last() {
-                    return Err(err(
+                if let Some(open) = sc.stack.last() {
+                    return Err(sc.err(
                         lines.pos(text.len() as u64),
                         &open.name,
                         format!(
@@ -267,12 +302,19 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
             _ => {}
         }
     }
-    if !saw_robot {
+    if !sc.saw_robot {
         return Err(UrdfError::Parse {
             path: path.to_owned(),
             message: "the document is empty or has no <robot> element".into(),
         });
     }
+    let mut out = sc.out;
+    out.cleaned = blanked(text, sc.blank);
+    Ok(out)
+}
+
+/// `text` with the byte ranges `blank` replaced by spaces (newlines kept).
+fn blanked(text: &str, blank: Vec<(usize, usize)>) -> String {
     let mut cleaned = text.to_owned();
     for (b, e) in blank.into_iter().rev() {
         if let Some(seg) = text.get(b..e) {
@@ -285,8 +327,7 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
             cleaned.replace_range(b..e, &spaces);
         }
     }
-    out.cleaned = cleaned;
-    Ok(out)
+    cleaned
 }
 
 /// Records non-blank text inside a URDF element: blanked in the cleaned text, warned.
