@@ -257,15 +257,40 @@ fn draw_line<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
-fn new_root<'a>(path: &'a Path, title: &str) -> Result<(Area<'a>, Area<'a>), ReportError> {
+/// A white figure at `path` titled `title (the runs' title)`: the whole area and the area
+/// below the title.
+fn new_root<'a>(
+    path: &'a Path,
+    title: &str,
+    m: &MetricsSummary,
+) -> Result<(Area<'a>, Area<'a>), ReportError> {
     let root = BitMapBackend::new(path, FIGURE_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
-    let inner = root.titled(title, ("sans-serif", 28)).map_err(pe)?;
+    let title = format!("{title} ({})", m.title());
+    let inner = root.titled(&title, ("sans-serif", 28)).map_err(pe)?;
     Ok((root, inner))
 }
 
 fn run_label(r: &Run<'_>) -> String {
     format!("{} / {}", r.plant, r.controller)
+}
+
+/// One line per run (its label, a point per row), then the reference of the longest run,
+/// drawn last so that it stays visible.
+fn tracked_lines(
+    runs: &[&Run<'_>],
+    label: impl Fn(&Run<'_>) -> String,
+    xy: impl Fn(&Row) -> (f64, f64),
+    ref_xy: impl Fn(&Row) -> (f64, f64),
+) -> Vec<Line> {
+    let mut lines: Vec<Line> = runs
+        .iter()
+        .map(|r| run_line(r, label(r), points(r.rows.iter().map(|row| xy(row)))))
+        .collect();
+    if let Some(longest) = runs.iter().max_by_key(|r| r.rows.len()) {
+        lines.push(reference_line(longest, ref_xy));
+    }
+    lines
 }
 
 fn reference_line(r: &Run<'_>, f: impl Fn(&Row) -> (f64, f64)) -> Line {
@@ -291,24 +316,16 @@ fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
 pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
     let rs = runs(rows);
     let ps = plants(&rs);
-    let (root, inner) = new_root(
-        path,
-        &format!(
-            "Fig. 2 — output point D in the plane against ζ* ({})",
-            m.title()
-        ),
-    )?;
+    let (root, inner) = new_root(path, "Fig. 2 — output point D in the plane against ζ*", m)?;
     let panels = inner.split_evenly((1, ps.len().max(1)));
     for (plant, area) in ps.iter().zip(&panels) {
         let mine: Vec<&Run<'_>> = rs.iter().filter(|r| r.plant == *plant).collect();
-        let mut lines = Vec::new();
-        for r in &mine {
-            let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
-            lines.push(run_line(r, r.controller.to_string(), pts));
-        }
-        if let Some(longest) = mine.iter().max_by_key(|r| r.rows.len()) {
-            lines.push(reference_line(longest, |r| (r.ref_m[0], r.ref_m[1])));
-        }
+        let lines = tracked_lines(
+            &mine,
+            |r| r.controller.to_string(),
+            |row| (row.zeta_m[0], row.zeta_m[1]),
+            |row| (row.ref_m[0], row.ref_m[1]),
+        );
         linear_panel(
             area,
             &format!("{plant} plant"),
@@ -329,22 +346,17 @@ pub(crate) fn fig3_x_y_time(
     path: &Path,
 ) -> Result<(), ReportError> {
     let rs = runs(rows);
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 3 — coordinates of D against time ({})", m.title()),
-    )?;
+    let (root, inner) = new_root(path, "Fig. 3 — coordinates of D against time", m)?;
     let panels = inner.split_evenly((2, 1));
     for (j, area) in panels.iter().enumerate() {
         let axis = ["x", "y"][j];
-        let mut lines = Vec::new();
-        for r in &rs {
-            let pts = points(r.rows.iter().map(|row| (row.t_s, row.zeta_m[j])));
-            lines.push(run_line(r, run_label(r), pts));
-        }
-        // The reference of the longest run, drawn last so it stays visible.
-        if let Some(longest) = rs.iter().max_by_key(|r| r.rows.len()) {
-            lines.push(reference_line(longest, |r| (r.t_s, r.ref_m[j])));
-        }
+        let all: Vec<&Run<'_>> = rs.iter().collect();
+        let lines = tracked_lines(
+            &all,
+            run_label,
+            |row| (row.t_s, row.zeta_m[j]),
+            |row| (row.t_s, row.ref_m[j]),
+        );
         linear_panel(
             area,
             &format!("{axis} of D and of ζ*"),
@@ -365,10 +377,7 @@ pub(crate) fn fig4_errors_log(
     path: &Path,
 ) -> Result<(), ReportError> {
     let rs = runs(rows);
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 4 — tracking errors, log scale ({})", m.title()),
-    )?;
+    let (root, inner) = new_root(path, "Fig. 4 — tracking errors, log scale", m)?;
     let panels = inner.split_evenly((3, 1));
     let titles = [
         ("|ζ − ζ*| (true D)", "[m]"),
@@ -407,10 +416,7 @@ pub(crate) fn fig4_errors_log(
 /// Fig. 5: adaptive gains K(t), one panel per gain.
 pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
     let rs = runs(rows);
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 5 — feedback gains K(t) per axis ({})", m.title()),
-    )?;
+    let (root, inner) = new_root(path, "Fig. 5 — feedback gains K(t) per axis", m)?;
     let panels = inner.split_evenly((2, 3));
     let names = ["k_pos", "k_vel", "k_acc"];
     for (g, area) in panels.iter().enumerate() {
@@ -448,13 +454,7 @@ pub(crate) fn plants_compare(
     path: &Path,
 ) -> Result<(), ReportError> {
     let rs = runs(rows);
-    let (root, inner) = new_root(
-        path,
-        &format!(
-            "Plants compared: rapier vs planar vs reduced ({})",
-            m.title()
-        ),
-    )?;
+    let (root, inner) = new_root(path, "Plants compared: rapier vs planar vs reduced", m)?;
     let (left, right) = inner.split_horizontally(FIGURE_SIZE.0 * 9 / 20);
     let mut xy = Vec::new();
     let mut err = Vec::new();

@@ -32,146 +32,186 @@ fn pe(e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot(e.to_string())
 }
 
-/// Reads `sweep.csv` and writes the map to `out_png`.
-pub fn write_validity_map(sweep_csv: &Path, out_png: &Path) -> Result<PathBuf, ReportError> {
-    let mut r = csv::Reader::from_path(sweep_csv).map_err(|e| ReportError::Parse {
-        path: sweep_csv.into(),
-        message: e.to_string(),
-    })?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| ReportError::Parse {
+const GREEN: RGBColor = RGBColor(46, 160, 67);
+const RED: RGBColor = RGBColor(214, 39, 40);
+const ORANGE: RGBColor = RGBColor(255, 160, 40);
+const GREY: RGBColor = RGBColor(190, 190, 190);
+
+/// The rows of a `sweep.csv` with the columns the map reads.
+struct Sweep {
+    /// Column names.
+    header: Vec<String>,
+    /// Every row, as text.
+    rows: Vec<Vec<String>>,
+    /// Index of the `mu` column.
+    c_mu: usize,
+    /// Index of the `speed_m_s` column.
+    c_v: usize,
+}
+
+/// A number of a cell; NaN if it is none.
+fn num(s: &str) -> f64 {
+    s.parse::<f64>().unwrap_or(f64::NAN)
+}
+
+impl Sweep {
+    /// Reads `sweep.csv`: its header, the μ and speed columns and at least one row.
+    fn read(sweep_csv: &Path) -> Result<Self, ReportError> {
+        let parse = |e: csv::Error| ReportError::Parse {
             path: sweep_csv.into(),
             message: e.to_string(),
-        })?
-        .iter()
-        .map(String::from)
-        .collect();
-    let col = |name: &str| header.iter().position(|h| h == name);
-    let (Some(c_mu), Some(c_v)) = (col("mu"), col("speed_m_s")) else {
-        return Err(ReportError::Parse {
-            path: sweep_csv.into(),
-            message: "no `mu` / `speed_m_s` column".into(),
-        });
-    };
-    let controllers: Vec<(String, usize)> = header
-        .iter()
-        .enumerate()
-        .filter_map(|(i, h)| {
+        };
+        let mut r = csv::Reader::from_path(sweep_csv).map_err(parse)?;
+        let header: Vec<String> = r
+            .headers()
+            .map_err(parse)?
+            .iter()
+            .map(String::from)
+            .collect();
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let (Some(c_mu), Some(c_v)) = (col("mu"), col("speed_m_s")) else {
+            return Err(ReportError::Parse {
+                path: sweep_csv.into(),
+                message: "no `mu` / `speed_m_s` column".into(),
+            });
+        };
+        let mut rows: Vec<Vec<String>> = Vec::new();
+        for rec in r.records() {
+            rows.push(rec.map_err(parse)?.iter().map(String::from).collect());
+        }
+        if rows.is_empty() {
+            return Err(ReportError::Empty);
+        }
+        Ok(Self {
+            header,
+            rows,
+            c_mu,
+            c_v,
+        })
+    }
+
+    /// The index of a column.
+    fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// The panels: one per assumption (its verdict), then one per controller (its final
+    /// tracking error), each with its title and the colour of a row's cell.
+    fn panels(&self) -> Vec<(String, CellColour)> {
+        let mut specs: Vec<(String, CellColour)> = Vec::new();
+        for (name, label) in VALIDITY_ASSUMPTIONS {
+            let c = self.col(&format!("{name}_verdict"));
+            specs.push((
+                label.to_string(),
+                Box::new(move |r: &[String]| match c.map(|i| r[i].as_str()) {
+                    Some("holds") => GREEN,
+                    Some("violated") => RED,
+                    _ => GREY,
+                }),
+            ));
+        }
+        let controllers = self.header.iter().enumerate().filter_map(|(i, h)| {
             h.strip_prefix("final_error_")
                 .and_then(|s| s.strip_suffix("_m"))
                 .map(|c| (c.to_string(), i))
-        })
-        .collect();
-    let mut rows: Vec<Vec<String>> = Vec::new();
-    for rec in r.records() {
-        let rec = rec.map_err(|e| ReportError::Parse {
-            path: sweep_csv.into(),
-            message: e.to_string(),
-        })?;
-        rows.push(rec.iter().map(String::from).collect());
-    }
-    if rows.is_empty() {
-        return Err(ReportError::Empty);
-    }
-    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
-    let mus: Vec<f64> = dedup(rows.iter().map(|r| num(&r[c_mu])));
-    let vs: Vec<f64> = dedup(rows.iter().map(|r| num(&r[c_v])));
-    let step = |v: &[f64]| {
-        if v.len() > 1 {
-            (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64
-        } else {
-            0.1
+        });
+        for (ctl, i) in controllers {
+            specs.push((
+                format!("tracking: {ctl} (final error)"),
+                Box::new(move |r: &[String]| {
+                    let e = num(&r[i]);
+                    if !e.is_finite() {
+                        GREY
+                    } else if e < TRACKS_M {
+                        GREEN
+                    } else if e < 10.0 * TRACKS_M {
+                        ORANGE
+                    } else {
+                        RED
+                    }
+                }),
+            ));
         }
-    };
-    let (dmu, dv) = (step(&mus), step(&vs));
-    register_fonts()?;
-    let root = BitMapBackend::new(out_png, VALIDITY_SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(pe)?;
-    let (title, body) = root.split_vertically(60);
-    title
-        .titled(
-            &format!("Validity map: where the model's assumptions hold and where tracking fails ({} cases)", rows.len()),
-            ("sans-serif", 26),
+        specs
+    }
+}
+
+/// The grid of a sweep: its distinct μ and speeds and their spacings.
+struct Grid {
+    mus: Vec<f64>,
+    vs: Vec<f64>,
+    dmu: f64,
+    dv: f64,
+}
+
+impl Grid {
+    /// The grid of the rows' μ and speed values.
+    fn of(sweep: &Sweep) -> Self {
+        let mus: Vec<f64> = dedup(sweep.rows.iter().map(|r| num(&r[sweep.c_mu])));
+        let vs: Vec<f64> = dedup(sweep.rows.iter().map(|r| num(&r[sweep.c_v])));
+        let step = |v: &[f64]| {
+            if v.len() > 1 {
+                (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64
+            } else {
+                0.1
+            }
+        };
+        let (dmu, dv) = (step(&mus), step(&vs));
+        Self { mus, vs, dmu, dv }
+    }
+}
+
+/// Draws one panel: a cell per row at its (μ, speed), coloured by `color`.
+fn draw_panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    label: &str,
+    color: &CellColour,
+    sweep: &Sweep,
+    g: &Grid,
+) -> Result<(), ReportError> {
+    let (mus, vs, dmu, dv) = (&g.mus, &g.vs, g.dmu, g.dv);
+    let mut ch = ChartBuilder::on(area)
+        .caption(label, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(38)
+        .y_label_area_size(52)
+        .build_cartesian_2d(
+            (mus[0] - dmu / 2.0)..(mus[mus.len() - 1] + dmu / 2.0),
+            (vs[0] - dv / 2.0)..(vs[vs.len() - 1] + dv / 2.0),
         )
         .map_err(pe)?;
-    let (panel_area, legend_area) = body.split_vertically(body.dim_in_pixel().1 - 50);
-    let npanels = VALIDITY_ASSUMPTIONS.len() + controllers.len();
-    let ncols = 4usize;
-    let nrows = npanels.div_ceil(ncols);
-    let panels = panel_area.split_evenly((nrows, ncols));
-    let green = RGBColor(46, 160, 67);
-    let red = RGBColor(214, 39, 40);
-    let orange = RGBColor(255, 160, 40);
-    let grey = RGBColor(190, 190, 190);
-    let mut specs: Vec<(String, CellColour)> = Vec::new();
-    for (name, label) in VALIDITY_ASSUMPTIONS {
-        let c = col(&format!("{name}_verdict"));
-        specs.push((
-            label.to_string(),
-            Box::new(move |r: &[String]| match c.map(|i| r[i].as_str()) {
-                Some("holds") => green,
-                Some("violated") => red,
-                _ => grey,
-            }),
-        ));
-    }
-    for (ctl, i) in &controllers {
-        let i = *i;
-        specs.push((
-            format!("tracking: {ctl} (final error)"),
-            Box::new(move |r: &[String]| {
-                let e = num(&r[i]);
-                if !e.is_finite() {
-                    grey
-                } else if e < TRACKS_M {
-                    green
-                } else if e < 10.0 * TRACKS_M {
-                    orange
-                } else {
-                    red
-                }
-            }),
-        ));
-    }
-    for ((label, color), area) in specs.iter().zip(panels.iter()) {
-        let mut ch = ChartBuilder::on(area)
-            .caption(label, ("sans-serif", 18))
-            .margin(8)
-            .x_label_area_size(38)
-            .y_label_area_size(52)
-            .build_cartesian_2d(
-                (mus[0] - dmu / 2.0)..(mus[mus.len() - 1] + dmu / 2.0),
-                (vs[0] - dv / 2.0)..(vs[vs.len() - 1] + dv / 2.0),
-            )
-            .map_err(pe)?;
-        ch.configure_mesh()
-            .disable_mesh()
-            .x_desc("μ [-]")
-            .y_desc("speed [m/s]")
-            .x_labels(6)
-            .y_labels(6)
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(pe)?;
-        ch.draw_series(rows.iter().map(|r| {
-            let (m, v) = (num(&r[c_mu]), num(&r[c_v]));
-            Rectangle::new(
-                [
-                    (m - 0.48 * dmu, v - 0.48 * dv),
-                    (m + 0.48 * dmu, v + 0.48 * dv),
-                ],
-                color(r).filled(),
-            )
-        }))
+    ch.configure_mesh()
+        .disable_mesh()
+        .x_desc("μ [-]")
+        .y_desc("speed [m/s]")
+        .x_labels(6)
+        .y_labels(6)
+        .label_style(("sans-serif", 13))
+        .draw()
         .map_err(pe)?;
-    }
-    // Legend.
+    ch.draw_series(sweep.rows.iter().map(|r| {
+        let (m, v) = (num(&r[sweep.c_mu]), num(&r[sweep.c_v]));
+        Rectangle::new(
+            [
+                (m - 0.48 * dmu, v - 0.48 * dv),
+                (m + 0.48 * dmu, v + 0.48 * dv),
+            ],
+            color(r).filled(),
+        )
+    }))
+    .map_err(pe)?;
+    Ok(())
+}
+
+/// Draws the legend of the four colours in a row.
+fn draw_legend(
+    legend_area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+) -> Result<(), ReportError> {
     let items: [(&str, RGBColor); 5] = [
-        ("holds / tracks (< 5 cm)", green),
-        ("tracks loosely (5-50 cm)", orange),
-        ("violated / fails (> 50 cm)", red),
-        ("not evaluated / diverged", grey),
+        ("holds / tracks (< 5 cm)", GREEN),
+        ("tracks loosely (5-50 cm)", ORANGE),
+        ("violated / fails (> 50 cm)", RED),
+        ("not evaluated / diverged", GREY),
         ("", WHITE),
     ];
     let w = legend_area.dim_in_pixel().0 as i32;
@@ -188,6 +228,32 @@ pub fn write_validity_map(sweep_csv: &Path, out_png: &Path) -> Result<PathBuf, R
             ))
             .map_err(pe)?;
     }
+    Ok(())
+}
+
+/// Reads `sweep.csv` and writes the map to `out_png`.
+pub fn write_validity_map(sweep_csv: &Path, out_png: &Path) -> Result<PathBuf, ReportError> {
+    let sweep = Sweep::read(sweep_csv)?;
+    let grid = Grid::of(&sweep);
+    let specs = sweep.panels();
+    register_fonts()?;
+    let root = BitMapBackend::new(out_png, VALIDITY_SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(pe)?;
+    let (title, body) = root.split_vertically(60);
+    title
+        .titled(
+            &format!("Validity map: where the model's assumptions hold and where tracking fails ({} cases)", sweep.rows.len()),
+            ("sans-serif", 26),
+        )
+        .map_err(pe)?;
+    let (panel_area, legend_area) = body.split_vertically(body.dim_in_pixel().1 - 50);
+    let ncols = 4usize;
+    let nrows = specs.len().div_ceil(ncols);
+    let panels = panel_area.split_evenly((nrows, ncols));
+    for ((label, color), area) in specs.iter().zip(panels.iter()) {
+        draw_panel(area, label, color, &sweep, &grid)?;
+    }
+    draw_legend(&legend_area)?;
     root.present().map_err(pe)?;
     Ok(out_png.to_path_buf())
 }
