@@ -6,7 +6,6 @@ mod common;
 
 use common::*;
 use skidlab_core::{Plant, WheelTorques};
-use skidlab_models::coulomb::coulomb_steady_state;
 use skidlab_physics::{
     DriveMode, FrictionChoice, JointKind, RapierOptions, RapierPlant, WheelGeometry, WheelInertia,
 };
@@ -24,18 +23,8 @@ struct Row {
 /// Steady turn with imposed speeds against the Coulomb references fed with rapier's measured
 /// loads and spins.
 fn turning(robot: &str, mu: f64, wl: f64, wr: f64, opts: &RapierOptions) -> Row {
-    let mut p = plant(robot, uniform(mu, 0.0), opts.clone());
-    let params = p.vehicle().params;
+    let Turn { a, qs, qd, .. } = turning_case(robot, mu, (wl, wr), opts.clone());
     let speeds = sides(wl, wr);
-    let a = run_speeds(&mut p, speeds, 2.0, 0.5);
-    let qs = coulomb_steady_state(&params, mu, a.loads, a.spin);
-    let qd = coulomb_dynamic_steady_state(
-        &params,
-        mu,
-        a.loads,
-        a.spin,
-        [qs.vx_m_s, qs.vy_m_s, qs.omega_rad_s],
-    );
     let mut spin_err: f64 = 0.0;
     for i in 0..4 {
         if speeds[i] != 0.0 {

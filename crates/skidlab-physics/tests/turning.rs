@@ -8,7 +8,6 @@ mod common;
 
 use common::*;
 use skidlab_core::{Plant, WheelId};
-use skidlab_models::coulomb::coulomb_steady_state;
 
 const PAIRS: [(f64, f64); 4] = [(1.0, 2.0), (0.0, 2.0), (-1.0, 2.0), (-2.0, 2.0)];
 const MUS: [f64; 3] = [0.3, 0.5, 0.8];
@@ -19,17 +18,7 @@ fn check(robot: &str) {
     );
     for mu in MUS {
         for (wl, wr) in PAIRS {
-            let mut p = plant(robot, uniform(mu, 0.0), speed_options());
-            let params = p.vehicle().params;
-            let a = run_speeds(&mut p, sides(wl, wr), 2.0, 0.5);
-            let qs = coulomb_steady_state(&params, mu, a.loads, a.spin);
-            let qd = coulomb_dynamic_steady_state(
-                &params,
-                mu,
-                a.loads,
-                a.spin,
-                [qs.vx_m_s, qs.vy_m_s, qs.omega_rad_s],
-            );
+            let Turn { params, a, qs, qd } = turning_case(robot, mu, (wl, wr), speed_options());
             // Only cases where every wheel slides laterally in the ideal solution count (then
             // the ICR lies strictly between the axles and off them).
             let all_slide = WheelId::ALL.iter().all(|&w| {

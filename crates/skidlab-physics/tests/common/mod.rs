@@ -183,3 +183,33 @@ pub fn speed_options() -> RapierOptions {
         ..RapierOptions::default()
     }
 }
+
+/// A steady turn measured on rapier and its ideal Coulomb references.
+pub struct Turn {
+    /// The robot's parameters.
+    pub params: VehicleParams,
+    /// rapier's averages.
+    pub a: Averages,
+    /// The quasi-static Coulomb steady state of rapier's loads and wheel spins.
+    pub qs: skidlab_models::coulomb::CoulombSteadyState,
+    /// The same balance with the centripetal terms: (v_x, v_y, ω).
+    pub qd: [f64; 3],
+}
+
+/// A rapier run of 2 s at wheel speeds (ω_L, ω_R) on uniform μ (no rolling resistance),
+/// averaged over the last 0.5 s, with the ideal Coulomb steady states of its loads and wheel
+/// spins: quasi-static, and with the centripetal terms (started from the quasi-static one).
+pub fn turning_case(robot: &str, mu: f64, (wl, wr): (f64, f64), opts: RapierOptions) -> Turn {
+    let mut p = plant(robot, uniform(mu, 0.0), opts);
+    let params = p.vehicle().params;
+    let a = run_speeds(&mut p, sides(wl, wr), 2.0, 0.5);
+    let qs = skidlab_models::coulomb::coulomb_steady_state(&params, mu, a.loads, a.spin);
+    let qd = coulomb_dynamic_steady_state(
+        &params,
+        mu,
+        a.loads,
+        a.spin,
+        [qs.vx_m_s, qs.vy_m_s, qs.omega_rad_s],
+    );
+    Turn { params, a, qs, qd }
+}
