@@ -19,7 +19,6 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use skidlab_core::{ControllerChoice, PlantKind};
 use skidlab_scenario::Scenario;
-use skidlab_validate::HORIZONS_S;
 
 use crate::error::Failure;
 use crate::output::{OutputDir, PendingPath, write_atomic_for, write_json_for};
@@ -143,24 +142,9 @@ pub fn grid(mu: &GridRange, speed: Option<&GridRange>) -> Vec<Case> {
     out
 }
 
-/// Names of the assumption columns, in CSV order.
+/// Names of the assumption columns, in CSV order: the validator's report order.
 pub fn assumption_names() -> Vec<String> {
-    let mut v: Vec<String> = [
-        "icr_admissible",
-        "icr_at_d0",
-        "no_longitudinal_slip",
-        "static_loads",
-        "bounded_residual",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for m in ["planar", "reduced"] {
-        for h in HORIZONS_S {
-            v.push(format!("prediction_{m}_{h}s"));
-        }
-    }
-    v
+    skidlab_validate::assumption_names()
 }
 
 /// The CSV header for a list of controllers.

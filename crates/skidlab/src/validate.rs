@@ -128,58 +128,60 @@ impl StreamedValidator {
         }
     }
 
-    /// The verdict to show for check `lane` at `t_s`: a per-sample check's verdict changes
-    /// once the raw one has persisted [`VERDICT_DEBOUNCE_S`]; a prediction (evaluated once per
-    /// restart) shows its raw verdict.
-    fn debounced(&mut self, lane: usize, t_s: f64, holds: bool) -> bool {
-        let sparse = self.names[lane].starts_with("prediction_");
-        let (raw, since, shown) = &mut self.shown[lane];
-        if *raw != holds {
-            *raw = holds;
-            *since = t_s;
-        }
-        let show = match *shown {
-            None => holds,
-            Some(_) if sparse => holds,
-            Some(prev) if prev != *raw && t_s - *since + 1e-9 >= VERDICT_DEBOUNCE_S => *raw,
-            Some(prev) => prev,
-        };
-        *shown = Some(show);
-        show
-    }
-
+    /// Logs the latest checks, the finished predictions and the planar model's x_ICR (the
+    /// validator, the logger and the lanes borrowed apart: nothing is copied per sample).
     fn stream(&mut self, t_s: f64) -> Result<(), skidlab_viz::VizError> {
-        if self.logger.is_none() {
+        let Self {
+            validator,
+            logger,
+            names,
+            shown,
+        } = self;
+        let Some(l) = logger.as_mut() else {
             return Ok(());
-        }
-        let checks = self.validator.checks().to_vec();
-        for c in &checks {
-            let Some(lane) = self.names.iter().position(|n| *n == c.name) else {
+        };
+        for c in validator.checks() {
+            let Some(lane) = names.iter().position(|n| *n == c.name) else {
                 continue;
             };
-            let holds = self.debounced(lane, t_s, c.holds);
-            let Some(l) = self.logger.as_mut() else {
-                return Ok(());
-            };
+            let sparse = names[lane].starts_with("prediction_");
+            let holds = debounced(&mut shown[lane], sparse, t_s, c.holds);
             let changed = l.last_holds(&c.name).is_some_and(|h| h != holds);
             if changed || l.due(t_s, &c.name) {
                 l.log_validation(t_s, &c.name, c.value, c.threshold, holds)?;
                 l.log_verdict_lane(t_s, &c.name, lane, holds)?;
             }
         }
-        let Some(l) = self.logger.as_mut() else {
-            return Ok(());
-        };
-        for g in self.validator.ghosts() {
+        for g in validator.ghosts() {
             l.log_ghost(t_s, g.model, &g.path_xy_m)?;
         }
-        if let Some(s) = self.validator.last_sample()
+        if let Some(s) = validator.last_sample()
             && l.due(t_s, "x_icr_planar_prediction")
         {
             l.log_model_x_icr(t_s, s.x_icr_planar_m)?;
         }
         Ok(())
     }
+}
+
+/// The verdict to show for a check at `t_s`, from its lane's (raw verdict, since when [s],
+/// verdict shown): a per-sample check's verdict changes once the raw one has persisted
+/// [`VERDICT_DEBOUNCE_S`]; a prediction (`sparse`: evaluated once per restart) shows its raw
+/// verdict.
+fn debounced(lane: &mut (bool, f64, Option<bool>), sparse: bool, t_s: f64, holds: bool) -> bool {
+    let (raw, since, shown) = lane;
+    if *raw != holds {
+        *raw = holds;
+        *since = t_s;
+    }
+    let show = match *shown {
+        None => holds,
+        Some(_) if sparse => holds,
+        Some(prev) if prev != *raw && t_s - *since + 1e-9 >= VERDICT_DEBOUNCE_S => *raw,
+        Some(prev) => prev,
+    };
+    *shown = Some(show);
+    show
 }
 
 impl Observer for StreamedValidator {

@@ -16,6 +16,20 @@ fn check_case(label: &str, args: &[&str], expect: &str, failures: &mut Vec<Strin
     }
 }
 
+/// A corpus file's path relative to the workspace root, and its file name.
+fn rel_and_name(p: &std::path::Path) -> (String, String) {
+    let rel = p
+        .strip_prefix(root())
+        .unwrap_or(p)
+        .to_string_lossy()
+        .to_string();
+    let name = p
+        .file_name()
+        .map(|f| f.to_string_lossy().to_string())
+        .unwrap_or_default();
+    (rel, name)
+}
+
 fn corpus(dir: &str, ext: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join(dir))
         .expect("corpus folder")
@@ -40,15 +54,7 @@ fn every_bad_input_exits_2_with_a_message_naming_the_problem() {
             .and_then(|l| l.strip_prefix("# expect: "))
             .expect("expect line")
             .to_string();
-        let rel = p
-            .strip_prefix(root())
-            .unwrap_or(&p)
-            .to_string_lossy()
-            .to_string();
-        let name = p
-            .file_name()
-            .map(|f| f.to_string_lossy().to_string())
-            .unwrap_or_default();
+        let (rel, name) = rel_and_name(&p);
         check_case(&rel, &["check", &rel], &expect, &mut failures);
         check_case(
             &rel,
@@ -61,15 +67,7 @@ fn every_bad_input_exits_2_with_a_message_naming_the_problem() {
     }
     // URDFs: `params` must refuse them and name the file.
     for p in corpus("tests/bad_inputs/urdf", "urdf") {
-        let rel = p
-            .strip_prefix(root())
-            .unwrap_or(&p)
-            .to_string_lossy()
-            .to_string();
-        let name = p
-            .file_name()
-            .map(|f| f.to_string_lossy().to_string())
-            .unwrap_or_default();
+        let (rel, name) = rel_and_name(&p);
         check_case(&rel, &["params", &rel], &name, &mut failures);
         check_case(&rel, &["params", &rel, "--json"], &name, &mut failures);
         n += 1;

@@ -34,18 +34,12 @@ fn params_json_has_the_documented_keys() {
 fn run_writes_metrics_and_timeseries_with_the_documented_keys() {
     let dir = std::env::temp_dir().join(format!("skidlab-cli-run-{}", std::process::id()));
     let d = dir.to_string_lossy().to_string();
-    let (code, _out, err) = skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, _out, err) = skidlab(&common::circle_args(
         "reduced",
-        "--controller",
         "both",
-        "--duration",
         "12",
-        "--out",
-        &d,
-    ]);
+        &["--out", &d],
+    ));
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).expect("metrics"))
@@ -90,18 +84,13 @@ fn run_writes_metrics_and_timeseries_with_the_documented_keys() {
 
 #[test]
 fn drive_json_has_the_documented_keys_and_agrees_with_coulomb() {
-    let (code, out, err) = skidlab(&[
-        "drive",
-        "--robot",
-        "robots/p3at.urdf",
-        "--terrain",
-        "asphalt",
+    let (code, out, err) = skidlab(&common::drive_args(&[
         "--wheel-speed",
         "2,4",
         "--duration",
         "4",
         "--json",
-    ]);
+    ]));
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     for k in [
@@ -131,20 +120,17 @@ fn run_with_out_and_save_records_every_sample() {
     let dir = std::env::temp_dir().join(format!("skidlab-out-save-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let rrd = dir.join("run.rrd");
-    let (code, out) = common::skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, out) = common::skidlab(&common::circle_args(
         "reduced",
-        "--controller",
         "robust",
-        "--duration",
         "2",
-        "--out",
-        dir.to_str().expect("utf-8 temp dir"),
-        "--save",
-        rrd.to_str().expect("utf-8 temp dir"),
-    ]);
+        &[
+            "--out",
+            dir.to_str().expect("utf-8 temp dir"),
+            "--save",
+            rrd.to_str().expect("utf-8 temp dir"),
+        ],
+    ));
     assert_eq!(code, 0, "{out}");
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     // 2 s recorded every 20 ms (the default of --record-every): t = 0, 0.02, ..., 2.0.

@@ -6,10 +6,7 @@ mod common;
 use common::{root, skidlab, skidlab_out};
 
 fn tmp(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-human-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    common::fresh_dir(&format!("human-{tag}"))
 }
 
 /// The "rel diff" cells of the drive table.
@@ -27,16 +24,8 @@ fn rel_cells(table: &str) -> Vec<String> {
 
 #[test]
 fn drive_prints_the_input_for_people_and_no_percentages_of_zero() {
-    let (code, out, err) = skidlab_out(&[
-        "drive",
-        "--robot",
-        "robots/p3at.urdf",
-        "--terrain",
-        "asphalt",
-        "--torque=-3,3.5",
-        "--duration",
-        "3",
-    ]);
+    let (code, out, err) =
+        skidlab_out(&common::drive_args(&["--torque=-3,3.5", "--duration", "3"]));
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("input torques L -3 N m, R 3.5 N m"), "{out}");
     assert!(!out.contains("Torque(") && !out.contains("NaN"), "{out}");
@@ -51,17 +40,12 @@ fn drive_prints_the_input_for_people_and_no_percentages_of_zero() {
         }
     }
 
-    let (code, out, err) = skidlab_out(&[
-        "drive",
-        "--robot",
-        "robots/p3at.urdf",
-        "--terrain",
-        "asphalt",
+    let (code, out, err) = skidlab_out(&common::drive_args(&[
         "--wheel-speed",
         "5,5",
         "--duration",
         "2",
-    ]);
+    ]));
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("input wheel speeds L 5 rad/s, R 5 rad/s"),

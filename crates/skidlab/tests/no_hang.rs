@@ -11,10 +11,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-nohang-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("test setup");
-    d
+    common::fresh_dir(&format!("nohang-{tag}"))
 }
 
 /// A "viewer" on a free local port that accepts every connection, optionally writes `hello`,
@@ -36,20 +33,12 @@ fn stalled_viewer(hello: &'static [u8]) -> String {
 fn run_connect(url: &str, tag: &str) {
     let dir = tmp(tag);
     let t0 = Instant::now();
-    let (code, _out, err) = common::skidlab_out(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, _out, err) = common::skidlab_out(&common::circle_args(
         "reduced",
-        "--controller",
         "state-feedback",
-        "--duration",
         "3",
-        "--connect",
-        url,
-        "--out",
-        dir.to_str().expect("test setup"),
-    ]);
+        &["--connect", url, "--out", dir.to_str().expect("test setup")],
+    ));
     let secs = t0.elapsed().as_secs_f64();
     eprintln!("{tag}: returned after {secs:.1} s");
     assert!(secs < 30.0, "took {secs:.1} s");

@@ -6,7 +6,6 @@
 mod common;
 
 use skidlab::{Overrides, Plant, Testbed};
-use skidlab_exec::{PdGains, PdOnD};
 
 fn metrics_of(path: &std::path::Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).expect("metrics.json");
@@ -27,9 +26,7 @@ fn metrics_of(path: &std::path::Path) -> serde_json::Value {
 }
 
 fn temp(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-own-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::temp_path(&format!("own-{tag}"))
 }
 
 /// The same law in-process (library) and over the pipe (Python) gives the same metrics.json
@@ -49,31 +46,16 @@ fn pd_law_in_rust_and_over_the_pipe_gives_the_same_metrics() {
             .expect("scenario")
             .plant(plant)
             .out(&dir_a);
-        let s = tb.spec();
-        let ctl = PdOnD::new(
-            &s.vehicle.params,
-            &s.nominal,
-            s.d0_m,
-            s.trajectory.clone(),
-            s.sim.sample_period_s,
-            PdGains::default(),
-        );
-        let report = tb.run(ctl).expect("library run");
+        let report = tb.run(common::pd_for(&tb)).expect("library run");
         assert!(report.runs[0].metrics.completed, "{:?}", report.runs[0]);
 
         let dir_b = temp(&format!("pipe-{plant}"));
-        let (code, out) = common::skidlab(&[
-            "run",
-            "scenarios/paper-circle.toml",
-            "--plant",
+        let (code, out) = common::skidlab(&common::circle_args(
             plant.name(),
-            "--controller",
             "exec:python3 examples/controllers/pd_d.py",
-            "--duration",
             "5",
-            "--out",
-            dir_b.to_str().expect("utf-8"),
-        ]);
+            &["--out", dir_b.to_str().expect("utf-8")],
+        ));
         assert_eq!(code, 0, "{out}");
         let a = metrics_of(&dir_a.join("metrics.json"));
         let b = metrics_of(&dir_b.join("metrics.json"));
@@ -112,18 +94,12 @@ fn a_failing_external_controller_stops_the_run_with_a_diagnostic() {
         std::fs::write(&py, script).expect("script");
         let cmd = format!("exec:python3 {}", py.display());
         let out_dir = dir.join("out");
-        let (code, out) = common::skidlab(&[
-            "run",
-            "scenarios/paper-circle.toml",
-            "--plant",
+        let (code, out) = common::skidlab(&common::circle_args(
             "reduced",
-            "--controller",
             &cmd,
-            "--duration",
             "2",
-            "--out",
-            out_dir.to_str().expect("utf-8"),
-        ]);
+            &["--out", out_dir.to_str().expect("utf-8")],
+        ));
         assert_eq!(code, 1, "{tag}: {out}");
         assert!(out.contains(want), "{tag}: {out}");
         assert!(

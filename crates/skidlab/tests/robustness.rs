@@ -9,9 +9,7 @@ mod common;
 use common::{root, skidlab};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::temp_path(name)
 }
 
 /// The paper's adaptive controller with the true μ spins the rapier vehicle up (measured: the
@@ -22,18 +20,12 @@ fn tmp(name: &str) -> PathBuf {
 fn divergence_stops_with_a_diagnostic_and_readable_outputs() {
     let dir = tmp("diverge");
     let d = dir.to_string_lossy().to_string();
-    let (code, text) = skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, text) = skidlab(&common::circle_args(
         "rapier",
-        "--controller",
         "adaptive",
-        "--duration",
         "30",
-        "--out",
-        &d,
-    ]);
+        &["--out", &d],
+    ));
     assert_eq!(code, 1, "{text}");
     // One human line per stopped run on the terminal; the full state is in metrics.json.
     for needle in [
@@ -128,7 +120,8 @@ fn sigterm_leaves_complete_outputs() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn sweep(out: &Path, extra: &[&str]) -> String {
+/// `skidlab sweep` of the test's 2 × 2 grid into `out`, then `extra`: exit code and output.
+fn run_sweep(out: &Path, extra: &[&str]) -> (i32, String) {
     let o = out.to_string_lossy().to_string();
     let mut args = vec![
         "sweep",
@@ -145,7 +138,12 @@ fn sweep(out: &Path, extra: &[&str]) -> String {
         &o,
     ];
     args.extend_from_slice(extra);
-    let (code, text) = skidlab(&args);
+    skidlab(&args)
+}
+
+/// [`run_sweep`], which must succeed: its sweep.csv.
+fn sweep(out: &Path, extra: &[&str]) -> String {
+    let (code, text) = run_sweep(out, extra);
     assert_eq!(code, 0, "{text}");
     std::fs::read_to_string(out.join("sweep.csv")).expect("sweep.csv")
 }
@@ -172,22 +170,7 @@ fn sweep_is_deterministic_resumes_and_merges() {
     lines.remove(2);
     lines.remove(3);
     std::fs::write(b.join("sweep.csv"), lines.join("\n") + "\n").expect("truncate");
-    let (code, text) = skidlab(&[
-        "sweep",
-        "scenarios/circle-asphalt.toml",
-        "--mu",
-        "0.3:0.8:0.5",
-        "--speed",
-        "0.3:0.5:0.2",
-        "--duration",
-        "6",
-        "--controller",
-        "robust,adaptive",
-        "--out",
-        &b.to_string_lossy(),
-        "--jobs",
-        "2",
-    ]);
+    let (code, text) = run_sweep(&b, &["--jobs", "2"]);
     assert_eq!(code, 0, "{text}");
     assert!(text.contains("ran 2 of 4 cases"), "{text}");
     assert_eq!(

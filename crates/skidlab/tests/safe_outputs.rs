@@ -14,10 +14,7 @@ mod common;
 use common::{root, skidlab};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-safe-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("tmp dir");
-    d
+    common::fresh_dir(&format!("safe-{name}"))
 }
 
 fn s(p: &Path) -> String {
@@ -77,20 +74,14 @@ fn spawn(args: &[&str]) -> std::process::Child {
         .expect("spawn")
 }
 
-const QUICK_RUN: &[&str] = &[
-    "run",
-    "scenarios/paper-circle.toml",
-    "--plant",
-    "reduced",
-    "--controller",
-    "robust",
-    "--duration",
-    "3",
-];
+/// A quick run: the paper circle, reduced plant, `robust`, 3 s.
+fn quick_args() -> Vec<&'static str> {
+    common::circle_args("reduced", "robust", "3", &[])
+}
 
 fn quick_run(out: &Path, extra: &[&str]) -> (i32, String) {
     let o = s(out);
-    let mut args: Vec<&str> = QUICK_RUN.to_vec();
+    let mut args: Vec<&str> = quick_args();
     args.extend_from_slice(&["--out", &o]);
     args.extend_from_slice(extra);
     skidlab(&args)
@@ -196,20 +187,12 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
     let d = tmp("lock");
     let o = s(&d);
     // A long first run (μ 0.8, rapier at about 90x real time: 300 s take a few seconds).
-    let mut first = spawn(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let mut first = spawn(&common::circle_args(
         "rapier",
-        "--controller",
         "robust",
-        "--mu",
-        "0.8",
-        "--duration",
         "300",
-        "--out",
-        &o,
-    ]);
+        &["--mu", "0.8", "--out", &o],
+    ));
     let lock = d.join(".skidlab.lock");
     let t0 = Instant::now();
     let pid = first.id().to_string();
@@ -221,20 +204,12 @@ fn a_second_run_into_a_busy_folder_is_refused_at_once() {
         std::thread::sleep(Duration::from_millis(10));
     }
     let t1 = Instant::now();
-    let (code, text) = skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, text) = skidlab(&common::circle_args(
         "rapier",
-        "--controller",
         "robust",
-        "--mu",
-        "0.5",
-        "--duration",
         "300",
-        "--out",
-        &o,
-    ]);
+        &["--mu", "0.5", "--out", &o],
+    ));
     let waited = t1.elapsed();
     let still_running = first.try_wait().expect("try_wait").is_none();
     assert_eq!(code, 2, "{text}");
@@ -377,6 +352,8 @@ fn sweep_resume_and_merge_need_the_same_fingerprint() {
 /// allocation (`--duration 1e9` used to abort allocating 320 GB).
 #[test]
 fn unbounded_work_is_refused_before_it_starts() {
+    let never = common::temp_path("never.rrd");
+    let never_s = s(&never);
     for args in [
         &["run", "scenarios/paper-circle.toml", "--duration", "1e9"][..],
         &["run", "scenarios/paper-circle.toml", "--duration", "1e308"][..],
@@ -389,7 +366,7 @@ fn unbounded_work_is_refused_before_it_starts() {
             "--max-steps",
             "1000000",
             "--save",
-            "/tmp/skidlab-never.rrd",
+            &never_s,
         ][..],
     ] {
         let t0 = Instant::now();
@@ -402,7 +379,7 @@ fn unbounded_work_is_refused_before_it_starts() {
             t0.elapsed()
         );
     }
-    assert!(!Path::new("/tmp/skidlab-never.rrd").exists());
+    assert!(!never.exists());
 }
 
 /// Item 4: the recording's reference path is bounded, whatever the duration.
@@ -433,7 +410,7 @@ fn the_reference_polyline_is_bounded() {
 fn a_closed_or_full_stdout_loses_no_results() {
     let d = tmp("stdout");
     let o = s(&d);
-    let mut args: Vec<&str> = QUICK_RUN.to_vec();
+    let mut args: Vec<&str> = quick_args();
     args.extend_from_slice(&["--out", &o]);
     // `| head -1`: read one line, then close the pipe. The summary is printed after the run, so
     // the reader is gone before most of it.
@@ -484,7 +461,7 @@ fn a_closed_or_full_stdout_loses_no_results() {
     // >/dev/full.
     let d2 = tmp("stdout-full");
     let o2 = s(&d2);
-    let mut args: Vec<&str> = QUICK_RUN.to_vec();
+    let mut args: Vec<&str> = quick_args();
     args.extend_from_slice(&["--out", &o2]);
     let full = std::fs::OpenOptions::new()
         .write(true)
@@ -515,18 +492,12 @@ fn stale_partials_are_cleaned_by_the_next_run() {
     std::fs::write(d.join(".metrics.json.Ab12Cd.partial"), "stale").expect("seed");
     let o = s(&d);
     // kill -9 in the middle of a long run.
-    let mut child = spawn(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let mut child = spawn(&common::circle_args(
         "planar",
-        "--controller",
         "robust",
-        "--duration",
         "100000",
-        "--out",
-        &o,
-    ]);
+        &["--out", &o],
+    ));
     std::thread::sleep(Duration::from_millis(1000));
     let _ = child.kill();
     let _ = child.wait();
@@ -588,18 +559,12 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
     let disk = mounted.0.clone();
     // run --out: 100 s of timeseries is ~12 MB.
     let out = disk.join("run");
-    let (code, text) = skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, text) = skidlab(&common::circle_args(
         "reduced",
-        "--controller",
         "robust",
-        "--duration",
         "100",
-        "--out",
-        &s(&out),
-    ]);
+        &["--out", &s(&out)],
+    ));
     assert_eq!(code, 1, "{text}");
     assert!(text.contains("No space left"), "{text}");
     assert!(!out.join("timeseries.csv").exists());
@@ -607,18 +572,12 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
     assert!(partials(&out).is_empty(), "{:?}", partials(&out));
     // run --save: the recording does not fit either.
     let rrd = disk.join("x.rrd");
-    let (code, text) = skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, text) = skidlab(&common::circle_args(
         "reduced",
-        "--controller",
         "robust",
-        "--duration",
         "100",
-        "--save",
-        &s(&rrd),
-    ]);
+        &["--save", &s(&rrd)],
+    ));
     assert_eq!(code, 1, "{text}");
     assert!(!rrd.exists(), "a truncated recording under its final name");
     assert!(partials(&disk).is_empty(), "{:?}", partials(&disk));
@@ -678,31 +637,19 @@ fn special_and_huge_input_files_are_refused_without_blocking() {
 #[test]
 fn the_testbed_outputs_are_locked_and_refuse_links() {
     use skidlab::{Overrides, Plant, Testbed};
-    use skidlab_exec::{PdGains, PdOnD};
     let d = tmp("testbed");
     let ov = Overrides {
         duration_s: Some(1.0),
         ..Default::default()
     };
     let scenario = root().join("scenarios/paper-circle.toml");
-    let pd = |tb: &Testbed| {
-        let s = tb.spec();
-        PdOnD::new(
-            &s.vehicle.params,
-            &s.nominal,
-            s.d0_m,
-            s.trajectory.clone(),
-            s.sim.sample_period_s,
-            PdGains::default(),
-        )
-    };
     let out = d.join("out");
     let held = skidlab::output::OutputDir::acquire("--out", &out).expect("hold the folder");
     let tb = Testbed::with_overrides(&scenario, &ov)
         .expect("scenario")
         .plant(Plant::Reduced)
         .out(&out);
-    let e = tb.run(pd(&tb)).expect_err("a held folder");
+    let e = tb.run(common::pd_for(&tb)).expect_err("a held folder");
     assert_eq!(e.exit_code(), 2, "{e}");
     assert!(
         e.to_string().contains("in use by another skidlab run"),
@@ -710,7 +657,9 @@ fn the_testbed_outputs_are_locked_and_refuse_links() {
     );
     assert!(!out.join("metrics.json").exists() && !out.join("timeseries.csv").exists());
     drop(held);
-    let r = tb.run(pd(&tb)).expect("the folder is free again");
+    let r = tb
+        .run(common::pd_for(&tb))
+        .expect("the folder is free again");
     assert_eq!(r.runs.len(), 1);
     assert!(out.join("metrics.json").exists() && out.join("timeseries.csv").exists());
     // `.save` onto a symbolic link: refused, the link and its file untouched.
@@ -722,7 +671,7 @@ fn the_testbed_outputs_are_locked_and_refuse_links() {
         .expect("scenario")
         .plant(Plant::Reduced)
         .save(&link);
-    let e = tb.run(pd(&tb)).expect_err("a symbolic link");
+    let e = tb.run(common::pd_for(&tb)).expect_err("a symbolic link");
     assert_eq!(e.exit_code(), 2, "{e}");
     assert!(e.to_string().contains("symbolic link"), "{e}");
     assert_eq!(std::fs::read_to_string(&real).expect("real"), "previous");

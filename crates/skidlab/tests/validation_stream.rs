@@ -9,10 +9,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-vstream-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    common::fresh_dir(&format!("vstream-{name}"))
 }
 
 fn secs(times: &BTreeMap<String, std::collections::BTreeSet<i64>>, path: &str) -> Vec<f64> {
@@ -135,20 +132,17 @@ fn validate_save_streams_verdicts_log_and_ghosts() {
 fn run_save_on_rapier_carries_the_validation_stream() {
     let dir = tmp("run");
     let rrd = dir.join("r.rrd");
-    let (code, out) = common::skidlab(&[
-        "run",
-        "scenarios/paper-circle.toml",
-        "--plant",
+    let (code, out) = common::skidlab(&common::circle_args(
         "all",
-        "--controller",
         "robust",
-        "--duration",
         "4",
-        "--out",
-        dir.to_str().expect("utf-8"),
-        "--save",
-        rrd.to_str().expect("utf-8"),
-    ]);
+        &[
+            "--out",
+            dir.to_str().expect("utf-8"),
+            "--save",
+            rrd.to_str().expect("utf-8"),
+        ],
+    ));
     assert_eq!(code, 0, "{out}");
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     assert!(d.points_under("/plots/validation/static_loads/rapier/robust/") >= 201);

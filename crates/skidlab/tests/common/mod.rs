@@ -29,3 +29,65 @@ pub fn skidlab(args: &[&str]) -> (i32, String) {
     let (code, out, err) = skidlab_out(args);
     (code, format!("{out}{err}"))
 }
+
+/// `skidlab-{name}-{pid}` in the temp folder, removed if it was there (not created).
+pub fn temp_path(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skidlab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// [`temp_path`], created empty.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let d = temp_path(name);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// `run scenarios/paper-circle.toml --plant P --controller C --duration D` and then `extra`:
+/// the arguments of a run of the paper circle.
+pub fn circle_args<'a>(
+    plant: &'a str,
+    controller: &'a str,
+    duration_s: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut a = vec![
+        "run",
+        "scenarios/paper-circle.toml",
+        "--plant",
+        plant,
+        "--controller",
+        controller,
+        "--duration",
+        duration_s,
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
+/// `drive --robot robots/p3at.urdf --terrain asphalt` and then `extra`.
+pub fn drive_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "drive",
+        "--robot",
+        "robots/p3at.urdf",
+        "--terrain",
+        "asphalt",
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
+/// The example PD law on D (default gains) for a testbed's resolved run.
+pub fn pd_for(tb: &skidlab::Testbed) -> skidlab_exec::PdOnD {
+    let s = tb.spec();
+    skidlab_exec::PdOnD::new(
+        &s.vehicle.params,
+        &s.nominal,
+        s.d0_m,
+        s.trajectory.clone(),
+        s.sim.sample_period_s,
+        skidlab_exec::PdGains::default(),
+    )
+}
