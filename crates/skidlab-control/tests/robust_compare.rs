@@ -20,12 +20,11 @@ const BELIEFS: [f64; 3] = [1.0, 0.8, 1.2];
 
 fn make(name: &str, robot: Robot, mu_scale: f64) -> Box<dyn Controller> {
     let b = basis(robot, belief(asphalt(), mu_scale), circle());
-    let d = Default::default();
     match name {
-        "dob" => Box::new(DobController::new(b, d).expect("dob")),
-        "integral" => Box::new(IntegralController::new(b, d).expect("integral")),
-        "icr-adaptive" => Box::new(IcrAdaptiveController::new(b, d).expect("icr")),
-        "cascade" => Box::new(CascadeController::new(b, d).expect("cascade")),
+        "dob" => Box::new(DobController::new(b, Default::default()).expect("dob")),
+        "integral" => Box::new(IntegralController::new(b, Default::default()).expect("integral")),
+        "icr-adaptive" => Box::new(IcrAdaptiveController::new(b, Default::default()).expect("icr")),
+        "cascade" => Box::new(CascadeController::new(b, Default::default()).expect("cascade")),
         _ => Box::new(robust_on_circle(robot, mu_scale)),
     }
 }

@@ -6,9 +6,7 @@ mod support;
 use skidlab_control::{CascadeController, Trajectory};
 use skidlab_core::{Controller, PoseSample};
 use skidlab_sim::{Flow, Observer, SampleRecord, SensorConfig};
-use support::{
-    PlantKind, Robot, TS, asphalt, basis, circle, noisy_sensor, robust_on_circle, run_case,
-};
+use support::{PlantKind, Robot, TS, asphalt, basis, noisy_sensor, robust_on_circle, run_case};
 
 /// Records the largest raw torque and whether anything the controller returned was
 /// non-finite, and a hash of the bits of every torque.
