@@ -369,17 +369,6 @@ impl CascadeController {
         self.x_icr_m
     }
 
-    /// The integral correction Ki I currently applied, in the world frame [m/s].
-    pub fn integral_correction_m_s(&self) -> [f64; 2] {
-        let ki = self.cfg.ki_1_s2;
-        let i = [ki * self.integral_m_s[0], ki * self.integral_m_s[1]];
-        match self.cfg.integral_frame {
-            IntegralFrame::Body => rotate(self.est.theta_rad, i),
-            IntegralFrame::World => i,
-            IntegralFrame::Off => [0.0; 2],
-        }
-    }
-
     fn observe(&mut self, pose: &PoseSample) {
         self.eso_yaw
             .update([pose.theta_rad], [self.u_applied[1]], None);

@@ -151,16 +151,6 @@ impl TorqueMap {
         }
     }
 
-    /// The same map with another ICR abscissa [m] (must be > 0).
-    pub fn with_d0(&self, d0_m: f64) -> Self {
-        Self { d0_m, ..*self }
-    }
-
-    /// The same map with another terrain belief.
-    pub fn with_terrain(&self, nominal: TerrainParams) -> Self {
-        Self { nominal, ..*self }
-    }
-
     /// The ICR abscissa used [m].
     pub fn d0_m(&self) -> f64 {
         self.d0_m

@@ -89,11 +89,6 @@ impl DobController {
     pub fn config(&self) -> &DobConfig {
         &self.cfg
     }
-
-    /// The disturbance estimate d̂ [m/s³].
-    pub fn disturbance_m_s3(&self) -> [f64; 2] {
-        [self.eso.state(0, 3), self.eso.state(1, 3)]
-    }
 }
 
 impl Controller for DobController {

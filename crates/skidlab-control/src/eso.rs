@@ -227,11 +227,6 @@ impl<const AXES: usize> ChainEso<AXES> {
         self.x[axis][i]
     }
 
-    /// Sets state i of every axis (e.g. a known initial value).
-    pub fn set_state(&mut self, axis: usize, i: usize, v: f64) {
-        self.x[axis][i] = v;
-    }
-
     /// True once the first measurement has been seen.
     pub fn initialised(&self) -> bool {
         self.initialised

@@ -174,11 +174,6 @@ impl PaperController {
         &self.cfg
     }
 
-    /// The Lyapunov matrix P (identity for the state-feedback law).
-    pub fn lyapunov_p(&self) -> &Matrix3<f64> {
-        &self.p
-    }
-
     /// (η1, η2) from an estimate (spec sec. 4): η1 = ζ̂'·e1, η2 = −d0 (ζ̂''·e2) / η̄1.
     pub fn eta_from_estimate(&self, theta_rad: f64, z: &Estimate) -> (f64, f64) {
         let (s, c) = theta_rad.sin_cos();

@@ -241,11 +241,6 @@ impl Slope {
         })
     }
 
-    /// True on level ground.
-    pub fn is_flat(&self) -> bool {
-        self.angle_rad == 0.0
-    }
-
     /// Gravity in the plane's frame (x, y in the plane, z along its normal) [m/s²].
     pub fn gravity_m_s2(&self) -> [f64; 3] {
         let (sa, ca) = self.angle_rad.sin_cos();

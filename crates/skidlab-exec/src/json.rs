@@ -51,14 +51,6 @@ impl Value {
         }
     }
 
-    /// The integer, if this is a non-negative integer written without fraction or exponent.
-    pub fn as_u64(&self) -> Option<u64> {
-        match self {
-            Value::Int(i) => Some(*i),
-            _ => None,
-        }
-    }
-
     /// The string, if this is one.
     pub fn as_str(&self) -> Option<&str> {
         match self {

@@ -25,20 +25,6 @@ pub struct ScenarioError {
     pub rendered: String,
 }
 
-/// 1-based (line, column) of a byte offset.
-pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let off = offset.min(src.len());
-    let before = &src[..off];
-    let line = before.matches('\n').count() + 1;
-    let col = before
-        .rsplit('\n')
-        .next()
-        .map(|l| l.chars().count())
-        .unwrap_or(0)
-        + 1;
-    (line, col)
-}
-
 impl ScenarioError {
     /// Builds the error, rendering each diagnostic against `src`.
     pub fn new(path: &str, src: &str, mut diagnostics: Vec<Diagnostic>) -> Self {

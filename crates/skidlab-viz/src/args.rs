@@ -162,17 +162,6 @@ impl Recording {
         Ok(tabs)
     }
 
-    /// Logs a static text document (e.g. the scenario file) at `/scenario`.
-    pub fn log_scenario_text(&self, title: &str, text: &str) -> Result<(), VizError> {
-        let body = format!("# {title}\n\n```toml\n{text}\n```\n");
-        self.rec
-            .log_static(
-                "/scenario",
-                &rerun::TextDocument::new(body).with_media_type(rerun::MediaType::markdown()),
-            )
-            .map_err(|e| crate::series::log_err("/scenario", e))
-    }
-
     /// Flushes everything logged so far to the sink, waiting at most [`FLUSH_TIMEOUT`] and
     /// less when a signal arrives ([`skidlab_core::stop::stop_requested`]). Dropping the last
     /// clone also flushes, without reporting errors.
