@@ -12,7 +12,6 @@ pub mod num;
 pub mod params;
 pub mod sgn;
 pub mod stop;
-pub mod style;
 pub mod terrain;
 
 pub use block::{

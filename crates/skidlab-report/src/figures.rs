@@ -30,9 +30,9 @@ fn pe(e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot(e.to_string())
 }
 
-/// Colour of a run: [`skidlab_core::style::run_rgb`] (the same as in the rerun recording).
+/// Colour of a run: [`skidlab_style::run_rgb`] (the same as in the rerun recording).
 fn run_color(plant: &str, controller: &str) -> RGBColor {
-    let [r, g, b] = skidlab_core::style::run_rgb(plant, controller);
+    let [r, g, b] = skidlab_style::run_rgb(plant, controller);
     RGBColor(r, g, b)
 }
 

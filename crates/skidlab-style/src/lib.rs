@@ -1,5 +1,6 @@
 //! Presentation conventions shared by the rerun recording (`skidlab-viz`) and the figures
-//! (`skidlab-report`), so that a run has the same colour in both.
+//! (`skidlab-report`), so that a run has the same colour in both. Pure presentation: no
+//! simulation crate depends on it.
 
 /// RGB colour of a run: one hue per plant (rapier orange, planar blue, reduced green, others
 /// grey) and one shade per controller: `adaptive` the plain hue, each other controller of

@@ -1,9 +1,9 @@
-//! Colours: one hue per plant and a shade per controller (`skidlab_core::style`), and a μ
+//! Colours: one hue per plant and a shade per controller (`skidlab_style`), and a μ
 //! colour map.
 
-/// RGBA colour of a run: [`skidlab_core::style::run_rgb`], opaque.
+/// RGBA colour of a run: [`skidlab_style::run_rgb`], opaque.
 pub(crate) fn run_color(plant: &str, controller: &str) -> [u8; 4] {
-    let [r, g, b] = skidlab_core::style::run_rgb(plant, controller);
+    let [r, g, b] = skidlab_style::run_rgb(plant, controller);
     [r, g, b, 255]
 }
 
