@@ -72,6 +72,16 @@ impl skidlab_core::Reference for Trajectory {
 }
 
 impl Trajectory {
+    /// The paper's circle (spec sec. 7): ρ 2 m about the origin at Ω 0.2 rad/s, phase 0.
+    pub fn paper_circle() -> Self {
+        Trajectory::Circle {
+            centre_m: [0.0, 0.0],
+            radius_m: 2.0,
+            omega_rad_s: 0.2,
+            phase_rad: 0.0,
+        }
+    }
+
     /// Evaluates ζ* and its derivatives at `t_s`.
     pub fn eval(&self, t_s: f64) -> RefSample {
         match *self {
@@ -171,12 +181,7 @@ mod tests {
 
     #[test]
     fn analytic_derivatives_match_finite_differences() {
-        check_derivatives(&Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        });
+        check_derivatives(&Trajectory::paper_circle());
         check_derivatives(&Trajectory::FigureEight {
             centre_m: [1.0, -1.0],
             half_width_m: 3.0,

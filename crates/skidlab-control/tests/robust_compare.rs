@@ -33,6 +33,19 @@ fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("never".to_string(), |x| format!("{x:.digits$}"))
 }
 
+/// The table cells of a run: final error (and "(diverged)" if it did not complete), settling
+/// time, overshoot [mm], peak torque.
+fn cells(m: &Metrics) -> String {
+    let status = if m.completed { "" } else { " (diverged)" };
+    format!(
+        "{:.2e}{status} | {} | {} | {:.1}",
+        m.final_error_m,
+        fmt_opt(m.settling_time_s, 1),
+        fmt_opt(m.overshoot_m.map(|o| o * 1e3), 1),
+        m.max_abs_torque_nm,
+    )
+}
+
 /// Runs one controller over the matrix, prints its rows and returns the metrics.
 fn compare(name: &str) -> Vec<(Robot, PlantKind, f64, Metrics)> {
     let mut out = Vec::new();
@@ -44,15 +57,11 @@ fn compare(name: &str) -> Vec<(Robot, PlantKind, f64, Metrics)> {
                 let mut c = make(name, robot, mu);
                 assert_eq!(c.name(), name);
                 let m = run_plain(robot, kind, c.as_mut());
-                let status = if m.completed { "" } else { " (diverged)" };
                 println!(
-                    "| {name} | {} | {} | {mu:.1} | {:.2e}{status} | {} | {} | {:.1} | {:.0} |",
+                    "| {name} | {} | {} | {mu:.1} | {} | {:.0} |",
                     robot.label(),
                     kind.label(),
-                    m.final_error_m,
-                    fmt_opt(m.settling_time_s, 1),
-                    fmt_opt(m.overshoot_m.map(|o| o * 1e3), 1),
-                    m.max_abs_torque_nm,
+                    cells(&m),
                     m.control_energy,
                 );
                 out.push((robot, kind, mu, m));
@@ -161,13 +170,10 @@ fn cascade_ablations() {
                 let m = run_plain(robot, kind, &mut c);
                 assert!(m.completed, "{label}: {m:?}");
                 println!(
-                    "| {label} | {} | {} | {:.2e} | {} | {} | {:.1} |",
+                    "| {label} | {} | {} | {} |",
                     robot.label(),
                     kind.label(),
-                    m.final_error_m,
-                    fmt_opt(m.settling_time_s, 1),
-                    fmt_opt(m.overshoot_m.map(|o| o * 1e3), 1),
-                    m.max_abs_torque_nm,
+                    cells(&m)
                 );
             }
         }

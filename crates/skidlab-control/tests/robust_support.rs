@@ -77,12 +77,7 @@ pub fn belief(t: TerrainParams, mu_scale: f64) -> TerrainParams {
 
 /// The paper circle: ρ 2 m, Ω 0.2 rad/s about the origin, phase 0.
 pub fn circle() -> Trajectory {
-    Trajectory::Circle {
-        centre_m: [0.0, 0.0],
-        radius_m: 2.0,
-        omega_rad_s: 0.2,
-        phase_rad: 0.0,
-    }
+    Trajectory::paper_circle()
 }
 
 /// Control sample period [s].

@@ -37,12 +37,7 @@ fn main() -> ExitCode {
         d0_m: 0.06,
         torque_limit_nm: Some(20.0),
         terrain_belief: belief,
-        trajectory: Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        },
+        trajectory: Trajectory::paper_circle(),
     };
     match measure_pipe_rate(&ExecConfig::new(command.clone()), &h, samples) {
         Ok(r) => {

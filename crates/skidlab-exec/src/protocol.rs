@@ -755,13 +755,7 @@ mod tests {
             y_m: -1e-17,
             theta_rad: 3.5,
         };
-        let r = Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        }
-        .eval(0.012);
+        let r = Trajectory::paper_circle().eval(0.012);
         let mut s = String::new();
         encode_sample(&mut s, &pose, &r);
         assert_eq!(
@@ -822,13 +816,7 @@ mod tests {
             y_m: 1e-300,
             theta_rad: -3.5,
         };
-        let r = Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        }
-        .eval(0.007);
+        let r = Trajectory::paper_circle().eval(0.007);
         let mut b = Vec::new();
         encode_sample_binary(&mut b, &pose, &r);
         assert_eq!(b.len(), SAMPLE_RECORD_BYTES);

@@ -9,17 +9,19 @@ fn params_json_has_the_documented_keys() {
         let (code, out, err) = skidlab(&["params", robot, "--json"]);
         assert_eq!(code, 0, "{err}");
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-        for k in [
-            "mass_kg",
-            "yaw_inertia_kgm2",
-            "l_front_m",
-            "l_rear_m",
-            "half_track_m",
-            "wheel_radius_m",
-            "static_normal_load_n",
-        ] {
-            assert!(v.get(k).is_some(), "{robot}: missing {k}");
-        }
+        common::assert_keys(
+            &v,
+            &[
+                "mass_kg",
+                "yaw_inertia_kgm2",
+                "l_front_m",
+                "l_rear_m",
+                "half_track_m",
+                "wheel_radius_m",
+                "static_normal_load_n",
+            ],
+            robot,
+        );
         let n = &v["static_normal_load_n"];
         let sum: f64 = ["front_left", "front_right", "rear_left", "rear_right"]
             .iter()
@@ -48,20 +50,22 @@ fn run_writes_metrics_and_timeseries_with_the_documented_keys() {
     let runs = v["runs"].as_array().expect("runs");
     assert_eq!(runs.len(), 2);
     for r in runs {
-        for k in [
-            "plant",
-            "controller",
-            "estimator",
-            "rms_error_m",
-            "final_error_m",
-            "overshoot_m",
-            "settling_time_s",
-            "control_energy",
-            "max_abs_torque_nm",
-            "estimator_rms_m",
-        ] {
-            assert!(r.get(k).is_some(), "missing {k}");
-        }
+        common::assert_keys(
+            r,
+            &[
+                "plant",
+                "controller",
+                "estimator",
+                "rms_error_m",
+                "final_error_m",
+                "overshoot_m",
+                "settling_time_s",
+                "control_energy",
+                "max_abs_torque_nm",
+                "estimator_rms_m",
+            ],
+            "run",
+        );
     }
     let ts = std::fs::read_to_string(dir.join("timeseries.csv")).expect("timeseries");
     let header = ts.lines().next().expect("header");
@@ -93,16 +97,16 @@ fn drive_json_has_the_documented_keys_and_agrees_with_coulomb() {
     ]));
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-    for k in [
+    let keys = [
         "v_x_m_s",
         "v_y_m_s",
         "omega_rad_s",
         "x_icr_m",
         "slip",
         "normal_load_n",
-    ] {
-        assert!(v["rapier"].get(k).is_some(), "rapier lacks {k}");
-        assert!(v["planar"].get(k).is_some(), "planar lacks {k}");
+    ];
+    for plant in ["rapier", "planar"] {
+        common::assert_keys(&v[plant], &keys, plant);
     }
     assert!(v["relative_difference"].get("omega_rad_s").is_some());
     // rapier against the ideal Coulomb steady state: within 5 % (docs/physics.md measures
@@ -117,20 +121,11 @@ fn drive_json_has_the_documented_keys_and_agrees_with_coulomb() {
 /// the loop when both were asked for), and the time series has every `timeseries_every`-th row.
 #[test]
 fn run_with_out_and_save_records_every_sample() {
-    let dir = std::env::temp_dir().join(format!("skidlab-out-save-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::temp_path("out-save");
     let rrd = dir.join("run.rrd");
-    let (code, out) = common::skidlab(&common::circle_args(
-        "reduced",
-        "robust",
-        "2",
-        &[
-            "--out",
-            dir.to_str().expect("utf-8 temp dir"),
-            "--save",
-            rrd.to_str().expect("utf-8 temp dir"),
-        ],
-    ));
+    let (d, r) = (common::arg(&dir), common::arg(&rrd));
+    let extra = ["--out", &d, "--save", &r];
+    let (code, out) = common::skidlab(&common::circle_args("reduced", "robust", "2", &extra));
     assert_eq!(code, 0, "{out}");
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     // 2 s recorded every 20 ms (the default of --record-every): t = 0, 0.02, ..., 2.0.

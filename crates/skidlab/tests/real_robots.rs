@@ -45,16 +45,18 @@ fn params_shows_tree_wheels_locks_and_warnings() {
         let (code, out, err) = skidlab(&args);
         assert_eq!(code, 0, "{name}: {err}");
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-        for k in [
-            "mass_kg",
-            "tree",
-            "wheels",
-            "locked_joints",
-            "warnings",
-            "lateral_offset_m",
-        ] {
-            assert!(v.get(k).is_some(), "{name}: no {k}");
-        }
+        common::assert_keys(
+            &v,
+            &[
+                "mass_kg",
+                "tree",
+                "wheels",
+                "locked_joints",
+                "warnings",
+                "lateral_offset_m",
+            ],
+            name,
+        );
         let wheels = v["wheels"].as_array().expect("wheels");
         assert_eq!(wheels.len(), 4);
         for w in wheels {

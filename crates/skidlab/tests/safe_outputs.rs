@@ -74,6 +74,11 @@ fn spawn(args: &[&str]) -> std::process::Child {
         .expect("spawn")
 }
 
+/// 100 s of `robust` on the reduced plant (a large output), then `extra`.
+fn long_reduced_run(extra: &[&str]) -> (i32, String) {
+    skidlab(&common::circle_args("reduced", "robust", "100", extra))
+}
+
 /// A quick run: the paper circle, reduced plant, `robust`, 3 s.
 fn quick_args() -> Vec<&'static str> {
     common::circle_args("reduced", "robust", "3", &[])
@@ -559,12 +564,7 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
     let disk = mounted.0.clone();
     // run --out: 100 s of timeseries is ~12 MB.
     let out = disk.join("run");
-    let (code, text) = skidlab(&common::circle_args(
-        "reduced",
-        "robust",
-        "100",
-        &["--out", &s(&out)],
-    ));
+    let (code, text) = long_reduced_run(&["--out", &s(&out)]);
     assert_eq!(code, 1, "{text}");
     assert!(text.contains("No space left"), "{text}");
     assert!(!out.join("timeseries.csv").exists());
@@ -572,12 +572,7 @@ fn a_full_disk_leaves_no_truncated_output_and_no_partial() {
     assert!(partials(&out).is_empty(), "{:?}", partials(&out));
     // run --save: the recording does not fit either.
     let rrd = disk.join("x.rrd");
-    let (code, text) = skidlab(&common::circle_args(
-        "reduced",
-        "robust",
-        "100",
-        &["--save", &s(&rrd)],
-    ));
+    let (code, text) = long_reduced_run(&["--save", &s(&rrd)]);
     assert_eq!(code, 1, "{text}");
     assert!(!rrd.exists(), "a truncated recording under its final name");
     assert!(partials(&disk).is_empty(), "{:?}", partials(&disk));

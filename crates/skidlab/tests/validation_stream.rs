@@ -132,17 +132,9 @@ fn validate_save_streams_verdicts_log_and_ghosts() {
 fn run_save_on_rapier_carries_the_validation_stream() {
     let dir = tmp("run");
     let rrd = dir.join("r.rrd");
-    let (code, out) = common::skidlab(&common::circle_args(
-        "all",
-        "robust",
-        "4",
-        &[
-            "--out",
-            dir.to_str().expect("utf-8"),
-            "--save",
-            rrd.to_str().expect("utf-8"),
-        ],
-    ));
+    let (d, r) = (common::arg(&dir), common::arg(&rrd));
+    let extra = ["--out", &d, "--save", &r];
+    let (code, out) = common::skidlab(&common::circle_args("all", "robust", "4", &extra));
     assert_eq!(code, 0, "{out}");
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     assert!(d.points_under("/plots/validation/static_loads/rapier/robust/") >= 201);

@@ -34,12 +34,7 @@ pub fn belief() -> TerrainParams {
 
 /// The paper circle: ρ 2 m, Ω 0.2 rad/s about the origin, phase 0.
 pub fn circle() -> Trajectory {
-    Trajectory::Circle {
-        centre_m: [0.0, 0.0],
-        radius_m: 2.0,
-        omega_rad_s: 0.2,
-        phase_rad: 0.0,
-    }
+    Trajectory::paper_circle()
 }
 
 /// The handshake of a run of `duration_s` on the paper circle.

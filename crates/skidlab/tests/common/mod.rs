@@ -91,3 +91,15 @@ pub fn pd_for(tb: &skidlab::Testbed) -> skidlab_exec::PdOnD {
         skidlab_exec::PdGains::default(),
     )
 }
+
+/// A path as an argument.
+pub fn arg(p: &Path) -> String {
+    p.to_string_lossy().to_string()
+}
+
+/// Asserts that the JSON object `v` has every key of `keys` (`what` names it in the message).
+pub fn assert_keys(v: &serde_json::Value, keys: &[&str], what: &str) {
+    for k in keys {
+        assert!(v.get(k).is_some(), "{what}: no key {k} in {v}");
+    }
+}
