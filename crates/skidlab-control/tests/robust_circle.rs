@@ -7,7 +7,10 @@ mod support;
 
 use skidlab_control::{CascadeController, ControlBasis};
 use skidlab_sim::{Metrics, SensorConfig};
-use support::{PlantKind, Robot, asphalt, basis, belief, circle, noisy_sensor, run_case, summary};
+use support::{
+    PlantKind, Robot, asphalt, assert_targets, basis, belief, circle, noisy_sensor, run_case,
+    summary,
+};
 
 fn run_robust(
     robot: Robot,
@@ -43,10 +46,8 @@ fn robust_meets_the_targets_on_both_plants_and_robots() {
         for kind in PlantKind::ALL {
             let m = run_robust(robot, kind, 1.0, SensorConfig::default(), None);
             let case = format!("{} {}: {m:?}", robot.label(), kind.label());
-            assert!(m.completed, "{case}");
-            assert!(m.final_error_m < 0.01, "{case}");
+            assert_targets(&m, &case, 0.01, 10.0);
             assert!(m.final_error_m < 1e-9, "{case}");
-            assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
         }
     }
 }
@@ -62,10 +63,8 @@ fn robust_tolerates_a_twenty_percent_mu_belief_error() {
             for mu in [0.8, 1.2] {
                 let m = run_robust(robot, kind, mu, SensorConfig::default(), None);
                 let case = format!("{} {} mu x{mu}: {m:?}", robot.label(), kind.label());
-                assert!(m.completed, "{case}");
-                assert!(m.final_error_m < 0.02, "{case}");
+                assert_targets(&m, &case, 0.02, 20.0);
                 assert!(m.final_error_m < 1e-9, "{case}");
-                assert!(m.settling_time_s.is_some_and(|t| t < 20.0), "{case}");
             }
         }
     }
@@ -83,9 +82,7 @@ fn robust_with_sensor_noise_stays_within_three_sigma() {
             for mu in [1.0, 0.8, 1.2] {
                 let m = run_robust(robot, kind, mu, sensor, None);
                 let case = format!("{} {} mu x{mu}: {m:?}", robot.label(), kind.label());
-                assert!(m.completed, "{case}");
-                assert!(m.final_error_m < 3e-3, "{case}");
-                assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
+                assert_targets(&m, &case, 3e-3, 10.0);
             }
         }
     }
@@ -106,9 +103,7 @@ fn robust_under_a_torque_limit_still_meets_the_targets() {
         for kind in PlantKind::ALL {
             let m = run_robust(robot, kind, 1.0, SensorConfig::default(), Some(limit));
             let case = format!("{} {} limit {limit}: {m:?}", robot.label(), kind.label());
-            assert!(m.completed, "{case}");
-            assert!(m.final_error_m < 0.01, "{case}");
-            assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
+            assert_targets(&m, &case, 0.01, 10.0);
             assert!(m.max_abs_torque_nm <= limit + 1e-12, "{case}");
         }
     }

@@ -176,6 +176,14 @@ pub fn run_plain(robot: Robot, kind: PlantKind, ctl: &mut dyn Controller) -> Met
     )
 }
 
+/// Asserts the targets of a case: the run completed, its final error is below `final_m` and it
+/// settled before `settle_s`.
+pub fn assert_targets(m: &Metrics, case: &str, final_m: f64, settle_s: f64) {
+    assert!(m.completed, "{case}");
+    assert!(m.final_error_m < final_m, "{case}");
+    assert!(m.settling_time_s.is_some_and(|t| t < settle_s), "{case}");
+}
+
 /// A one-line summary of a run.
 pub fn summary(m: &Metrics) -> String {
     format!(

@@ -211,31 +211,6 @@ pub fn kinematic_guess(p: &VehicleParams, wheel_speed_rad_s: [f64; 4]) -> [f64; 
     ]
 }
 
-/// Exact (unsmoothed) dissipation rate D at body velocities `v` = (v_x, v_y, ω) [W].
-pub fn dissipation_w(
-    p: &VehicleParams,
-    mu: f64,
-    f_r: f64,
-    normal_loads_n: [f64; 4],
-    wheel_speed_rad_s: [f64; 4],
-    v: [f64; 3],
-) -> f64 {
-    Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s).dissipation(&Vector3::from(v), 0.0)
-}
-
-/// Exact Coulomb wrench (F_x [N], F_y [N], M_z [N m]) on the vehicle at body velocities `v`
-/// (zero force from a wheel whose slip is exactly zero). Equals −∇D wherever D is smooth.
-pub fn contact_wrench(
-    p: &VehicleParams,
-    mu: f64,
-    f_r: f64,
-    normal_loads_n: [f64; 4],
-    wheel_speed_rad_s: [f64; 4],
-    v: [f64; 3],
-) -> [f64; 3] {
-    Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s).wrench(&Vector3::from(v), 0.0)
-}
-
 /// Steady state on isotropic Coulomb friction μ without rolling resistance; see the module
 /// documentation. Loads below zero count as zero. Never panics; non-finite inputs give NaN
 /// velocities.
@@ -389,6 +364,22 @@ fn finish(
 mod tests {
     use super::*;
 
+    /// The exact (unsmoothed) dissipation rate D [W] and Coulomb wrench (F_x [N], F_y [N],
+    /// M_z [N m]) at body velocities `v` = (v_x, v_y, ω) (zero force from a wheel whose slip is
+    /// exactly zero; the wrench equals −∇D wherever D is smooth).
+    fn exact(
+        p: &VehicleParams,
+        mu: f64,
+        f_r: f64,
+        normal_loads_n: [f64; 4],
+        wheel_speed_rad_s: [f64; 4],
+        v: [f64; 3],
+    ) -> (f64, [f64; 3]) {
+        let prob = Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s);
+        let v = Vector3::from(v);
+        (prob.dissipation(&v, 0.0), prob.wrench(&v, 0.0))
+    }
+
     /// P3-AT class vehicle of `robots/p3at.urdf` (m, I, l_f, l_r, c, R).
     fn p3at() -> VehicleParams {
         VehicleParams::new(13.0, 0.39475425, 0.12, 0.14, 0.2, 0.11).expect("valid")
@@ -484,15 +475,15 @@ mod tests {
         let speeds = [1.0, 3.5, 2.0, 4.0];
         for f_r in [0.0, 0.04] {
             for v in [[0.3, 0.05, 0.7], [-0.1, -0.2, -1.3], [0.25, 0.01, 0.2]] {
-                let w = contact_wrench(&p, 0.6, f_r, n, speeds, v);
+                let w = exact(&p, 0.6, f_r, n, speeds, v).1;
                 for k in 0..3 {
                     let h = 1e-6;
                     let mut a = v;
                     let mut b = v;
                     a[k] += h;
                     b[k] -= h;
-                    let fd = (dissipation_w(&p, 0.6, f_r, n, speeds, a)
-                        - dissipation_w(&p, 0.6, f_r, n, speeds, b))
+                    let fd = (exact(&p, 0.6, f_r, n, speeds, a).0
+                        - exact(&p, 0.6, f_r, n, speeds, b).0)
                         / (2.0 * h);
                     assert!(
                         (fd + w[k]).abs() < 1e-6,
@@ -532,7 +523,7 @@ mod tests {
                             centre[1] + f64::from(j) * step[1],
                             centre[2] + f64::from(l) * step[2],
                         ];
-                        let d = dissipation_w(p, mu, f_r, n, w, v);
+                        let d = exact(p, mu, f_r, n, w, v).0;
                         if d < best.1 {
                             best = (v, d);
                         }
@@ -582,7 +573,7 @@ mod tests {
         let n = p.static_loads_n();
         for w in [lr(2.0, 4.0), lr(-3.0, 3.0)] {
             let s = coulomb_steady_state(&p, 0.6, n, w);
-            let f = contact_wrench(&p, 0.6, 0.0, n, w, [s.vx_m_s, s.vy_m_s, s.omega_rad_s]);
+            let f = exact(&p, 0.6, 0.0, n, w, [s.vx_m_s, s.vy_m_s, s.omega_rad_s]).1;
             let scale = 0.6 * n.iter().sum::<f64>();
             assert!(
                 f[0].abs() / scale < 1e-9 && f[1].abs() / scale < 1e-9,

@@ -18,6 +18,9 @@ const LOG_FLOOR: f64 = 1e-12;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
+/// What drawing a figure gives.
+type Drawn = Result<(), ReportError>;
+
 /// One polyline of a panel.
 struct Line {
     label: String,
@@ -271,6 +274,22 @@ fn new_root<'a>(
     Ok((root, inner))
 }
 
+/// A figure of `grid` (rows, columns) panels under the title of [`new_root`]: `draw(k, area)`
+/// draws panel k (row-major).
+fn panels_figure(
+    path: &Path,
+    title: &str,
+    m: &MetricsSummary,
+    grid: (usize, usize),
+    mut draw: impl FnMut(usize, &Area<'_>) -> Result<(), ReportError>,
+) -> Result<(), ReportError> {
+    let (root, inner) = new_root(path, title, m)?;
+    for (k, area) in inner.split_evenly(grid).iter().enumerate() {
+        draw(k, area)?;
+    }
+    root.present().map_err(pe)
+}
+
 fn run_label(r: &Run<'_>) -> String {
     format!("{} / {}", r.plant, r.controller)
 }
@@ -313,12 +332,14 @@ fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
 }
 
 /// Fig. 2: D in the plane against the reference, one panel per plant.
-pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
+pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Drawn {
     let rs = runs(rows);
     let ps = plants(&rs);
-    let (root, inner) = new_root(path, "Fig. 2 — output point D in the plane against ζ*", m)?;
-    let panels = inner.split_evenly((1, ps.len().max(1)));
-    for (plant, area) in ps.iter().zip(&panels) {
+    let title = "Fig. 2 — output point D in the plane against ζ*";
+    panels_figure(path, title, m, (1, ps.len().max(1)), |k, area| {
+        let Some(plant) = ps.get(k) else {
+            return Ok(());
+        };
         let mine: Vec<&Run<'_>> = rs.iter().filter(|r| r.plant == *plant).collect();
         let lines = tracked_lines(
             &mine,
@@ -334,23 +355,17 @@ pub(crate) fn fig2_xy(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(
             &lines,
             true,
             SeriesLabelPosition::LowerRight,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Fig. 3: x and y of D against time.
-pub(crate) fn fig3_x_y_time(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
+pub(crate) fn fig3_x_y_time(rows: &[Row], m: &MetricsSummary, path: &Path) -> Drawn {
     let rs = runs(rows);
-    let (root, inner) = new_root(path, "Fig. 3 — coordinates of D against time", m)?;
-    let panels = inner.split_evenly((2, 1));
-    for (j, area) in panels.iter().enumerate() {
+    let all: Vec<&Run<'_>> = rs.iter().collect();
+    let title = "Fig. 3 — coordinates of D against time";
+    panels_figure(path, title, m, (2, 1), |j, area| {
         let axis = ["x", "y"][j];
-        let all: Vec<&Run<'_>> = rs.iter().collect();
         let lines = tracked_lines(
             &all,
             run_label,
@@ -365,26 +380,20 @@ pub(crate) fn fig3_x_y_time(
             &lines,
             false,
             SeriesLabelPosition::UpperRight,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Fig. 4: errors of position and of its two estimated derivatives, log scale.
-pub(crate) fn fig4_errors_log(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
+pub(crate) fn fig4_errors_log(rows: &[Row], m: &MetricsSummary, path: &Path) -> Drawn {
     let rs = runs(rows);
-    let (root, inner) = new_root(path, "Fig. 4 — tracking errors, log scale", m)?;
-    let panels = inner.split_evenly((3, 1));
     let titles = [
         ("|ζ − ζ*| (true D)", "[m]"),
         ("|ζ' estimated − ζ*'|", "[m/s]"),
         ("|ζ'' estimated − ζ*''|", "[m/s²]"),
     ];
-    for (k, area) in panels.iter().enumerate() {
+    let title = "Fig. 4 — tracking errors, log scale";
+    panels_figure(path, title, m, (3, 1), |k, area| {
         let mut lines = Vec::new();
         for r in &rs {
             let (d1, d2) = reference_derivatives(&r.rows);
@@ -408,18 +417,16 @@ pub(crate) fn fig4_errors_log(
             titles[k].1,
             &lines,
             SeriesLabelPosition::UpperRight,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Fig. 5: adaptive gains K(t), one panel per gain.
-pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Result<(), ReportError> {
+pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Drawn {
     let rs = runs(rows);
-    let (root, inner) = new_root(path, "Fig. 5 — feedback gains K(t) per axis", m)?;
-    let panels = inner.split_evenly((2, 3));
     let names = ["k_pos", "k_vel", "k_acc"];
-    for (g, area) in panels.iter().enumerate() {
+    let title = "Fig. 5 — feedback gains K(t) per axis";
+    panels_figure(path, title, m, (2, 3), |g, area| {
         let (axis, j) = (["x", "y"][g / 3], g % 3);
         let mut lines = Vec::new();
         for r in &rs {
@@ -442,17 +449,12 @@ pub(crate) fn fig5_gains(rows: &[Row], m: &MetricsSummary, path: &Path) -> Resul
             &lines,
             false,
             SeriesLabelPosition::LowerRight,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Plants compared: D in the plane and the error against time, every run.
-pub(crate) fn plants_compare(
-    rows: &[Row],
-    m: &MetricsSummary,
-    path: &Path,
-) -> Result<(), ReportError> {
+pub(crate) fn plants_compare(rows: &[Row], m: &MetricsSummary, path: &Path) -> Drawn {
     let rs = runs(rows);
     let (root, inner) = new_root(path, "Plants compared: rapier vs planar vs reduced", m)?;
     let (left, right) = inner.split_horizontally(FIGURE_SIZE.0 * 9 / 20);

@@ -200,34 +200,27 @@ fn name_quadrant(name: &str) -> (Option<bool>, Option<bool>) {
     let n = name.to_ascii_lowercase();
     let tokens: Vec<&str> = n.split(|c: char| !c.is_ascii_alphanumeric()).collect();
     let has = |w: &str| tokens.contains(&w) || n.contains(w);
-    let front = if has("front") || tokens.iter().any(|t| matches!(*t, "fl" | "fr")) {
-        Some(true)
-    } else if has("rear")
-        || has("back")
-        || tokens
-            .iter()
-            .any(|t| matches!(*t, "rl" | "rr" | "bl" | "br"))
-    {
-        Some(false)
-    } else {
-        None
-    };
-    let left = if has("left")
-        || tokens
-            .iter()
-            .any(|t| matches!(*t, "fl" | "rl" | "bl" | "l"))
-    {
-        Some(true)
-    } else if has("right")
-        || tokens
-            .iter()
-            .any(|t| matches!(*t, "fr" | "rr" | "br" | "r"))
-    {
-        Some(false)
-    } else {
-        None
-    };
+    let any = |set: &[&str]| tokens.iter().any(|t| set.contains(t));
+    let front = either(
+        has("front") || any(&["fl", "fr"]),
+        has("rear") || has("back") || any(&["rl", "rr", "bl", "br"]),
+    );
+    let left = either(
+        has("left") || any(&["fl", "rl", "bl", "l"]),
+        has("right") || any(&["fr", "rr", "br", "r"]),
+    );
     (front, left)
+}
+
+/// Some(true) if `yes`, else Some(false) if `no`, else None.
+fn either(yes: bool, no: bool) -> Option<bool> {
+    if yes {
+        Some(true)
+    } else if no {
+        Some(false)
+    } else {
+        None
+    }
 }
 
 fn classify(

@@ -448,27 +448,22 @@ impl RerunRecorder {
                     .with_origins(f.vel_origin)
                     .columns_of_unit_batches(),
             )?;
-            if f.has_normal {
-                send(
-                    &self.rec,
-                    &format!("{root}/contact/normal"),
-                    t,
-                    Arrows3D::from_vectors(f.normal)
-                        .with_origins(f.contact_origin.clone())
-                        .with_colors(f.contact_color.clone())
-                        .columns(f.contact_len.clone()),
-                )?;
-            }
-            if f.has_friction {
-                send(
-                    &self.rec,
-                    &format!("{root}/contact/friction"),
-                    t,
-                    Arrows3D::from_vectors(f.friction)
-                        .with_origins(f.contact_origin)
-                        .with_colors(f.contact_color)
-                        .columns(f.contact_len),
-                )?;
+            // The contact forces, normal then friction, at the contact points.
+            for (on, name, vectors) in [
+                (f.has_normal, "normal", f.normal),
+                (f.has_friction, "friction", f.friction),
+            ] {
+                if on {
+                    send(
+                        &self.rec,
+                        &format!("{root}/contact/{name}"),
+                        t,
+                        Arrows3D::from_vectors(vectors)
+                            .with_origins(f.contact_origin.clone())
+                            .with_colors(f.contact_color.clone())
+                            .columns(f.contact_len.clone()),
+                    )?;
+                }
             }
         }
         let mut strip = self.trail.clone();
