@@ -331,6 +331,18 @@ pub fn push_f64(out: &mut String, v: f64) {
     }
 }
 
+/// Appends `"key":value` for each member, separated by commas (values as [`push_f64`]).
+pub fn push_members(out: &mut String, members: &[(&str, f64)]) {
+    for (i, (k, v)) in members.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        push_str(out, k);
+        out.push(':');
+        push_f64(out, *v);
+    }
+}
+
 /// Appends `v` or `null`.
 pub fn push_opt_f64(out: &mut String, v: Option<f64>) {
     match v {

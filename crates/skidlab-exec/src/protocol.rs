@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use skidlab_control::{RefSample, Trajectory};
 use skidlab_core::{GRAVITY_M_S2, PoseSample, TerrainParams, VehicleParams};
 
-use crate::json::{self, Value, push_f64, push_opt_f64, push_pair, push_str};
+use crate::json::{self, Value, push_f64, push_members, push_opt_f64, push_pair, push_str};
 
 /// The protocol's name, sent in the handshake.
 pub const PROTOCOL_NAME: &str = "skidlab-controller";
@@ -53,27 +53,29 @@ impl Handshake {
         push_str(&mut s, PROTOCOL_NAME);
         s.push_str(&format!(",\"version\":{PROTOCOL_VERSION},\"scenario\":"));
         push_str(&mut s, &self.scenario);
-        s.push_str(",\"sample_period_s\":");
-        push_f64(&mut s, self.sample_period_s);
-        s.push_str(",\"duration_s\":");
-        push_f64(&mut s, self.duration_s);
+        s.push(',');
+        let period = [
+            ("sample_period_s", self.sample_period_s),
+            ("duration_s", self.duration_s),
+        ];
+        push_members(&mut s, &period);
         s.push_str(&format!(
             ",\"n_samples\":{},\"seed\":{}",
             self.n_samples, self.seed
         ));
         let p = &self.params;
-        s.push_str(",\"vehicle\":{\"mass_kg\":");
-        push_f64(&mut s, p.m());
-        s.push_str(",\"yaw_inertia_kgm2\":");
-        push_f64(&mut s, p.i());
-        s.push_str(",\"l_front_m\":");
-        push_f64(&mut s, p.l_f());
-        s.push_str(",\"l_rear_m\":");
-        push_f64(&mut s, p.l_r());
-        s.push_str(",\"half_track_m\":");
-        push_f64(&mut s, p.c());
-        s.push_str(",\"wheel_radius_m\":");
-        push_f64(&mut s, p.r());
+        s.push_str(",\"vehicle\":{");
+        push_members(
+            &mut s,
+            &[
+                ("mass_kg", p.m()),
+                ("yaw_inertia_kgm2", p.i()),
+                ("l_front_m", p.l_f()),
+                ("l_rear_m", p.l_r()),
+                ("half_track_m", p.c()),
+                ("wheel_radius_m", p.r()),
+            ],
+        );
         s.push_str("},\"d0_m\":");
         push_f64(&mut s, self.d0_m);
         s.push_str(",\"torque_limit_nm\":");
@@ -81,12 +83,11 @@ impl Handshake {
         s.push_str(",\"gravity_m_s2\":");
         push_f64(&mut s, GRAVITY_M_S2);
         let t = &self.terrain_belief;
-        s.push_str(",\"terrain_belief\":{\"mu\":");
-        push_f64(&mut s, t.mu);
-        s.push_str(",\"f_r\":");
-        push_f64(&mut s, t.f_r);
-        s.push_str(",\"eps_sgn_m_s\":");
-        push_f64(&mut s, t.eps_sgn_m_s);
+        s.push_str(",\"terrain_belief\":{");
+        push_members(
+            &mut s,
+            &[("mu", t.mu), ("f_r", t.f_r), ("eps_sgn_m_s", t.eps_sgn_m_s)],
+        );
         s.push_str("},\"trajectory\":");
         push_trajectory(&mut s, &self.trajectory);
         s.push('}');

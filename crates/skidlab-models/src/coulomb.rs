@@ -365,17 +365,9 @@ mod tests {
     use super::*;
 
     /// The exact (unsmoothed) dissipation rate D [W] and Coulomb wrench (F_x [N], F_y [N],
-    /// M_z [N m]) at body velocities `v` = (v_x, v_y, ω) (zero force from a wheel whose slip is
-    /// exactly zero; the wrench equals −∇D wherever D is smooth).
-    fn exact(
-        p: &VehicleParams,
-        mu: f64,
-        f_r: f64,
-        normal_loads_n: [f64; 4],
-        wheel_speed_rad_s: [f64; 4],
-        v: [f64; 3],
-    ) -> (f64, [f64; 3]) {
-        let prob = Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s);
+    /// M_z [N m]) of a problem at body velocities `v` = (v_x, v_y, ω) (zero force from a wheel
+    /// whose slip is exactly zero; the wrench equals −∇D wherever D is smooth).
+    fn exact(prob: &Problem, v: [f64; 3]) -> (f64, [f64; 3]) {
         let v = Vector3::from(v);
         (prob.dissipation(&v, 0.0), prob.wrench(&v, 0.0))
     }
@@ -475,15 +467,15 @@ mod tests {
         let speeds = [1.0, 3.5, 2.0, 4.0];
         for f_r in [0.0, 0.04] {
             for v in [[0.3, 0.05, 0.7], [-0.1, -0.2, -1.3], [0.25, 0.01, 0.2]] {
-                let w = exact(&p, 0.6, f_r, n, speeds, v).1;
+                let w = exact(&Problem::new(&p, 0.6, f_r, n, speeds), v).1;
                 for k in 0..3 {
                     let h = 1e-6;
                     let mut a = v;
                     let mut b = v;
                     a[k] += h;
                     b[k] -= h;
-                    let fd = (exact(&p, 0.6, f_r, n, speeds, a).0
-                        - exact(&p, 0.6, f_r, n, speeds, b).0)
+                    let fd = (exact(&Problem::new(&p, 0.6, f_r, n, speeds), a).0
+                        - exact(&Problem::new(&p, 0.6, f_r, n, speeds), b).0)
                         / (2.0 * h);
                     assert!(
                         (fd + w[k]).abs() < 1e-6,
@@ -523,7 +515,7 @@ mod tests {
                             centre[1] + f64::from(j) * step[1],
                             centre[2] + f64::from(l) * step[2],
                         ];
-                        let d = exact(p, mu, f_r, n, w, v).0;
+                        let d = exact(&Problem::new(p, mu, f_r, n, w), v).0;
                         if d < best.1 {
                             best = (v, d);
                         }
@@ -573,7 +565,11 @@ mod tests {
         let n = p.static_loads_n();
         for w in [lr(2.0, 4.0), lr(-3.0, 3.0)] {
             let s = coulomb_steady_state(&p, 0.6, n, w);
-            let f = exact(&p, 0.6, 0.0, n, w, [s.vx_m_s, s.vy_m_s, s.omega_rad_s]).1;
+            let f = exact(
+                &Problem::new(&p, 0.6, 0.0, n, w),
+                [s.vx_m_s, s.vy_m_s, s.omega_rad_s],
+            )
+            .1;
             let scale = 0.6 * n.iter().sum::<f64>();
             assert!(
                 f[0].abs() / scale < 1e-9 && f[1].abs() / scale < 1e-9,
