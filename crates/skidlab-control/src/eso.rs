@@ -192,6 +192,21 @@ impl<const AXES: usize> ChainEso<AXES> {
         })
     }
 
+    /// [`ChainEso::new`] of a chain of `n_states` with the input at `input_index`.
+    pub fn chain(
+        n_states: usize,
+        input_index: usize,
+        bandwidth_rad_s: f64,
+        sample_period_s: f64,
+    ) -> Result<Self, EsoError> {
+        let cfg = EsoConfig {
+            n_states,
+            input_index,
+            bandwidth_rad_s,
+        };
+        Self::new(cfg, sample_period_s)
+    }
+
     /// The settings.
     pub fn config(&self) -> &EsoConfig {
         &self.cfg
@@ -210,11 +225,6 @@ impl<const AXES: usize> ChainEso<AXES> {
     /// State i of axis a (x_1 is index 0).
     pub fn state(&self, axis: usize, i: usize) -> f64 {
         self.x[axis][i]
-    }
-
-    /// Sets state i of every axis (e.g. a known initial value).
-    pub fn set_state(&mut self, axis: usize, i: usize, v: f64) {
-        self.x[axis][i] = v;
     }
 
     /// True once the first measurement has been seen.

@@ -5,9 +5,12 @@
 #[path = "robust_support.rs"]
 mod support;
 
-use skidlab_control::{CascadeConfig, RobustController};
+use skidlab_control::{CascadeController, ControlBasis};
 use skidlab_sim::{Metrics, SensorConfig};
-use support::{PlantKind, Robot, TS, asphalt, belief, circle, run_case, summary};
+use support::{
+    PlantKind, Robot, asphalt, assert_targets, basis, belief, circle, noisy_sensor, run_case,
+    summary,
+};
 
 fn run_robust(
     robot: Robot,
@@ -16,19 +19,11 @@ fn run_robust(
     sensor: SensorConfig,
     torque_limit_nm: Option<f64>,
 ) -> Metrics {
-    let cfg = CascadeConfig {
+    let b = ControlBasis {
         torque_limit_nm,
-        ..CascadeConfig::robust()
+        ..basis(robot, belief(asphalt(), mu_scale), circle())
     };
-    let mut c = RobustController::with_config(
-        robot.params(),
-        belief(asphalt(), mu_scale),
-        robot.d0_m(),
-        circle(),
-        TS,
-        cfg,
-    )
-    .expect("robust");
+    let mut c = CascadeController::robust(b).expect("robust");
     let m = run_case(robot, kind, &mut c, sensor, 100.0, torque_limit_nm, &mut []);
     eprintln!(
         "{} {} mu x{mu_scale} {sensor:?} limit {torque_limit_nm:?}: {}",
@@ -51,10 +46,8 @@ fn robust_meets_the_targets_on_both_plants_and_robots() {
         for kind in PlantKind::ALL {
             let m = run_robust(robot, kind, 1.0, SensorConfig::default(), None);
             let case = format!("{} {}: {m:?}", robot.label(), kind.label());
-            assert!(m.completed, "{case}");
-            assert!(m.final_error_m < 0.01, "{case}");
+            assert_targets(&m, &case, 0.01, 10.0);
             assert!(m.final_error_m < 1e-9, "{case}");
-            assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
         }
     }
 }
@@ -70,10 +63,8 @@ fn robust_tolerates_a_twenty_percent_mu_belief_error() {
             for mu in [0.8, 1.2] {
                 let m = run_robust(robot, kind, mu, SensorConfig::default(), None);
                 let case = format!("{} {} mu x{mu}: {m:?}", robot.label(), kind.label());
-                assert!(m.completed, "{case}");
-                assert!(m.final_error_m < 0.02, "{case}");
+                assert_targets(&m, &case, 0.02, 20.0);
                 assert!(m.final_error_m < 1e-9, "{case}");
-                assert!(m.settling_time_s.is_some_and(|t| t < 20.0), "{case}");
             }
         }
     }
@@ -85,19 +76,13 @@ fn robust_tolerates_a_twenty_percent_mu_belief_error() {
 /// within 3 %.
 #[test]
 fn robust_with_sensor_noise_stays_within_three_sigma() {
-    let sensor = SensorConfig {
-        sigma_pos_m: 1e-3,
-        sigma_theta_rad: 1e-3,
-        delay_samples: 0,
-    };
+    let sensor = noisy_sensor();
     for robot in Robot::ALL {
         for kind in PlantKind::ALL {
             for mu in [1.0, 0.8, 1.2] {
                 let m = run_robust(robot, kind, mu, sensor, None);
                 let case = format!("{} {} mu x{mu}: {m:?}", robot.label(), kind.label());
-                assert!(m.completed, "{case}");
-                assert!(m.final_error_m < 3e-3, "{case}");
-                assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
+                assert_targets(&m, &case, 3e-3, 10.0);
             }
         }
     }
@@ -118,9 +103,7 @@ fn robust_under_a_torque_limit_still_meets_the_targets() {
         for kind in PlantKind::ALL {
             let m = run_robust(robot, kind, 1.0, SensorConfig::default(), Some(limit));
             let case = format!("{} {} limit {limit}: {m:?}", robot.label(), kind.label());
-            assert!(m.completed, "{case}");
-            assert!(m.final_error_m < 0.01, "{case}");
-            assert!(m.settling_time_s.is_some_and(|t| t < 10.0), "{case}");
+            assert_targets(&m, &case, 0.01, 10.0);
             assert!(m.max_abs_torque_nm <= limit + 1e-12, "{case}");
         }
     }

@@ -2,7 +2,7 @@
 //! tests): the paper circle on the planar and reduced plants for both robots of issue 9.
 #![allow(dead_code)]
 
-use skidlab_control::Trajectory;
+use skidlab_control::{CascadeController, ControlBasis, Trajectory};
 use skidlab_core::{Controller, Plant, TerrainParams, VehicleParams};
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{Metrics, MetricsObserver, Observer, PoseSensor, SensorConfig, SimConfig, run};
@@ -77,16 +77,39 @@ pub fn belief(t: TerrainParams, mu_scale: f64) -> TerrainParams {
 
 /// The paper circle: ρ 2 m, Ω 0.2 rad/s about the origin, phase 0.
 pub fn circle() -> Trajectory {
-    Trajectory::Circle {
-        centre_m: [0.0, 0.0],
-        radius_m: 2.0,
-        omega_rad_s: 0.2,
-        phase_rad: 0.0,
-    }
+    Trajectory::paper_circle()
 }
 
 /// Control sample period [s].
 pub const TS: f64 = 1e-3;
+
+/// What a controller of `robot` is built from: its parameters, the terrain belief, d0 = l_f/2,
+/// the reference and [`TS`], no torque limit.
+pub fn basis(robot: Robot, nominal: TerrainParams, reference: Trajectory) -> ControlBasis {
+    ControlBasis {
+        params: robot.params(),
+        nominal,
+        d0_m: robot.d0_m(),
+        reference,
+        sample_period_s: TS,
+        torque_limit_nm: None,
+    }
+}
+
+/// `robust` (no torque limit of its own) on the paper circle with the μ belief scaled by
+/// `mu_scale`.
+pub fn robust_on_circle(robot: Robot, mu_scale: f64) -> CascadeController {
+    CascadeController::robust(basis(robot, belief(asphalt(), mu_scale), circle())).expect("robust")
+}
+
+/// Sensor noise σ_pos = 1 mm, σ_θ = 1 mrad, no delay.
+pub fn noisy_sensor() -> SensorConfig {
+    SensorConfig {
+        sigma_pos_m: 1e-3,
+        sigma_theta_rad: 1e-3,
+        delay_samples: 0,
+    }
+}
 
 /// A plant at rest at the origin heading +x, RK4 with 0.1 ms sub-steps.
 pub fn plant(robot: Robot, kind: PlantKind, terrain: TerrainParams) -> Box<dyn Plant> {
@@ -138,6 +161,27 @@ pub fn run_case(
     let m = metrics.metrics().expect("finished").clone();
     assert!(out.error.is_none() || !m.completed, "{out:?}");
     m
+}
+
+/// [`run_case`] of 100 s with a perfect sensor and no torque limit.
+pub fn run_plain(robot: Robot, kind: PlantKind, ctl: &mut dyn Controller) -> Metrics {
+    run_case(
+        robot,
+        kind,
+        ctl,
+        SensorConfig::default(),
+        100.0,
+        None,
+        &mut [],
+    )
+}
+
+/// Asserts the targets of a case: the run completed, its final error is below `final_m` and it
+/// settled before `settle_s`.
+pub fn assert_targets(m: &Metrics, case: &str, final_m: f64, settle_s: f64) {
+    assert!(m.completed, "{case}");
+    assert!(m.final_error_m < final_m, "{case}");
+    assert!(m.settling_time_s.is_some_and(|t| t < settle_s), "{case}");
 }
 
 /// A one-line summary of a run.

@@ -51,14 +51,6 @@ impl Value {
         }
     }
 
-    /// The integer, if this is a non-negative integer written without fraction or exponent.
-    pub fn as_u64(&self) -> Option<u64> {
-        match self {
-            Value::Int(i) => Some(*i),
-            _ => None,
-        }
-    }
-
     /// The string, if this is one.
     pub fn as_str(&self) -> Option<&str> {
         match self {
@@ -336,6 +328,18 @@ pub fn push_f64(out: &mut String, v: f64) {
         out.push_str(b.format_finite(v));
     } else {
         out.push_str("null");
+    }
+}
+
+/// Appends `"key":value` for each member, separated by commas (values as [`push_f64`]).
+pub fn push_members(out: &mut String, members: &[(&str, f64)]) {
+    for (i, (k, v)) in members.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        push_str(out, k);
+        out.push(':');
+        push_f64(out, *v);
     }
 }
 

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use skidlab_control::{RefSample, Trajectory};
 use skidlab_core::{GRAVITY_M_S2, PoseSample, TerrainParams, VehicleParams};
 
-use crate::json::{self, Value, push_f64, push_opt_f64, push_pair, push_str};
+use crate::json::{self, Value, push_f64, push_members, push_opt_f64, push_pair, push_str};
 
 /// The protocol's name, sent in the handshake.
 pub const PROTOCOL_NAME: &str = "skidlab-controller";
@@ -53,27 +53,29 @@ impl Handshake {
         push_str(&mut s, PROTOCOL_NAME);
         s.push_str(&format!(",\"version\":{PROTOCOL_VERSION},\"scenario\":"));
         push_str(&mut s, &self.scenario);
-        s.push_str(",\"sample_period_s\":");
-        push_f64(&mut s, self.sample_period_s);
-        s.push_str(",\"duration_s\":");
-        push_f64(&mut s, self.duration_s);
+        s.push(',');
+        let period = [
+            ("sample_period_s", self.sample_period_s),
+            ("duration_s", self.duration_s),
+        ];
+        push_members(&mut s, &period);
         s.push_str(&format!(
             ",\"n_samples\":{},\"seed\":{}",
             self.n_samples, self.seed
         ));
         let p = &self.params;
-        s.push_str(",\"vehicle\":{\"mass_kg\":");
-        push_f64(&mut s, p.m());
-        s.push_str(",\"yaw_inertia_kgm2\":");
-        push_f64(&mut s, p.i());
-        s.push_str(",\"l_front_m\":");
-        push_f64(&mut s, p.l_f());
-        s.push_str(",\"l_rear_m\":");
-        push_f64(&mut s, p.l_r());
-        s.push_str(",\"half_track_m\":");
-        push_f64(&mut s, p.c());
-        s.push_str(",\"wheel_radius_m\":");
-        push_f64(&mut s, p.r());
+        s.push_str(",\"vehicle\":{");
+        push_members(
+            &mut s,
+            &[
+                ("mass_kg", p.m()),
+                ("yaw_inertia_kgm2", p.i()),
+                ("l_front_m", p.l_f()),
+                ("l_rear_m", p.l_r()),
+                ("half_track_m", p.c()),
+                ("wheel_radius_m", p.r()),
+            ],
+        );
         s.push_str("},\"d0_m\":");
         push_f64(&mut s, self.d0_m);
         s.push_str(",\"torque_limit_nm\":");
@@ -81,12 +83,11 @@ impl Handshake {
         s.push_str(",\"gravity_m_s2\":");
         push_f64(&mut s, GRAVITY_M_S2);
         let t = &self.terrain_belief;
-        s.push_str(",\"terrain_belief\":{\"mu\":");
-        push_f64(&mut s, t.mu);
-        s.push_str(",\"f_r\":");
-        push_f64(&mut s, t.f_r);
-        s.push_str(",\"eps_sgn_m_s\":");
-        push_f64(&mut s, t.eps_sgn_m_s);
+        s.push_str(",\"terrain_belief\":{");
+        push_members(
+            &mut s,
+            &[("mu", t.mu), ("f_r", t.f_r), ("eps_sgn_m_s", t.eps_sgn_m_s)],
+        );
         s.push_str("},\"trajectory\":");
         push_trajectory(&mut s, &self.trajectory);
         s.push('}');
@@ -261,27 +262,54 @@ fn obj_at<'a>(v: &'a Value, key: &str) -> Result<&'a Value, String> {
     }
 }
 
+/// The pose keys of a sample, in protocol order (after `k`).
+pub const SAMPLE_POSE_KEYS: [&str; 4] = ["t_s", "x_m", "y_m", "theta_rad"];
+
+/// The keys of a sample's reference (`ref`), in protocol order, each an (x, y) pair.
+pub const SAMPLE_REF_KEYS: [&str; 4] = ["p_m", "d1_m_s", "d2_m_s2", "d3_m_s3"];
+
+/// The values of a sample after k, in protocol order: t_s, x_m, y_m, θ (the
+/// [`SAMPLE_POSE_KEYS`]), then ζ*, ζ*', ζ*'', ζ*''' as (x, y) pairs (the [`SAMPLE_REF_KEYS`]).
+/// Both framings and the Python bindings send these.
+pub fn sample_fields(pose: &PoseSample, r: &RefSample) -> [f64; 12] {
+    [
+        pose.t_s,
+        pose.x_m,
+        pose.y_m,
+        pose.theta_rad,
+        r.p_m[0],
+        r.p_m[1],
+        r.d1_m_s[0],
+        r.d1_m_s[1],
+        r.d2_m_s2[0],
+        r.d2_m_s2[1],
+        r.d3_m_s3[0],
+        r.d3_m_s3[1],
+    ]
+}
+
 /// Writes the sample line of sample k (without the newline) into `out` (cleared first).
 pub fn encode_sample(out: &mut String, pose: &PoseSample, r: &RefSample) {
     out.clear();
     out.push_str("{\"type\":\"sample\",\"k\":");
     let _ = write!(out, "{}", pose.k);
-    out.push_str(",\"t_s\":");
-    push_f64(out, pose.t_s);
-    out.push_str(",\"x_m\":");
-    push_f64(out, pose.x_m);
-    out.push_str(",\"y_m\":");
-    push_f64(out, pose.y_m);
-    out.push_str(",\"theta_rad\":");
-    push_f64(out, pose.theta_rad);
-    out.push_str(",\"ref\":{\"p_m\":");
-    push_pair(out, r.p_m);
-    out.push_str(",\"d1_m_s\":");
-    push_pair(out, r.d1_m_s);
-    out.push_str(",\"d2_m_s2\":");
-    push_pair(out, r.d2_m_s2);
-    out.push_str(",\"d3_m_s3\":");
-    push_pair(out, r.d3_m_s3);
+    let f = sample_fields(pose, r);
+    for (key, v) in SAMPLE_POSE_KEYS.iter().zip(f) {
+        out.push_str(",\"");
+        out.push_str(key);
+        out.push_str("\":");
+        push_f64(out, v);
+    }
+    out.push_str(",\"ref\":{");
+    for (i, key) in SAMPLE_REF_KEYS.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push('"');
+        out.push_str(key);
+        out.push_str("\":");
+        push_pair(out, [f[4 + 2 * i], f[5 + 2 * i]]);
+    }
     out.push_str("}}");
 }
 
@@ -371,20 +399,7 @@ pub fn reply_record_bytes(n_trace: usize) -> usize {
 pub fn encode_sample_binary(out: &mut Vec<u8>, pose: &PoseSample, r: &RefSample) {
     out.clear();
     out.extend_from_slice(&pose.k.to_le_bytes());
-    for v in [
-        pose.t_s,
-        pose.x_m,
-        pose.y_m,
-        pose.theta_rad,
-        r.p_m[0],
-        r.p_m[1],
-        r.d1_m_s[0],
-        r.d1_m_s[1],
-        r.d2_m_s2[0],
-        r.d2_m_s2[1],
-        r.d3_m_s3[0],
-        r.d3_m_s3[1],
-    ] {
+    for v in sample_fields(pose, r) {
         out.extend_from_slice(&v.to_le_bytes());
     }
 }
@@ -741,13 +756,7 @@ mod tests {
             y_m: -1e-17,
             theta_rad: 3.5,
         };
-        let r = Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        }
-        .eval(0.012);
+        let r = Trajectory::paper_circle().eval(0.012);
         let mut s = String::new();
         encode_sample(&mut s, &pose, &r);
         assert_eq!(
@@ -808,13 +817,7 @@ mod tests {
             y_m: 1e-300,
             theta_rad: -3.5,
         };
-        let r = Trajectory::Circle {
-            centre_m: [0.0, 0.0],
-            radius_m: 2.0,
-            omega_rad_s: 0.2,
-            phase_rad: 0.0,
-        }
-        .eval(0.007);
+        let r = Trajectory::paper_circle().eval(0.007);
         let mut b = Vec::new();
         encode_sample_binary(&mut b, &pose, &r);
         assert_eq!(b.len(), SAMPLE_RECORD_BYTES);
