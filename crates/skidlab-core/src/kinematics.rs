@@ -55,6 +55,76 @@ impl PlantTruth {
     }
 }
 
+/// The local ground under the vehicle, seen against gravity (issue 17): the slope of the plane
+/// through the wheels' contact points and its pitch and roll along the body axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundTilt {
+    /// Angle between the contact plane's normal and the vertical (−g) [rad].
+    pub slope_rad: f64,
+    /// Rise of the contact plane along the heading [rad] (positive: nose up).
+    pub pitch_rad: f64,
+    /// Rise of the contact plane to the left of the heading [rad] (positive: left side up).
+    pub roll_rad: f64,
+}
+
+/// The tilt of the plane with upward unit normal `normal` (world frame) against the gravity
+/// `gravity_m_s2` (world frame), for a vehicle heading θ in the world's x-y plane.
+pub fn ground_tilt(normal: [f64; 3], gravity_m_s2: [f64; 3], theta_rad: f64) -> GroundTilt {
+    let gn = (gravity_m_s2[0].powi(2) + gravity_m_s2[1].powi(2) + gravity_m_s2[2].powi(2)).sqrt();
+    let up = gravity_m_s2.map(|g| -g / gn);
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (s, c) = theta_rad.sin_cos();
+    // The body's forward and left directions projected onto the contact plane.
+    let on_plane = |d: [f64; 3]| {
+        let k = dot(d, normal);
+        let v = [
+            d[0] - k * normal[0],
+            d[1] - k * normal[1],
+            d[2] - k * normal[2],
+        ];
+        let n = dot(v, v).sqrt();
+        v.map(|x| x / n)
+    };
+    let fwd = on_plane([c, s, 0.0]);
+    let left = on_plane([-s, c, 0.0]);
+    GroundTilt {
+        slope_rad: dot(normal, up).clamp(-1.0, 1.0).acos(),
+        pitch_rad: dot(fwd, up).clamp(-1.0, 1.0).asin(),
+        roll_rad: dot(left, up).clamp(-1.0, 1.0).asin(),
+    }
+}
+
+impl PlantTruth {
+    /// The upward unit normal of the plane through the wheels' contact points (world frame):
+    /// with four contacts the cross product of the two diagonals, with three the plane through
+    /// them; `None` for the analytic plants or with fewer than three wheels touching.
+    pub fn contact_plane_normal(&self) -> Option<[f64; 3]> {
+        let pts = self.contact_point_m?;
+        let touching: Vec<usize> = (0..4)
+            .filter(|&k| pts[k].iter().all(|v| v.is_finite()))
+            .collect();
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let (u, v) = match touching.as_slice() {
+            // FL FR RL RR: the diagonals FL→RR and FR→RL.
+            [0, 1, 2, 3] => (sub(pts[3], pts[0]), sub(pts[2], pts[1])),
+            [a, b, c] => (sub(pts[*b], pts[*a]), sub(pts[*c], pts[*a])),
+            _ => return None,
+        };
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if !(len > 1e-12) {
+            return None;
+        }
+        // Upward: positive z in the world (the ground plane's frame).
+        let sign = if n[2] < 0.0 { -1.0 } else { 1.0 };
+        Some(n.map(|x| sign * x / len))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -96,5 +166,55 @@ mod tests {
         assert!((x - 0.05).abs() < 1e-15, "{x}");
         assert_eq!(x_icr_m(-0.01, 0.01, 0.05), None);
         assert_eq!(x_icr_m(f64::NAN, 0.2, 0.05), None);
+    }
+
+    #[test]
+    fn ground_tilt_of_contact_points_on_a_tilted_plane() {
+        // Contact points on the plane z = x tan 10° (rising along +x), a vehicle heading +x,
+        // under vertical gravity: slope 10°, pitch +10°, roll 0; heading +y: roll −10°.
+        let a = 10f64.to_radians();
+        let z = |x: f64| x * a.tan();
+        let pts = [
+            [0.13, 0.2, z(0.13)],
+            [0.13, -0.2, z(0.13)],
+            [-0.13, 0.2, z(-0.13)],
+            [-0.13, -0.2, z(-0.13)],
+        ];
+        let t = PlantTruth {
+            contact_point_m: Some(pts),
+            ..PlantTruth::default()
+        };
+        let n = t.contact_plane_normal().unwrap();
+        let g = [0.0, 0.0, -9.81];
+        let along = ground_tilt(n, g, 0.0);
+        assert!((along.slope_rad - a).abs() < 1e-12, "{along:?}");
+        assert!((along.pitch_rad - a).abs() < 1e-12, "{along:?}");
+        assert!(along.roll_rad.abs() < 1e-12, "{along:?}");
+        let across = ground_tilt(n, g, std::f64::consts::FRAC_PI_2);
+        assert!((across.roll_rad + a).abs() < 1e-12, "{across:?}");
+        assert!(across.pitch_rad.abs() < 1e-12, "{across:?}");
+        // Three wheels touching give the same plane; two give none.
+        let mut three = pts;
+        three[1] = [f64::NAN; 3];
+        let t3 = PlantTruth {
+            contact_point_m: Some(three),
+            ..PlantTruth::default()
+        };
+        let n3 = t3.contact_plane_normal().unwrap();
+        assert!((0..3).all(|k| (n3[k] - n[k]).abs() < 1e-12));
+        three[2] = [f64::NAN; 3];
+        let t2 = PlantTruth {
+            contact_point_m: Some(three),
+            ..PlantTruth::default()
+        };
+        assert!(t2.contact_plane_normal().is_none());
+        // A level plane under gravity tilted by a 5° slope frame: the ground is 5° off.
+        let s = crate::Slope::new(5f64.to_radians(), 0.0).unwrap();
+        let level = ground_tilt([0.0, 0.0, 1.0], s.gravity_m_s2(), 0.0);
+        assert!((level.slope_rad - 5f64.to_radians()).abs() < 1e-12);
+        assert!(
+            (level.pitch_rad - 5f64.to_radians()).abs() < 1e-12,
+            "{level:?}"
+        );
     }
 }

@@ -1,5 +1,6 @@
 //! The validity map of a sweep (`skidlab sweep` → `validity.png`): one panel per assumption and
-//! one per controller, μ on the horizontal axis and the reference speed on the vertical, each
+//! one per controller, μ on the horizontal axis and the reference speed (or, for a sweep over
+//! the ground, the slope angle or the roughness) on the vertical, each
 //! grid case a coloured cell: where the assumption holds or is violated, where tracking
 //! succeeds or fails.
 
@@ -12,14 +13,25 @@ use crate::{ReportError, register_fonts};
 /// Size of the validity map [px].
 pub const VALIDITY_SIZE: (u32, u32) = (1600, 1000);
 
-/// Assumptions drawn (sweep.csv columns `{name}_verdict`), with their panel titles.
-pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 6] = [
+/// Assumptions drawn (sweep.csv columns `{name}_verdict`, where the file has them), with their
+/// panel titles.
+pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 8] = [
     ("icr_admissible", "ICR inside (-l_r, l_f)"),
     ("static_loads", "loads near static"),
     ("no_longitudinal_slip", "no longitudinal slip"),
     ("bounded_residual", "|f_hat|^2 <= f+"),
+    ("flat_ground", "flat ground"),
     ("prediction_planar_1s", "planar prediction, 1 s"),
+    ("prediction_planar_level_1s", "level planar prediction, 1 s"),
     ("prediction_reduced_1s", "reduced prediction, 1 s"),
+];
+
+/// The vertical axis's column, in order of preference, with its axis title: a sweep over the
+/// ground has its geometry column, any other the reference speed.
+const Y_AXES: [(&str, &str); 3] = [
+    ("slope_deg", "slope [deg]"),
+    ("rough_rms_m", "RMS height [m]"),
+    ("speed_m_s", "speed [m/s]"),
 ];
 
 /// Final tracking error below which a controller "tracks" [m].
@@ -45,8 +57,10 @@ struct Sweep {
     rows: Vec<Vec<String>>,
     /// Index of the `mu` column.
     c_mu: usize,
-    /// Index of the `speed_m_s` column.
+    /// Index of the vertical axis's column (`slope_deg`, `rough_rms_m` or `speed_m_s`).
     c_v: usize,
+    /// The vertical axis's title.
+    y_desc: &'static str,
 }
 
 /// A number of a cell; NaN if it is none.
@@ -69,7 +83,10 @@ impl Sweep {
             .map(String::from)
             .collect();
         let col = |name: &str| header.iter().position(|h| h == name);
-        let (Some(c_mu), Some(c_v)) = (col("mu"), col("speed_m_s")) else {
+        let y = Y_AXES
+            .iter()
+            .find_map(|(name, desc)| col(name).map(|i| (i, *desc)));
+        let (Some(c_mu), Some((c_v, y_desc))) = (col("mu"), y) else {
             return Err(ReportError::Parse {
                 path: sweep_csv.into(),
                 message: "no `mu` / `speed_m_s` column".into(),
@@ -87,6 +104,7 @@ impl Sweep {
             rows,
             c_mu,
             c_v,
+            y_desc,
         })
     }
 
@@ -100,7 +118,10 @@ impl Sweep {
     fn panels(&self) -> Vec<(String, CellColour)> {
         let mut specs: Vec<(String, CellColour)> = Vec::new();
         for (name, label) in VALIDITY_ASSUMPTIONS {
-            let c = self.col(&format!("{name}_verdict"));
+            let Some(c) = self.col(&format!("{name}_verdict")) else {
+                continue;
+            };
+            let c = Some(c);
             specs.push((
                 label.to_string(),
                 Box::new(move |r: &[String]| match c.map(|i| r[i].as_str()) {
@@ -183,7 +204,7 @@ fn draw_panel(
     ch.configure_mesh()
         .disable_mesh()
         .x_desc("μ [-]")
-        .y_desc("speed [m/s]")
+        .y_desc(sweep.y_desc)
         .x_labels(6)
         .y_labels(6)
         .label_style(("sans-serif", 13))

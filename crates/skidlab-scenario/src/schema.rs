@@ -673,6 +673,9 @@ pub struct ValidationSpec {
     /// Bound f⁺ on ‖f̂‖² [N²].
     #[serde(default)]
     pub f_plus_n2: Option<f64>,
+    /// Largest slope of the ground under the wheels for the flat-ground assumption [deg].
+    #[serde(default)]
+    pub flat_ground_deg: Option<f64>,
 }
 
 /// `[outputs]`.
@@ -1577,6 +1580,7 @@ impl Scenario {
             ("omega_min_rad_s", v.omega_min_rad_s),
             ("prediction_tol_m", v.prediction_tol_m),
             ("f_plus_n2", v.f_plus_n2),
+            ("flat_ground_deg", v.flat_ground_deg),
         ] {
             if let Some(x) = val {
                 self.pos(d, &["validation", k], &format!("validation.{k}"), x);

@@ -6,8 +6,11 @@
 //! - `no_longitudinal_slip`: |s_i| of every wheel within a tolerance;
 //! - `static_loads`: every wheel's normal load within a relative tolerance of its static value;
 //! - `bounded_residual`: ‖f̂‖² = ‖B τ − M q̈ − Q(q̇, θ)‖² within f⁺ (paper eq. 10);
+//! - `flat_ground`: the slope of the plane through the wheels' contact points against gravity
+//!   within `flat_ground_deg` (issue 17: the planar models assume gravity normal to the ground);
 //! - `prediction_{planar,reduced}_{h}s`: pose error of the analytic model restarted from the
-//!   physics state and fed the same torques, after h = 0.1, 0.5, 1, 2 s.
+//!   physics state and fed the same torques, after h = 0.1, 0.5, 1, 2 s; on a sloped ground also
+//!   `prediction_planar_level_{h}s`, the planar model without the slope term (spec sec. 2b).
 //!
 //! Each assumption gets statistics (mean, p95, max), its threshold, a verdict (`holds` if it is
 //! violated on at most `violation_fraction` of the time it was evaluated) and the time intervals
@@ -15,7 +18,7 @@
 
 use serde::Serialize;
 use skidlab_core::Plant;
-use skidlab_core::{GRAVITY_M_S2, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
+use skidlab_core::{GRAVITY_M_S2, PlantTruth, Slope, TerrainParams, VehicleParams, WheelTorques};
 use skidlab_models::planar::PlanarModel;
 use skidlab_models::{Integrator, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
@@ -49,6 +52,10 @@ pub struct Thresholds {
     pub restart_every_s: f64,
     /// Smallest speed in the slip denominator [m/s] (spec sec. 8 v_min, default 0.05).
     pub v_min_m_s: f64,
+    /// Largest slope of the ground under the wheels against gravity for the flat-ground
+    /// assumption [deg] (default atan(0.1 μ): the in-plane gravity m g sin φ, which the level
+    /// models leave out, up to a tenth of the friction capacity μ m g cos φ; 4.6° at μ = 0.8).
+    pub flat_ground_deg: f64,
 }
 
 impl Thresholds {
@@ -65,6 +72,7 @@ impl Thresholds {
             violation_fraction: 0.05,
             restart_every_s: 0.5,
             v_min_m_s: 0.05,
+            flat_ground_deg: (0.1 * mu).atan().to_degrees(),
         }
     }
 }
@@ -230,6 +238,8 @@ struct Predictor {
     t0_s: f64,
     planar: PlanarPlant,
     reduced: ReducedPlant,
+    /// The planar model without the slope term (on a sloped ground only; `None` once it fails).
+    level: Option<PlanarPlant>,
     next: usize,
     dist_m: f64,
     last_xy: [f64; 2],
@@ -277,6 +287,7 @@ pub fn assumption_names() -> Vec<String> {
         "no_longitudinal_slip",
         "static_loads",
         "bounded_residual",
+        "flat_ground",
     ]
     .map(String::from)
     .to_vec();
@@ -286,6 +297,15 @@ pub fn assumption_names() -> Vec<String> {
         }
     }
     v
+}
+
+/// The names of the level planar model's predictions (`prediction_planar_level_{h}s`), reported
+/// after [`assumption_names`] when the ground is sloped.
+pub fn level_prediction_names() -> Vec<String> {
+    HORIZONS_S
+        .iter()
+        .map(|h| format!("prediction_planar_level_{h}s"))
+        .collect()
 }
 
 /// The validator observer.
@@ -301,6 +321,14 @@ pub struct Validator {
     slip: Series,
     load: Series,
     fhat: Series,
+    flat: Series,
+    /// Gravity in the world frame of the ground the physics drives on [m/s²] (the real slope,
+    /// whatever the model assumes).
+    ground_gravity_m_s2: [f64; 3],
+    /// The level planar model's terrain for the `prediction_planar_level` series, on a sloped
+    /// ground only.
+    level: Option<TerrainParams>,
+    pred_level: Vec<Series>,
     pred: Vec<Series>,
     predictors: Vec<Predictor>,
     window: std::collections::VecDeque<(f64, PlantTruth, WheelTorques)>,
@@ -336,6 +364,13 @@ pub struct ValidationSample {
     /// x_ICR of the planar model restarted from the physics state most recently [m] (the
     /// model's own ICR next to the physics' one).
     pub x_icr_planar_m: f64,
+    /// The ground under the wheels against gravity (slope, pitch and roll along the body)
+    /// [rad]; NaN on the analytic plants.
+    pub ground_slope_rad: f64,
+    /// Pitch of the ground under the wheels along the heading [rad] (NaN if unknown).
+    pub ground_pitch_rad: f64,
+    /// Roll of the ground under the wheels, left side up [rad] (NaN if unknown).
+    pub ground_roll_rad: f64,
 }
 
 /// Window over which q̈ is differenced for f̂ [samples of T_s] (10 ms at 1 ms: the contact
@@ -365,6 +400,10 @@ impl Validator {
             slip: Series::default(),
             load: Series::default(),
             fhat: Series::default(),
+            flat: Series::default(),
+            ground_gravity_m_s2: model.slope.gravity_m_s2(),
+            level: None,
+            pred_level: vec![Series::default(); HORIZONS_S.len()],
             pred: vec![Series::default(); 2 * HORIZONS_S.len()],
             predictors: Vec::new(),
             window: std::collections::VecDeque::new(),
@@ -375,6 +414,15 @@ impl Validator {
             checks: Vec::new(),
             ghosts: Vec::new(),
         }
+    }
+
+    /// The ground the physics drives on, when it differs from what the model assumes (a
+    /// scenario's `model = "flat"`): its slope sets gravity for the flat-ground check. On a
+    /// sloped ground the level planar model's predictions are reported too.
+    pub fn with_ground_slope(mut self, slope: Slope) -> Self {
+        self.ground_gravity_m_s2 = slope.gravity_m_s2();
+        self.level = (slope.angle_rad != 0.0).then(|| self.model.with_slope(Slope::FLAT));
+        self
     }
 
     /// The report, once the run has finished.
@@ -502,6 +550,21 @@ impl Validator {
         }
     }
 
+    /// The slope of the ground under the wheels against gravity (physics plants only).
+    fn observe_ground(&mut self, ts: f64, t: &PlantTruth, sample: &mut ValidationSample) {
+        let Some(n) = t.contact_plane_normal() else {
+            return;
+        };
+        let g = skidlab_core::kinematics::ground_tilt(n, self.ground_gravity_m_s2, t.theta_rad);
+        sample.ground_slope_rad = g.slope_rad;
+        sample.ground_pitch_rad = g.pitch_rad;
+        sample.ground_roll_rad = g.roll_rad;
+        let deg = g.slope_rad.to_degrees();
+        let tol = self.th.flat_ground_deg;
+        self.flat.push(ts, deg, deg > tol);
+        self.check("flat_ground", deg, tol, deg <= tol);
+    }
+
     /// The residual force f̂ over the window against f⁺.
     fn observe_residual(
         &mut self,
@@ -549,6 +612,12 @@ impl Validator {
                         holds: e <= tol,
                     });
                 }
+                if let Some(level) = &pr.level {
+                    let q = level.truth();
+                    let e = (q.x_m - t.x_m).hypot(q.y_m - t.y_m);
+                    self.pred_level[pr.next].push(pr.t0_s, e, e > tol);
+                    self.check(&format!("prediction_planar_level_{h}s"), e, tol, e <= tol);
+                }
                 pr.next += 1;
             }
             if pr.next < HORIZONS_S.len() {
@@ -587,10 +656,21 @@ impl Validator {
                 self.integrator,
                 t,
             );
+            let level = self.level.map(|terrain| {
+                PlanarPlant::from_truth(
+                    PlanarModel {
+                        params: self.p,
+                        terrain,
+                    },
+                    self.integrator,
+                    t,
+                )
+            });
             self.predictors.push(Predictor {
                 t0_s: ts,
                 planar,
                 reduced,
+                level,
                 next: 0,
                 dist_m: 0.0,
                 last_xy: [t.x_m, t.y_m],
@@ -613,6 +693,14 @@ impl Validator {
             pr.last_xy = [t.x_m, t.y_m];
             let ok = pr.planar.advance(tau, self.ts_s).is_ok()
                 && pr.reduced.advance(tau, self.ts_s).is_ok();
+            // A level model that fails ends its own series only.
+            if pr
+                .level
+                .as_mut()
+                .is_some_and(|l| l.advance(tau, self.ts_s).is_err())
+            {
+                pr.level = None;
+            }
             if ok {
                 for (path, q) in pr
                     .path_m
@@ -646,11 +734,15 @@ impl Observer for Validator {
             normal_load_n: [f64::NAN; 4],
             fhat_norm: f64::NAN,
             x_icr_planar_m: f64::NAN,
+            ground_slope_rad: f64::NAN,
+            ground_pitch_rad: f64::NAN,
+            ground_roll_rad: f64::NAN,
         };
         self.checks.clear();
         self.ghosts.clear();
         self.observe_icr(ts, &t, &mut sample);
         self.observe_wheels(ts, &t, &mut sample);
+        self.observe_ground(ts, &t, &mut sample);
         self.observe_residual(ts, &t, rec.tau, &mut sample);
         self.compare_predictions(ts, &t);
         self.restart_predictions(ts, &t);
@@ -679,10 +771,25 @@ impl Observer for Validator {
             ),
             self.fhat
                 .summarise("bounded_residual", "fhat_norm_sq", th.f_plus_n2, f, gap),
+            self.flat.summarise(
+                "flat_ground",
+                "ground_slope_deg",
+                th.flat_ground_deg,
+                f,
+                gap,
+            ),
         ];
-        for (j, model) in ["planar", "reduced"].iter().enumerate() {
+        let level = if self.level.is_some() { 1 } else { 0 };
+        for (j, model) in ["planar", "reduced", "planar_level"]
+            .iter()
+            .enumerate()
+            .take(2 + level)
+        {
             for (k, h) in HORIZONS_S.iter().enumerate() {
-                let s = &self.pred[j * HORIZONS_S.len() + k];
+                let s = match j {
+                    2 => &self.pred_level[k],
+                    _ => &self.pred[j * HORIZONS_S.len() + k],
+                };
                 let mut p = s.summarise(
                     &format!("prediction_{model}_{h}s"),
                     "position_error_m",

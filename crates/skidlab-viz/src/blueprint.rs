@@ -10,7 +10,7 @@ use rerun::blueprint::{
 use crate::paths::TIMELINE;
 
 /// The plot groups of the blueprint, in display order: (view title, entity origin).
-pub const BLUEPRINT_GROUPS: [(&str, &str); 8] = [
+pub const BLUEPRINT_GROUPS: [(&str, &str); 9] = [
     ("Tracking error ‖ζ − ζ*‖ [m]", "/plots/tracking"),
     ("ICR x_ICR vs d0, (−l_r, l_f) [m]", "/plots/icr"),
     ("Longitudinal slip s_i [-]", "/plots/slip"),
@@ -22,6 +22,10 @@ pub const BLUEPRINT_GROUPS: [(&str, &str); 8] = [
         "/plots/estimator",
     ),
     ("Validation (value, threshold, holds)", "/plots/validation"),
+    (
+        "Ground under the wheels: slope, pitch, roll [deg]",
+        "/plots/ground",
+    ),
 ];
 
 /// Builds skidlab's blueprint: the 3D view beside a grid of the plot groups and the
@@ -202,7 +206,7 @@ fn run_tab(p: &str, c: &str, validation_names: &[String]) -> TabSpec {
         .iter()
         .flat_map(|n| ["value", "threshold", "holds"].map(|s| validation(n, p, c, s)))
         .collect();
-    let groups: [(&str, Vec<String>); 8] = [
+    let groups: [(&str, Vec<String>); 9] = [
         (
             BLUEPRINT_GROUPS[0].0,
             vec![run_plot("tracking", "error", p, c)],
@@ -227,6 +231,10 @@ fn run_tab(p: &str, c: &str, validation_names: &[String]) -> TabSpec {
             vec![format!("{}/**", run_group(p, c, "estimator"))],
         ),
         (BLUEPRINT_GROUPS[7].0, validations),
+        (
+            BLUEPRINT_GROUPS[8].0,
+            vec![format!("{}/**", run_group(p, c, "ground"))],
+        ),
     ];
     for (title, contents) in groups {
         views.push(view(title, ViewKind::TimeSeries, contents));

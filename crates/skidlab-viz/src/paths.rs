@@ -27,6 +27,7 @@
 //! | `/plots/validation/{name}/{plant}/{controller}/{value,threshold,holds}` | validator | on call |
 //! | `/world/{plant}/{controller}/prediction/{planar,reduced}` | ghost path of the analytic model restarted from the physics state | each finished prediction |
 //! | `/plots/icr/x_icr_planar_prediction/{plant}/{controller}` | x_ICR of the restarted planar model [m] | validator |
+//! | `/plots/ground/{plant}/{controller}/{slope,pitch,roll}_deg` | the ground under the wheels against gravity [deg] | validator, physics |
 //! | `/plots/verdicts/{plant}/{controller}/{name}` | verdict lane: lane + 0.8 holds, lane violated | validator |
 //! | `/log/validation` | text log of verdict changes | on change |
 

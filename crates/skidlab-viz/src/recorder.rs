@@ -4,7 +4,7 @@ use rerun::{
     Arrows3D, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextLog, TimeColumn,
     Transform3D,
 };
-use skidlab_core::{TerrainMap, WheelId};
+use skidlab_core::{PlantTruth, TerrainMap, WheelId};
 use skidlab_sim::{Flow, Observer, RunOutcome, SampleRecord};
 use skidlab_urdf::Vehicle;
 use skidlab_urdf::urdf_rs;
@@ -282,7 +282,8 @@ impl Slots {
 struct Frames {
     t_s: Vec<f64>,
     base: Vec<[f32; 3]>,
-    yaw_half: Vec<f64>,
+    /// The chassis' rotation per frame, quaternion (x, y, z, w).
+    quat: Vec<[f32; 4]>,
     d: Vec<[f32; 3]>,
     icr: Vec<[f32; 3]>,
     icr_len: Vec<usize>,
@@ -415,10 +416,7 @@ impl RerunRecorder {
         let root = paths::run_root(pl, ct);
         if !f.t_s.is_empty() {
             let t = &f.t_s;
-            let quats = f
-                .yaw_half
-                .iter()
-                .map(|h| rerun::Quaternion::from_xyzw([0.0, 0.0, h.sin() as f32, h.cos() as f32]));
+            let quats = f.quat.iter().map(|q| rerun::Quaternion::from_xyzw(*q));
             send(
                 &self.rec,
                 &paths::vehicle(pl, ct),
@@ -494,13 +492,16 @@ impl RerunRecorder {
         let rot = |x: f64, y: f64| [cos * x - sin * y, sin * x + cos * y];
         let com = self.vehicle.com_in_base_m;
         let off = rot(com[0], com[1]);
-        let base = [tr.x_m - off[0], tr.y_m - off[1], self.base_z_m];
-        let z_com = self.base_z_m + com[2];
+        let level = [tr.x_m - off[0], tr.y_m - off[1], self.base_z_m];
+        // On a physics plant the chassis is drawn on the plane of its wheels' contacts (its
+        // roll, pitch and height on a shaped ground); the analytic plants stay level.
+        let (base, quat) = on_contact_plane(tr, level);
+        let z_com = f64::from(base[2]) + com[2];
         let d = tr.output_point(self.d0_m);
         let f = &mut self.frames;
         f.t_s.push(t);
-        f.base.push(base.map(|v| v as f32));
-        f.yaw_half.push(0.5 * tr.theta_rad);
+        f.base.push(base);
+        f.quat.push(quat);
         let d3 = [d[0] as f32, d[1] as f32, 0.01];
         f.d.push(d3);
         if t + 1e-9 >= self.next_trail_t_s {
@@ -774,6 +775,35 @@ impl ValidationLogger {
             .map_err(|e| log_err(&path, e))
     }
 
+    /// Logs the ground under the wheels against gravity (the validator's flat-ground
+    /// quantity, issue 17): slope, pitch along the heading and roll, in degrees, at
+    /// `/plots/ground/{plant}/{controller}/{slope,pitch,roll}_deg`; nothing where they are not
+    /// finite (the analytic plants, a wheel in the air).
+    pub fn log_ground_tilt(
+        &self,
+        t_s: f64,
+        slope_rad: f64,
+        pitch_rad: f64,
+        roll_rad: f64,
+    ) -> Result<(), VizError> {
+        if !(slope_rad.is_finite() && pitch_rad.is_finite() && roll_rad.is_finite()) {
+            return Ok(());
+        }
+        self.rec.set_duration_secs(TIMELINE, t_s);
+        let group = paths::run_group(&self.plant, &self.controller, "ground");
+        for (name, v) in [
+            ("slope_deg", slope_rad),
+            ("pitch_deg", pitch_rad),
+            ("roll_deg", roll_rad),
+        ] {
+            let path = format!("{group}/{name}");
+            self.rec
+                .log(path.as_str(), &Scalars::single(v.to_degrees()))
+                .map_err(|e| log_err(&path, e))?;
+        }
+        Ok(())
+    }
+
     /// Logs `value` and `threshold` (non-finite ones are skipped) and `holds` as 1/0 at
     /// `t_s` [s]; writes a text-log line when the verdict of `name` changes.
     pub fn log_validation(
@@ -832,4 +862,67 @@ impl ValidationLogger {
         }
         Ok(())
     }
+}
+
+/// The base_link pose of a sample drawn on the plane through the wheels' contact points: the
+/// level pose `level` (yaw only, wheels on z = 0) tilted about the CoM's point on that plane so
+/// that the chassis' up axis is the plane's normal and lifted to the plane's height there.
+/// Without contacts (the analytic plants, a wheel in the air) the level pose.
+fn on_contact_plane(tr: &PlantTruth, level: [f64; 3]) -> ([f32; 3], [f32; 4]) {
+    let (hs, hc) = (0.5 * tr.theta_rad).sin_cos();
+    let yaw = [0.0, 0.0, hs, hc];
+    let plane = tr.contact_plane_normal().and_then(|n| {
+        let cp = tr.contact_point_m?;
+        let touching: Vec<&[f64; 3]> = cp
+            .iter()
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .collect();
+        let k = touching.len() as f64;
+        let mean = touching.iter().fold([0.0; 3], |a, p| {
+            [a[0] + p[0] / k, a[1] + p[1] / k, a[2] + p[2] / k]
+        });
+        Some((n, mean))
+    });
+    let Some((n, mean)) = plane else {
+        return (level.map(|v| v as f32), yaw.map(|v| v as f32));
+    };
+    // Height of the contact plane under the CoM.
+    let h = mean[2] - (n[0] * (tr.x_m - mean[0]) + n[1] * (tr.y_m - mean[1])) / n[2];
+    // The rotation taking z to n: about z × n = (−n_y, n_x, 0) by acos(n_z).
+    let s = (n[0] * n[0] + n[1] * n[1]).sqrt();
+    let (ts, tc) = (0.5 * n[2].clamp(-1.0, 1.0).acos()).sin_cos();
+    let tilt = if s > 1e-12 {
+        [-n[1] / s * ts, n[0] / s * ts, 0.0, tc]
+    } else {
+        [0.0, 0.0, 0.0, 1.0]
+    };
+    let rotate = |v: [f64; 3]| {
+        // v' = v + 2 w (q × v) + 2 q × (q × v), q = (x, y, z), w.
+        let (q, w) = ([tilt[0], tilt[1], tilt[2]], tilt[3]);
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let t = cross(q, v).map(|c| 2.0 * c);
+        let u = cross(q, t);
+        [
+            v[0] + w * t[0] + u[0],
+            v[1] + w * t[1] + u[1],
+            v[2] + w * t[2] + u[2],
+        ]
+    };
+    let r = rotate([level[0] - tr.x_m, level[1] - tr.y_m, level[2]]);
+    let base = [tr.x_m + r[0], tr.y_m + r[1], h + r[2]];
+    // tilt ⊗ yaw.
+    let (a, b) = (tilt, yaw);
+    let quat = [
+        a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1],
+        a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0],
+        a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3],
+        a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2],
+    ];
+    (base.map(|v| v as f32), quat.map(|v| v as f32))
 }

@@ -76,9 +76,19 @@ pub(crate) fn log_world(
     .map_err(|e| log_err(paths::REFERENCE, e))
 }
 
-/// Logs the ground slab over the bounds `b` (x_min, x_max, y_min, y_max), coloured by the
-/// base material's μ.
+/// Largest node spacing of the drawn ground mesh [m] (a curb stays a sharp edge to within it).
+const GROUND_MESH_CELL_M: f64 = 0.05;
+/// Largest number of nodes per side of the drawn ground mesh (its spacing grows beyond).
+const GROUND_MESH_MAX_NODES: usize = 400;
+
+/// Logs the ground over the bounds `b` (x_min, x_max, y_min, y_max): on the plane with no
+/// friction raster a slab coloured by the base material's μ; on a shaped ground (ramp, step,
+/// grid) or with a friction raster a triangle mesh of the surface's height, each node coloured
+/// by the μ there (`TerrainMap::friction_at`: regions, raster, base).
 fn log_ground(rec: &RecordingStream, terrain: &TerrainMap, b: [f64; 4]) -> Result<(), VizError> {
+    if !terrain.ground.is_plane() || terrain.friction_raster.is_some() {
+        return log_ground_mesh(rec, terrain, b);
+    }
     let base = &terrain.base;
     rec.log_static(
         paths::GROUND,
@@ -97,6 +107,49 @@ fn log_ground(rec: &RecordingStream, terrain: &TerrainMap, b: [f64; 4]) -> Resul
         .with_colors([rgba(mu_color(base.mu))])
         .with_fill_mode(FillMode::Solid)
         .with_labels([format!("{} μ={:.2}", base.name, base.mu)]),
+    )
+    .map_err(|e| log_err(paths::GROUND, e))
+}
+
+/// The ground as a mesh of nodes over `b`: heights from the ground's shape, colours from μ.
+fn log_ground_mesh(
+    rec: &RecordingStream,
+    terrain: &TerrainMap,
+    b: [f64; 4],
+) -> Result<(), VizError> {
+    let span = (b[1] - b[0]).max(b[3] - b[2]);
+    let cell = GROUND_MESH_CELL_M.max(span / (GROUND_MESH_MAX_NODES - 1) as f64);
+    let nx = (((b[1] - b[0]) / cell).ceil() as usize + 1).clamp(2, GROUND_MESH_MAX_NODES);
+    let ny = (((b[3] - b[2]) / cell).ceil() as usize + 1).clamp(2, GROUND_MESH_MAX_NODES);
+    let mut pos = Vec::with_capacity(nx * ny);
+    let mut colors = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        let y = b[2] + (b[3] - b[2]) * j as f64 / (ny - 1) as f64;
+        for i in 0..nx {
+            let x = b[0] + (b[1] - b[0]) * i as f64 / (nx - 1) as f64;
+            // 1 mm below the surface, so that the contact points and the paths draw on top.
+            pos.push([
+                x as f32,
+                y as f32,
+                (terrain.ground.height_at(x, y) - 1e-3) as f32,
+            ]);
+            colors.push(rgba(mu_color(terrain.friction_at(x, y).0)));
+        }
+    }
+    let mut tris = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let k = (j * nx + i) as u32;
+            let n = nx as u32;
+            tris.push([k, k + 1, k + n + 1]);
+            tris.push([k, k + n + 1, k + n]);
+        }
+    }
+    rec.log_static(
+        paths::GROUND,
+        &Mesh3D::new(pos)
+            .with_triangle_indices(tris)
+            .with_vertex_colors(colors),
     )
     .map_err(|e| log_err(paths::GROUND, e))
 }

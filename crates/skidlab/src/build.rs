@@ -38,6 +38,7 @@ impl RunSpec {
             self.integrator,
             self.validation,
         )
+        .with_ground_slope(self.terrain_map.slope)
     }
 
     /// Builds the rapier plant from the already parsed URDF robot (one parse for parameters and

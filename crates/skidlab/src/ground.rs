@@ -213,11 +213,32 @@ fn check_reach(
 }
 
 /// The ground's shape of `[terrain.ground]` (the plane without it).
-pub fn resolve_ground(sc: &Scenario) -> Result<Ground, Failure> {
-    let Some(g) = &sc.spec.terrain.ground else {
+pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground, Failure> {
+    let key = ["terrain", "ground"];
+    let mut spec = sc.spec.terrain.ground.clone();
+    if let Some(rms) = rough_rms_m {
+        match &mut spec {
+            Some(GroundSpec::Rough { rms_height_m, .. }) => {
+                if !(0.0..=1.0).contains(&rms) {
+                    return Err(Failure::Input(format!(
+                        "error: invalid value `{}` for `--roughness`: the RMS height must lie in [0, 1] m",
+                        skidlab_core::num::short(rms)
+                    )));
+                }
+                *rms_height_m = rms;
+            }
+            _ => {
+                return Err(Failure::Input(format!(
+                    "error: `--roughness` needs a scenario with `[terrain.ground] kind = \"rough\"` \
+                     (its correlation length, seed and extent); `{}` has none",
+                    sc.path.display()
+                )));
+            }
+        }
+    }
+    let Some(g) = &spec else {
         return Ok(Ground::Plane);
     };
-    let key = ["terrain", "ground"];
     Ok(match g {
         GroundSpec::Plane => Ground::Plane,
         GroundSpec::Ramp {

@@ -548,8 +548,16 @@ struct SweepArgs {
     #[arg(long, required_unless_present = "merge")]
     mu: Option<String>,
     /// Reference speed grid A:B:STEP [m/s] (default: the scenario's speed).
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["slope", "roughness"])]
     speed: Option<String>,
+    /// Slope angle grid A:B:STEP [deg], 0 to 45: `[terrain.slope] angle_deg` of every case
+    /// (a slope rising along +x where the scenario has none); the map's vertical axis.
+    #[arg(long, conflicts_with = "roughness")]
+    slope: Option<String>,
+    /// RMS height grid A:B:STEP [m] of the scenario's rough ground (`[terrain.ground] kind =
+    /// "rough"`: its correlation length, seed and extent stay); the map's vertical axis.
+    #[arg(long)]
+    roughness: Option<String>,
     /// Parallel jobs.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -676,6 +684,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         plants: a.plant.as_ref().map(|p| p.0.clone()),
         controllers: a.controller.as_ref().map(|c| c.0.clone()),
         urdf: a.urdf_args.clone(),
+        ..Default::default()
     };
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
     let spec = RunSpec::load(&a.scenario, &ov)?;
@@ -894,7 +903,7 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
 }
 
 fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
-    use skidlab::sweep::{GridRange, SweepPlan, grid, merge, parse_shard, sweep_counted};
+    use skidlab::sweep::{Axis, GridRange, SweepPlan, grid, merge, parse_shard, sweep_counted};
     if !a.merge.is_empty() {
         let (p, n) = merge(&a.merge, &a.out)?;
         skidlab::outln!(
@@ -916,11 +925,15 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         )));
     }
     let mu = GridRange::parse("--mu", mu)?;
-    let speed = a
-        .speed
-        .as_deref()
-        .map(|s| GridRange::parse("--speed", s))
-        .transpose()?;
+    let second = [
+        (Axis::Speed, "--speed", &a.speed),
+        (Axis::Slope, "--slope", &a.slope),
+        (Axis::Roughness, "--roughness", &a.roughness),
+    ]
+    .into_iter()
+    .find_map(|(axis, flag, v)| v.as_deref().map(|v| (axis, flag, v)))
+    .map(|(axis, flag, v)| GridRange::parse(flag, v).map(|r| (axis, r)))
+    .transpose()?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     let sc = skidlab_scenario::Scenario::load(scenario)?;
     let spec = skidlab::resolve(
@@ -935,7 +948,19 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         Some(c) => c.clone(),
         None => controllers[0].clone(),
     };
-    let cases = grid(&mu, speed.as_ref());
+    let cases = grid(&mu, second.as_ref().map(|(axis, r)| (*axis, r)));
+    // The geometry's own checks (angle range, a rough ground to scale) before any case runs.
+    for c in [cases.first(), cases.last()].into_iter().flatten() {
+        skidlab::resolve(
+            &sc,
+            &Overrides {
+                duration_s: a.duration,
+                slope_deg: c.slope_deg,
+                rough_rms_m: c.rough_rms_m,
+                ..Default::default()
+            },
+        )?;
+    }
     let plan = SweepPlan {
         plant: a.plant,
         validate_with,

@@ -45,6 +45,12 @@ pub struct Overrides {
     /// URDF reading flags (`--package-path`, `--wheel-radius`, `--lock-joint`), on top of the
     /// scenario's `[vehicle]` keys.
     pub urdf: crate::params::UrdfArgs,
+    /// Slope angle α [deg] (`sweep --slope`): replaces `[terrain.slope] angle_deg`, or adds a
+    /// slope rising along +x with the default model where the scenario has none.
+    pub slope_deg: Option<f64>,
+    /// RMS height of a rough ground [m] (`sweep --roughness`): replaces `[terrain.ground]
+    /// rms_height_m` of a `kind = "rough"` ground (its correlation length, seed and extent stay).
+    pub rough_rms_m: Option<f64>,
 }
 
 /// The control settings of a run that are not vehicle, terrain or clock.
@@ -267,8 +273,8 @@ fn resolve_terrain(sc: &Scenario, ov: &Overrides) -> Result<TerrainMap, Failure>
     Ok(TerrainMap {
         base,
         regions,
-        slope: resolve_slope(sc)?,
-        ground: crate::ground::resolve_ground(sc)?,
+        slope: resolve_slope(sc, ov)?,
+        ground: crate::ground::resolve_ground(sc, ov.rough_rms_m)?,
         friction_raster: crate::ground::resolve_friction_map(sc)?,
     })
 }
@@ -388,6 +394,9 @@ fn resolve_validation(s: &ScenarioSpec, v: &Vehicle, mu: f64) -> Thresholds {
     if let Some(x) = x.f_plus_n2 {
         th.f_plus_n2 = x;
     }
+    if let Some(x) = x.flat_ground_deg {
+        th.flat_ground_deg = x;
+    }
     th
 }
 
@@ -418,8 +427,33 @@ fn resolve_trajectory(
     Ok(trajectory)
 }
 
-/// The ground plane's slope of `[terrain.slope]` (level without it).
-fn resolve_slope(sc: &Scenario) -> Result<skidlab_core::Slope, Failure> {
+/// `[terrain.slope]` with `--slope` applied: its angle replaced, or, where the scenario has
+/// none, a slope rising along +x with the default model and load transfer.
+fn slope_spec(sc: &Scenario, ov: &Overrides) -> Option<skidlab_scenario::SlopeSpec> {
+    let mut spec = sc.spec.terrain.slope.clone();
+    if let Some(a) = ov.slope_deg {
+        let s = spec.get_or_insert(skidlab_scenario::SlopeSpec {
+            angle_deg: a,
+            uphill_deg: 0.0,
+            model: skidlab_scenario::SlopeModel::Slope,
+            load_transfer: true,
+        });
+        s.angle_deg = a;
+    }
+    spec
+}
+
+/// The ground plane's slope of `[terrain.slope]` and `--slope` (level without either).
+fn resolve_slope(sc: &Scenario, ov: &Overrides) -> Result<skidlab_core::Slope, Failure> {
+    if let Some(a) = ov.slope_deg {
+        let uphill = slope_spec(sc, ov).map_or(0.0, |s| s.uphill_deg);
+        return skidlab_core::Slope::new(a.to_radians(), uphill.to_radians()).map_err(|e| {
+            Failure::Input(format!(
+                "error: invalid value `{}` for `--slope`: {e} (in degrees, 0 to 45)",
+                skidlab_core::num::short(a)
+            ))
+        });
+    }
     match &sc.spec.terrain.slope {
         None => Ok(skidlab_core::Slope::FLAT),
         Some(s) => skidlab_core::Slope::new(s.angle_deg.to_radians(), s.uphill_deg.to_radians())
@@ -470,7 +504,7 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     // The planar model sees the slope unless the scenario asks for the level model.
     // With the transfer, the in-plane gravity acts at the URDF's CoM height (spec sec. 2b).
     let model_slope =
-        match &s.terrain.slope {
+        match &slope_spec(sc, ov) {
             Some(sl) if sl.model == skidlab_scenario::SlopeModel::Flat => skidlab_core::Slope::FLAT,
             Some(sl) if sl.load_transfer => terrain_map
                 .slope

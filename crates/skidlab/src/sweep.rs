@@ -115,48 +115,99 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), Failure> {
 /// One grid case.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Case {
-    /// Index in the full grid (μ major, speed minor).
+    /// Index in the full grid (μ major, the second axis minor).
     pub index: usize,
     /// μ.
     pub mu: f64,
     /// Reference speed [m/s]; `None` keeps the scenario's.
     pub speed_m_s: Option<f64>,
+    /// Slope angle [deg] (`--slope`); `None` keeps the scenario's ground plane.
+    pub slope_deg: Option<f64>,
+    /// RMS height of the rough ground [m] (`--roughness`); `None` keeps the scenario's.
+    pub rough_rms_m: Option<f64>,
 }
 
-/// The full grid.
-pub fn grid(mu: &GridRange, speed: Option<&GridRange>) -> Vec<Case> {
-    let speeds: Vec<Option<f64>> = match speed {
-        Some(r) => r.values().into_iter().map(Some).collect(),
+/// The grid's second axis, beside μ: one of the reference speed, the slope angle or the
+/// roughness (a validity map has two axes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// `--speed` [m/s], column `speed_m_s`.
+    Speed,
+    /// `--slope` [deg], column `slope_deg`.
+    Slope,
+    /// `--roughness` [m], column `rough_rms_m`.
+    Roughness,
+}
+
+impl Axis {
+    /// The CSV column of the axis (`speed_m_s` is always written; the others only when swept).
+    pub fn column(self) -> &'static str {
+        match self {
+            Axis::Speed => "speed_m_s",
+            Axis::Slope => "slope_deg",
+            Axis::Roughness => "rough_rms_m",
+        }
+    }
+}
+
+/// The full grid: μ, then the second axis if any.
+pub fn grid(mu: &GridRange, second: Option<(Axis, &GridRange)>) -> Vec<Case> {
+    let values: Vec<Option<f64>> = match second {
+        Some((_, r)) => r.values().into_iter().map(Some).collect(),
         None => vec![None],
     };
+    let axis = second.map(|(a, _)| a);
     let mut out = Vec::new();
     for mu in mu.values() {
-        for s in &speeds {
+        for v in &values {
+            let on = |a: Axis| if axis == Some(a) { *v } else { None };
             out.push(Case {
                 index: out.len(),
                 mu,
-                speed_m_s: *s,
+                speed_m_s: on(Axis::Speed),
+                slope_deg: on(Axis::Slope),
+                rough_rms_m: on(Axis::Roughness),
             });
         }
     }
     out
 }
 
-/// Names of the assumption columns, in CSV order: the validator's report order.
-pub fn assumption_names() -> Vec<String> {
-    skidlab_validate::assumption_names()
+/// The geometry column of a grid (`slope_deg` or `rough_rms_m`), if it sweeps one.
+pub fn geometry_axis(cases: &[Case]) -> Option<Axis> {
+    let first = cases.first()?;
+    if first.slope_deg.is_some() {
+        Some(Axis::Slope)
+    } else if first.rough_rms_m.is_some() {
+        Some(Axis::Roughness)
+    } else {
+        None
+    }
 }
 
-/// The CSV header for a list of controllers.
-pub fn header(controllers: &[ControllerChoice]) -> Vec<String> {
-    let mut h = vec![
-        "case".to_string(),
-        "mu".into(),
-        "speed_m_s".into(),
-        "validated_with".into(),
-        "completed".into(),
-    ];
-    for a in assumption_names() {
+/// Names of the assumption columns, in CSV order: the validator's report order, with the
+/// level planar model's predictions on a sloped ground (`sloped`).
+pub fn assumption_names(sloped: bool) -> Vec<String> {
+    let mut v = skidlab_validate::assumption_names();
+    if sloped {
+        v.extend(skidlab_validate::level_prediction_names());
+    }
+    v
+}
+
+/// The CSV header for a list of controllers, with the geometry column of the grid (if it
+/// sweeps one) and the level model's predictions on a sloped ground.
+pub fn header(
+    controllers: &[ControllerChoice],
+    geometry: Option<Axis>,
+    sloped: bool,
+) -> Vec<String> {
+    let mut h = vec!["case".to_string(), "mu".into(), "speed_m_s".into()];
+    if let Some(a) = geometry {
+        h.push(a.column().into());
+    }
+    h.extend(["validated_with".into(), "completed".into()]);
+    for a in assumption_names(sloped) {
         for s in ["mean", "p95", "max", "verdict"] {
             h.push(format!("{a}_{s}"));
         }
@@ -224,6 +275,12 @@ pub struct SweepMeta {
     pub mu_range: String,
     /// The grid's speed range, for messages (`scenario` if the scenario's).
     pub speed_range: String,
+    /// The grid's slope range [deg], for messages (only in a sweep over `--slope`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope_range: Option<String>,
+    /// The grid's roughness range [m], for messages (only in a sweep over `--roughness`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roughness_range: Option<String>,
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -274,7 +331,20 @@ impl SweepMeta {
                     .unwrap_or(u64::MAX)
                     .to_le_bytes(),
             );
+            // The geometry axes only where swept, so that a μ × speed grid hashes as before.
+            for (tag, v) in [(b'a', c.slope_deg), (b'r', c.rough_rms_m)] {
+                if let Some(v) = v {
+                    grid.update([tag]);
+                    grid.update(v.to_bits().to_le_bytes());
+                }
+            }
         }
+        let geometry = |f: fn(&Case) -> Option<f64>| {
+            let mut v: Vec<f64> = cases.iter().filter_map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            (!v.is_empty()).then(|| range_text(v.into_iter()))
+        };
         let mut mus: Vec<f64> = cases.iter().map(|c| c.mu).collect();
         mus.dedup();
         let mut speeds: Vec<f64> = cases.iter().filter_map(|c| c.speed_m_s).collect();
@@ -304,6 +374,8 @@ impl SweepMeta {
             } else {
                 range_text(speeds.into_iter())
             },
+            slope_range: geometry(|c| c.slope_deg),
+            roughness_range: geometry(|c| c.rough_rms_m),
         };
         m.fingerprint = m.compute_fingerprint();
         Ok(m)
@@ -371,13 +443,20 @@ impl SweepMeta {
             ));
         }
         if self.grid_sha256 != other.grid_sha256 {
+            let geometry = |m: &SweepMeta| match (&m.slope_range, &m.roughness_range) {
+                (Some(a), _) => format!(" × slope {a}°"),
+                (None, Some(r)) => format!(" × roughness {r} m"),
+                (None, None) => String::new(),
+            };
             d.push(format!(
-                "grid μ {} × speed {} ({} cases) vs μ {} × speed {} ({} cases)",
+                "grid μ {} × speed {}{} ({} cases) vs μ {} × speed {}{} ({} cases)",
                 self.mu_range,
                 self.speed_range,
+                geometry(self),
                 self.cases,
                 other.mu_range,
                 other.speed_range,
+                geometry(other),
                 other.cases
             ));
         }
@@ -415,11 +494,20 @@ pub fn write_validity_map(csv: &Path, png: &Path) -> Result<PathBuf, Failure> {
     pending.commit()
 }
 
+/// True if the sweep's ground is sloped somewhere (the scenario's `[terrain.slope]` or a sweep
+/// over `--slope`): its rows then carry the level planar model's predictions too.
+pub fn is_sloped(base: &RunSpec, cases: &[Case]) -> bool {
+    base.terrain_map.slope.angle_rad != 0.0 || geometry_axis(cases) == Some(Axis::Slope)
+}
+
+/// Runs one case: its validated run and each controller's, one CSV row with the assumption
+/// columns `names`.
 fn run_case(
     scenario: &Scenario,
     base: &RunSpec,
     plan: &SweepPlan,
     c: &Case,
+    names: &[String],
 ) -> Result<Vec<String>, Failure> {
     let ov = Overrides {
         robot: Some(base.robot_path.clone()),
@@ -428,6 +516,8 @@ fn run_case(
         seed: Some(base.seed),
         mu_belief_scale: None,
         speed_m_s: c.speed_m_s,
+        slope_deg: c.slope_deg,
+        rough_rms_m: c.rough_rms_m,
         ..Default::default()
     };
     let setup = resolve(scenario, &ov)?;
@@ -436,11 +526,14 @@ fn run_case(
         c.index.to_string(),
         format!("{}", c.mu),
         format!("{}", v.speed_m_s),
+    ];
+    row.extend(c.slope_deg.or(c.rough_rms_m).map(|g| format!("{g}")));
+    row.extend([
         plan.validate_with.name(),
         v.run.metrics.completed.to_string(),
-    ];
-    for name in assumption_names() {
-        match v.validation.get(&name) {
+    ]);
+    for name in names {
+        match v.validation.get(name) {
             Some(a) => {
                 row.push(format!("{}", a.mean));
                 row.push(format!("{}", a.p95));
@@ -557,7 +650,9 @@ pub fn sweep_counted(
     plan: &SweepPlan,
     out: &Path,
 ) -> Result<SweepCounts, Failure> {
-    let header = header(&plan.controllers);
+    let sloped = is_sloped(base, cases);
+    let header = header(&plan.controllers, geometry_axis(cases), sloped);
+    let names = assumption_names(sloped);
     let dir = OutputDir::acquire("--out", out)?;
     let path = dir.join("sweep.csv");
     let meta = SweepMeta::new(scenario, base, cases, plan)?;
@@ -586,7 +681,7 @@ pub fn sweep_counted(
                 if crate::runner::interrupted() {
                     return Ok(());
                 }
-                let row = run_case(scenario, base, plan, c)?;
+                let row = run_case(scenario, base, plan, c, &names)?;
                 if crate::runner::interrupted() {
                     // Its runs may have stopped at the signal: not a finished case, and not
                     // one a resumed sweep may keep.
@@ -644,10 +739,30 @@ pub fn stopped_lines(header: &[String], rows: &Rows) -> Vec<String> {
                 .map(|c| (i, c))
         })
         .collect();
+    let geometry = [
+        ("slope_deg", "slope", "°"),
+        ("rough_rms_m", "roughness", " m"),
+    ]
+    .into_iter()
+    .find_map(|(c, what, unit)| col(c).map(|i| (i, what, unit)));
     let mut out = Vec::new();
     for (case, r) in rows {
         let get = |i: usize| r.get(i).map_or("", String::as_str);
-        let what = format!("case {case} (μ = {}, speed {} m/s)", get(mu), get(speed));
+        // Numbers for people: rounded (the CSV keeps them whole).
+        let num = |i: usize| {
+            get(i)
+                .parse::<f64>()
+                .map_or_else(|_| get(i).to_string(), |v| skidlab_core::num::rounded(v, 6))
+        };
+        let at = match geometry {
+            Some((i, what, unit)) => format!(", {what} {}{unit}", num(i)),
+            None => String::new(),
+        };
+        let what = format!(
+            "case {case} (μ = {}, speed {} m/s{at})",
+            num(mu),
+            num(speed)
+        );
         let validated = get(with);
         if get(done) == "false" {
             out.push(format!(

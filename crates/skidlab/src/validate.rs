@@ -159,6 +159,12 @@ impl StreamedValidator {
             && l.due(t_s, "x_icr_planar_prediction")
         {
             l.log_model_x_icr(t_s, s.x_icr_planar_m)?;
+            l.log_ground_tilt(
+                t_s,
+                s.ground_slope_rad,
+                s.ground_pitch_rad,
+                s.ground_roll_rad,
+            )?;
         }
         Ok(())
     }

@@ -1,0 +1,143 @@
+//! Issue 17: `skidlab sweep --slope` over `scenarios/slope-circle.toml` (the paper circle on a
+//! plane rising along +y, `robust` on rapier, 20 s per case), and the flags' bad values.
+
+mod common;
+
+/// The rows of a sweep.csv, as (header, rows).
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).expect("sweep.csv");
+    let header = r
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    let rows = r
+        .records()
+        .map(|x| x.expect("row").iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Measured on asphalt (μ 0.8), the same runs as the 2.5° sweep of docs/terrain.md:
+///
+/// | slope | ground slope (mean) | `flat_ground` (4.57°) | level model, 0.1 s | slope model, 0.1 s | level, 1 s | slope, 1 s | static loads (slope model) |
+/// |---|---|---|---|---|---|---|---|
+/// | 0° | 0.005° | holds | not evaluated | 1.6 mm holds | – | 2.3 cm | 2.2 % holds |
+/// | 5° | 5.006° | violated | 3.7 mm holds | 1.7 mm holds | 28.7 cm | 3.8 cm | 2.2 % holds |
+/// | 10° | 10.011° | violated | 6.6 mm holds | 1.6 mm holds | 56.2 cm | 5.5 cm | 2.4 % holds |
+/// | 15° | 15.017° | violated | 9.3 mm **violated** | 1.6 mm holds | 84.1 cm | 7.0 cm | 2.9 % holds |
+///
+/// The contact plane's slope is the ground's to 0.02° (the tyres' f32 contact points); the
+/// level model's short prediction fails between 10° and 15° while the slope model's holds; at
+/// 1 s the level model is 7 to 12 times further off. `robust` ends within 4 cm at each angle
+/// (6 mm on level ground).
+#[test]
+fn a_sweep_over_the_slope_finds_where_the_flat_ground_assumption_fails() {
+    let root = common::root();
+    let out = common::temp_path("slope-sweep");
+    let (code, text) = common::skidlab(&[
+        "sweep",
+        root.join("scenarios/slope-circle.toml")
+            .to_str()
+            .expect("utf-8"),
+        "--mu",
+        "0.8:0.8:0.1",
+        "--slope",
+        "0:15:5",
+        "--controller",
+        "robust",
+        "--duration",
+        "20",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let (h, rows) = read_csv(&out.join("sweep.csv"));
+    assert_eq!(
+        &h[..6],
+        [
+            "case",
+            "mu",
+            "speed_m_s",
+            "slope_deg",
+            "validated_with",
+            "completed"
+        ]
+    );
+    let col = |n: &str| {
+        h.iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("no {n}"))
+    };
+    let (slope, flat, level, model, loads, fe) = (
+        col("slope_deg"),
+        col("flat_ground_verdict"),
+        col("prediction_planar_level_0.1s_verdict"),
+        col("prediction_planar_0.1s_verdict"),
+        col("static_loads_verdict"),
+        col("final_error_robust_m"),
+    );
+    let ground = col("flat_ground_mean");
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let a: f64 = r[slope].parse().expect("slope");
+        let g: f64 = r[ground].parse().expect("ground slope");
+        assert!((g - a).abs() < 0.05, "contact plane {g}° on a {a}° slope");
+        let want_flat = if a < 4.57 { "holds" } else { "violated" };
+        assert_eq!(r[flat], want_flat, "flat_ground at {a}°");
+        assert_eq!(r[model], "holds", "slope model's 0.1 s prediction at {a}°");
+        assert_eq!(r[loads], "holds", "static loads (slope model) at {a}°");
+        let want_level = match a {
+            0.0 => "not-evaluated",
+            x if x < 12.0 => "holds",
+            _ => "violated",
+        };
+        assert_eq!(
+            r[level], want_level,
+            "level model's 0.1 s prediction at {a}°"
+        );
+        let e: f64 = r[fe].parse().expect("final error");
+        assert!(e < 0.06, "robust's final error {e} m at {a}°");
+    }
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.meta.json")).expect("meta"))
+            .expect("json");
+    assert_eq!(meta["slope_range"], "0..15 (4 values)");
+    let png = std::fs::read(out.join("validity.png")).expect("validity.png");
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A slope beyond 45°, `--roughness` on a scenario without a rough ground, and two second axes
+/// at once are input errors (exit 2) that name the flag.
+#[test]
+fn bad_geometry_flags_name_the_flag() {
+    let out = common::temp_path("slope-sweep-bad");
+    let o = out.to_str().expect("utf-8");
+    for (args, needle) in [
+        (vec!["--slope", "0:50:25"], "--slope"),
+        (vec!["--roughness", "0:0.01:0.005"], "--roughness"),
+        (
+            vec!["--slope", "0:10:5", "--speed", "0.2:0.4:0.2"],
+            "--speed",
+        ),
+    ] {
+        let mut a = vec![
+            "sweep",
+            "scenarios/paper-circle.toml",
+            "--mu",
+            "0.8:0.8:0.1",
+            "--out",
+            o,
+        ];
+        a.extend(args);
+        let (code, text) = common::skidlab(&a);
+        assert_eq!(code, 2, "{a:?}: {text}");
+        assert!(text.contains(needle), "{a:?}: {text}");
+        assert!(!text.contains("panicked"), "{text}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
