@@ -172,6 +172,21 @@ pub enum PlantError {
 }
 
 impl PlantError {
+    /// The message for people: plant, time and [`PlantError::summary`], without the state dump
+    /// of the full message (`plant `rapier` stopped at t = 2.435 s: wheel rim speed 100.0 m/s >
+    /// 100 m/s`).
+    pub fn headline(&self) -> String {
+        let (PlantError::NonFinite { plant, t_s, .. }
+        | PlantError::Envelope { plant, t_s, .. }
+        | PlantError::Interrupted { plant, t_s }
+        | PlantError::Integrator { plant, t_s, .. }) = self;
+        format!(
+            "plant `{plant}` stopped at t = {} s: {}",
+            crate::num::rounded(*t_s, 6),
+            self.summary()
+        )
+    }
+
     /// What went wrong in one short human line, without the state dump of the full message
     /// (`tilt 60.1° > 60°`, `state became non-finite`).
     pub fn summary(&self) -> String {

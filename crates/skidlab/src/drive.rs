@@ -273,11 +273,11 @@ pub fn drive_vehicle(
     for k in 0..n {
         plant
             .advance(&tau, dt)
-            .map_err(|e| Failure::Runtime(format!("error: {e}")))?;
+            .map_err(|e| Failure::Runtime(format!("error: {}", e.headline())))?;
         if matches!(input, DriveInput::Torque(_)) {
             planar
                 .advance(&tau, dt)
-                .map_err(|e| Failure::Runtime(format!("error: {e}")))?;
+                .map_err(|e| Failure::Runtime(format!("error: {}", e.headline())))?;
         }
         if k >= 3 * n / 4 {
             ar.add(&p, &plant.truth());
