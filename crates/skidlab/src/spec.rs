@@ -379,23 +379,17 @@ fn resolve_physics(s: &ScenarioSpec, sim: &SimConfig) -> skidlab_physics::Rapier
 fn resolve_validation(s: &ScenarioSpec, v: &Vehicle, mu: f64) -> Thresholds {
     let mut th = Thresholds::defaults(&v.params, mu);
     let x = &s.validation;
-    if let Some(x) = x.load_rel_tol {
-        th.load_rel_tol = x;
-    }
-    if let Some(x) = x.slip_tol {
-        th.slip_tol = x;
-    }
-    if let Some(x) = x.omega_min_rad_s {
-        th.omega_min_rad_s = x;
-    }
-    if let Some(x) = x.prediction_tol_m {
-        th.prediction_abs_m = x;
-    }
-    if let Some(x) = x.f_plus_n2 {
-        th.f_plus_n2 = x;
-    }
-    if let Some(x) = x.flat_ground_deg {
-        th.flat_ground_deg = x;
+    for (set, field) in [
+        (x.load_rel_tol, &mut th.load_rel_tol),
+        (x.slip_tol, &mut th.slip_tol),
+        (x.omega_min_rad_s, &mut th.omega_min_rad_s),
+        (x.prediction_tol_m, &mut th.prediction_abs_m),
+        (x.f_plus_n2, &mut th.f_plus_n2),
+        (x.flat_ground_deg, &mut th.flat_ground_deg),
+    ] {
+        if let Some(v) = set {
+            *field = v;
+        }
     }
     th
 }
