@@ -206,7 +206,7 @@ fn run_tab(p: &str, c: &str, validation_names: &[String]) -> TabSpec {
         .iter()
         .flat_map(|n| ["value", "threshold", "holds"].map(|s| validation(n, p, c, s)))
         .collect();
-    let groups: [(&str, Vec<String>); 9] = [
+    let mut groups: Vec<(&str, Vec<String>)> = vec![
         (
             BLUEPRINT_GROUPS[0].0,
             vec![run_plot("tracking", "error", p, c)],
@@ -231,11 +231,14 @@ fn run_tab(p: &str, c: &str, validation_names: &[String]) -> TabSpec {
             vec![format!("{}/**", run_group(p, c, "estimator"))],
         ),
         (BLUEPRINT_GROUPS[7].0, validations),
-        (
+    ];
+    // The ground under the wheels comes from the contact points: physics plants only.
+    if p == "rapier" {
+        groups.push((
             BLUEPRINT_GROUPS[8].0,
             vec![format!("{}/**", run_group(p, c, "ground"))],
-        ),
-    ];
+        ));
+    }
     for (title, contents) in groups {
         views.push(view(title, ViewKind::TimeSeries, contents));
     }
