@@ -487,14 +487,9 @@ mod tests {
         }
     }
 
-    /// Brute force: zooming grid search on the exact D, independent of the Newton solver.
-    fn grid_minimum(
-        p: &VehicleParams,
-        mu: f64,
-        f_r: f64,
-        n: [f64; 4],
-        w: [f64; 4],
-    ) -> ([f64; 3], f64) {
+    /// Brute force: zooming grid search on the exact D of `prob` (vehicle `p`, wheel speeds
+    /// `w`), independent of the Newton solver.
+    fn grid_minimum(p: &VehicleParams, prob: &Problem, w: [f64; 4]) -> ([f64; 3], f64) {
         let wmax = w.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
         let mut centre = [0.0; 3];
         let mut half = [
@@ -515,7 +510,7 @@ mod tests {
                             centre[1] + f64::from(j) * step[1],
                             centre[2] + f64::from(l) * step[2],
                         ];
-                        let d = exact(&Problem::new(p, mu, f_r, n, w), v).0;
+                        let d = exact(prob, v).0;
                         if d < best.1 {
                             best = (v, d);
                         }
@@ -542,7 +537,7 @@ mod tests {
             (lr(2.0, 4.0), 0.0, [100.0, 10.0, 10.0, 10.0]),
         ] {
             let s = coulomb_steady_state_with_rolling(&p, 0.6, f_r, n, w);
-            let (g, dg) = grid_minimum(&p, 0.6, f_r, n, w);
+            let (g, dg) = grid_minimum(&p, &Problem::new(&p, 0.6, f_r, n, w), w);
             let v = [s.vx_m_s, s.vy_m_s, s.omega_rad_s];
             for k in 0..3 {
                 assert!((v[k] - g[k]).abs() < 1e-4, "{w:?}: newton {v:?} grid {g:?}");

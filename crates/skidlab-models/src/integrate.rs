@@ -15,6 +15,9 @@
 
 use nalgebra::SVector;
 use ode_solvers::dop_shared::OutputType;
+use skidlab_core::{PlantError, WheelTorques};
+
+use crate::heading::HeadingRef;
 
 /// How a plant is integrated over one control sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -338,38 +341,83 @@ where
         })
 }
 
-/// Advances a plant's state by `dt_s` and checks it stays finite: the shared step of the
-/// analytic plants, which differ only in their model (`f`) and in the Rosenbrock solve of
-/// their stiff block (`w`, see [`Integrator::advance_with`]).
-pub(crate) fn advance_plant<const N: usize, F, W, S>(
-    plant: &str,
-    integrator: &Integrator,
-    f: F,
-    w: W,
-    t_s: f64,
-    state: SVector<f64, N>,
-    dt_s: f64,
-) -> Result<SVector<f64, N>, skidlab_core::PlantError>
-where
-    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    W: Fn(&SVector<f64, N>, f64) -> S,
-    S: Fn(&SVector<f64, N>) -> SVector<f64, N>,
-{
-    let next = integrator
-        .advance_with(f, w, t_s, state, dt_s)
-        .map_err(|e| skidlab_core::PlantError::Integrator {
-            plant: plant.into(),
-            t_s: e.t_s,
-            reason: e.reason,
-        })?;
-    if !next.iter().all(|v| v.is_finite()) {
-        return Err(skidlab_core::PlantError::NonFinite {
-            plant: plant.into(),
+/// The right-hand side of an analytic plant with its constant factors evaluated once, and the
+/// Rosenbrock solve of its stiff block: all that the analytic plants differ in when they
+/// advance (see [`AnalyticState::advance`]).
+pub trait PlantKernel<const N: usize> {
+    /// State derivative under torques τ; sin/cos of the heading x[2] from a nearby heading.
+    fn deriv(
+        &self,
+        x: &SVector<f64, N>,
+        tau: &WheelTorques,
+        heading: &HeadingRef,
+    ) -> SVector<f64, N>;
+
+    /// The Rosenbrock solve (I − γh J) k = r of [`Integrator::Ros2`] at state x, with J the
+    /// stiff block of ∂f/∂x (see [`Integrator::advance_with`]).
+    fn w_solver(
+        &self,
+        x: &SVector<f64, N>,
+        gamma_h: f64,
+    ) -> impl Fn(&SVector<f64, N>) -> SVector<f64, N> + use<Self, N>;
+}
+
+/// What an analytic plant steps: its state (heading θ = x[2]) at time `t_s` and the
+/// integrator that advances it.
+#[derive(Debug, Clone)]
+pub(crate) struct AnalyticState<const N: usize> {
+    pub(crate) integrator: Integrator,
+    pub(crate) state: SVector<f64, N>,
+    pub(crate) t_s: f64,
+}
+
+impl<const N: usize> AnalyticState<N> {
+    /// State `state` at time `t_s`, advanced by `integrator`.
+    pub(crate) fn new(integrator: Integrator, state: SVector<f64, N>, t_s: f64) -> Self {
+        Self {
+            integrator,
+            state,
             t_s,
-            state: format!("{:?}", state.as_slice()),
-        });
+        }
     }
-    Ok(next)
+
+    /// Advances the state by `dt_s` under torques τ, with sin/cos from the heading at the
+    /// start of the sample, and checks it stays finite: the shared step of the analytic
+    /// plants, `plant` naming the one in an error (the state is kept on an error).
+    pub(crate) fn advance(
+        &mut self,
+        plant: &str,
+        kernel: &impl PlantKernel<N>,
+        tau: &WheelTorques,
+        dt_s: f64,
+    ) -> Result<(), PlantError> {
+        let (t_s, state) = (self.t_s, self.state);
+        let heading = HeadingRef::new(state[2]);
+        let next = self
+            .integrator
+            .advance_with(
+                |_t, x| kernel.deriv(x, tau, &heading),
+                |x, gamma_h| kernel.w_solver(x, gamma_h),
+                t_s,
+                state,
+                dt_s,
+            )
+            .map_err(|e| PlantError::Integrator {
+                plant: plant.into(),
+                t_s: e.t_s,
+                reason: e.reason,
+            })?;
+        if !next.iter().all(|v| v.is_finite()) {
+            return Err(PlantError::NonFinite {
+                plant: plant.into(),
+                t_s,
+                state: format!("{:?}", state.as_slice()),
+            });
+        }
+        self.state = next;
+        self.t_s += dt_s;
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ pub mod reduced;
 pub mod resist;
 
 pub use heading::HeadingRef;
-pub use integrate::{Integrator, IntegratorError};
+pub use integrate::{Integrator, IntegratorError, PlantKernel};
 pub use linearise::{alpha, beta};
 pub use planar::{PlanarKernel, PlanarModel, PlanarPlant};
 pub use reduced::{ReducedKernel, ReducedModel, ReducedPlant, torque_law};
@@ -45,4 +45,11 @@ pub fn build_analytic(
         ))),
         PlantKind::Rapier => None,
     }
+}
+
+/// The P3-AT-like parameters of the unit tests (m 13 kg, I 0.35 kg m², l_f 0.12 m,
+/// l_r 0.14 m, c 0.2 m, R 0.11 m).
+#[cfg(test)]
+pub(crate) fn test_params() -> skidlab_core::VehicleParams {
+    skidlab_core::VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
 }

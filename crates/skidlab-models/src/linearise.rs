@@ -53,7 +53,7 @@ pub fn regularise_eta1(eta1_m_s: f64, eta1_min_m_s: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::reduced::{ReducedModel, ReducedState, torque_law};
-    use skidlab_core::{TerrainParams, VehicleParams};
+    use skidlab_core::TerrainParams;
 
     #[test]
     fn alpha_inverse_is_exact_away_from_zero() {
@@ -70,7 +70,7 @@ mod tests {
     /// through the torque law with the dynamic extension u1 = ξ, ξ̇ = v1, u2 = v2.
     #[test]
     fn alpha_beta_match_finite_differences() {
-        let p = VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid");
+        let p = crate::test_params();
         let terr = TerrainParams::new(0.6, 0.02, 1e-2).expect("valid");
         let d0 = 0.06;
         let m = ReducedModel {

@@ -6,7 +6,7 @@ use nalgebra::SVector;
 use skidlab_core::{Plant, PlantError, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
 
 use crate::heading::HeadingRef;
-use crate::integrate::Integrator;
+use crate::integrate::{AnalyticState, Integrator, PlantKernel};
 use crate::resist::{ResistanceModel, resistance};
 
 /// State of the planar model: q = (X, Y, θ) and q̇ = (Ẋ, Ẏ, θ̇), world frame [m, rad, m/s, rad/s].
@@ -129,10 +129,21 @@ impl PlanarKernel {
         }
     }
 
+    /// The resistance's factors at heading θ: fixed, or rebuilt from the transferred loads.
+    #[inline]
+    fn res_at(&self, theta_rad: f64) -> ResistanceModel {
+        match &self.transfer {
+            None => self.res,
+            Some(m) => ResistanceModel::at_heading(&m.params, &m.terrain, theta_rad),
+        }
+    }
+}
+
+impl PlantKernel<6> for PlanarKernel {
     /// The Rosenbrock solve (I − γh J) k = r of [`crate::Integrator::Ros2`] at state x, with J
     /// the friction's part of ∂q̈/∂q̇: −M⁻¹ R(θ) ∂(F_rx, F_ry, M_r)/∂(v_x, v_y, ω) R(θ)ᵀ (the
     /// stiff block; the pose rows are left to the method's explicit part).
-    pub fn w_solver(
+    fn w_solver(
         &self,
         x: &PlanarState,
         gamma_h: f64,
@@ -153,18 +164,9 @@ impl PlanarKernel {
         }
     }
 
-    /// The resistance's factors at heading θ: fixed, or rebuilt from the transferred loads.
-    #[inline]
-    fn res_at(&self, theta_rad: f64) -> ResistanceModel {
-        match &self.transfer {
-            None => self.res,
-            Some(m) => ResistanceModel::at_heading(&m.params, &m.terrain, theta_rad),
-        }
-    }
-
     /// q̈ = M⁻¹ (B τ − Q) of spec sec. 2; sin/cos from a nearby heading.
     #[inline]
-    pub fn deriv(&self, x: &PlanarState, tau: &WheelTorques, heading: &HeadingRef) -> PlanarState {
+    fn deriv(&self, x: &PlanarState, tau: &WheelTorques, heading: &HeadingRef) -> PlanarState {
         let (s, c) = heading.sin_cos(x[2]);
         // Body velocities, resistance in the body frame, rotated back: Q of spec sec. 2.
         let vx = c * x[3] + s * x[4];
@@ -197,9 +199,7 @@ impl PlanarKernel {
 #[derive(Debug, Clone)]
 pub struct PlanarPlant {
     model: PlanarModel,
-    integrator: Integrator,
-    state: PlanarState,
-    t_s: f64,
+    run: AnalyticState<6>,
 }
 
 impl PlanarPlant {
@@ -211,9 +211,7 @@ impl PlanarPlant {
         state[2] = pose[2];
         Self {
             model,
-            integrator,
-            state,
-            t_s: 0.0,
+            run: AnalyticState::new(integrator, state, 0.0),
         }
     }
 
@@ -223,9 +221,7 @@ impl PlanarPlant {
         let state = PlanarState::from([t.x_m, t.y_m, t.theta_rad, qd[0], qd[1], qd[2]]);
         Self {
             model,
-            integrator,
-            state,
-            t_s: t.t_s,
+            run: AnalyticState::new(integrator, state, t.t_s),
         }
     }
 
@@ -236,7 +232,7 @@ impl PlanarPlant {
 
     /// The raw state.
     pub fn state(&self) -> &PlanarState {
-        &self.state
+        &self.run.state
     }
 }
 
@@ -246,12 +242,12 @@ impl Plant for PlanarPlant {
     }
 
     fn truth(&self) -> PlantTruth {
-        let (vx, vy, w) = PlanarModel::body_velocity(&self.state);
+        let (vx, vy, w) = PlanarModel::body_velocity(&self.run.state);
         PlantTruth {
-            t_s: self.t_s,
-            x_m: self.state[0],
-            y_m: self.state[1],
-            theta_rad: self.state[2],
+            t_s: self.run.t_s,
+            x_m: self.run.state[0],
+            y_m: self.run.state[1],
+            theta_rad: self.run.state[2],
             vx_m_s: vx,
             vy_m_s: vy,
             omega_rad_s: w,
@@ -260,32 +256,15 @@ impl Plant for PlanarPlant {
     }
 
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
-        let m = self.model;
-        let tau = *tau;
-        let kernel = PlanarKernel::new(&m);
-        let heading = HeadingRef::new(self.state[2]);
-        let next = crate::integrate::advance_plant(
-            "planar",
-            &self.integrator,
-            |_t, x| kernel.deriv(x, &tau, &heading),
-            |x, gamma_h| kernel.w_solver(x, gamma_h),
-            self.t_s,
-            self.state,
-            dt_s,
-        )?;
-        self.state = next;
-        self.t_s += dt_s;
-        Ok(())
+        let kernel = PlanarKernel::new(&self.model);
+        self.run.advance("planar", &kernel, tau, dt_s)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p3at() -> VehicleParams {
-        VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
-    }
+    use crate::test_params as p3at;
 
     /// On a slope (spec sec. 2b), at rest with zero torque (the regularised signs are 0 at
     /// zero speed), q̈ is the in-plane gravity −g sin α (cos ψ, sin ψ) exactly, and level

@@ -5,7 +5,7 @@ use nalgebra::SVector;
 use skidlab_core::{Plant, PlantError, PlantTruth, TerrainParams, VehicleParams, WheelTorques};
 
 use crate::heading::HeadingRef;
-use crate::integrate::Integrator;
+use crate::integrate::{AnalyticState, Integrator, PlantKernel};
 use crate::resist::{ResistanceModel, resistance};
 
 /// State of the reduced model: (X, Y, θ, η1, η2) [m, m, rad, m/s, m/s], η = (v_x, v_y).
@@ -88,11 +88,13 @@ impl ReducedKernel {
             * self.inv_m_eff;
         [e1, e2]
     }
+}
 
+impl PlantKernel<5> for ReducedKernel {
     /// The Rosenbrock solve (I − γh J) k = r of [`crate::Integrator::Ros2`] at state x, with J
     /// the friction's part of ∂η̇/∂η (the stiff block; the pose rows and the centripetal
     /// terms are left to the method's explicit part).
-    pub fn w_solver(
+    fn w_solver(
         &self,
         x: &ReducedState,
         gamma_h: f64,
@@ -135,12 +137,7 @@ impl ReducedKernel {
 
     /// State derivative: q̇ = S(θ) η with θ̇ = −η2/d0, and η̇; sin/cos from a nearby heading.
     #[inline]
-    pub fn deriv(
-        &self,
-        x: &ReducedState,
-        tau: &WheelTorques,
-        heading: &HeadingRef,
-    ) -> ReducedState {
+    fn deriv(&self, x: &ReducedState, tau: &WheelTorques, heading: &HeadingRef) -> ReducedState {
         let (s, c) = heading.sin_cos(x[2]);
         let ed = self.eta_dot(x[3], x[4], tau);
         ReducedState::from([
@@ -175,9 +172,7 @@ pub fn torque_law(
 #[derive(Debug, Clone)]
 pub struct ReducedPlant {
     model: ReducedModel,
-    integrator: Integrator,
-    state: ReducedState,
-    t_s: f64,
+    run: AnalyticState<5>,
 }
 
 impl ReducedPlant {
@@ -186,9 +181,7 @@ impl ReducedPlant {
         let state = ReducedState::from([pose[0], pose[1], pose[2], 0.0, 0.0]);
         Self {
             model,
-            integrator,
-            state,
-            t_s: 0.0,
+            run: AnalyticState::new(integrator, state, 0.0),
         }
     }
 
@@ -204,9 +197,7 @@ impl ReducedPlant {
         ]);
         Self {
             model,
-            integrator,
-            state,
-            t_s: t.t_s,
+            run: AnalyticState::new(integrator, state, t.t_s),
         }
     }
 
@@ -217,7 +208,7 @@ impl ReducedPlant {
 
     /// The raw state.
     pub fn state(&self) -> &ReducedState {
-        &self.state
+        &self.run.state
     }
 }
 
@@ -228,34 +219,20 @@ impl Plant for ReducedPlant {
 
     fn truth(&self) -> PlantTruth {
         PlantTruth {
-            t_s: self.t_s,
-            x_m: self.state[0],
-            y_m: self.state[1],
-            theta_rad: self.state[2],
-            vx_m_s: self.state[3],
-            vy_m_s: self.state[4],
-            omega_rad_s: -self.state[4] / self.model.d0_m,
+            t_s: self.run.t_s,
+            x_m: self.run.state[0],
+            y_m: self.run.state[1],
+            theta_rad: self.run.state[2],
+            vx_m_s: self.run.state[3],
+            vy_m_s: self.run.state[4],
+            omega_rad_s: -self.run.state[4] / self.model.d0_m,
             ..PlantTruth::default()
         }
     }
 
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
-        let m = self.model;
-        let tau = *tau;
-        let kernel = ReducedKernel::new(&m);
-        let heading = HeadingRef::new(self.state[2]);
-        let next = crate::integrate::advance_plant(
-            "reduced",
-            &self.integrator,
-            |_t, x| kernel.deriv(x, &tau, &heading),
-            |x, gamma_h| kernel.w_solver(x, gamma_h),
-            self.t_s,
-            self.state,
-            dt_s,
-        )?;
-        self.state = next;
-        self.t_s += dt_s;
-        Ok(())
+        let kernel = ReducedKernel::new(&self.model);
+        self.run.advance("reduced", &kernel, tau, dt_s)
     }
 }
 
@@ -263,11 +240,8 @@ impl Plant for ReducedPlant {
 mod tests {
     use super::*;
     use crate::planar::PlanarModel;
+    use crate::test_params as p3at;
     use proptest::prelude::*;
-
-    fn p3at() -> VehicleParams {
-        VehicleParams::new(13.0, 0.35, 0.12, 0.14, 0.2, 0.11).expect("valid")
-    }
 
     /// The Rosenbrock solve inverts I − γh J with J the friction's part of ∂η̇/∂η: check
     /// W k = r against ∂η̇/∂η by central differences minus the centripetal terms
