@@ -5,8 +5,8 @@
 //! torque law's ICR and friction (`icr-adaptive`).
 
 use nalgebra::Vector2;
-use skidlab_core::{ControlTrace, VehicleParams, WheelTorques};
-use skidlab_models::linearise::{alpha, alpha_inv_apply, beta, regularise_eta1};
+use skidlab_core::{ControlTrace, PoseSample, VehicleParams, WheelTorques};
+use skidlab_models::linearise::{alpha, alpha_inv_apply, beta, output_point, regularise_eta1};
 
 use crate::common::{
     ControlBasis, RobustError, TorqueMap, check_d0, finite_or_zero, positive, saturate,
@@ -77,6 +77,21 @@ impl DflCore {
             torque_limit_nm: basis.torque_limit_nm,
             xi_m_s2: 0.0,
         })
+    }
+
+    /// One sample's chain quantities from a pose: ζ at d0, the chain observer `eso` updated
+    /// with it and the applied jerk `r_applied` (its top state turned by `rotate_top_rad`), and
+    /// [`DflCore::sample`] of its estimate.
+    pub fn observe(
+        &self,
+        pose: &PoseSample,
+        eso: &mut ChainEso<2>,
+        r_applied: [f64; 2],
+        rotate_top_rad: Option<f64>,
+    ) -> DflSample {
+        let zeta = output_point(pose.x_m, pose.y_m, pose.theta_rad, self.d0_m);
+        eso.update(zeta, r_applied, rotate_top_rad);
+        self.sample(pose.t_s, pose.theta_rad, zeta, chain_estimate(eso))
     }
 
     /// One sample's chain quantities: the measured ζ, the observer's estimate of (ζ, ζ', ζ''),

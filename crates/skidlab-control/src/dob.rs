@@ -20,10 +20,9 @@
 
 use serde::Serialize;
 use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
-use skidlab_models::linearise::output_point;
 
 use crate::common::{ControlBasis, RobustError, TorqueMap, positive};
-use crate::dfl::{DflCore, chain_estimate};
+use crate::dfl::DflCore;
 use crate::eso::ChainEso;
 use crate::paper::K0_PAPER;
 
@@ -101,16 +100,12 @@ impl Controller for DobController {
     }
 
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
-        let d0 = self.core.d0_m;
-        let zeta = output_point(pose.x_m, pose.y_m, pose.theta_rad, d0);
         let th_prev = self.theta_prev_rad.replace(pose.theta_rad);
         let rot = match (self.cfg.body_fixed_disturbance, th_prev) {
             (true, Some(p)) => Some(pose.theta_rad - p),
             _ => None,
         };
-        self.eso.update(zeta, self.r_applied, rot);
-        let z = chain_estimate(&self.eso);
-        let smp = self.core.sample(pose.t_s, pose.theta_rad, zeta, z);
+        let smp = self.core.observe(pose, &mut self.eso, self.r_applied, rot);
         let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
         let dm = self.cfg.dist_max_m_s3;
         for j in 0..2 {

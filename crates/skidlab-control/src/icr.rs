@@ -25,10 +25,9 @@ use serde::Serialize;
 use skidlab_core::{
     ControlTrace, Controller, PoseSample, TerrainParams, VehicleParams, WheelTorques,
 };
-use skidlab_models::linearise::output_point;
 
 use crate::common::{ControlBasis, RobustError, TorqueMap, non_negative, positive};
-use crate::dfl::{DflCore, chain_estimate};
+use crate::dfl::DflCore;
 use crate::eso::ChainEso;
 use crate::estimator::Estimate;
 use crate::paper::K0_PAPER;
@@ -184,21 +183,18 @@ impl Controller for IcrAdaptiveController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let th = pose.theta_rad;
         let d0 = self.core.d0_m;
-        let zeta = output_point(pose.x_m, pose.y_m, th, d0);
-        self.eso.update(zeta, self.r_applied, None);
+        let mut smp = self.core.observe(pose, &mut self.eso, self.r_applied, None);
         self.heading
             .update([th], [self.yaw_accel_applied_rad_s2], None);
-        let z = chain_estimate(&self.eso);
         let omega = self.heading.state(0, 1);
         let yaw_dist = self.heading.state(0, 2);
-        self.update_icr(th, omega, &z);
+        self.update_icr(th, omega, &smp.z);
         let a_icr = self.x_icr_m;
         let map = TorqueMap::new(
             self.params,
             self.terrain(self.mu_hat, self.nominal.f_r),
             a_icr,
         );
-        let mut smp = self.core.sample(pose.t_s, th, zeta, z);
         // The DFL's η2 at d0 from the measured yaw rate: η2 = −d0 ω.
         smp.eta2_m_s = -d0 * omega;
         let eta1 = smp.eta1_m_s;

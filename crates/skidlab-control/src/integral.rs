@@ -19,13 +19,12 @@
 
 use serde::Serialize;
 use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
-use skidlab_models::linearise::output_point;
 
 use crate::cascade::IntegralFrame;
 use crate::common::{
     ControlBasis, RobustError, TorqueMap, clamp_norm, non_negative, positive, rotate, rotate_back,
 };
-use crate::dfl::{DflCore, chain_estimate};
+use crate::dfl::DflCore;
 use crate::eso::ChainEso;
 
 /// Gains of (s + 1)(s² + √2 s + 1)(s + 0.5) = s⁴ + 2.9142 s³ + 3.6213 s² + 2.2071 s + 0.5:
@@ -116,11 +115,7 @@ impl Controller for IntegralController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let cfg = self.cfg;
         let th = pose.theta_rad;
-        let zeta = output_point(pose.x_m, pose.y_m, th, self.core.d0_m);
-        self.eso.update(zeta, self.r_applied, None);
-        let smp = self
-            .core
-            .sample(pose.t_s, th, zeta, chain_estimate(&self.eso));
+        let smp = self.core.observe(pose, &mut self.eso, self.r_applied, None);
         let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
         let iterm = self.integral_term(th);
         r[0] += iterm[0];
