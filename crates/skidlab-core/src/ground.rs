@@ -28,6 +28,54 @@ fn err<T>(m: String) -> Result<T, GroundError> {
     Err(GroundError(m))
 }
 
+/// Checks the cell size (finite, > 0) and the origin (finite) of a grid or a raster.
+fn check_cell_and_origin(cell_m: f64, origin_m: &[f64; 2]) -> Result<(), GroundError> {
+    if !(cell_m.is_finite() && cell_m > 0.0) {
+        return err(format!(
+            "cell size {} m must be a finite number > 0",
+            crate::num::short(cell_m)
+        ));
+    }
+    if !origin_m.iter().all(|v| v.is_finite()) {
+        return err(format!(
+            "origin {} must be finite",
+            crate::num::short_list(origin_m)
+        ));
+    }
+    Ok(())
+}
+
+/// The first value of `values` (rows of `nx`, index j nx + i) that `ok` refuses, with its
+/// (i, j).
+fn first_refused(
+    values: &[f64],
+    nx: usize,
+    ok: impl Fn(f64) -> bool,
+) -> Option<(f64, usize, usize)> {
+    let k = values.iter().position(|v| !ok(*v))?;
+    Some((values[k], k % nx, k / nx))
+}
+
+/// Checks a ramp's or a step's height (in (0, 10] m) and its edge and direction (finite);
+/// `kind` names it in the message.
+fn check_rise(
+    kind: &str,
+    height_m: f64,
+    edge_m: &[f64; 2],
+    direction_rad: f64,
+) -> Result<(), GroundError> {
+    if !(height_m.is_finite() && height_m > 0.0 && height_m <= 10.0) {
+        return err(format!(
+            "{kind} height {} m must be in (0, 10]",
+            crate::num::short(height_m)
+        ));
+    }
+    if !(edge_m.iter().all(|v| v.is_finite()) && direction_rad.is_finite()) {
+        return err(format!("{kind} edge and direction must be finite"));
+    }
+    Ok(())
+}
+
 /// A regular grid of heights at its nodes, in the plane's frame. Node (i, j) sits at
 /// (x0 + i cell, y0 + j cell), i = 0..nx along +x, j = 0..ny along +y; each cell is two
 /// triangles split along the diagonal from (i+1, j) to (i, j+1) (the physics collider's
@@ -58,18 +106,7 @@ impl HeightGrid {
         ny: usize,
         heights_m: Vec<f64>,
     ) -> Result<Self, GroundError> {
-        if !(cell_m.is_finite() && cell_m > 0.0) {
-            return err(format!(
-                "cell size {} m must be a finite number > 0",
-                crate::num::short(cell_m)
-            ));
-        }
-        if !origin_m.iter().all(|v| v.is_finite()) {
-            return err(format!(
-                "origin {} must be finite",
-                crate::num::short_list(&origin_m)
-            ));
-        }
+        check_cell_and_origin(cell_m, &origin_m)?;
         if nx < 2 || ny < 2 {
             return err(format!("{nx} × {ny} nodes: a grid needs at least 2 × 2"));
         }
@@ -81,12 +118,10 @@ impl HeightGrid {
         if heights_m.len() != nx * ny {
             return err(format!("{} heights for {nx} × {ny} nodes", heights_m.len()));
         }
-        if let Some(k) = heights_m.iter().position(|h| !h.is_finite()) {
+        if let Some((h, i, j)) = first_refused(&heights_m, nx, |h| h.is_finite()) {
             return err(format!(
-                "height {} at node ({}, {}) is not finite",
-                crate::num::short(heights_m[k]),
-                k % nx,
-                k / nx
+                "height {} at node ({i}, {j}) is not finite",
+                crate::num::short(h)
             ));
         }
         Ok(Self {
@@ -232,7 +267,6 @@ impl Ground {
     /// Checks the numbers of a ramp or a step (a grid is checked when it is built): finite,
     /// heights > 0 (at most 10 m), a ramp's angle in (0, π/4].
     pub fn check(&self) -> Result<(), GroundError> {
-        let finite = |e: &[f64; 2], d: f64| e.iter().all(|v| v.is_finite()) && d.is_finite();
         match self {
             Ground::Plane | Ground::Grid { .. } => Ok(()),
             Ground::Ramp {
@@ -250,33 +284,13 @@ impl Ground {
                         crate::num::short(*angle_rad)
                     ));
                 }
-                if !(height_m.is_finite() && *height_m > 0.0 && *height_m <= 10.0) {
-                    return err(format!(
-                        "ramp height {} m must be in (0, 10]",
-                        crate::num::short(*height_m)
-                    ));
-                }
-                if !finite(edge_m, *direction_rad) {
-                    return err("ramp edge and direction must be finite".into());
-                }
-                Ok(())
+                check_rise("ramp", *height_m, edge_m, *direction_rad)
             }
             Ground::Step {
                 height_m,
                 edge_m,
                 direction_rad,
-            } => {
-                if !(height_m.is_finite() && *height_m > 0.0 && *height_m <= 10.0) {
-                    return err(format!(
-                        "step height {} m must be in (0, 10]",
-                        crate::num::short(*height_m)
-                    ));
-                }
-                if !finite(edge_m, *direction_rad) {
-                    return err("step edge and direction must be finite".into());
-                }
-                Ok(())
-            }
+            } => check_rise("step", *height_m, edge_m, *direction_rad),
         }
     }
 
@@ -502,18 +516,7 @@ impl FrictionRaster {
         path: String,
     ) -> Result<Self, GroundError> {
         let mu_max = MAX_RASTER_MU;
-        if !(cell_m.is_finite() && cell_m > 0.0) {
-            return err(format!(
-                "cell size {} m must be a finite number > 0",
-                crate::num::short(cell_m)
-            ));
-        }
-        if !origin_m.iter().all(|v| v.is_finite()) {
-            return err(format!(
-                "origin {} must be finite",
-                crate::num::short_list(&origin_m)
-            ));
-        }
+        check_cell_and_origin(cell_m, &origin_m)?;
         if nx == 0 || ny == 0 || nx.saturating_mul(ny) > MAX_GRID_NODES {
             return err(format!(
                 "{nx} × {ny} cells: need at least one and at most {MAX_GRID_NODES}"
@@ -522,15 +525,12 @@ impl FrictionRaster {
         if mu.len() != nx * ny {
             return err(format!("{} values of mu for {nx} × {ny} cells", mu.len()));
         }
-        if let Some(k) = mu
-            .iter()
-            .position(|m| !(m.is_finite() && (0.0..=mu_max).contains(m)))
+        if let Some((m, i, j)) =
+            first_refused(&mu, nx, |m| m.is_finite() && (0.0..=mu_max).contains(&m))
         {
             return err(format!(
-                "mu = {} at cell ({}, {}) must be a friction coefficient in [0, {}]",
-                crate::num::short(mu[k]),
-                k % nx,
-                k / nx,
+                "mu = {} at cell ({i}, {j}) must be a friction coefficient in [0, {}]",
+                crate::num::short(m),
                 crate::num::short(mu_max)
             ));
         }
@@ -541,12 +541,10 @@ impl FrictionRaster {
                     f.len()
                 ));
             }
-            if let Some(k) = f.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            if let Some((v, i, j)) = first_refused(f, nx, |v| v.is_finite() && v >= 0.0) {
                 return err(format!(
-                    "f_r = {} at cell ({}, {}) must be a finite number >= 0",
-                    crate::num::short(f[k]),
-                    k % nx,
-                    k / nx
+                    "f_r = {} at cell ({i}, {j}) must be a finite number >= 0",
+                    crate::num::short(v)
                 ));
             }
         }

@@ -37,6 +37,12 @@ fn block(h: [Real; 3], c: [Real; 3], rot: Rotation) -> (Pose, SharedShape) {
     )
 }
 
+/// The point `d` [m] from a ramp's or a step's edge along its direction, at height `z`.
+fn from_edge(edge_m: &[f64; 2], direction_rad: f64, d: f64, z: Real) -> [Real; 3] {
+    let (s, c) = direction_rad.sin_cos();
+    [(edge_m[0] + d * c) as Real, (edge_m[1] + d * s) as Real, z]
+}
+
 /// Inserts the ground collider of a shaped ground (not the plane).
 pub(super) fn insert_shaped_ground(
     world: &mut PhysicsWorld,
@@ -56,17 +62,10 @@ pub(super) fn insert_shaped_ground(
             edge_m,
             direction_rad,
         } => {
-            let (s, c) = direction_rad.sin_cos();
             let h = *height_m as Real;
-            let at = |d: f64| {
-                [
-                    (edge_m[0] + d * c) as Real,
-                    (edge_m[1] + d * s) as Real,
-                    0.5 * h,
-                ]
-            };
+            let at = from_edge(edge_m, *direction_rad, half as f64, 0.5 * h);
             let rot = Rotation::from_rotation_z(*direction_rad as Real);
-            let step = block([half, half, 0.5 * h], at(half as f64), rot);
+            let step = block([half, half, 0.5 * h], at, rot);
             (ColliderBuilder::compound(vec![plane(), step]), -0.5)
         }
         Ground::Ramp {
@@ -75,7 +74,6 @@ pub(super) fn insert_shaped_ground(
             edge_m,
             direction_rad,
         } => {
-            let (s, c) = direction_rad.sin_cos();
             let (sa, ca) = angle_rad.sin_cos();
             let h = *height_m;
             let run = h / angle_rad.tan();
@@ -86,21 +84,13 @@ pub(super) fn insert_shaped_ground(
             let z_c = 0.5 * h - 0.5 * t * ca;
             let slab = block(
                 [(0.5 * h / sa) as Real, half, 0.5 * RAMP_SLAB_M],
-                [
-                    (edge_m[0] + d_c * c) as Real,
-                    (edge_m[1] + d_c * s) as Real,
-                    z_c as Real,
-                ],
+                from_edge(edge_m, *direction_rad, d_c, z_c as Real),
                 yaw * Rotation::from_rotation_y(-*angle_rad as Real),
             );
             let d_p = run + half as f64;
             let plateau = block(
                 [half, half, (0.5 * h) as Real],
-                [
-                    (edge_m[0] + d_p * c) as Real,
-                    (edge_m[1] + d_p * s) as Real,
-                    (0.5 * h) as Real,
-                ],
+                from_edge(edge_m, *direction_rad, d_p, (0.5 * h) as Real),
                 yaw,
             );
             (
