@@ -5,23 +5,21 @@
 use std::path::{Path, PathBuf};
 
 use skidlab_core::{GRAVITY_M_S2, WheelId};
-use skidlab_urdf::{UrdfError, Vehicle, load_vehicle, parse_vehicle};
+use skidlab_urdf::{LoadOptions, UrdfError, Vehicle, load_vehicle, parse_vehicle};
 
-const TOL: f64 = 1e-9;
+mod common;
+
+/// `robots/NAME` of the project.
+fn robot_path(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots")).join(name)
+}
 
 fn robot(name: &str) -> Vehicle {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots")).join(name);
-    match load_vehicle(&path) {
-        Ok((_, v)) => v,
-        Err(e) => panic!("{e}"),
-    }
+    common::load_or_panic(&robot_path(name), &LoadOptions::default(), name)
 }
 
 fn assert_close(what: &str, got: f64, want: f64) {
-    assert!(
-        (got - want).abs() < TOL,
-        "{what}: got {got}, hand calculation {want}"
-    );
+    common::assert_close(what, got, want, "hand calculation");
 }
 
 /// Everything a hand calculation needs, typed in from a URDF: chassis mass, chassis CoM x
@@ -184,8 +182,7 @@ fn chassis_collision_is_clear_of_the_ground() {
     // base_link sits at z = R when the wheels touch the ground; every chassis collision box
     // must stay above z = -R in the base frame (it actually sits above the axles, z > 0).
     for name in ["p3at.urdf", "husky.urdf"] {
-        let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots")).join(name);
-        let (robot, v) = match load_vehicle(&path) {
+        let (robot, v) = match load_vehicle(&robot_path(name)) {
             Ok(x) => x,
             Err(e) => panic!("{e}"),
         };

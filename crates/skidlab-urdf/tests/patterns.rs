@@ -11,7 +11,9 @@ use skidlab_urdf::{
     LoadOptions, UrdfError, Vehicle, load_vehicle, load_vehicle_with, parse_vehicle,
 };
 
-const TOL: f64 = 1e-9;
+mod common;
+
+use common::quiet;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -19,25 +21,12 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn quiet() -> LoadOptions {
-    LoadOptions {
-        use_ros_package_path: false,
-        ..LoadOptions::default()
-    }
-}
-
 fn load(name: &str, opts: &LoadOptions) -> Vehicle {
-    match load_vehicle_with(&fixture(name), opts) {
-        Ok((_, v)) => v,
-        Err(e) => panic!("{name}: {e}"),
-    }
+    common::load_or_panic(&fixture(name), opts, name)
 }
 
 fn close(what: &str, got: f64, want: f64) {
-    assert!(
-        (got - want).abs() < TOL,
-        "{what}: got {got}, by hand {want}"
-    );
+    common::assert_close(what, got, want, "by hand");
 }
 
 fn warned(v: &Vehicle, needles: &[&str]) -> bool {
@@ -202,20 +191,16 @@ fn rockers_are_locked_and_the_tyre_sets_radius_and_track() {
 #[test]
 fn mesh_only_wheels_need_the_mesh_or_a_radius() {
     // Without the package folder: a clear error naming the mesh and the overrides.
-    match load_vehicle_with(&fixture("mesh_wheels.urdf"), &quiet()) {
-        Err(e @ UrdfError::MeshWheel { .. }) => {
-            let m = e.to_string();
-            for n in [
-                "mesh_wheels.urdf",
-                "wheel.stl",
-                "--wheel-radius",
-                "--package-path",
-            ] {
-                assert!(m.contains(n), "`{n}` missing: {m}");
-            }
-        }
-        other => panic!("{other:?}"),
-    }
+    common::assert_mesh_wheel_error(
+        &fixture("mesh_wheels.urdf"),
+        &quiet(),
+        &[
+            "mesh_wheels.urdf",
+            "wheel.stl",
+            "--wheel-radius",
+            "--package-path",
+        ],
+    );
     // With it: the radius from the mesh vertices (16-gon of radius 0.09), the tread centre
     // 0.015 outboard (mesh spans −0.02 .. 0.05 along the axle).
     let opts = LoadOptions {

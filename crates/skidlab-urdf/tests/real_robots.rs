@@ -2,25 +2,11 @@
 //! through the reader, against the figures of that folder's README: mass exact; radius,
 //! track and wheelbase within 1 %. Skipped, with a message, when the folder is absent.
 
-use std::path::PathBuf;
+use skidlab_urdf::{LoadOptions, UrdfError, Vehicle, load_vehicle};
 
-use skidlab_urdf::{LoadOptions, UrdfError, Vehicle, load_vehicle, load_vehicle_with};
+mod common;
 
-fn real_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/robots-real"
-    ));
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "skipped: {} is absent (the real-robot URDFs are test data outside the project)",
-            d.display()
-        );
-        None
-    }
-}
+use common::real_dir;
 
 /// (file, mass kg, wheel radius m, track m, wheelbase m, radius override) from the README
 /// of robots-real. Leo's row there refers to a leo.urdf that is not in the folder: its figures
@@ -47,13 +33,9 @@ const FIGURES: &[Figures] = &[
 fn load(dir: &std::path::Path, file: &str, radius: Option<f64>) -> Vehicle {
     let opts = LoadOptions {
         wheel_radius_m: radius,
-        use_ros_package_path: false,
-        ..LoadOptions::default()
+        ..common::quiet()
     };
-    match load_vehicle_with(&dir.join(file), &opts) {
-        Ok((_, v)) => v,
-        Err(e) => panic!("{file}: {e}"),
-    }
+    common::load_or_panic(&dir.join(file), &opts, file)
 }
 
 fn within(what: &str, got: f64, want: f64, rel: f64) {
@@ -159,25 +141,17 @@ fn each_file_draws_the_warnings_its_quirks_deserve() {
 fn scout_mini_without_its_mesh_names_the_mesh_and_the_override() {
     let Some(dir) = real_dir() else { return };
     let path = dir.join("scout_mini.urdf");
-    let opts = LoadOptions {
-        use_ros_package_path: false,
-        ..LoadOptions::default()
-    };
-    match load_vehicle_with(&path, &opts) {
-        Err(e @ UrdfError::MeshWheel { .. }) => {
-            let m = e.to_string();
-            for needle in [
-                "scout_mini.urdf",
-                "package://scout_description/meshes/wheel.dae",
-                "--wheel-radius",
-                "wheel_radius_m",
-                "--package-path",
-            ] {
-                assert!(m.contains(needle), "`{needle}` missing from: {m}");
-            }
-        }
-        other => panic!("expected MeshWheel, got {other:?}"),
-    }
+    common::assert_mesh_wheel_error(
+        &path,
+        &common::quiet(),
+        &[
+            "scout_mini.urdf",
+            "package://scout_description/meshes/wheel.dae",
+            "--wheel-radius",
+            "wheel_radius_m",
+            "--package-path",
+        ],
+    );
     // The default options read ROS_PACKAGE_PATH; without the mesh on it the error is the same.
     if std::env::var_os("ROS_PACKAGE_PATH").is_none() {
         assert!(matches!(
