@@ -16,10 +16,13 @@ use common::{root, skidlab_out};
 const SC: &str = "scenarios/paper-circle.toml";
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("skidlab-exit-rule-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    common::fresh_dir(&format!("exit-rule-{name}"))
+}
+
+/// `CMD SC --plant rapier --controller adaptive --duration 25` and then `extra`: the run that
+/// stops.
+fn stopping<'a>(cmd: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    common::plant_args(cmd, SC, "rapier", "adaptive", "25", extra)
 }
 
 /// Asserts the rule on one command: exit 1 with a human stop line, then exit 0 with
@@ -51,46 +54,15 @@ fn assert_rule(args: &[&str]) {
 fn run_report_and_validate_exit_1_when_a_run_stops_and_0_with_allow_stopped() {
     let d = tmp("run");
     let run_out = d.join("run").to_string_lossy().to_string();
-    assert_rule(&[
-        "run",
-        SC,
-        "--plant",
-        "rapier",
-        "--controller",
-        "adaptive",
-        "--duration",
-        "25",
-        "--out",
-        &run_out,
-    ]);
+    assert_rule(&stopping("run", &["--out", &run_out]));
     let m = std::fs::read_to_string(d.join("run/metrics.json")).expect("metrics.json written");
     // The full diagnostic stays in the JSON; the short reason is there too.
     assert!(m.contains("\"stop_reason\""), "{m}");
     assert!(m.contains("state"), "{m}");
     let rep = d.join("report").to_string_lossy().to_string();
-    assert_rule(&[
-        "report",
-        SC,
-        "--plant",
-        "rapier",
-        "--controller",
-        "adaptive",
-        "--duration",
-        "25",
-        "--out",
-        &rep,
-    ]);
+    assert_rule(&stopping("report", &["--out", &rep]));
     assert!(d.join("report/plants_compare.png").is_file());
-    assert_rule(&[
-        "validate",
-        SC,
-        "--plant",
-        "rapier",
-        "--controller",
-        "adaptive",
-        "--duration",
-        "25",
-    ]);
+    assert_rule(&stopping("validate", &[]));
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -99,24 +71,12 @@ fn compare_and_sweep_follow_the_same_rule() {
     let d = tmp("compare");
     let md = d.join("compare.md").to_string_lossy().to_string();
     // `compare` also runs μ beliefs ±20 %: each stopped run gets its line.
-    assert_rule(&[
-        "compare",
-        SC,
-        "--robots",
-        "robots/p3at.urdf",
-        "--terrains",
-        "asphalt",
-        "--plants",
+    assert_rule(&common::compare_args(
         "rapier",
-        "--controllers",
         "adaptive",
-        "--duration",
         "25",
-        "--jobs",
-        "1",
-        "--out",
-        &md,
-    ]);
+        &["--jobs", "1", "--out", &md],
+    ));
     assert!(
         std::fs::read_to_string(&md)
             .expect("compare.md")
@@ -157,15 +117,31 @@ fn compare_and_sweep_follow_the_same_rule() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// `skidlab compare SCENARIO ARGS --out MD` run in `dir`: exit code and stderr.
+fn compare_in(dir: &std::path::Path, args: &[&str], md: &std::path::Path) -> (Option<i32>, String) {
+    let sc = root().join(SC);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        .arg("compare")
+        .arg(&sc)
+        .args(args)
+        .arg("--out")
+        .arg(md)
+        .current_dir(dir)
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
 #[test]
 fn project_file_defaults_work_from_another_directory() {
     let d = tmp("cwd");
     let md = d.join("compare.md");
-    let sc = root().join(SC);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
-        .args([
-            "compare",
-            &sc.to_string_lossy(),
+    let (code, err) = compare_in(
+        &d,
+        &[
             "--terrains",
             "asphalt",
             "--plants",
@@ -174,31 +150,15 @@ fn project_file_defaults_work_from_another_directory() {
             "robust",
             "--duration",
             "1",
-            "--out",
-            &md.to_string_lossy(),
-        ])
-        .current_dir(&d)
-        .output()
-        .expect("binary runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{err}");
+        ],
+        &md,
+    );
+    assert_eq!(code, Some(0), "{err}");
     let s = std::fs::read_to_string(&md).expect("compare.md");
     assert!(s.contains("p3at.urdf") && s.contains("husky.urdf"), "{s}");
     // A robot that is not there names the flag.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
-        .args([
-            "compare",
-            &sc.to_string_lossy(),
-            "--robots",
-            "nope.urdf",
-            "--out",
-            &md.to_string_lossy(),
-        ])
-        .current_dir(&d)
-        .output()
-        .expect("binary runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let (code, err) = compare_in(&d, &["--robots", "nope.urdf"], &md);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("`--robots`") && err.contains("nope.urdf"),
         "{err}"

@@ -102,24 +102,8 @@ fn compare_records_its_whole_command() {
     let d = tmp("compare");
     let md = d.join("compare.md");
     let m = md.to_string_lossy().to_string();
-    let (code, text) = skidlab(&[
-        "compare",
-        "scenarios/paper-circle.toml",
-        "--robots",
-        "robots/p3at.urdf",
-        "--terrains",
-        "asphalt",
-        "--plants",
-        "reduced",
-        "--controllers",
-        "robust",
-        "--duration",
-        "1",
-        "--jobs",
-        "1",
-        "--out",
-        &m,
-    ]);
+    let extra = ["--jobs", "1", "--out", &m];
+    let (code, text) = skidlab(&common::compare_args("reduced", "robust", "1", &extra));
     assert_eq!(code, 0, "{text}");
     let s = std::fs::read_to_string(&md).expect("compare.md");
     let want = format!(

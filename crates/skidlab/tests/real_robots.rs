@@ -5,22 +5,7 @@
 //! comments.
 
 mod common;
-use common::{root, skidlab_out as skidlab};
-
-use std::path::PathBuf;
-
-fn real_dir() -> Option<PathBuf> {
-    let d = root().join("../shared/robots-real");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "skipped: {} is absent (the real-robot URDFs are test data outside the project)",
-            d.display()
-        );
-        None
-    }
-}
+use common::{real_dir, skidlab_out as skidlab};
 
 /// (file, extra flags, wheel radius [m] for the drive input).
 const ROBOTS: &[(&str, &[&str], f64)] = &[

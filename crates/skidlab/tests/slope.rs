@@ -4,31 +4,12 @@
 
 mod common;
 
-fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
-    v["validation"]["assumptions"]
-        .as_array()
-        .expect("assumptions")
-        .iter()
-        .find(|a| a["name"] == name)
-        .and_then(|a| a["mean"].as_f64())
-        .unwrap_or_else(|| panic!("{name} missing"))
-}
+use common::mean_of;
 
 fn validate(scenario: &std::path::Path, tag: &str) -> serde_json::Value {
     let json =
         std::env::temp_dir().join(format!("skidlab-slope-{tag}-{}.json", std::process::id()));
-    let (code, out) = common::skidlab(&[
-        "validate",
-        scenario.to_str().expect("utf-8"),
-        "--duration",
-        "20",
-        "--json",
-        json.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{out}");
-    let v = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
-    let _ = std::fs::remove_file(&json);
-    v
+    common::validate_json(scenario, "20", &json)
 }
 
 /// The scenario with `edit` applied, in the temp folder with its robot's absolute path.
@@ -36,11 +17,7 @@ fn variant(tag: &str, edit: impl Fn(&str) -> String) -> std::path::PathBuf {
     let root = common::root();
     let text = std::fs::read_to_string(root.join("scenarios/slope-circle.toml")).expect("read");
     assert!(text.contains("model = \"slope\"") && text.contains("\"../robots/p3at.urdf\""));
-    let robot = root.join("robots/p3at.urdf");
-    let text = edit(&text).replace(
-        "\"../robots/p3at.urdf\"",
-        &format!("{:?}", robot.display().to_string()),
-    );
+    let text = common::with_absolute_robot(&edit(&text));
     let path =
         std::env::temp_dir().join(format!("skidlab-slope-{tag}-{}.toml", std::process::id()));
     std::fs::write(&path, text).expect("write the variant");

@@ -15,6 +15,8 @@ use skidlab_physics::{DriveMode, RapierPlant};
 
 mod common;
 
+use common::mean_of;
+
 /// One control sample of a rapier run, as the probe saw it after the advance.
 #[derive(Debug, Clone, Copy)]
 struct Sample {
@@ -65,8 +67,11 @@ impl Plant for Probe {
     }
 }
 
-/// `robust` on rapier through the runner, with the probe as the plant.
-fn probe_run(spec: &RunSpec) -> (skidlab::RunRecord, Vec<Sample>, f64) {
+/// `robust` on rapier through the runner on a scenario of the project, with the probe as the
+/// plant: the run, which must complete, the probe's samples and the CoM height at the start.
+fn probe_run(scenario: &str) -> (skidlab::RunRecord, Vec<Sample>, f64) {
+    let spec = &RunSpec::load(&common::root().join(scenario), &Overrides::default())
+        .expect("scenario resolves");
     let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
     let z0 = inner.attitude().com_height_m;
     let mut probe = Probe {
@@ -77,37 +82,35 @@ fn probe_run(spec: &RunSpec) -> (skidlab::RunRecord, Vec<Sample>, f64) {
     };
     let ctl: ControllerChoice = ControllerKind::Robust.into();
     let rec = run_single(spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
+    assert!(rec.metrics.completed, "{:?}", rec.error);
     (rec, probe.samples, z0)
-}
-
-fn load(p: &Path) -> RunSpec {
-    RunSpec::load(p, &Overrides::default()).expect("scenario resolves")
 }
 
 fn tmp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("skidlab-ground-{}-{name}", std::process::id()))
 }
 
+/// `skidlab run SC --plant P --controller robust --duration D --out O` with O the temp folder
+/// `tag`, which must exit 0: its metrics.json, read back (O is removed).
+fn run_robust(scenario: &str, plant: &str, duration: &str, tag: &str) -> serde_json::Value {
+    let out = tmp(tag);
+    let o = out.to_str().expect("utf-8");
+    let args = common::plant_args("run", scenario, plant, "robust", duration, &["--out", o]);
+    let (code, text) = common::skidlab(&args);
+    assert_eq!(code, 0, "{scenario}: {text}");
+    let m = common::read_json(&out.join("metrics.json"));
+    let _ = std::fs::remove_dir_all(&out);
+    m
+}
+
 /// `skidlab run SC --plant all --controller robust`: exit 0 and three completed runs.
 fn runs_on_all_plants(scenario: &str, duration: &str) -> serde_json::Value {
-    let out = tmp(&format!("all-{}", scenario.replace('/', "_")));
-    let (code, text) = common::skidlab(&[
-        "run",
+    let m = run_robust(
         scenario,
-        "--plant",
         "all",
-        "--controller",
-        "robust",
-        "--duration",
         duration,
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{scenario}: {text}");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).expect("metrics"))
-            .expect("json");
-    let _ = std::fs::remove_dir_all(&out);
+        &format!("all-{}", scenario.replace('/', "_")),
+    );
     let runs = m["runs"].as_array().expect("runs");
     let plants: Vec<&str> = runs.iter().filter_map(|r| r["plant"].as_str()).collect();
     assert_eq!(plants, ["reduced", "planar", "rapier"], "{scenario}");
@@ -132,10 +135,7 @@ fn deg(x: f64) -> f64 {
 /// 10.5° (the kinks' roll-over adds 0.05°), the errors within a factor of about 2.
 #[test]
 fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
-    let path = common::root().join("scenarios/ramp-climb.toml");
-    let spec = load(&path);
-    let (rec, s, z0) = probe_run(&spec);
-    assert!(rec.metrics.completed, "{:?}", rec.error);
+    let (rec, s, z0) = probe_run("scenarios/ramp-climb.toml");
     // Both axles on the incline: the CoM between the foot + l_r and the top − l_f (with 5 cm
     // for the wheels' roll-over at the kinks).
     let on_ramp: Vec<&Sample> = s
@@ -172,11 +172,8 @@ fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
     assert_eq!(last.ground_m, 0.2, "not on the plateau at the end");
     assert!((rise - 0.2).abs() < 0.01, "CoM rose {rise} m");
     assert!(climb_err < 0.02, "robust's error on the ramp {climb_err} m");
-    assert!(
-        rec.metrics.final_error_m < 0.04,
-        "final error {}",
-        rec.metrics.final_error_m
-    );
+    let fin = rec.metrics.final_error_m;
+    assert!(fin < 0.04, "final error {fin}");
     runs_on_all_plants("scenarios/ramp-climb.toml", "12");
 }
 
@@ -192,10 +189,7 @@ fn ramp_climb_pitches_to_the_ramp_angle_and_robust_tracks() {
 /// errors within 1.5 times the measurement. The 5 cm curb stops at t = 4.28 s with pitch 60.2°.
 #[test]
 fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
-    let path = common::root().join("scenarios/curb-crossing.toml");
-    let spec = load(&path);
-    let (rec, s, z0) = probe_run(&spec);
-    assert!(rec.metrics.completed, "{:?}", rec.error);
+    let (rec, s, z0) = probe_run("scenarios/curb-crossing.toml");
     let peak = s
         .iter()
         .copied()
@@ -228,11 +222,8 @@ fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
         deg(peak.tilt_rad)
     );
     assert!(peak_err < 0.06, "peak error {peak_err}");
-    assert!(
-        rec.metrics.final_error_m < 0.06,
-        "final error {}",
-        rec.metrics.final_error_m
-    );
+    let fin = rec.metrics.final_error_m;
+    assert!(fin < 0.06, "final error {fin}");
     runs_on_all_plants("scenarios/curb-crossing.toml", "10");
     // The 5 cm curb: a tip-over, named, with the pitch and the time.
     let high = variant(
@@ -257,30 +248,8 @@ fn curb_crossing_climbs_a_step_lower_than_the_wheel_radius() {
     );
 }
 
-fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
-    v["validation"]["assumptions"]
-        .as_array()
-        .expect("assumptions")
-        .iter()
-        .find(|a| a["name"] == name)
-        .and_then(|a| a["mean"].as_f64())
-        .unwrap_or_else(|| panic!("{name} missing"))
-}
-
 fn validate_json(scenario: &Path, tag: &str, duration: &str) -> serde_json::Value {
-    let json = tmp(&format!("{tag}.json"));
-    let (code, out) = common::skidlab(&[
-        "validate",
-        scenario.to_str().expect("utf-8"),
-        "--duration",
-        duration,
-        "--json",
-        json.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{out}");
-    let v = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
-    let _ = std::fs::remove_file(&json);
-    v
+    common::validate_json(scenario, duration, &tmp(&format!("{tag}.json")))
 }
 
 /// A scenario's text with the robot's path made absolute and `[terrain.ground]` replaced by
@@ -288,11 +257,7 @@ fn validate_json(scenario: &Path, tag: &str, duration: &str) -> serde_json::Valu
 fn variant(scenario: &str, ground: &str, tag: &str) -> PathBuf {
     let root = common::root();
     let text = std::fs::read_to_string(root.join(scenario)).expect("read");
-    let robot = root.join("robots/p3at.urdf");
-    let mut text = text.replace(
-        "\"../robots/p3at.urdf\"",
-        &format!("{:?}", robot.display().to_string()),
-    );
+    let mut text = common::with_absolute_robot(&text);
     if let Some(a) = text.find("[terrain.ground]") {
         let b = a + text[a..]
             .find("\n[sim]")
@@ -356,25 +321,7 @@ fn write_png(path: &Path, w: u32, h: u32, value: u16) {
 }
 
 fn rapier_metrics(scenario: &Path, tag: &str) -> serde_json::Value {
-    let out = tmp(tag);
-    let (code, text) = common::skidlab(&[
-        "run",
-        scenario.to_str().expect("utf-8"),
-        "--plant",
-        "rapier",
-        "--controller",
-        "robust",
-        "--duration",
-        "5",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{text}");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).expect("metrics"))
-            .expect("json");
-    let _ = std::fs::remove_dir_all(&out);
-    m["runs"][0].clone()
+    run_robust(scenario.to_str().expect("utf-8"), "rapier", "5", tag)["runs"][0].clone()
 }
 
 /// A flat 16-bit PNG heightfield (121 × 121 nodes of 0.1 m, all zero) under the circle of
@@ -444,14 +391,9 @@ fn a_friction_raster_gives_the_same_run_as_the_region() {
             .join("\n"),
     )
     .expect("f_r");
-    let root = common::root();
-    let text =
-        std::fs::read_to_string(root.join("scenarios/ice-patch-asphalt.toml")).expect("read");
-    let robot = root.join("robots/p3at.urdf");
-    let text = text.replace(
-        "\"../robots/p3at.urdf\"",
-        &format!("{:?}", robot.display().to_string()),
-    );
+    let text = std::fs::read_to_string(common::root().join("scenarios/ice-patch-asphalt.toml"))
+        .expect("read");
+    let text = common::with_absolute_robot(&text);
     let a = text.find("[[terrain.regions]]").expect("region");
     let b = a + text[a..].find("\n[sim]").expect("[sim]");
     let raster = format!(
@@ -467,18 +409,10 @@ fn a_friction_raster_gives_the_same_run_as_the_region() {
     std::fs::write(&p_raster, &with_raster).expect("write");
     let out = |p: &Path, tag: &str| {
         let o = tmp(tag);
-        let (code, t) = common::skidlab(&[
-            "run",
-            p.to_str().expect("utf-8"),
-            "--plant",
-            "rapier",
-            "--controller",
-            "robust",
-            "--duration",
-            "10",
-            "--out",
-            o.to_str().expect("utf-8"),
-        ]);
+        let extra = ["--out", o.to_str().expect("utf-8")];
+        let scenario = p.to_str().expect("utf-8");
+        let args = common::plant_args("run", scenario, "rapier", "robust", "10", &extra);
+        let (code, t) = common::skidlab(&args);
         assert_eq!(code, 0, "{t}");
         let m = std::fs::read_to_string(o.join("metrics.json")).expect("metrics");
         let ts = std::fs::read_to_string(o.join("timeseries.csv")).expect("timeseries");

@@ -5,6 +5,12 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "../../../skidlab-urdf/tests/common/real_dir.rs"]
+mod real_dir;
+// Not every test crate asks for it.
+#[allow(unused_imports)]
+pub use real_dir::real_dir;
+
 /// The workspace root (scenarios, robots and the bad-input corpus are found from it).
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -44,6 +50,30 @@ pub fn fresh_dir(name: &str) -> PathBuf {
     d
 }
 
+/// `CMD SCENARIO --plant P --controller C --duration D` and then `extra`: the arguments of a
+/// command that runs closed loops.
+pub fn plant_args<'a>(
+    cmd: &'a str,
+    scenario: &'a str,
+    plant: &'a str,
+    controller: &'a str,
+    duration_s: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut a = vec![
+        cmd,
+        scenario,
+        "--plant",
+        plant,
+        "--controller",
+        controller,
+        "--duration",
+        duration_s,
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
 /// `run scenarios/paper-circle.toml --plant P --controller C --duration D` and then `extra`:
 /// the arguments of a run of the paper circle.
 pub fn circle_args<'a>(
@@ -52,13 +82,35 @@ pub fn circle_args<'a>(
     duration_s: &'a str,
     extra: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut a = vec![
+    plant_args(
         "run",
         "scenarios/paper-circle.toml",
-        "--plant",
         plant,
-        "--controller",
         controller,
+        duration_s,
+        extra,
+    )
+}
+
+/// `compare scenarios/paper-circle.toml --robots robots/p3at.urdf --terrains asphalt --plants P
+/// --controllers C --duration D` and then `extra`.
+pub fn compare_args<'a>(
+    plants: &'a str,
+    controllers: &'a str,
+    duration_s: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut a = vec![
+        "compare",
+        "scenarios/paper-circle.toml",
+        "--robots",
+        "robots/p3at.urdf",
+        "--terrains",
+        "asphalt",
+        "--plants",
+        plants,
+        "--controllers",
+        controllers,
         "--duration",
         duration_s,
     ];
@@ -102,4 +154,48 @@ pub fn assert_keys(v: &serde_json::Value, keys: &[&str], what: &str) {
     for k in keys {
         assert!(v.get(k).is_some(), "{what}: no key {k} in {v}");
     }
+}
+
+/// A JSON file, parsed.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("json")
+}
+
+/// `validate SCENARIO --duration D --json JSON`, which must exit 0: the report, read back (the
+/// file is removed).
+pub fn validate_json(scenario: &Path, duration_s: &str, json: &Path) -> serde_json::Value {
+    let (code, out) = skidlab(&[
+        "validate",
+        scenario.to_str().expect("utf-8"),
+        "--duration",
+        duration_s,
+        "--json",
+        json.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let v = read_json(json);
+    let _ = std::fs::remove_file(json);
+    v
+}
+
+/// The mean of the assumption `name` in a validation report.
+pub fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
+    v["validation"]["assumptions"]
+        .as_array()
+        .expect("assumptions")
+        .iter()
+        .find(|a| a["name"] == name)
+        .and_then(|a| a["mean"].as_f64())
+        .unwrap_or_else(|| panic!("{name} missing"))
+}
+
+/// A scenario's text with its robot `"../robots/p3at.urdf"` made absolute (for a copy in
+/// the temp folder).
+pub fn with_absolute_robot(text: &str) -> String {
+    let robot = root().join("robots/p3at.urdf");
+    text.replace(
+        "\"../robots/p3at.urdf\"",
+        &format!("{:?}", robot.display().to_string()),
+    )
 }
