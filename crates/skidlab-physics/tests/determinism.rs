@@ -8,15 +8,8 @@ use skidlab_core::{Plant, PlantError, PlantTruth, WheelTorques};
 use skidlab_physics::{PlanarPose, RapierOptions, RapierPlant};
 
 fn bits(t: &PlantTruth) -> Vec<u64> {
-    let mut v = vec![
-        t.t_s,
-        t.x_m,
-        t.y_m,
-        t.theta_rad,
-        t.vx_m_s,
-        t.vy_m_s,
-        t.omega_rad_s,
-    ];
+    let mut v = vec![t.t_s, t.x_m, t.y_m, t.theta_rad];
+    v.extend([t.vx_m_s, t.vy_m_s, t.omega_rad_s]);
     v.extend(t.wheel_speed_rad_s.expect("spin"));
     v.extend(t.normal_load_n.expect("loads"));
     for f in t.friction_force_n.expect("friction") {

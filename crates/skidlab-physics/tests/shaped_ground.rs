@@ -8,11 +8,21 @@ use common::*;
 use skidlab_core::{GRAVITY_M_S2, Ground, HeightGrid, Plant, TerrainMap, WheelTorques};
 use skidlab_physics::{PlanarPose, RapierOptions, RapierPlant};
 
-fn on(ground: Ground, pose: PlanarPose) -> RapierPlant {
+/// The P3-AT at `pose` on `ground` (μ 0.8, f_r 0.015), or why it cannot be built.
+fn build_on(ground: Ground, pose: PlanarPose) -> Result<RapierPlant, String> {
     let mut t: TerrainMap = uniform(0.8, 0.015);
     t.ground = ground;
     RapierPlant::from_urdf_path(robot("p3at"), t, pose, RapierOptions::default())
-        .expect("plant builds")
+        .map_err(|e| e.to_string())
+}
+
+fn on(ground: Ground, pose: PlanarPose) -> RapierPlant {
+    build_on(ground, pose).expect("plant builds")
+}
+
+/// Why a P3-AT at the origin on `ground` is refused.
+fn refusal(ground: Ground) -> String {
+    build_on(ground, PlanarPose::new(0.0, 0.0, 0.0)).expect_err("refused")
 }
 
 /// The CoM height above the surface under it, on the plane.
@@ -133,39 +143,23 @@ fn settles_on_a_tilted_grid() {
 #[test]
 fn a_grid_beyond_the_ground_is_refused() {
     let grid = HeightGrid::new([495.0, 0.0], 1.0, 10, 10, vec![0.0; 100]).expect("grid");
-    let mut t = uniform(0.8, 0.015);
-    t.ground = Ground::Grid {
+    let e = refusal(Ground::Grid {
         grid,
         source: skidlab_core::GridSource::File {
             path: "test".into(),
         },
-    };
-    let e = RapierPlant::from_urdf_path(
-        robot("p3at"),
-        t,
-        PlanarPose::new(0.0, 0.0, 0.0),
-        RapierOptions::default(),
-    )
-    .expect_err("refused");
-    assert!(e.to_string().contains("beyond the ground"), "{e}");
+    });
+    assert!(e.contains("beyond the ground"), "{e}");
 }
 
 /// A ramp of angle 0 (its run would be infinite) is refused, not built.
 #[test]
 fn a_flat_ramp_is_refused() {
-    let mut t = uniform(0.8, 0.015);
-    t.ground = Ground::Ramp {
+    let e = refusal(Ground::Ramp {
         angle_rad: 0.0,
         height_m: 0.2,
         edge_m: [1.0, 0.0],
         direction_rad: 0.0,
-    };
-    let e = RapierPlant::from_urdf_path(
-        robot("p3at"),
-        t,
-        PlanarPose::new(0.0, 0.0, 0.0),
-        RapierOptions::default(),
-    )
-    .expect_err("refused");
-    assert!(e.to_string().contains("ramp angle 0 rad"), "{e}");
+    });
+    assert!(e.contains("ramp angle 0 rad"), "{e}");
 }

@@ -28,18 +28,23 @@ fn plant(name: &str, drive: DriveMode) -> RapierPlant {
     }
 }
 
+/// The truth after `duration_s` of `name` with all four wheels at `w` [rad/s], and the rim
+/// speed R w [m/s].
+fn driven(name: &str, w: f64, duration_s: f64) -> (skidlab_core::PlantTruth, f64) {
+    let mut p = plant(name, DriveMode::WheelSpeed([w; 4]));
+    p.advance(&WheelTorques::default(), duration_s)
+        .expect("drive");
+    (p.truth(), p.vehicle().params.r() * w)
+}
+
 #[test]
 fn mixed_axis_signs_all_drive_forward() {
     // deep_mixed_axes.urdf: FL and RL axes point along −y in the file, FR and RR along +y;
     // after normalisation the same positive speed on all four drives straight ahead.
-    let w = 3.0;
-    let mut p = plant("deep_mixed_axes.urdf", DriveMode::WheelSpeed([w; 4]));
-    p.advance(&WheelTorques::default(), 2.0).expect("drive");
-    let t = p.truth();
-    let r = p.vehicle().params.r();
+    let (t, rim) = driven("deep_mixed_axes.urdf", 3.0, 2.0);
     // Rim speed 0.3 m/s; measured 0.2999 m/s after 2 s, |ω| below 1e-3 rad/s, |y| below 1 mm
     // (the 0.8 and 1.6 mrad axle misalignments of the file steer a little).
-    assert!((t.vx_m_s - r * w).abs() < 0.01 * r * w, "{t:?}");
+    assert!((t.vx_m_s - rim).abs() < 0.01 * rim, "{t:?}");
     assert!(t.x_m > 0.5, "{t:?}");
     assert!(t.omega_rad_s.abs() < 0.01, "{t:?}");
 }
@@ -65,10 +70,6 @@ fn settled_loads_follow_the_full_com() {
 
 #[test]
 fn wheels_on_locked_rockers_roll() {
-    let w = 4.0;
-    let mut p = plant("rocker_mimic.urdf", DriveMode::WheelSpeed([w; 4]));
-    p.advance(&WheelTorques::default(), 1.0).expect("drive");
-    let t = p.truth();
-    let r = p.vehicle().params.r();
-    assert!((t.vx_m_s - r * w).abs() < 0.02 * r * w, "{t:?}");
+    let (t, rim) = driven("rocker_mimic.urdf", 4.0, 1.0);
+    assert!((t.vx_m_s - rim).abs() < 0.02 * rim, "{t:?}");
 }
