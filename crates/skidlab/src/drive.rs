@@ -351,35 +351,15 @@ pub fn table(r: &DriveReport) -> String {
         "quantity", "rapier", "planar", "rel diff", "coulomb"
     ));
     let c = r.coulomb;
+    let d = &r.relative_difference;
+    let row = |name: &'static str, q: fn(&DriveAverages) -> f64, rel: f64| {
+        (name, q(&r.rapier), q(&r.planar), rel, c.map(|c| q(&c)))
+    };
     let rows = [
-        (
-            "v_x_m_s",
-            r.rapier.v_x_m_s,
-            r.planar.v_x_m_s,
-            r.relative_difference.v_x_m_s,
-            c.map(|c| c.v_x_m_s),
-        ),
-        (
-            "v_y_m_s",
-            r.rapier.v_y_m_s,
-            r.planar.v_y_m_s,
-            r.relative_difference.v_y_m_s,
-            c.map(|c| c.v_y_m_s),
-        ),
-        (
-            "omega_rad_s",
-            r.rapier.omega_rad_s,
-            r.planar.omega_rad_s,
-            r.relative_difference.omega_rad_s,
-            c.map(|c| c.omega_rad_s),
-        ),
-        (
-            "x_icr_m",
-            r.rapier.x_icr_m,
-            r.planar.x_icr_m,
-            r.relative_difference.x_icr_m,
-            c.map(|c| c.x_icr_m),
-        ),
+        row("v_x_m_s", |a| a.v_x_m_s, d.v_x_m_s),
+        row("v_y_m_s", |a| a.v_y_m_s, d.v_y_m_s),
+        row("omega_rad_s", |a| a.omega_rad_s, d.omega_rad_s),
+        row("x_icr_m", |a| a.x_icr_m, d.x_icr_m),
     ];
     let mut ratios = false;
     for (name, a, b, d, cc) in rows {

@@ -161,6 +161,14 @@ pub fn params_output(v: &Vehicle) -> ParamsOutput {
     }
 }
 
+/// `LABEL  FL …  FR …  RL …  RR …   (NOTE)`: a table line of per-wheel loads [N].
+fn loads_line(label: &str, n: &skidlab_urdf::PerWheel, note: &str) -> String {
+    format!(
+        "{label:<19}FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}   ({note})",
+        n.front_left, n.front_right, n.rear_left, n.rear_right
+    )
+}
+
 /// The readable `params` table.
 pub fn params_table(o: &ParamsOutput) -> String {
     let r = &o.params;
@@ -183,15 +191,15 @@ pub fn params_table(o: &ParamsOutput) -> String {
         r.com_in_base_m[0], r.com_in_base_m[1], r.com_in_base_m[2], o.base_link
     ));
     line(format!("lateral_offset_m   {:.4}", r.lateral_offset_m));
-    let n = r.static_normal_load_n;
-    line(format!(
-        "static_load_n      FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}   (full CoM)",
-        n.front_left, n.front_right, n.rear_left, n.rear_right
+    line(loads_line(
+        "static_load_n",
+        &r.static_normal_load_n,
+        "full CoM",
     ));
-    let n = r.model_static_normal_load_n;
-    line(format!(
-        "model_load_n       FL {:.3}  FR {:.3}  RL {:.3}  RR {:.3}   (model: CoM on the centre line)",
-        n.front_left, n.front_right, n.rear_left, n.rear_right
+    line(loads_line(
+        "model_load_n",
+        &r.model_static_normal_load_n,
+        "model: CoM on the centre line",
     ));
     line(format!(
         "torque_limit_nm    {:.3} per side ({})",
