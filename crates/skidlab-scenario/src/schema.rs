@@ -1028,39 +1028,6 @@ impl Scenario {
     /// (their content is read and checked by the runner's resolve).
     fn check_ground(&self, d: &mut Vec<Diagnostic>) {
         let t = &self.spec.terrain;
-        let k = |f: &'static str| ["terrain", "ground", f];
-        let in_range =
-            |d: &mut Vec<Diagnostic>, f: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool| {
-                let ok = v.is_finite() && v <= hi && (v > lo || (!open_lo && v == lo));
-                if !ok {
-                    let l = if open_lo { "(" } else { "[" };
-                    d.push(self.diag_at(
-                        &k(f),
-                        format!(
-                            "terrain.ground.{f} = {}: must be a number in {l}{}, {}]",
-                            short(v),
-                            short(lo),
-                            short(hi)
-                        ),
-                    ));
-                }
-            };
-        let finite2 = |d: &mut Vec<Diagnostic>, f: &'static str, v: &[f64; 2]| {
-            if !v.iter().all(|x| x.is_finite()) {
-                d.push(self.diag_at(
-                    &k(f),
-                    format!("terrain.ground.{f} = {} must be finite", short_list(v)),
-                ));
-            }
-        };
-        let finite = |d: &mut Vec<Diagnostic>, f: &'static str, v: f64| {
-            if !v.is_finite() {
-                d.push(self.diag_at(
-                    &k(f),
-                    format!("terrain.ground.{f} = {} must be finite", short(v)),
-                ));
-            }
-        };
         match &t.ground {
             None | Some(GroundSpec::Plane) => {}
             Some(GroundSpec::Ramp {
@@ -1069,19 +1036,17 @@ impl Scenario {
                 edge_m,
                 direction_deg,
             }) => {
-                in_range(d, "angle_deg", *angle_deg, 0.0, 45.0, true);
-                in_range(d, "height_m", *height_m, 0.0, 10.0, true);
-                finite2(d, "edge_m", edge_m);
-                finite(d, "direction_deg", *direction_deg);
+                self.ground_in_range(d, "angle_deg", *angle_deg, 0.0, 45.0, true);
+                self.ground_in_range(d, "height_m", *height_m, 0.0, 10.0, true);
+                self.check_ground_edge(d, edge_m, *direction_deg);
             }
             Some(GroundSpec::Step {
                 height_m,
                 edge_m,
                 direction_deg,
             }) => {
-                in_range(d, "height_m", *height_m, 0.0, 1.0, true);
-                finite2(d, "edge_m", edge_m);
-                finite(d, "direction_deg", *direction_deg);
+                self.ground_in_range(d, "height_m", *height_m, 0.0, 1.0, true);
+                self.check_ground_edge(d, edge_m, *direction_deg);
             }
             Some(GroundSpec::Rough {
                 rms_height_m,
@@ -1090,35 +1055,14 @@ impl Scenario {
                 size_m,
                 origin_m,
                 ..
-            }) => {
-                in_range(d, "rms_height_m", *rms_height_m, 0.0, 1.0, false);
-                in_range(
-                    d,
-                    "correlation_length_m",
-                    *correlation_length_m,
-                    0.0,
-                    100.0,
-                    true,
-                );
-                if let Some(c) = cell_m {
-                    in_range(d, "cell_m", *c, 0.0, 10.0, true);
-                }
-                if !size_m
-                    .iter()
-                    .all(|s| s.is_finite() && *s > 0.0 && *s <= 900.0)
-                {
-                    d.push(self.diag_at(
-                        &k("size_m"),
-                        format!(
-                            "terrain.ground.size_m = {}: both must be numbers in (0, 900] m",
-                            short_list(size_m)
-                        ),
-                    ));
-                }
-                if let Some(o) = origin_m {
-                    finite2(d, "origin_m", o);
-                }
-            }
+            }) => self.check_rough_ground(
+                d,
+                *rms_height_m,
+                *correlation_length_m,
+                *cell_m,
+                size_m,
+                origin_m.as_ref(),
+            ),
             Some(GroundSpec::Heightfield {
                 file,
                 cell_m,
@@ -1126,54 +1070,154 @@ impl Scenario {
                 height_offset_m,
                 origin_m,
             }) => {
-                self.check_input_file(d, &k("file"), "terrain.ground.file", file);
-                in_range(d, "cell_m", *cell_m, 0.0, 10.0, true);
-                finite(d, "height_scale_m", *height_scale_m);
-                finite(d, "height_offset_m", *height_offset_m);
+                self.check_input_file(d, &Self::ground_key("file"), "terrain.ground.file", file);
+                self.ground_in_range(d, "cell_m", *cell_m, 0.0, 10.0, true);
+                self.ground_finite(d, "height_scale_m", *height_scale_m);
+                self.ground_finite(d, "height_offset_m", *height_offset_m);
                 if let Some(o) = origin_m {
-                    finite2(d, "origin_m", o);
+                    self.ground_finite2(d, "origin_m", o);
                 }
             }
         }
         if let Some(fm) = &t.friction_map {
-            let k = |f: &'static str| ["terrain", "friction_map", f];
-            self.check_input_file(
-                d,
-                &k("mu_file"),
-                "terrain.friction_map.mu_file",
-                &fm.mu_file,
-            );
-            if let Some(f) = &fm.f_r_file {
-                self.check_input_file(d, &k("f_r_file"), "terrain.friction_map.f_r_file", f);
-            }
-            for (f, v) in [
-                ("cell_m", fm.cell_m),
-                ("mu_scale", fm.mu_scale),
-                ("f_r_scale", fm.f_r_scale),
-            ] {
-                let ok = v.is_finite() && if f == "cell_m" { v > 0.0 } else { v >= 0.0 };
-                if !ok {
-                    let want = if f == "cell_m" { "> 0" } else { ">= 0" };
-                    d.push(self.diag_at(
-                        &k(f),
-                        format!(
-                            "terrain.friction_map.{f} = {} must be a finite number {want}",
-                            short(v)
-                        ),
-                    ));
-                }
-            }
-            if let Some(o) = &fm.origin_m
-                && !o.iter().all(|x| x.is_finite())
-            {
+            self.check_friction_map(d, fm);
+        }
+    }
+
+    /// The key of `terrain.ground.F`.
+    fn ground_key(f: &'static str) -> [&'static str; 3] {
+        ["terrain", "ground", f]
+    }
+
+    /// `terrain.ground.F` must be a number in (lo, hi] (`open_lo`) or [lo, hi].
+    fn ground_in_range(
+        &self,
+        d: &mut Vec<Diagnostic>,
+        f: &'static str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        open_lo: bool,
+    ) {
+        let ok = v.is_finite() && v <= hi && (v > lo || (!open_lo && v == lo));
+        if !ok {
+            let l = if open_lo { "(" } else { "[" };
+            d.push(self.diag_at(
+                &Self::ground_key(f),
+                format!(
+                    "terrain.ground.{f} = {}: must be a number in {l}{}, {}]",
+                    short(v),
+                    short(lo),
+                    short(hi)
+                ),
+            ));
+        }
+    }
+
+    /// `terrain.ground.F` (a pair) must be finite.
+    fn ground_finite2(&self, d: &mut Vec<Diagnostic>, f: &'static str, v: &[f64; 2]) {
+        if !v.iter().all(|x| x.is_finite()) {
+            d.push(self.diag_at(
+                &Self::ground_key(f),
+                format!("terrain.ground.{f} = {} must be finite", short_list(v)),
+            ));
+        }
+    }
+
+    /// `terrain.ground.F` must be finite.
+    fn ground_finite(&self, d: &mut Vec<Diagnostic>, f: &'static str, v: f64) {
+        if !v.is_finite() {
+            d.push(self.diag_at(
+                &Self::ground_key(f),
+                format!("terrain.ground.{f} = {} must be finite", short(v)),
+            ));
+        }
+    }
+
+    /// A ramp's or a step's `edge_m` and `direction_deg` must be finite.
+    fn check_ground_edge(&self, d: &mut Vec<Diagnostic>, edge_m: &[f64; 2], direction_deg: f64) {
+        self.ground_finite2(d, "edge_m", edge_m);
+        self.ground_finite(d, "direction_deg", direction_deg);
+    }
+
+    /// The numbers of a `rough` ground.
+    fn check_rough_ground(
+        &self,
+        d: &mut Vec<Diagnostic>,
+        rms_height_m: f64,
+        correlation_length_m: f64,
+        cell_m: Option<f64>,
+        size_m: &[f64; 2],
+        origin_m: Option<&[f64; 2]>,
+    ) {
+        self.ground_in_range(d, "rms_height_m", rms_height_m, 0.0, 1.0, false);
+        self.ground_in_range(
+            d,
+            "correlation_length_m",
+            correlation_length_m,
+            0.0,
+            100.0,
+            true,
+        );
+        if let Some(c) = cell_m {
+            self.ground_in_range(d, "cell_m", c, 0.0, 10.0, true);
+        }
+        if !size_m
+            .iter()
+            .all(|s| s.is_finite() && *s > 0.0 && *s <= 900.0)
+        {
+            d.push(self.diag_at(
+                &Self::ground_key("size_m"),
+                format!(
+                    "terrain.ground.size_m = {}: both must be numbers in (0, 900] m",
+                    short_list(size_m)
+                ),
+            ));
+        }
+        if let Some(o) = origin_m {
+            self.ground_finite2(d, "origin_m", o);
+        }
+    }
+
+    /// `[terrain.friction_map]`: its files, cell size, scales and origin.
+    fn check_friction_map(&self, d: &mut Vec<Diagnostic>, fm: &FrictionMapSpec) {
+        let k = |f: &'static str| ["terrain", "friction_map", f];
+        self.check_input_file(
+            d,
+            &k("mu_file"),
+            "terrain.friction_map.mu_file",
+            &fm.mu_file,
+        );
+        if let Some(f) = &fm.f_r_file {
+            self.check_input_file(d, &k("f_r_file"), "terrain.friction_map.f_r_file", f);
+        }
+        for (f, v) in [
+            ("cell_m", fm.cell_m),
+            ("mu_scale", fm.mu_scale),
+            ("f_r_scale", fm.f_r_scale),
+        ] {
+            let ok = v.is_finite() && if f == "cell_m" { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                let want = if f == "cell_m" { "> 0" } else { ">= 0" };
                 d.push(self.diag_at(
-                    &k("origin_m"),
+                    &k(f),
                     format!(
-                        "terrain.friction_map.origin_m = {} must be finite",
-                        short_list(o)
+                        "terrain.friction_map.{f} = {} must be a finite number {want}",
+                        short(v)
                     ),
                 ));
             }
+        }
+        if let Some(o) = &fm.origin_m
+            && !o.iter().all(|x| x.is_finite())
+        {
+            d.push(self.diag_at(
+                &k("origin_m"),
+                format!(
+                    "terrain.friction_map.origin_m = {} must be finite",
+                    short_list(o)
+                ),
+            ));
         }
     }
 
