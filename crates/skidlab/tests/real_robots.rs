@@ -20,15 +20,21 @@ fn file(dir: &std::path::Path, name: &str) -> String {
     dir.join(name).display().to_string()
 }
 
+/// `skidlab ARGS FLAGS` (a robot's extra flags last), which must exit 0: its stdout (`name`
+/// names the robot in a failure).
+fn ok_with(name: &str, args: &[&str], flags: &[&str]) -> String {
+    let args = [args, flags].concat();
+    let (code, out, err) = skidlab(&args);
+    assert_eq!(code, 0, "{name}: {out}{err}");
+    out
+}
+
 #[test]
 fn params_shows_tree_wheels_locks_and_warnings() {
     let Some(dir) = real_dir() else { return };
     for (name, flags, _) in ROBOTS {
         let f = file(&dir, name);
-        let mut args = vec!["params", f.as_str(), "--json"];
-        args.extend_from_slice(flags);
-        let (code, out, err) = skidlab(&args);
-        assert_eq!(code, 0, "{name}: {err}");
+        let out = ok_with(name, &["params", f.as_str(), "--json"], flags);
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
         common::assert_keys(
             &v,
@@ -49,10 +55,7 @@ fn params_shows_tree_wheels_locks_and_warnings() {
                 assert!(w.get(k).is_some(), "{name}: wheel lacks {k}");
             }
         }
-        let mut args = vec!["params", f.as_str()];
-        args.extend_from_slice(flags);
-        let (code, out, err) = skidlab(&args);
-        assert_eq!(code, 0, "{name}: {err}");
+        let out = ok_with(name, &["params", f.as_str()], flags);
         for k in ["merged tree:", "wheels:", "locked joints", "warnings:"] {
             assert!(out.contains(k), "{name}: table lacks {k}:\n{out}");
         }
@@ -93,21 +96,14 @@ fn drive_yaw_rate_agrees_with_coulomb() {
     for (name, flags, r) in ROBOTS {
         let f = file(&dir, name);
         let speeds = format!("{},{}", 0.3 / r, 0.6 / r);
-        let mut args = vec![
-            "drive",
-            "--robot",
-            f.as_str(),
-            "--terrain",
-            "asphalt",
+        let extra = [
             "--wheel-speed",
             speeds.as_str(),
             "--duration",
             "4",
             "--json",
         ];
-        args.extend_from_slice(flags);
-        let (code, out, err) = skidlab(&args);
-        assert_eq!(code, 0, "{name}: {err}");
+        let out = ok_with(name, &common::robot_drive_args(&f, &extra), flags);
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
         let w = v["rapier"]["omega_rad_s"].as_f64().expect("w");
         let wc = v["coulomb"]["omega_rad_s"].as_f64().expect("wc");
@@ -135,7 +131,7 @@ fn paper_circle_robust_on_every_robot() {
             std::process::id()
         ));
         let od = out_dir.display().to_string();
-        let mut args = vec![
+        let args = [
             "run",
             "scenarios/paper-circle.toml",
             "--robot",
@@ -147,13 +143,8 @@ fn paper_circle_robust_on_every_robot() {
             "--out",
             od.as_str(),
         ];
-        args.extend_from_slice(flags);
-        let (code, out, err) = skidlab(&args);
-        assert_eq!(code, 0, "{name}: {out}{err}");
-        let m: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out_dir.join("metrics.json")).expect("metrics"),
-        )
-        .expect("json");
+        ok_with(name, &args, flags);
+        let m = common::read_json(&out_dir.join("metrics.json"));
         let runs = m["runs"].as_array().expect("runs");
         assert_eq!(runs.len(), 3, "{name}");
         for r in runs {

@@ -120,15 +120,16 @@ pub fn compare_args<'a>(
 
 /// `drive --robot robots/p3at.urdf --terrain asphalt` and then `extra`.
 pub fn drive_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = vec![
-        "drive",
-        "--robot",
-        "robots/p3at.urdf",
-        "--terrain",
-        "asphalt",
-    ];
-    a.extend_from_slice(extra);
-    a
+    robot_drive_args("robots/p3at.urdf", extra)
+}
+
+/// `drive --robot ROBOT --terrain asphalt` and then `extra`.
+pub fn robot_drive_args<'a>(robot: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    [
+        &["drive", "--robot", robot, "--terrain", "asphalt"][..],
+        extra,
+    ]
+    .concat()
 }
 
 /// The example PD law on D (default gains) for a testbed's resolved run.
