@@ -203,12 +203,11 @@ fn chassis_collision_is_clear_of_the_ground() {
     }
 }
 
+/// The bad-input corpus of the project.
+const BAD_INPUTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/bad_inputs/urdf");
+
 fn bad(name: &str) -> (String, Result<Vehicle, UrdfError>) {
-    let path = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/bad_inputs/urdf"
-    ))
-    .join(name);
+    let path = Path::new(BAD_INPUTS).join(name);
     (
         path.display().to_string(),
         load_vehicle(&path).map(|(_, v)| v),
@@ -377,12 +376,8 @@ fn geometry_and_structure_errors() {
 #[test]
 fn every_bad_input_is_rejected() {
     // Every fixture in the directory must give an error (none may load, none may panic).
-    let dir = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/bad_inputs/urdf"
-    ));
     let mut n = 0;
-    for entry in std::fs::read_dir(dir).expect("fixture dir") {
+    for entry in std::fs::read_dir(BAD_INPUTS).expect("fixture dir") {
         let path = entry.expect("entry").path();
         if path.extension().is_some_and(|e| e == "urdf") {
             n += 1;
@@ -405,11 +400,7 @@ fn missing_file_is_io_error() {
 fn mangled_inputs_never_panic() {
     // Every prefix (in steps) and a set of single-byte corruptions of a good file must give
     // Ok or Err, never a panic.
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../robots/p3at.urdf"
-    ))
-    .expect("p3at");
+    let text = std::fs::read_to_string(robot_path("p3at.urdf")).expect("p3at");
     let bytes = text.as_bytes();
     for end in (0..bytes.len()).step_by(53) {
         let prefix = String::from_utf8_lossy(&bytes[..end]);
