@@ -43,7 +43,12 @@ pub struct RecordArgs {
     #[arg(long)]
     pub spawn: bool,
     /// Simulation time between two recorded samples [s] (with --save/--connect/--spawn).
-    #[arg(long, value_name = "S", default_value_t = 0.02)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.02,
+        allow_negative_numbers = true
+    )]
     pub record_every: f64,
 }
 

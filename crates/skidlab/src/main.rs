@@ -53,7 +53,7 @@ struct Cli {
     follow_symlinks: bool,
     /// Budget of integrator / physics steps per run (default 2e9, or the scenario's
     /// `sim.max_steps`); a run that needs more is refused before it starts.
-    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
     max_steps: Option<u64>,
     /// Exit 0 even when a run under test stopped early (diverged, left the envelope): for
     /// sweeps and comparisons that treat a divergence as data. The one-line reasons are
@@ -276,7 +276,7 @@ struct CompareArgs {
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Parallel jobs.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true)]
     jobs: usize,
     /// Markdown output file.
     #[arg(long)]
@@ -393,10 +393,10 @@ struct DriveArgs {
     #[arg(long, conflicts_with = "mu", required_unless_present = "mu")]
     terrain: Option<String>,
     /// μ of a custom terrain (f_r of asphalt unless --f-r is given).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu: Option<f64>,
     /// f_r override.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     f_r: Option<f64>,
     /// Constant side torques τ_L,τ_R [N m].
     #[arg(
@@ -410,7 +410,7 @@ struct DriveArgs {
     #[arg(long, allow_hyphen_values = true)]
     wheel_speed: Option<String>,
     /// Duration [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -522,13 +522,13 @@ struct ValidateArgs {
     #[arg(long)]
     robot: Option<PathBuf>,
     /// Override the terrain's base μ.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu: Option<f64>,
     /// Override the duration [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override the reference speed [m/s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Recording of the validated run with the validator's stream: --save FILE.rrd |
     /// --connect [URL] | --spawn.
@@ -545,27 +545,27 @@ struct SweepArgs {
     #[arg(required_unless_present = "merge")]
     scenario: Option<PathBuf>,
     /// μ grid A:B:STEP.
-    #[arg(long, required_unless_present = "merge")]
+    #[arg(long, required_unless_present = "merge", allow_hyphen_values = true)]
     mu: Option<String>,
     /// Reference speed grid A:B:STEP [m/s] (default: the scenario's speed).
-    #[arg(long, conflicts_with_all = ["slope", "roughness"])]
+    #[arg(long, conflicts_with_all = ["slope", "roughness"], allow_hyphen_values = true)]
     speed: Option<String>,
     /// Slope angle grid A:B:STEP [deg], 0 to 45: `[terrain.slope] angle_deg` of every case
     /// (a slope rising along +x where the scenario has none); the map's vertical axis.
-    #[arg(long, conflicts_with = "roughness")]
+    #[arg(long, conflicts_with = "roughness", allow_hyphen_values = true)]
     slope: Option<String>,
     /// RMS height grid A:B:STEP [m] of the scenario's rough ground (`[terrain.ground] kind =
     /// "rough"`: its correlation length, seed and extent stay); the map's vertical axis.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     roughness: Option<String>,
     /// Parallel jobs.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     jobs: usize,
     /// Output folder (sweep.csv, validity.png).
     #[arg(long)]
     out: PathBuf,
     /// Run only shard I of N (cases with index ≡ I mod N, 0 <= I < N).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     shard: Option<String>,
     /// Join the sweep.csv of these shard folders into --out instead of running.
     #[arg(long, num_args = 1..)]
@@ -615,7 +615,7 @@ struct RunArgs {
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override the seed.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Controller's μ belief as a factor of the terrain's μ (e.g. 1.2 = 20 % high).
     #[arg(long, allow_negative_numbers = true)]
@@ -949,12 +949,14 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
         None => controllers[0].clone(),
     };
     let cases = grid(&mu, second.as_ref().map(|(axis, r)| (*axis, r)));
-    // The geometry's own checks (angle range, a rough ground to scale) before any case runs.
+    // The grid's ends through the same checks as a run (μ, angle range, a rough ground to
+    // scale) before any case runs.
     for c in [cases.first(), cases.last()].into_iter().flatten() {
         skidlab::resolve(
             &sc,
             &Overrides {
                 duration_s: a.duration,
+                mu: Some(c.mu),
                 slope_deg: c.slope_deg,
                 rough_rms_m: c.rough_rms_m,
                 ..Default::default()

@@ -18,7 +18,7 @@ pub struct UrdfArgs {
     pub package_path: Vec<PathBuf>,
     /// Wheel radius [m] to use instead of the one measured from the wheel collision (needed
     /// when a wheel's only collision is a mesh that is not at hand).
-    #[arg(long = "wheel-radius", value_name = "R")]
+    #[arg(long = "wheel-radius", value_name = "R", allow_negative_numbers = true)]
     pub wheel_radius: Option<f64>,
     /// Lock this movable joint at zero (repeatable); a continuous joint named here is never
     /// taken for a wheel. Other non-wheel joints are locked anyway, with a warning.
