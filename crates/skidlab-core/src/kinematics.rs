@@ -116,7 +116,7 @@ impl PlantTruth {
             u[0] * v[1] - u[1] * v[0],
         ];
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if !(len > 1e-12) {
+        if len.is_nan() || len <= 1e-12 {
             return None;
         }
         // Upward: positive z in the world (the ground plane's frame).
