@@ -184,7 +184,7 @@ mod tests {
             contact_point_m: Some(pts),
             ..PlantTruth::default()
         };
-        let n = t.contact_plane_normal().unwrap();
+        let n = t.contact_plane_normal().expect("four contacts");
         let g = [0.0, 0.0, -9.81];
         let along = ground_tilt(n, g, 0.0);
         assert!((along.slope_rad - a).abs() < 1e-12, "{along:?}");
@@ -200,7 +200,7 @@ mod tests {
             contact_point_m: Some(three),
             ..PlantTruth::default()
         };
-        let n3 = t3.contact_plane_normal().unwrap();
+        let n3 = t3.contact_plane_normal().expect("three contacts");
         assert!((0..3).all(|k| (n3[k] - n[k]).abs() < 1e-12));
         three[2] = [f64::NAN; 3];
         let t2 = PlantTruth {
@@ -209,7 +209,7 @@ mod tests {
         };
         assert!(t2.contact_plane_normal().is_none());
         // A level plane under gravity tilted by a 5° slope frame: the ground is 5° off.
-        let s = crate::Slope::new(5f64.to_radians(), 0.0).unwrap();
+        let s = crate::Slope::new(5f64.to_radians(), 0.0).expect("5° slope");
         let level = ground_tilt([0.0, 0.0, 1.0], s.gravity_m_s2(), 0.0);
         assert!((level.slope_rad - 5f64.to_radians()).abs() < 1e-12);
         assert!(
