@@ -96,6 +96,9 @@ struct Problem {
     fr_n: [f64; 4],
     /// R w_i [m/s].
     surface: [f64; 4],
+    /// An external body-frame wrench (F_x [N], F_y [N], M_z [N m]) that the friction must
+    /// balance (the in-plane gravity on a slope); zero without one.
+    force: [f64; 3],
 }
 
 impl Problem {
@@ -114,6 +117,18 @@ impl Problem {
             mu_n: loads.map(|n| mu * n),
             fr_n: loads.map(|n| f_r * n),
             surface: wheel_speed_rad_s.map(|w| p.r() * w),
+            force: [0.0; 3],
+        }
+    }
+
+    /// The function the solver minimises: D_δ − F·v, whose zero gradient is the balance of
+    /// the friction wrench with the external one (D_δ itself without one).
+    fn objective(&self, v: &Vector3<f64>, delta: f64) -> f64 {
+        let d = self.dissipation(v, delta);
+        if self.force == [0.0; 3] {
+            d
+        } else {
+            d - (self.force[0] * v[0] + self.force[1] * v[1] + self.force[2] * v[2])
         }
     }
 
@@ -165,6 +180,9 @@ impl Problem {
                 g += jx * (kr * vix / psi);
                 h += jx * jx.transpose() * (kr * d2 / (psi * psi * psi));
             }
+        }
+        if self.force != [0.0; 3] {
+            g -= Vector3::from(self.force);
         }
         (g, h)
     }
@@ -232,8 +250,26 @@ pub fn coulomb_steady_state_with_rolling(
     normal_loads_n: [f64; 4],
     wheel_speed_rad_s: [f64; 4],
 ) -> CoulombSteadyState {
-    let prob = Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s);
-    let finite = mu.is_finite()
+    coulomb_steady_state_with_force(p, mu, f_r, normal_loads_n, wheel_speed_rad_s, [0.0; 3])
+}
+
+/// [`coulomb_steady_state_with_rolling`] with an external body-frame wrench `force_n` =
+/// (F_x [N], F_y [N], M_z [N m]) that the friction balances: on a slope the in-plane gravity
+/// m R(θ)ᵀ g_plane (issue 17), a quasi-steady state at the heading θ. It exists while the
+/// wrench is within the friction capacity (|F| < μ Σ N_i for a force alone); beyond it the
+/// vehicle slides off and the velocities come back large or NaN.
+pub fn coulomb_steady_state_with_force(
+    p: &VehicleParams,
+    mu: f64,
+    f_r: f64,
+    normal_loads_n: [f64; 4],
+    wheel_speed_rad_s: [f64; 4],
+    force_n: [f64; 3],
+) -> CoulombSteadyState {
+    let mut prob = Problem::new(p, mu, f_r, normal_loads_n, wheel_speed_rad_s);
+    prob.force = force_n;
+    let finite = force_n.iter().all(|f| f.is_finite())
+        && mu.is_finite()
         && f_r.is_finite()
         && normal_loads_n.iter().all(|n| n.is_finite())
         && wheel_speed_rad_s.iter().all(|w| w.is_finite());
@@ -264,7 +300,7 @@ fn newton(prob: &Problem, v: &mut Vector3<f64>, delta: f64, scale: f64) -> usize
         let Some(step) = newton_step(&g, &h) else {
             break;
         };
-        let d0 = prob.dissipation(v, delta);
+        let d0 = prob.objective(v, delta);
         let slope = g.dot(&step);
         if slope.is_nan() || slope >= 0.0 {
             break;
@@ -283,7 +319,7 @@ fn newton(prob: &Problem, v: &mut Vector3<f64>, delta: f64, scale: f64) -> usize
         }
         while t > 1e-14 {
             let trial = *v + step * t;
-            if prob.dissipation(&trial, delta) <= d0 + 1e-4 * t * slope {
+            if prob.objective(&trial, delta) <= d0 + 1e-4 * t * slope {
                 *v = trial;
                 accepted = true;
                 break;
@@ -328,7 +364,12 @@ fn finish(
     iterations: usize,
 ) -> CoulombSteadyState {
     let delta = DELTA_SCHEDULE_M_S[DELTA_SCHEDULE_M_S.len() - 1];
-    let w = prob.wrench(&v, delta);
+    let f = prob.wrench(&v, delta);
+    let w = [
+        f[0] + prob.force[0],
+        f[1] + prob.force[1],
+        f[2] + prob.force[2],
+    ];
     let length = p.l_f().max(p.l_r()).hypot(p.c());
     let mu_load = mu.max(0.0) * normal_loads_n.iter().map(|n| n.max(0.0)).sum::<f64>();
     let residual = if mu_load > 0.0 {
@@ -572,6 +613,26 @@ mod tests {
             );
             assert!(f[2].abs() / scale < 1e-9, "{f:?}");
         }
+    }
+
+    /// An external wrench is balanced by the friction (residual at the solver's precision),
+    /// moves the steady state against it, and zero is the problem without one, bit for bit.
+    #[test]
+    fn an_external_force_is_balanced_by_the_friction() {
+        let p = p3at();
+        let n = p.static_loads_n();
+        let none = coulomb_steady_state_with_rolling(&p, 0.8, 0.015, n, lr(2.0, 4.0));
+        let zero = coulomb_steady_state_with_force(&p, 0.8, 0.015, n, lr(2.0, 4.0), [0.0; 3]);
+        assert_eq!(none, zero);
+        // 10° of in-plane gravity on 13 kg, pushing to the right of the body.
+        let f = -13.0 * 9.81 * 10f64.to_radians().sin();
+        let with = coulomb_steady_state_with_force(&p, 0.8, 0.015, n, lr(2.0, 4.0), [0.0, f, 0.0]);
+        assert!(with.residual < 1e-6, "{with:?}");
+        assert!(with.vy_m_s < none.vy_m_s - 1e-3, "{with:?} vs {none:?}");
+        // Beyond the friction capacity there is no steady state, and no panic.
+        let off =
+            coulomb_steady_state_with_force(&p, 0.8, 0.0, n, lr(2.0, 4.0), [0.0, -200.0, 0.0]);
+        assert!(off.residual > 1e-3 || !off.vy_m_s.is_finite(), "{off:?}");
     }
 
     #[test]

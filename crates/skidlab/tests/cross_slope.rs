@@ -4,6 +4,10 @@
 //! every 0.5 s the two planar models restart from rapier's state and get rapier's torques for
 //! 1 s, and their mean yaw rate over the window is compared with rapier's.
 //!
+//! A second test imposes the wheel speeds instead (the motors of `skidlab drive
+//! --wheel-speed`) and compares rapier's steady turn on the slope with the quasi-steady
+//! isotropic-Coulomb model with and without the slope term.
+//!
 //! Constant torques in open loop are no test of this: the vehicle either sticks (yaw rate
 //! 0.002 rad/s at τ = (−2, 2) N m) or its wheels spin up (rim speed past 100 m/s within 2 s at
 //! (−4, 4)), with nothing steady between (measured on asphalt, 0° to 15°).
@@ -144,6 +148,99 @@ fn neither_planar_model_gets_the_yaw_rate_of_a_turn_on_a_slope() {
             );
         } else {
             assert_eq!(e_slope, e_flat, "level ground: the two models are the same");
+        }
+    }
+}
+
+/// rapier on the slope with imposed wheel speeds `[l, r]` [rad/s] for 20 s; from 3 s, every
+/// 10 ms, the quasi-steady isotropic-Coulomb state at rapier's heading: with the slope (the
+/// in-plane gravity m R(θ)ᵀ g_plane as an external force, the slope model's loads with the
+/// transfer) and level (static loads, no force). The mean |ω_model − ω_rapier| over the mean
+/// |ω_rapier|, for each, and rapier's mean yaw rate.
+fn imposed_speed_errors(spec: &RunSpec, l: f64, r: f64) -> (f64, f64, f64) {
+    use skidlab_models::coulomb::coulomb_steady_state_with_force;
+    let mut plant = spec
+        .make_rapier(skidlab_physics::DriveMode::WheelSpeed([l, r, l, r]))
+        .expect("rapier");
+    let p = spec.vehicle.params;
+    let slope = spec.terrain.slope;
+    let g = slope.gravity_m_s2();
+    let (mu, f_r) = (spec.terrain.mu, spec.terrain.f_r);
+    let (mut e_slope, mut e_level, mut w_sum, mut n) = (0.0, 0.0, 0.0, 0);
+    let dt = 1e-3;
+    for k in 0..20_000 {
+        plant
+            .advance(&WheelTorques::default(), dt)
+            .expect("rapier advance");
+        if k < 3000 || k % 10 != 0 {
+            continue;
+        }
+        let t = plant.truth();
+        let (s, c) = t.theta_rad.sin_cos();
+        let force = [
+            p.m() * (c * g[0] + s * g[1]),
+            p.m() * (-s * g[0] + c * g[1]),
+            0.0,
+        ];
+        let with = coulomb_steady_state_with_force(
+            &p,
+            mu,
+            f_r,
+            slope.wheel_loads_n(&p, t.theta_rad),
+            [l, r, l, r],
+            force,
+        );
+        let level = coulomb_steady_state_with_force(
+            &p,
+            mu,
+            f_r,
+            p.static_loads_n(),
+            [l, r, l, r],
+            [0.0; 3],
+        );
+        e_slope += (with.omega_rad_s - t.omega_rad_s).abs();
+        e_level += (level.omega_rad_s - t.omega_rad_s).abs();
+        w_sum += t.omega_rad_s.abs();
+        n += 1;
+    }
+    (e_slope / w_sum, e_level / w_sum, w_sum / n as f64)
+}
+
+/// Measured (P3-AT on asphalt, 20 s, from 3 s; mean |ω_model − ω_rapier| / mean |ω_rapier|):
+///
+/// | slope | wheels (2, 4) rad/s: slope / level model | (1, 3) | (−2, 2) |
+/// |---|---|---|---|
+/// | 0° (ω 0.398) | 0.79 % / 0.79 % | 0.45 % / 0.45 % | 0.92 % / 0.92 % |
+/// | 5° (ω 0.413) | 1.01 % / 6.58 % | 0.52 % / 6.21 % | 0.99 % / 5.00 % |
+/// | 10° (ω 0.441) | 0.96 % / 11.17 % | 0.81 % / 11.17 % | 1.43 % / 12.05 % |
+/// | 15° (ω 0.460) | 1.31 % / 14.49 % | 1.35 % / 14.51 % | 1.64 % / 16.51 % |
+///
+/// With the wheel speeds imposed (the drive's motors, as `skidlab drive --wheel-speed`), the
+/// steady turn on the slope is what the isotropic-Coulomb model with the slope term predicts,
+/// to 1–1.6 %: the in-plane gravity and the load transfer of spec sec. 2b are the right
+/// extension. The level model misses rapier's faster turn on the slope (+11 % at 10°). What
+/// fails in the torque-driven loop above is the planar model's anisotropic friction, not the
+/// slope term. Bounds: the 5 % for the slope model (measured ≤ 1.43 %), the level
+/// model more than 8 % off at 10° (measured 11.2 and 12.1 %), equal on level ground.
+#[test]
+fn the_slope_model_gets_the_yaw_rate_of_a_steady_turn_with_imposed_wheel_speeds() {
+    for angle in [0.0, 10.0] {
+        let spec = cross_slope("imposed", angle, "slope");
+        for (l, r) in [(2.0, 4.0), (-2.0, 2.0)] {
+            let (e_slope, e_level, w) = imposed_speed_errors(&spec, l, r);
+            assert!(w > 0.3, "rapier's yaw rate {w} rad/s at {angle}°");
+            assert!(
+                e_slope < 0.05,
+                "{angle}°, ({l}, {r}): slope model {e_slope}, level {e_level}"
+            );
+            if angle > 0.0 {
+                assert!(
+                    e_level > 0.08,
+                    "{angle}°, ({l}, {r}): slope model {e_slope}, level {e_level}"
+                );
+            } else {
+                assert_eq!(e_slope, e_level, "level ground: the same model");
+            }
         }
     }
 }
