@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 use skidlab_core::{
-    Material, Plant, PlantTruth, TerrainMap, TerrainParams, VehicleParams, WheelTorques,
+    Material, Plant, PlantTruth, Slope, TerrainMap, TerrainParams, VehicleParams, WheelTorques,
 };
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, resistance};
 use skidlab_physics::{DriveMode, PlanarPose, RapierOptions, RapierPlant};
@@ -104,8 +104,16 @@ pub struct DriveReport {
     pub planar: DriveAverages,
     /// (rapier − planar) / |planar| for v_x, v_y, ω, x_ICR (NaN where planar is ~0).
     pub relative_difference: RelDiff,
-    /// Ideal isotropic-Coulomb steady state with rapier's measured loads (wheel-speed input).
+    /// Ideal isotropic-Coulomb steady state with rapier's measured loads (wheel-speed input);
+    /// on a slope the quasi-steady state at each sample's heading with the in-plane gravity as
+    /// an external force, averaged like rapier.
     pub coulomb: Option<DriveAverages>,
+    /// Slope angle of the ground plane [deg] (`--slope`; absent on level ground).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slope_deg: Option<f64>,
+    /// Direction of steepest ascent [deg] (`--uphill`; absent on level ground).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uphill_deg: Option<f64>,
 }
 
 /// Relative differences rapier vs planar.
@@ -232,6 +240,21 @@ pub fn drive_with(
     drive_vehicle(&vehicle, material, input, duration_s, eps_sgn_m_s)
 }
 
+/// [`drive_vehicle`] on a ground plane tilted by `slope` (issue 17): rapier under the tilted
+/// gravity, the planar model with the slope term and the load transfer (spec sec. 2b), and for
+/// imposed wheel speeds the isotropic-Coulomb quasi-steady state at each sample's heading with
+/// the in-plane gravity as an external force. The vehicle starts at the origin heading +x.
+pub fn drive_on_slope(
+    vehicle: &Vehicle,
+    material: Material,
+    input: DriveInput,
+    duration_s: f64,
+    eps_sgn_m_s: f64,
+    slope: Slope,
+) -> Result<DriveReport, Failure> {
+    run_drive(vehicle, material, input, duration_s, eps_sgn_m_s, slope)
+}
+
 /// Runs the experiment on an already derived vehicle.
 pub fn drive_vehicle(
     vehicle: &Vehicle,
@@ -240,6 +263,61 @@ pub fn drive_vehicle(
     duration_s: f64,
     eps_sgn_m_s: f64,
 ) -> Result<DriveReport, Failure> {
+    run_drive(
+        vehicle,
+        material,
+        input,
+        duration_s,
+        eps_sgn_m_s,
+        Slope::FLAT,
+    )
+}
+
+/// The quasi-steady isotropic-Coulomb state at the heading of `t` on `slope`, with the loads
+/// rapier measures (the static ones where it has none) and the in-plane gravity as an external
+/// force: a [`PlantTruth`] of the model's body velocities for [`Acc::add`].
+fn coulomb_on_slope(
+    p: &VehicleParams,
+    material: &Material,
+    slope: &Slope,
+    wheels_rad_s: [f64; 4],
+    t: &PlantTruth,
+) -> (PlantTruth, [f64; 4]) {
+    let g = slope.gravity_m_s2();
+    let (s, c) = t.theta_rad.sin_cos();
+    let force = [
+        p.m() * (c * g[0] + s * g[1]),
+        p.m() * (-s * g[0] + c * g[1]),
+        0.0,
+    ];
+    let loads = t.normal_load_n.unwrap_or(p.static_loads_n());
+    let q = skidlab_models::coulomb::coulomb_steady_state_with_force(
+        p,
+        material.mu,
+        material.f_r,
+        loads,
+        wheels_rad_s,
+        force,
+    );
+    let truth = PlantTruth {
+        vx_m_s: q.vx_m_s,
+        vy_m_s: q.vy_m_s,
+        omega_rad_s: q.omega_rad_s,
+        normal_load_n: Some(loads),
+        ..PlantTruth::default()
+    };
+    (truth, q.slip)
+}
+
+fn run_drive(
+    vehicle: &Vehicle,
+    material: Material,
+    input: DriveInput,
+    duration_s: f64,
+    eps_sgn_m_s: f64,
+    slope: Slope,
+) -> Result<DriveReport, Failure> {
+    let sloped = slope.angle_rad != 0.0;
     let mode = match input {
         DriveInput::Torque(_) => DriveMode::Torque,
         DriveInput::WheelSpeed([l, r]) => DriveMode::WheelSpeed([l, r, l, r]),
@@ -248,16 +326,21 @@ pub fn drive_vehicle(
         drive: mode,
         ..RapierOptions::default()
     };
-    let mut plant = RapierPlant::from_vehicle(
-        vehicle,
-        TerrainMap::uniform(material.clone()),
-        PlanarPose::new(0.0, 0.0, 0.0),
-        opts,
-    )
-    .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let mut map = TerrainMap::uniform(material.clone());
+    map.slope = slope;
+    let mut plant = RapierPlant::from_vehicle(vehicle, map, PlanarPose::new(0.0, 0.0, 0.0), opts)
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
     let p = plant.vehicle().params;
     let terrain = TerrainParams::new(material.mu, material.f_r, eps_sgn_m_s)
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let terrain = if sloped {
+        let s = slope
+            .with_com_height(vehicle.com_height_m())
+            .map_err(|e| Failure::Input(format!("error: {e}")))?;
+        terrain.with_slope(s)
+    } else {
+        terrain
+    };
     let tau = match input {
         DriveInput::Torque([l, r]) => WheelTorques::new(l, r),
         DriveInput::WheelSpeed(_) => WheelTorques::default(),
@@ -269,7 +352,8 @@ pub fn drive_vehicle(
         Integrator::Rk4 { h_s: 1e-4 },
         [0.0, 0.0, 0.0],
     );
-    let (mut ar, mut ap) = (Acc::default(), Acc::default());
+    let (mut ar, mut ap, mut ac) = (Acc::default(), Acc::default(), Acc::default());
+    let mut coulomb_slip = [0.0; 4];
     for k in 0..n {
         plant
             .advance(&tau, dt)
@@ -280,13 +364,27 @@ pub fn drive_vehicle(
                 .map_err(|e| Failure::Runtime(format!("error: {}", e.headline())))?;
         }
         if k >= 3 * n / 4 {
-            ar.add(&p, &plant.truth());
+            let t = plant.truth();
+            ar.add(&p, &t);
             ap.add(&p, &planar.truth());
+            if let (true, DriveInput::WheelSpeed([l, r])) = (sloped, input) {
+                let (q, slip) = coulomb_on_slope(&p, &material, &slope, [l, r, l, r], &t);
+                ac.add(&p, &q);
+                for i in 0..4 {
+                    coulomb_slip[i] += slip[i];
+                }
+            }
         }
     }
     let rapier = ar.done();
     let (planar, coulomb) = match input {
         DriveInput::Torque(_) => (ap.done(), None),
+        DriveInput::WheelSpeed([l, r]) if sloped => {
+            let mut c = ac.done();
+            let k = ac.n.max(1.0);
+            c.slip = PerWheel::from_array(coulomb_slip.map(|s| s / k));
+            (planar_wheel_speed_steady_state(&p, &terrain, l, r), Some(c))
+        }
         DriveInput::WheelSpeed([l, r]) => {
             let loads = [
                 rapier.normal_load_n.front_left,
@@ -331,6 +429,8 @@ pub fn drive_vehicle(
         rapier,
         planar,
         coulomb,
+        slope_deg: sloped.then(|| slope.angle_rad.to_degrees()),
+        uphill_deg: sloped.then(|| slope.uphill_rad.to_degrees()),
     })
 }
 
@@ -346,6 +446,19 @@ pub fn table(r: &DriveReport) -> String {
         r.input,
         rounded(r.duration_s, 6)
     );
+    if let (Some(a), Some(u)) = (r.slope_deg, r.uphill_deg) {
+        s.push_str(&format!(
+            "on a {}° slope rising towards {}° (from the start heading); the planar column {}\n",
+            rounded(a, 6),
+            rounded(u, 6),
+            match r.input {
+                DriveInput::Torque(_) => "is the planar model with the slope term (spec sec. 2b)",
+                DriveInput::WheelSpeed(_) => {
+                    "is its level steady state; coulomb is the quasi-steady state with the in-plane gravity at each sample's heading"
+                }
+            }
+        ));
+    }
     s.push_str(&format!(
         "{:<16} {:>12} {:>12} {:>10} {:>12}\n",
         "quantity", "rapier", "planar", "rel diff", "coulomb"

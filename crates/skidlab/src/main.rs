@@ -412,6 +412,13 @@ struct DriveArgs {
     /// Duration [s].
     #[arg(long, allow_negative_numbers = true)]
     duration: f64,
+    /// Tilt the ground plane by this angle [deg], 0 to 45 (issue 17; docs/terrain.md).
+    #[arg(long, allow_negative_numbers = true)]
+    slope: Option<f64>,
+    /// With --slope: the direction of steepest ascent [deg] from the start heading (default
+    /// 90: the vehicle starts across the slope, uphill to its left).
+    #[arg(long, allow_negative_numbers = true, requires = "slope")]
+    uphill: Option<f64>,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -491,7 +498,27 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     };
     let (_, vehicle) = skidlab_urdf::load_vehicle_with(&a.robot, &a.urdf_args.load_options()?)?;
     skidlab::params::print_warnings(&vehicle);
-    let r = drive_vehicle(&vehicle, m, input, a.duration, 1e-3)?;
+    let r = match a.slope {
+        None => drive_vehicle(&vehicle, m, input, a.duration, 1e-3)?,
+        Some(angle) => {
+            let uphill = a.uphill.unwrap_or(90.0);
+            if !(0.0..=45.0).contains(&angle) {
+                return Err(Failure::Input(format!(
+                    "error: invalid value `{}` for `--slope`: expected an angle in [0, 45] degrees",
+                    short(angle)
+                )));
+            }
+            if !uphill.is_finite() {
+                return Err(Failure::Input(format!(
+                    "error: invalid value `{}` for `--uphill`: expected a finite angle in degrees",
+                    short(uphill)
+                )));
+            }
+            let slope = skidlab_core::Slope::new(angle.to_radians(), uphill.to_radians())
+                .map_err(|e| Failure::Input(format!("error: --slope: {e}")))?;
+            skidlab::drive::drive_on_slope(&vehicle, m, input, a.duration, 1e-3, slope)?
+        }
+    };
     if a.json {
         skidlab::outln!(
             "{}",

@@ -244,3 +244,41 @@ fn the_slope_model_gets_the_yaw_rate_of_a_steady_turn_with_imposed_wheel_speeds(
         }
     }
 }
+
+/// `skidlab drive --slope`: the same comparison from the command line. Measured (8 s, wheels
+/// (2, 4) rad/s, asphalt, 10° rising to the vehicle's left at the start, last quarter):
+/// rapier ω 0.4180 rad/s, the Coulomb quasi-steady state with the in-plane gravity 0.4228
+/// (+1.2 %), the level planar steady state 0.55. Level ground keeps its JSON (no slope keys).
+#[test]
+fn drive_on_a_slope_compares_with_the_coulomb_model_with_gravity() {
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut a = vec![
+            "drive",
+            "--robot",
+            "robots/p3at.urdf",
+            "--terrain",
+            "asphalt",
+            "--wheel-speed",
+            "2,4",
+            "--duration",
+            "8",
+            "--json",
+        ];
+        a.extend(extra);
+        let (code, out, err) = common::skidlab_out(&a);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).expect("json")
+    };
+    let on = json(&["--slope", "10"]);
+    assert_eq!(on["slope_deg"].as_f64(), Some(10.0));
+    assert_eq!(on["uphill_deg"].as_f64(), Some(90.0));
+    let w_rapier = on["rapier"]["omega_rad_s"].as_f64().expect("rapier ω");
+    let w_coulomb = on["coulomb"]["omega_rad_s"].as_f64().expect("coulomb ω");
+    let e = (w_coulomb - w_rapier).abs() / w_rapier.abs();
+    assert!(e < 0.05, "rapier {w_rapier}, coulomb {w_coulomb} rad/s");
+    let flat = json(&[]);
+    assert!(flat.get("slope_deg").is_none() && flat.get("uphill_deg").is_none());
+    // The slope turns the vehicle faster than on level ground (0.418 against 0.398 rad/s).
+    let w_flat = flat["rapier"]["omega_rad_s"].as_f64().expect("flat ω");
+    assert!(w_rapier > w_flat + 0.01, "{w_rapier} vs {w_flat}");
+}
