@@ -266,10 +266,7 @@ impl Slope {
         if self.is_flat() || self.com_height_m == 0.0 {
             return (0.0, 0.0);
         }
-        let g = self.gravity_m_s2();
-        let (s, c) = theta_rad.sin_cos();
-        let gbx = c * g[0] + s * g[1];
-        let gby = -s * g[0] + c * g[1];
+        let [gbx, gby] = self.body_gravity_m_s2(theta_rad);
         let mh = p.m() * self.com_height_m;
         (mh * gbx / (p.l_f() + p.l_r()), mh * gby / (2.0 * p.c()))
     }
@@ -295,6 +292,15 @@ impl Slope {
     /// True on level ground.
     pub fn is_flat(&self) -> bool {
         self.angle_rad == 0.0
+    }
+
+    /// The in-plane gravity in the body frame of a vehicle heading θ [m/s²]: g_b = R(θ)ᵀ
+    /// (g_plane,x, g_plane,y), forward and leftward; m g_b is the force a level model leaves
+    /// out.
+    pub fn body_gravity_m_s2(&self, theta_rad: f64) -> [f64; 2] {
+        let g = self.gravity_m_s2();
+        let (s, c) = theta_rad.sin_cos();
+        [c * g[0] + s * g[1], -s * g[0] + c * g[1]]
     }
 
     /// Gravity in the plane's frame (x, y in the plane, z along its normal) [m/s²].

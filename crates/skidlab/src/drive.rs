@@ -240,21 +240,6 @@ pub fn drive_with(
     drive_vehicle(&vehicle, material, input, duration_s, eps_sgn_m_s)
 }
 
-/// [`drive_vehicle`] on a ground plane tilted by `slope` (issue 17): rapier under the tilted
-/// gravity, the planar model with the slope term and the load transfer (spec sec. 2b), and for
-/// imposed wheel speeds the isotropic-Coulomb quasi-steady state at each sample's heading with
-/// the in-plane gravity as an external force. The vehicle starts at the origin heading +x.
-pub fn drive_on_slope(
-    vehicle: &Vehicle,
-    material: Material,
-    input: DriveInput,
-    duration_s: f64,
-    eps_sgn_m_s: f64,
-    slope: Slope,
-) -> Result<DriveReport, Failure> {
-    run_drive(vehicle, material, input, duration_s, eps_sgn_m_s, slope)
-}
-
 /// Runs the experiment on an already derived vehicle.
 pub fn drive_vehicle(
     vehicle: &Vehicle,
@@ -263,7 +248,7 @@ pub fn drive_vehicle(
     duration_s: f64,
     eps_sgn_m_s: f64,
 ) -> Result<DriveReport, Failure> {
-    run_drive(
+    drive_on_slope(
         vehicle,
         material,
         input,
@@ -283,13 +268,8 @@ fn coulomb_on_slope(
     wheels_rad_s: [f64; 4],
     t: &PlantTruth,
 ) -> (PlantTruth, [f64; 4]) {
-    let g = slope.gravity_m_s2();
-    let (s, c) = t.theta_rad.sin_cos();
-    let force = [
-        p.m() * (c * g[0] + s * g[1]),
-        p.m() * (-s * g[0] + c * g[1]),
-        0.0,
-    ];
+    let [gx, gy] = slope.body_gravity_m_s2(t.theta_rad);
+    let force = [p.m() * gx, p.m() * gy, 0.0];
     let loads = t.normal_load_n.unwrap_or(p.static_loads_n());
     let q = skidlab_models::coulomb::coulomb_steady_state_with_force(
         p,
@@ -309,7 +289,11 @@ fn coulomb_on_slope(
     (truth, q.slip)
 }
 
-fn run_drive(
+/// [`drive_vehicle`] on a ground plane tilted by `slope` (issue 17): rapier under the tilted
+/// gravity, the planar model with the slope term and the load transfer (spec sec. 2b), and for
+/// imposed wheel speeds the isotropic-Coulomb quasi-steady state at each sample's heading with
+/// the in-plane gravity as an external force. The vehicle starts at the origin heading +x.
+pub fn drive_on_slope(
     vehicle: &Vehicle,
     material: Material,
     input: DriveInput,

@@ -530,6 +530,20 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The scenario overrides that `run` and `validate` share.
+#[derive(Debug, clap::Args)]
+struct ScenarioOverrides {
+    /// Override the scenario's robot URDF.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Override the terrain's base μ.
+    #[arg(long, allow_negative_numbers = true)]
+    mu: Option<f64>,
+    /// Override the duration [s].
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+}
+
 #[derive(Debug, clap::Args)]
 struct ValidateArgs {
     /// Scenario file.
@@ -545,15 +559,9 @@ struct ValidateArgs {
     /// but the lists.
     #[arg(long, value_parser = one_controller_arg)]
     controller: Option<ControllerChoice>,
-    /// Override the robot URDF.
-    #[arg(long)]
-    robot: Option<PathBuf>,
-    /// Override the terrain's base μ.
-    #[arg(long, allow_negative_numbers = true)]
-    mu: Option<f64>,
-    /// Override the duration [s].
-    #[arg(long, allow_negative_numbers = true)]
-    duration: Option<f64>,
+    /// --robot, --mu, --duration.
+    #[command(flatten)]
+    over: ScenarioOverrides,
     /// Override the reference speed [m/s].
     #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
@@ -632,15 +640,9 @@ struct RunArgs {
     /// Output folder for metrics.json and timeseries.csv.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Override the scenario's robot URDF.
-    #[arg(long)]
-    robot: Option<PathBuf>,
-    /// Override the terrain's base μ.
-    #[arg(long, allow_negative_numbers = true)]
-    mu: Option<f64>,
-    /// Override the duration [s].
-    #[arg(long, allow_negative_numbers = true)]
-    duration: Option<f64>,
+    /// --robot, --mu, --duration.
+    #[command(flatten)]
+    over: ScenarioOverrides,
     /// Override the seed.
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
@@ -701,9 +703,9 @@ fn print_summary(r: &RunReport) {
 fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     // clap → overrides → resolve → build and run (in `run_matrix`) → outputs.
     let ov = Overrides {
-        robot: a.robot.clone(),
-        mu: a.mu,
-        duration_s: a.duration,
+        robot: a.over.robot.clone(),
+        mu: a.over.mu,
+        duration_s: a.over.duration,
         seed: a.seed,
         mu_belief_scale: a.mu_belief,
         speed_m_s: a.speed,
@@ -888,9 +890,9 @@ fn stopped_early(report: &RunReport, wrote_metrics: bool) -> Result<(), Failure>
 
 fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     let ov = Overrides {
-        robot: a.robot.clone(),
-        mu: a.mu,
-        duration_s: a.duration,
+        robot: a.over.robot.clone(),
+        mu: a.over.mu,
+        duration_s: a.over.duration,
         speed_m_s: a.speed,
         urdf: a.urdf_args.clone(),
         ..Default::default()

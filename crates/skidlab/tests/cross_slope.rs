@@ -164,7 +164,7 @@ fn imposed_speed_errors(spec: &RunSpec, l: f64, r: f64) -> (f64, f64, f64) {
         .expect("rapier");
     let p = spec.vehicle.params;
     let slope = spec.terrain.slope;
-    let g = slope.gravity_m_s2();
+
     let (mu, f_r) = (spec.terrain.mu, spec.terrain.f_r);
     let (mut e_slope, mut e_level, mut w_sum, mut n) = (0.0, 0.0, 0.0, 0);
     let dt = 1e-3;
@@ -176,12 +176,8 @@ fn imposed_speed_errors(spec: &RunSpec, l: f64, r: f64) -> (f64, f64, f64) {
             continue;
         }
         let t = plant.truth();
-        let (s, c) = t.theta_rad.sin_cos();
-        let force = [
-            p.m() * (c * g[0] + s * g[1]),
-            p.m() * (-s * g[0] + c * g[1]),
-            0.0,
-        ];
+        let [gx, gy] = slope.body_gravity_m_s2(t.theta_rad);
+        let force = [p.m() * gx, p.m() * gy, 0.0];
         let with = coulomb_steady_state_with_force(
             &p,
             mu,
