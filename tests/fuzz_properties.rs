@@ -66,6 +66,44 @@ proptest! {
         }
     }
 
+    /// Numbers in the ground's keys of the terrain scenarios (issue 17: slope angle and
+    /// direction, ramp and step geometry, the rough surface) resolve to a run or give an error
+    /// naming the file, through the whole resolve (the rough surface is generated, the ramp
+    /// checked); never a panic.
+    #[test]
+    fn ground_numbers_never_panic(v in prop_oneof![proptest::num::f64::ANY, -2.0f64..60.0, 0.0f64..0.05], which in 0usize..10) {
+        let cases = [
+            ("slope-circle", "angle_deg"),
+            ("slope-circle", "uphill_deg"),
+            ("ramp-climb", "angle_deg"),
+            ("ramp-climb", "height_m"),
+            ("ramp-climb", "direction_deg"),
+            ("curb-crossing", "height_m"),
+            ("rough-grass-circle", "rms_height_m"),
+            ("rough-grass-circle", "correlation_length_m"),
+            ("rough-grass-circle", "cell_m"),
+            ("curb-crossing", "direction_deg"),
+        ];
+        let (sc, k) = cases[which];
+        let text = std::fs::read_to_string(repo(&format!("scenarios/{sc}.toml"))).expect("scenario");
+        let line = text.lines().find(|l| l.starts_with(&format!("{k} ="))).map(String::from);
+        prop_assert!(line.is_some(), "`{k}` is not a line of {sc}.toml");
+        if let Some(line) = line {
+            let lit = if v.is_nan() { "nan".to_string() } else if v.is_infinite() { if v > 0.0 { "inf".into() } else { "-inf".into() } } else { format!("{v:?}") };
+            let text = text.replacen(&line, &format!("{k} = {lit}"), 1);
+            let path = repo("scenarios/fuzzed-ground.toml");
+            match skidlab_scenario::Scenario::parse(&path, text) {
+                Err(e) => prop_assert!(e.to_string().contains("fuzzed-ground.toml"), "{e}"),
+                Ok(scenario) => {
+                    if let Err(e) = skidlab::resolve(&scenario, &Overrides::default()) {
+                        let m = e.to_string();
+                        prop_assert!(m.contains("fuzzed-ground.toml") || m.contains(k), "{m}");
+                    }
+                }
+            }
+        }
+    }
+
     /// Any mutation of a valid URDF gives a vehicle or an error naming the source; never a panic.
     #[test]
     fn urdf_reader_never_panics(edits in proptest::collection::vec((0u8..3, 0.0f64..1.0, proptest::char::any()), 1..12)) {
