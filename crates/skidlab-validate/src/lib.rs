@@ -10,7 +10,9 @@
 //!   within `flat_ground_deg` (issue 17: the planar models assume gravity normal to the ground);
 //! - `prediction_{planar,reduced}_{h}s`: pose error of the analytic model restarted from the
 //!   physics state and fed the same torques, after h = 0.1, 0.5, 1, 2 s; on a sloped ground also
-//!   `prediction_planar_level_{h}s`, the planar model without the slope term (spec sec. 2b).
+//!   `prediction_planar_level_{h}s`, the planar model without the slope term (spec sec. 2b); on a
+//!   shaped ground (ramp, step, grid) `prediction_planar_local_{h}s`, the planar model on the
+//!   slope of the contact plane at each restart.
 //!
 //! Each assumption gets statistics (mean, p95, max), its threshold, a verdict (`holds` if it is
 //! violated on at most `violation_fraction` of the time it was evaluated) and the time intervals
@@ -238,8 +240,9 @@ struct Predictor {
     t0_s: f64,
     planar: PlanarPlant,
     reduced: ReducedPlant,
-    /// The planar model without the slope term (on a sloped ground only; `None` once it fails).
-    level: Option<PlanarPlant>,
+    /// The extra planar models of [`Validator::extras`], in that order (`None` once one fails
+    /// or where it could not start).
+    extra: Vec<Option<PlanarPlant>>,
     next: usize,
     dist_m: f64,
     last_xy: [f64; 2],
@@ -302,10 +305,67 @@ pub fn assumption_names() -> Vec<String> {
 /// The names of the level planar model's predictions (`prediction_planar_level_{h}s`), reported
 /// after [`assumption_names`] when the ground is sloped.
 pub fn level_prediction_names() -> Vec<String> {
+    extra_names(ExtraModel::LEVEL)
+}
+
+/// The names of the local-slope planar model's predictions (`prediction_planar_local_{h}s`),
+/// reported after [`assumption_names`] (and the level ones) on a shaped ground.
+pub fn local_prediction_names() -> Vec<String> {
+    extra_names(ExtraModel::LOCAL)
+}
+
+fn extra_names(model: &str) -> Vec<String> {
     HORIZONS_S
         .iter()
-        .map(|h| format!("prediction_planar_level_{h}s"))
+        .map(|h| format!("prediction_{model}_{h}s"))
         .collect()
+}
+
+/// A planar model predicted beside the scenario's own (issue 17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ExtraModel {
+    /// Without the slope term (`planar_level`), on a sloped ground.
+    Level(TerrainParams),
+    /// With the slope of the plane through the wheels' contact points at the restart, held
+    /// over the horizon, and the quasi-static transfer at the CoM height (`planar_local`), on a
+    /// shaped ground (ramp, step, grid).
+    Local {
+        /// CoM height above the ground [m].
+        com_height_m: f64,
+    },
+}
+
+impl ExtraModel {
+    const LEVEL: &'static str = "planar_level";
+    const LOCAL: &'static str = "planar_local";
+
+    fn name(&self) -> &'static str {
+        match self {
+            ExtraModel::Level(_) => Self::LEVEL,
+            ExtraModel::Local { .. } => Self::LOCAL,
+        }
+    }
+}
+
+/// The slope of the plane through the wheels' contact points against the gravity `g_m_s2`
+/// (world frame): its angle and the direction of steepest ascent in the world's x-y plane, with
+/// the CoM height for the load transfer; `None` without three contacts or beyond 45°.
+fn local_slope(t: &PlantTruth, g_m_s2: [f64; 3], com_height_m: f64) -> Option<Slope> {
+    let n = t.contact_plane_normal()?;
+    let gn = (g_m_s2[0] * g_m_s2[0] + g_m_s2[1] * g_m_s2[1] + g_m_s2[2] * g_m_s2[2]).sqrt();
+    let down = g_m_s2.map(|g| g / gn);
+    let k = down[0] * n[0] + down[1] * n[1] + down[2] * n[2];
+    let angle = (-k).clamp(-1.0, 1.0).acos();
+    // Gravity's part along the surface points downhill; uphill is its opposite.
+    let along = [down[0] - k * n[0], down[1] - k * n[1]];
+    let uphill = if along[0].hypot(along[1]) > 1e-12 {
+        (-along[1]).atan2(-along[0])
+    } else {
+        0.0
+    };
+    Slope::new(angle, uphill)
+        .and_then(|s| s.with_com_height(com_height_m))
+        .ok()
 }
 
 /// The validator observer.
@@ -325,10 +385,11 @@ pub struct Validator {
     /// Gravity in the world frame of the ground the physics drives on [m/s²] (the real slope,
     /// whatever the model assumes).
     ground_gravity_m_s2: [f64; 3],
-    /// The level planar model's terrain for the `prediction_planar_level` series, on a sloped
-    /// ground only.
-    level: Option<TerrainParams>,
-    pred_level: Vec<Series>,
+    /// The planar models predicted beside the scenario's own: level on a sloped ground, local
+    /// slope on a shaped one.
+    extras: Vec<ExtraModel>,
+    /// Their series, one per horizon each.
+    pred_extra: Vec<Vec<Series>>,
     pred: Vec<Series>,
     predictors: Vec<Predictor>,
     window: std::collections::VecDeque<(f64, PlantTruth, WheelTorques)>,
@@ -402,8 +463,8 @@ impl Validator {
             fhat: Series::default(),
             flat: Series::default(),
             ground_gravity_m_s2: model.slope.gravity_m_s2(),
-            level: None,
-            pred_level: vec![Series::default(); HORIZONS_S.len()],
+            extras: Vec::new(),
+            pred_extra: Vec::new(),
             pred: vec![Series::default(); 2 * HORIZONS_S.len()],
             predictors: Vec::new(),
             window: std::collections::VecDeque::new(),
@@ -421,8 +482,24 @@ impl Validator {
     /// sloped ground the level planar model's predictions are reported too.
     pub fn with_ground_slope(mut self, slope: Slope) -> Self {
         self.ground_gravity_m_s2 = slope.gravity_m_s2();
-        self.level = (slope.angle_rad != 0.0).then(|| self.model.with_slope(Slope::FLAT));
+        if slope.angle_rad != 0.0 {
+            self.push_extra(ExtraModel::Level(self.model.with_slope(Slope::FLAT)));
+        }
         self
+    }
+
+    /// On a shaped ground (ramp, step, grid): also predict with the planar model on the local
+    /// slope under the wheels at each restart (`prediction_planar_local_{h}s`), with the load
+    /// transfer at the CoM height `com_height_m` [m].
+    pub fn with_shaped_ground(mut self, com_height_m: f64) -> Self {
+        self.push_extra(ExtraModel::Local { com_height_m });
+        self
+    }
+
+    fn push_extra(&mut self, m: ExtraModel) {
+        self.extras.retain(|e| e.name() != m.name());
+        self.extras.push(m);
+        self.pred_extra = vec![vec![Series::default(); HORIZONS_S.len()]; self.extras.len()];
     }
 
     /// The report, once the run has finished.
@@ -612,11 +689,15 @@ impl Validator {
                         holds: e <= tol,
                     });
                 }
-                if let Some(level) = &pr.level {
-                    let q = level.truth();
+                for (j, extra) in pr.extra.iter().enumerate() {
+                    let Some(plant) = extra else {
+                        continue;
+                    };
+                    let q = plant.truth();
                     let e = (q.x_m - t.x_m).hypot(q.y_m - t.y_m);
-                    self.pred_level[pr.next].push(pr.t0_s, e, e > tol);
-                    self.check(&format!("prediction_planar_level_{h}s"), e, tol, e <= tol);
+                    self.pred_extra[j][pr.next].push(pr.t0_s, e, e > tol);
+                    let name = format!("prediction_{}_{h}s", self.extras[j].name());
+                    self.check(&name, e, tol, e <= tol);
                 }
                 pr.next += 1;
             }
@@ -656,21 +737,32 @@ impl Validator {
                 self.integrator,
                 t,
             );
-            let level = self.level.map(|terrain| {
-                PlanarPlant::from_truth(
-                    PlanarModel {
-                        params: self.p,
-                        terrain,
-                    },
-                    self.integrator,
-                    t,
-                )
-            });
+            let extra = self
+                .extras
+                .iter()
+                .map(|m| {
+                    let terrain = match m {
+                        ExtraModel::Level(terrain) => Some(*terrain),
+                        ExtraModel::Local { com_height_m } => {
+                            local_slope(t, self.ground_gravity_m_s2, *com_height_m)
+                                .map(|s| self.model.with_slope(s))
+                        }
+                    }?;
+                    Some(PlanarPlant::from_truth(
+                        PlanarModel {
+                            params: self.p,
+                            terrain,
+                        },
+                        self.integrator,
+                        t,
+                    ))
+                })
+                .collect();
             self.predictors.push(Predictor {
                 t0_s: ts,
                 planar,
                 reduced,
-                level,
+                extra,
                 next: 0,
                 dist_m: 0.0,
                 last_xy: [t.x_m, t.y_m],
@@ -693,13 +785,13 @@ impl Validator {
             pr.last_xy = [t.x_m, t.y_m];
             let ok = pr.planar.advance(tau, self.ts_s).is_ok()
                 && pr.reduced.advance(tau, self.ts_s).is_ok();
-            // A level model that fails ends its own series only.
-            if pr
-                .level
-                .as_mut()
-                .is_some_and(|l| l.advance(tau, self.ts_s).is_err())
-            {
-                pr.level = None;
+            // An extra model that fails ends its own series only.
+            for e in pr.extra.iter_mut() {
+                if e.as_mut()
+                    .is_some_and(|l| l.advance(tau, self.ts_s).is_err())
+                {
+                    *e = None;
+                }
             }
             if ok {
                 for (path, q) in pr
@@ -779,16 +871,15 @@ impl Observer for Validator {
                 gap,
             ),
         ];
-        let level = if self.level.is_some() { 1 } else { 0 };
-        for (j, model) in ["planar", "reduced", "planar_level"]
-            .iter()
-            .enumerate()
-            .take(2 + level)
-        {
+        let models: Vec<&str> = PREDICTION_MODELS
+            .into_iter()
+            .chain(self.extras.iter().map(ExtraModel::name))
+            .collect();
+        for (j, model) in models.iter().enumerate() {
             for (k, h) in HORIZONS_S.iter().enumerate() {
-                let s = match j {
-                    2 => &self.pred_level[k],
-                    _ => &self.pred[j * HORIZONS_S.len() + k],
+                let s = match j.checked_sub(PREDICTION_MODELS.len()) {
+                    Some(x) => &self.pred_extra[x][k],
+                    None => &self.pred[j * HORIZONS_S.len() + k],
                 };
                 let mut p = s.summarise(
                     &format!("prediction_{model}_{h}s"),

@@ -30,7 +30,7 @@ impl RunSpec {
     /// The validator of this run (spec sec. 8): the vehicle, the analytic models' terrain, d0,
     /// the sample period, the integrator and the resolved thresholds.
     pub fn make_validator(&self) -> skidlab_validate::Validator {
-        skidlab_validate::Validator::new(
+        let v = skidlab_validate::Validator::new(
             self.vehicle.params,
             self.terrain,
             self.d0_m,
@@ -38,7 +38,12 @@ impl RunSpec {
             self.integrator,
             self.validation,
         )
-        .with_ground_slope(self.terrain_map.slope)
+        .with_ground_slope(self.terrain_map.slope);
+        if self.terrain_map.ground.is_plane() {
+            v
+        } else {
+            v.with_shaped_ground(self.vehicle.com_height_m())
+        }
     }
 
     /// Builds the rapier plant from the already parsed URDF robot (one parse for parameters and

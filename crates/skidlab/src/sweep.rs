@@ -186,11 +186,15 @@ pub fn geometry_axis(cases: &[Case]) -> Option<Axis> {
 }
 
 /// Names of the assumption columns, in CSV order: the validator's report order, with the
-/// level planar model's predictions on a sloped ground (`sloped`).
-pub fn assumption_names(sloped: bool) -> Vec<String> {
+/// level planar model's predictions on a sloped ground (`sloped`) and the local-slope planar
+/// model's on a shaped one (`shaped`).
+pub fn assumption_names(sloped: bool, shaped: bool) -> Vec<String> {
     let mut v = skidlab_validate::assumption_names();
     if sloped {
         v.extend(skidlab_validate::level_prediction_names());
+    }
+    if shaped {
+        v.extend(skidlab_validate::local_prediction_names());
     }
     v
 }
@@ -201,13 +205,14 @@ pub fn header(
     controllers: &[ControllerChoice],
     geometry: Option<Axis>,
     sloped: bool,
+    shaped: bool,
 ) -> Vec<String> {
     let mut h = vec!["case".to_string(), "mu".into(), "speed_m_s".into()];
     if let Some(a) = geometry {
         h.push(a.column().into());
     }
     h.extend(["validated_with".into(), "completed".into()]);
-    for a in assumption_names(sloped) {
+    for a in assumption_names(sloped, shaped) {
         for s in ["mean", "p95", "max", "verdict"] {
             h.push(format!("{a}_{s}"));
         }
@@ -651,8 +656,9 @@ pub fn sweep_counted(
     out: &Path,
 ) -> Result<SweepCounts, Failure> {
     let sloped = is_sloped(base, cases);
-    let header = header(&plan.controllers, geometry_axis(cases), sloped);
-    let names = assumption_names(sloped);
+    let shaped = !base.terrain_map.ground.is_plane();
+    let header = header(&plan.controllers, geometry_axis(cases), sloped, shaped);
+    let names = assumption_names(sloped, shaped);
     let dir = OutputDir::acquire("--out", out)?;
     let path = dir.join("sweep.csv");
     let meta = SweepMeta::new(scenario, base, cases, plan)?;
