@@ -123,10 +123,7 @@ fn drive_json_has_the_documented_keys_and_agrees_with_coulomb() {
 fn run_with_out_and_save_records_every_sample() {
     let dir = common::temp_path("out-save");
     let rrd = dir.join("run.rrd");
-    let (d, r) = (common::arg(&dir), common::arg(&rrd));
-    let extra = ["--out", &d, "--save", &r];
-    let (code, out) = common::skidlab(&common::circle_args("reduced", "robust", "2", &extra));
-    assert_eq!(code, 0, "{out}");
+    common::circle_out_save("reduced", "robust", "2", &dir, &rrd);
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     // 2 s recorded every 20 ms (the default of --record-every): t = 0, 0.02, ..., 2.0.
     let n = d

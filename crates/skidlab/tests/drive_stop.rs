@@ -7,17 +7,8 @@ mod common;
 /// 100 m/s at t = 2.435 s (measured); the message names the plant, the time and the reason.
 #[test]
 fn a_drive_that_leaves_the_envelope_says_so_in_one_line() {
-    let (code, out, err) = common::skidlab_out(&[
-        "drive",
-        "--robot",
-        "robots/p3at.urdf",
-        "--terrain",
-        "asphalt",
-        "--torque",
-        "1,5",
-        "--duration",
-        "4",
-    ]);
+    let (code, out, err) =
+        common::skidlab_out(&common::drive_args(&["--torque", "1,5", "--duration", "4"]));
     assert_eq!(code, 1, "{out}{err}");
     assert!(
         err.contains("plant `rapier` stopped at t = 2.435 s: wheel rim speed"),

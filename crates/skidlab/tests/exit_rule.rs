@@ -25,6 +25,13 @@ fn stopping<'a>(cmd: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     common::plant_args(cmd, SC, "rapier", "adaptive", "25", extra)
 }
 
+/// `skidlab ARGS --allow-stopped`: the arguments, exit code, stdout and stderr.
+fn allow_stopped<'a>(args: &[&'a str]) -> (Vec<&'a str>, i32, String, String) {
+    let allowed = [args, &["--allow-stopped"]].concat();
+    let (code, out, err) = skidlab_out(&allowed);
+    (allowed, code, out, err)
+}
+
 /// Asserts the rule on one command: exit 1 with a human stop line, then exit 0 with
 /// `--allow-stopped` and the same line.
 fn assert_rule(args: &[&str]) {
@@ -39,9 +46,7 @@ fn assert_rule(args: &[&str]) {
     assert!(line.contains('>'), "{args:?}: no reason in `{line}`");
     assert!(!line.contains("state"), "{args:?}: state dump in `{line}`");
     assert!(!err.contains("PlantTruth"), "{args:?}: {err}");
-    let mut allowed = args.to_vec();
-    allowed.push("--allow-stopped");
-    let (code, out, err2) = skidlab_out(&allowed);
+    let (allowed, code, out, err2) = allow_stopped(args);
     assert_eq!(code, 0, "{allowed:?}\nstdout:\n{out}\nstderr:\n{err2}");
     assert!(err2.contains("--allow-stopped"), "{err2}");
     assert!(
@@ -108,9 +113,7 @@ fn compare_and_sweep_follow_the_same_rule() {
         "the map is drawn first"
     );
     // A resumed sweep reads the same from its rows: same rule, nothing run again.
-    let mut allowed = args.to_vec();
-    allowed.push("--allow-stopped");
-    let (code, out, err) = skidlab_out(&allowed);
+    let (_, code, out, err) = allow_stopped(&args);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("already done"), "{out}");
     assert!(err.contains("case 0 (μ = 0.9"), "{err}");

@@ -141,19 +141,28 @@ fn sigterm_after_1_5_s(args: &[&str]) -> (f64, Option<i32>, String) {
     (secs, status.code(), err)
 }
 
-#[test]
-fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
-    let dir = tmp("sigterm");
+/// `skidlab CMD SCENARIO EXTRA --out OUT` on a [`tiny_step_scenario`] in a fresh `tmp(tag)`,
+/// stopped by SIGTERM after 1.5 s: it must exit 1 within 2 s of the signal. The folder, the
+/// `--out` folder and stderr.
+fn sigterm_tiny_run(tag: &str, cmd: &str, extra: &[&str]) -> (PathBuf, PathBuf, String) {
+    let dir = tmp(tag);
     let sc = tiny_step_scenario(&dir);
     let out = dir.join("out");
-    let (secs, code, err) = sigterm_after_1_5_s(&[
-        "run",
-        sc.to_str().expect("test setup"),
-        "--out",
-        out.to_str().expect("test setup"),
-    ]);
+    let args = [
+        &[cmd, sc.to_str().expect("test setup")][..],
+        extra,
+        &["--out", out.to_str().expect("test setup")],
+    ]
+    .concat();
+    let (secs, code, err) = sigterm_after_1_5_s(&args);
     assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
     assert_eq!(code, Some(1), "{err}");
+    (dir, out, err)
+}
+
+#[test]
+fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
+    let (dir, out, err) = sigterm_tiny_run("sigterm", "run", &[]);
     assert!(err.contains("interrupted by a signal"), "{err}");
     let m = std::fs::read_to_string(out.join("metrics.json")).expect("metrics.json written");
     let v: serde_json::Value = serde_json::from_str(&m).expect("metrics.json is JSON");
@@ -166,23 +175,18 @@ fn sigterm_inside_a_long_physics_advance_stops_the_run_within_2_s() {
 /// interrupted case as done (a resumed sweep runs it).
 #[test]
 fn sigterm_stops_a_sweep_within_2_s_without_recording_the_cut_case() {
-    let dir = tmp("sigterm-sweep");
-    let sc = tiny_step_scenario(&dir);
-    let out = dir.join("out");
-    let (secs, code, err) = sigterm_after_1_5_s(&[
+    let (dir, out, err) = sigterm_tiny_run(
+        "sigterm-sweep",
         "sweep",
-        sc.to_str().expect("test setup"),
-        "--mu",
-        "0.5:0.8:0.3",
-        "--controller",
-        "state-feedback",
-        "--jobs",
-        "1",
-        "--out",
-        out.to_str().expect("test setup"),
-    ]);
-    assert!(secs < 2.0, "took {secs:.2} s after SIGTERM");
-    assert_eq!(code, Some(1), "{err}");
+        &[
+            "--mu",
+            "0.5:0.8:0.3",
+            "--controller",
+            "state-feedback",
+            "--jobs",
+            "1",
+        ],
+    );
     assert!(
         err.contains("2 of 2 cases not run") && err.contains("resumes"),
         "{err}"

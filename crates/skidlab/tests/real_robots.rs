@@ -29,12 +29,35 @@ fn ok_with(name: &str, args: &[&str], flags: &[&str]) -> String {
     out
 }
 
+/// `check(file name, extra flags, wheel radius, path)` on each of [`ROBOTS`]; nothing when the
+/// folder is absent.
+fn each_robot(check: impl Fn(&str, &[&str], f64, &str)) {
+    let Some(dir) = real_dir() else { return };
+    for (name, flags, r) in ROBOTS {
+        check(name, flags, *r, &file(&dir, name));
+    }
+}
+
+/// `run scenarios/paper-circle.toml --robot ROBOT --plant P --controller robust` and then
+/// `extra`.
+fn circle_robust_args<'a>(robot: &'a str, plant: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let run = [
+        "run",
+        "scenarios/paper-circle.toml",
+        "--robot",
+        robot,
+        "--plant",
+        plant,
+        "--controller",
+        "robust",
+    ];
+    [&run[..], extra].concat()
+}
+
 #[test]
 fn params_shows_tree_wheels_locks_and_warnings() {
-    let Some(dir) = real_dir() else { return };
-    for (name, flags, _) in ROBOTS {
-        let f = file(&dir, name);
-        let out = ok_with(name, &["params", f.as_str(), "--json"], flags);
+    each_robot(|name, flags, _, f| {
+        let out = ok_with(name, &["params", f, "--json"], flags);
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
         common::assert_keys(
             &v,
@@ -55,11 +78,11 @@ fn params_shows_tree_wheels_locks_and_warnings() {
                 assert!(w.get(k).is_some(), "{name}: wheel lacks {k}");
             }
         }
-        let out = ok_with(name, &["params", f.as_str()], flags);
+        let out = ok_with(name, &["params", f], flags);
         for k in ["merged tree:", "wheels:", "locked joints", "warnings:"] {
             assert!(out.contains(k), "{name}: table lacks {k}:\n{out}");
         }
-    }
+    });
 }
 
 #[test]
@@ -68,16 +91,7 @@ fn scout_mini_without_its_mesh_is_a_clear_error() {
     let f = file(&dir, "scout_mini.urdf");
     for args in [
         vec!["params", f.as_str()],
-        vec![
-            "run",
-            "scenarios/paper-circle.toml",
-            "--robot",
-            f.as_str(),
-            "--plant",
-            "rapier",
-            "--controller",
-            "robust",
-        ],
+        circle_robust_args(&f, "rapier", &[]),
     ] {
         let (code, out, err) = skidlab(&args);
         assert_eq!(code, 2, "{out}{err}");
@@ -92,18 +106,10 @@ fn scout_mini_without_its_mesh_is_a_clear_error() {
 /// rapier's yaw rate within 5 % of the ideal Coulomb steady state with rapier's loads.
 #[test]
 fn drive_yaw_rate_agrees_with_coulomb() {
-    let Some(dir) = real_dir() else { return };
-    for (name, flags, r) in ROBOTS {
-        let f = file(&dir, name);
+    each_robot(|name, flags, r, f| {
         let speeds = format!("{},{}", 0.3 / r, 0.6 / r);
-        let extra = [
-            "--wheel-speed",
-            speeds.as_str(),
-            "--duration",
-            "4",
-            "--json",
-        ];
-        let out = ok_with(name, &common::robot_drive_args(&f, &extra), flags);
+        let extra: [&str; 5] = ["--wheel-speed", &speeds, "--duration", "4", "--json"];
+        let out = ok_with(name, &common::robot_drive_args(f, &extra), flags);
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
         let w = v["rapier"]["omega_rad_s"].as_f64().expect("w");
         let wc = v["coulomb"]["omega_rad_s"].as_f64().expect("wc");
@@ -115,34 +121,17 @@ fn drive_yaw_rate_agrees_with_coulomb() {
             (w / wc - 1.0).abs() < 0.05,
             "{name}: rapier {w} vs coulomb {wc}"
         );
-    }
+    });
 }
 
 /// `run scenarios/paper-circle.toml --robot FILE --plant all --controller robust` completes
 /// on every robot, and `robust` on rapier ends below 5 cm (asphalt).
 #[test]
 fn paper_circle_robust_on_every_robot() {
-    let Some(dir) = real_dir() else { return };
-    for (name, flags, _) in ROBOTS {
-        let f = file(&dir, name);
-        let out_dir = std::env::temp_dir().join(format!(
-            "skidlab-real-{}-{}",
-            name.trim_end_matches(".urdf"),
-            std::process::id()
-        ));
+    each_robot(|name, flags, _, f| {
+        let out_dir = common::temp_path(&format!("real-{}", name.trim_end_matches(".urdf")));
         let od = out_dir.display().to_string();
-        let args = [
-            "run",
-            "scenarios/paper-circle.toml",
-            "--robot",
-            f.as_str(),
-            "--plant",
-            "all",
-            "--controller",
-            "robust",
-            "--out",
-            od.as_str(),
-        ];
+        let args = circle_robust_args(f, "all", &["--out", od.as_str()]);
         ok_with(name, &args, flags);
         let m = common::read_json(&out_dir.join("metrics.json"));
         let runs = m["runs"].as_array().expect("runs");
@@ -156,5 +145,5 @@ fn paper_circle_robust_on_every_robot() {
             }
         }
         let _ = std::fs::remove_dir_all(&out_dir);
-    }
+    });
 }

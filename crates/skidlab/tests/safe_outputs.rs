@@ -640,16 +640,20 @@ fn the_testbed_outputs_are_locked_and_refuse_links() {
     let scenario = root().join("scenarios/paper-circle.toml");
     let out = d.join("out");
     let held = skidlab::output::OutputDir::acquire("--out", &out).expect("hold the folder");
-    let tb = Testbed::with_overrides(&scenario, &ov)
-        .expect("scenario")
-        .plant(Plant::Reduced)
-        .out(&out);
-    let e = tb.run(common::pd_for(&tb)).expect_err("a held folder");
-    assert_eq!(e.exit_code(), 2, "{e}");
-    assert!(
-        e.to_string().contains("in use by another skidlab run"),
-        "{e}"
-    );
+    let reduced = || {
+        Testbed::with_overrides(&scenario, &ov)
+            .expect("scenario")
+            .plant(Plant::Reduced)
+    };
+    // The message of a run refused with exit 2.
+    let refused = |tb: &Testbed, why: &str| {
+        let e = tb.run(common::pd_for(tb)).expect_err(why);
+        assert_eq!(e.exit_code(), 2, "{e}");
+        e.to_string()
+    };
+    let tb = reduced().out(&out);
+    let e = refused(&tb, "a held folder");
+    assert!(e.contains("in use by another skidlab run"), "{e}");
     assert!(!out.join("metrics.json").exists() && !out.join("timeseries.csv").exists());
     drop(held);
     let r = tb
@@ -662,13 +666,9 @@ fn the_testbed_outputs_are_locked_and_refuse_links() {
     std::fs::write(&real, "previous").expect("seed");
     let link = d.join("link.rrd");
     std::os::unix::fs::symlink("real.rrd", &link).expect("symlink");
-    let tb = Testbed::with_overrides(&scenario, &ov)
-        .expect("scenario")
-        .plant(Plant::Reduced)
-        .save(&link);
-    let e = tb.run(common::pd_for(&tb)).expect_err("a symbolic link");
-    assert_eq!(e.exit_code(), 2, "{e}");
-    assert!(e.to_string().contains("symbolic link"), "{e}");
+    let tb = reduced().save(&link);
+    let e = refused(&tb, "a symbolic link");
+    assert!(e.contains("symbolic link"), "{e}");
     assert_eq!(std::fs::read_to_string(&real).expect("real"), "previous");
     assert!(partials(&d).is_empty() && partials(&out).is_empty());
     let _ = std::fs::remove_dir_all(&d);

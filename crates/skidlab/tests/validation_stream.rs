@@ -82,15 +82,8 @@ fn assert_layout_matches(d: &skidlab_viz::inspect::RrdSummary, runs: &[(&str, &s
 fn validate_save_streams_verdicts_log_and_ghosts() {
     let dir = tmp("validate");
     let rrd = dir.join("v.rrd");
-    let (code, out) = common::skidlab(&[
-        "validate",
-        "scenarios/ice-patch-asphalt.toml",
-        "--duration",
-        "12",
-        "--save",
-        rrd.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{out}");
+    let scenario = std::path::Path::new("scenarios/ice-patch-asphalt.toml");
+    common::validate_to(scenario, "12", "--save", &rrd);
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     // 12 s at 20 ms: 601 points; a verdict change adds one off the grid.
     let slip = secs(
@@ -132,10 +125,7 @@ fn validate_save_streams_verdicts_log_and_ghosts() {
 fn run_save_on_rapier_carries_the_validation_stream() {
     let dir = tmp("run");
     let rrd = dir.join("r.rrd");
-    let (d, r) = (common::arg(&dir), common::arg(&rrd));
-    let extra = ["--out", &d, "--save", &r];
-    let (code, out) = common::skidlab(&common::circle_args("all", "robust", "4", &extra));
-    assert_eq!(code, 0, "{out}");
+    common::circle_out_save("all", "robust", "4", &dir, &rrd);
     let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
     assert!(d.points_under("/plots/validation/static_loads/rapier/robust/") >= 201);
     assert_eq!(d.points_under("/plots/validation/static_loads/planar/"), 0);

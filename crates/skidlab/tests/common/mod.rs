@@ -50,6 +50,9 @@ pub fn fresh_dir(name: &str) -> PathBuf {
     d
 }
 
+/// The paper's circle scenario, from the workspace root.
+pub const PAPER_CIRCLE: &str = "scenarios/paper-circle.toml";
+
 /// `CMD SCENARIO --plant P --controller C --duration D` and then `extra`: the arguments of a
 /// command that runs closed loops.
 pub fn plant_args<'a>(
@@ -60,16 +63,27 @@ pub fn plant_args<'a>(
     duration_s: &'a str,
     extra: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut a = vec![
-        cmd,
-        scenario,
-        "--plant",
-        plant,
-        "--controller",
-        controller,
-        "--duration",
-        duration_s,
-    ];
+    with_flags(
+        &[cmd, scenario],
+        &[
+            ("--plant", plant),
+            ("--controller", controller),
+            ("--duration", duration_s),
+        ],
+        extra,
+    )
+}
+
+/// `head`, then `FLAG VALUE` for each of `flags`, then `extra`.
+fn with_flags<'a>(
+    head: &[&'a str],
+    flags: &[(&'a str, &'a str)],
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut a = head.to_vec();
+    for &(flag, value) in flags {
+        a.extend([flag, value]);
+    }
     a.extend_from_slice(extra);
     a
 }
@@ -82,14 +96,7 @@ pub fn circle_args<'a>(
     duration_s: &'a str,
     extra: &[&'a str],
 ) -> Vec<&'a str> {
-    plant_args(
-        "run",
-        "scenarios/paper-circle.toml",
-        plant,
-        controller,
-        duration_s,
-        extra,
-    )
+    plant_args("run", PAPER_CIRCLE, plant, controller, duration_s, extra)
 }
 
 /// `compare scenarios/paper-circle.toml --robots robots/p3at.urdf --terrains asphalt --plants P
@@ -100,22 +107,17 @@ pub fn compare_args<'a>(
     duration_s: &'a str,
     extra: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut a = vec![
-        "compare",
-        "scenarios/paper-circle.toml",
-        "--robots",
-        "robots/p3at.urdf",
-        "--terrains",
-        "asphalt",
-        "--plants",
-        plants,
-        "--controllers",
-        controllers,
-        "--duration",
-        duration_s,
-    ];
-    a.extend_from_slice(extra);
-    a
+    with_flags(
+        &["compare", PAPER_CIRCLE],
+        &[
+            ("--robots", "robots/p3at.urdf"),
+            ("--terrains", "asphalt"),
+            ("--plants", plants),
+            ("--controllers", controllers),
+            ("--duration", duration_s),
+        ],
+        extra,
+    )
 }
 
 /// `drive --robot robots/p3at.urdf --terrain asphalt` and then `extra`.
@@ -163,21 +165,35 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("json")
 }
 
-/// `validate SCENARIO --duration D --json JSON`, which must exit 0: the report, read back (the
-/// file is removed).
-pub fn validate_json(scenario: &Path, duration_s: &str, json: &Path) -> serde_json::Value {
+/// `validate SCENARIO --duration D FLAG PATH`, which must exit 0.
+pub fn validate_to(scenario: &Path, duration_s: &str, flag: &str, path: &Path) {
     let (code, out) = skidlab(&[
         "validate",
         scenario.to_str().expect("utf-8"),
         "--duration",
         duration_s,
-        "--json",
-        json.to_str().expect("utf-8"),
+        flag,
+        path.to_str().expect("utf-8"),
     ]);
     assert_eq!(code, 0, "{out}");
+}
+
+/// `validate SCENARIO --duration D --json JSON`, which must exit 0: the report, read back (the
+/// file is removed).
+pub fn validate_json(scenario: &Path, duration_s: &str, json: &Path) -> serde_json::Value {
+    validate_to(scenario, duration_s, "--json", json);
     let v = read_json(json);
     let _ = std::fs::remove_file(json);
     v
+}
+
+/// `run` of the paper circle (plant P, controller C, duration D) with `--out DIR --save RRD`,
+/// which must exit 0.
+pub fn circle_out_save(plant: &str, controller: &str, duration_s: &str, dir: &Path, rrd: &Path) {
+    let (d, r) = (arg(dir), arg(rrd));
+    let extra = ["--out", &d, "--save", &r];
+    let (code, out) = skidlab(&circle_args(plant, controller, duration_s, &extra));
+    assert_eq!(code, 0, "{out}");
 }
 
 /// The mean of the assumption `name` in a validation report.
