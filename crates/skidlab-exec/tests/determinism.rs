@@ -4,14 +4,13 @@
 mod common;
 
 use common::*;
-use skidlab_exec::ExecController;
 
 fn run_once(tag: &str, dir: &std::path::Path) -> (Vec<u8>, Vec<(u64, u64)>) {
     let h = handshake(1.0);
     let path = dir.join(format!("transcript-{tag}.txt"));
     let (mut cfg, _) = captured(&python_pd());
     cfg.transcript = Some(path.clone());
-    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let mut ctl = spawn(&cfg, &h).expect("spawn");
     let probe = ctl.failure_probe();
     let (out, rec) = run_loop(PlantKind::Planar, &mut ctl, 1.0, &|| probe.get());
     assert!(out.error.is_none(), "{:?}", out.error);
@@ -27,8 +26,7 @@ fn run_once(tag: &str, dir: &std::path::Path) -> (Vec<u8>, Vec<(u64, u64)>) {
 
 #[test]
 fn two_runs_give_the_same_bytes() {
-    let dir = std::env::temp_dir().join(format!("skidlab-exec-det-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("det");
     let (a, ta) = run_once("a", &dir);
     let (b, tb) = run_once("b", &dir);
     let _ = std::fs::remove_dir_all(&dir);

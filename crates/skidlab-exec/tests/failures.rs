@@ -7,7 +7,7 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::*;
-use skidlab_exec::{ExecController, ExecError, ExecFailure};
+use skidlab_exec::{ExecError, ExecFailure};
 use skidlab_sim::SimError;
 
 /// Runs `fixture.py MODE 3` in the closed loop on the reduced plant; returns the diagnostic
@@ -16,7 +16,7 @@ fn failing_run(mode: &str, sample_timeout_s: f64) -> (ExecError, String, Duratio
     let h = handshake(2.0);
     let (mut cfg, _err) = captured(&fixture(&format!("{mode} 3")));
     cfg.sample_timeout_s = sample_timeout_s;
-    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let mut ctl = spawn(&cfg, &h).expect("spawn");
     let probe = ctl.failure_probe();
     let t0 = Instant::now();
     let (out, rec) = run_loop(PlantKind::Reduced, &mut ctl, 2.0, &|| probe.get());
@@ -126,12 +126,12 @@ fn two_replies_to_one_sample_are_caught() {
 #[test]
 fn handshake_failures_are_diagnosed() {
     let h = handshake(1.0);
-    let spawn = |cmd: &str, startup_s: f64| {
+    let spawn_err = |cmd: &str, startup_s: f64| {
         let (mut cfg, _) = captured(cmd);
         cfg.startup_timeout_s = startup_s;
-        ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err(cmd)
+        spawn(&cfg, &h).expect_err(cmd)
     };
-    let e = spawn("definitely-not-a-command-skidlab", 5.0);
+    let e = spawn_err("definitely-not-a-command-skidlab", 5.0);
     assert_eq!(e.failure, ExecFailure::Exited);
     assert_eq!(e.at, None);
     assert_eq!(e.status.as_deref(), Some("exit status 127"));
@@ -139,14 +139,14 @@ fn handshake_failures_are_diagnosed() {
     assert!(e.to_string().contains("during the handshake"), "{e}");
 
     let t0 = Instant::now();
-    let e = spawn(&fixture("noready"), 0.5);
+    let e = spawn_err(&fixture("noready"), 0.5);
     assert_eq!(e.failure, ExecFailure::Timeout(0.5));
     assert!(t0.elapsed() < Duration::from_secs(3), "{:?}", t0.elapsed());
 
-    let e = spawn(&fixture("badversion"), 5.0);
+    let e = spawn_err(&fixture("badversion"), 5.0);
     assert!(e.to_string().contains("protocol version 2"), "{e}");
 
-    let e = spawn("echo hello; cat > /dev/null", 5.0);
+    let e = spawn_err("echo hello; cat > /dev/null", 5.0);
     assert!(
         e.to_string()
             .contains("not JSON: expected a value, found `h` at column 1"),
@@ -154,7 +154,7 @@ fn handshake_failures_are_diagnosed() {
     );
     assert_eq!(e.received.as_deref(), Some("hello"));
 
-    let e = spawn(
+    let e = spawn_err(
         "echo '{\"tau_l_nm\":0,\"tau_r_nm\":0}'; cat > /dev/null",
         5.0,
     );
@@ -165,7 +165,7 @@ fn handshake_failures_are_diagnosed() {
 
     let (mut cfg, _) = captured("cat");
     cfg.sample_timeout_s = 0.0;
-    let e = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err("timeout 0");
+    let e = spawn(&cfg, &h).expect_err("timeout 0");
     assert!(matches!(e.failure, ExecFailure::Config(_)), "{e}");
 }
 
@@ -179,7 +179,7 @@ fn a_child_that_never_reads_times_out() {
     let (mut cfg, _) = captured("exec sleep 600");
     cfg.startup_timeout_s = 0.3;
     let t0 = Instant::now();
-    let e = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect_err("blocked");
+    let e = spawn(&cfg, &h).expect_err("blocked");
     assert_eq!(e.failure, ExecFailure::Timeout(0.3), "{e}");
     assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
     // poll(2) wakes at the deadline; the kill and reap take milliseconds.
@@ -195,7 +195,7 @@ fn stderr_is_passed_through_prefixed() {
     let h = handshake(0.01);
     let (mut cfg, lines) = captured(&fixture("stderr"));
     cfg.stderr_prefix = "[my-ctrl] ".into();
-    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let mut ctl = spawn(&cfg, &h).expect("spawn");
     let probe = ctl.failure_probe();
     let (out, _) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
     assert!(out.error.is_none(), "{:?}", out.error);
@@ -229,8 +229,7 @@ fn alive(pid: u32) -> bool {
 
 #[test]
 fn drop_kills_the_child_and_what_it_started() {
-    let dir = std::env::temp_dir().join(format!("skidlab-exec-drop-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("drop");
     let pidfile = dir.join("sleep.pid");
     let h = handshake(1.0);
     let cmd = format!(
@@ -240,7 +239,7 @@ fn drop_kills_the_child_and_what_it_started() {
     );
     let (mut cfg, _) = captured(&cmd);
     cfg.end_timeout_s = 0.2;
-    let ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let ctl = spawn(&cfg, &h).expect("spawn");
     let pid = ctl.pid();
     let sleep_pid: u32 = std::fs::read_to_string(&pidfile)
         .expect("pid file")
@@ -292,7 +291,7 @@ fn a_large_handshake_reaches_a_slow_reader() {
     h.scenario = "y".repeat(200_000);
     let (mut cfg, _) = captured(&format!("sleep 0.3; {}", fixture("zeros")));
     cfg.startup_timeout_s = 10.0;
-    let mut ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let mut ctl = spawn(&cfg, &h).expect("spawn");
     let probe = ctl.failure_probe();
     let (out, rec) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
     assert!(out.error.is_none(), "{:?}", out.error);

@@ -3,8 +3,8 @@
 mod common;
 
 use common::*;
+use skidlab_exec::Handshake;
 use skidlab_exec::json::{self, Value};
-use skidlab_exec::{ExecController, Handshake};
 
 /// Numbers compared by their bits, everything else structurally.
 fn same(a: &Value, b: &Value) -> bool {
@@ -25,12 +25,11 @@ fn same(a: &Value, b: &Value) -> bool {
 
 #[test]
 fn the_handshake_reaches_python_exactly() {
-    let dir = std::env::temp_dir().join(format!("skidlab-exec-hs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("hs");
     let path = dir.join("handshake.json");
     let h = handshake(100.0);
     let (cfg, _) = captured(&fixture(&format!("echo 0 '{}'", path.display())));
-    let ctl = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let ctl = spawn(&cfg, &h).expect("spawn");
     assert_eq!(ctl.ready().name.as_deref(), Some("fixture"));
     assert_eq!(ctl.channel_names(), vec!["k_echo".to_string()]);
     drop(ctl);

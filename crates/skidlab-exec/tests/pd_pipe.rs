@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use skidlab_core::{Controller, PoseSample};
-use skidlab_exec::{ExecController, PD_TRACE, PdGains, PdOnD, pose_on_reference};
+use skidlab_exec::{PD_TRACE, PdGains, PdOnD, pose_on_reference};
 
 fn bits(v: f64) -> u64 {
     v.to_bits()
@@ -33,7 +33,7 @@ fn poses() -> Vec<PoseSample> {
 fn compare_open_loop(command: &str) {
     let h = handshake(10.0);
     let (cfg, _err) = captured(command);
-    let mut pipe = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+    let mut pipe = spawn(&cfg, &h).expect("spawn");
     assert_eq!(pipe.channel_names(), PD_TRACE.map(String::from).to_vec());
     let mut local = PdOnD::from_handshake(&h, PdGains::default());
     for p in poses() {
@@ -90,7 +90,7 @@ fn closed_loop_over_the_pipe_equals_in_process_on_both_plants() {
     let h = handshake(4.0);
     for kind in [PlantKind::Reduced, PlantKind::Planar] {
         let (cfg, _err) = captured(&python_pd());
-        let mut pipe = ExecController::spawn(&cfg, h.clone(), h.trajectory.clone()).expect("spawn");
+        let mut pipe = spawn(&cfg, &h).expect("spawn");
         let probe = pipe.failure_probe();
         let (out_a, rec_a) = run_loop(kind, &mut pipe, 4.0, &|| probe.get());
         let mut local = PdOnD::from_handshake(&h, PdGains::default());

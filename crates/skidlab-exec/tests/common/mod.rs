@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use skidlab_control::Trajectory;
 use skidlab_core::{Controller, Plant, TerrainParams, VehicleParams, WheelTorques};
-use skidlab_exec::{ExecConfig, Handshake, SharedLines, StderrSink};
+use skidlab_exec::{ExecConfig, ExecController, ExecError, Handshake, SharedLines, StderrSink};
 use skidlab_models::{Integrator, PlanarModel, PlanarPlant, ReducedModel, ReducedPlant};
 use skidlab_sim::{
     Flow, Observer, PoseSensor, RunOutcome, SampleRecord, SensorConfig, SimConfig, run,
@@ -51,6 +51,18 @@ pub fn handshake(duration_s: f64) -> Handshake {
         terrain_belief: belief(),
         trajectory: circle(),
     }
+}
+
+/// `skidlab-exec-{tag}-{pid}` in the temp folder, created.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skidlab-exec-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// Spawns `cfg`'s command for a run of the handshake `h` along its own trajectory.
+pub fn spawn(cfg: &ExecConfig, h: &Handshake) -> Result<ExecController, ExecError> {
+    ExecController::spawn(cfg, h.clone(), h.trajectory.clone())
 }
 
 /// The crate's directory.
