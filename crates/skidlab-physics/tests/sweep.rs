@@ -186,27 +186,18 @@ fn settings_sweep() {
         ),
         (
             "no creep, warm-start coefficient 0.9",
-            with(&|o| {
-                o.stick_creep_m_s = 0.0;
-                o.warmstart_coefficient = 0.9;
-            }),
+            with(&|o| (o.stick_creep_m_s, o.warmstart_coefficient) = (0.0, 0.9)),
         ),
         ("2 solver iterations", with(&|o| o.solver_iterations = 2)),
         ("8 solver iterations", with(&|o| o.solver_iterations = 8)),
         (
             "8 solver iterations, creep 3e-4 m/s",
-            with(&|o| {
-                o.solver_iterations = 8;
-                o.stick_creep_m_s = 3e-4;
-            }),
+            with(&|o| (o.solver_iterations, o.stick_creep_m_s) = (8, 3e-4)),
         ),
         ("16 solver iterations", with(&|o| o.solver_iterations = 16)),
         (
             "16 solver iterations, no creep",
-            with(&|o| {
-                o.solver_iterations = 16;
-                o.stick_creep_m_s = 0.0;
-            }),
+            with(&|o| (o.solver_iterations, o.stick_creep_m_s) = (16, 0.0)),
         ),
         ("motor factor 1e3", with(&|o| o.motor_factor = 1e3)),
         ("motor factor 1e4", with(&|o| o.motor_factor = 1e4)),

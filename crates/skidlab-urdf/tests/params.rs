@@ -38,6 +38,22 @@ struct Hand {
     r: f64,
 }
 
+/// l_f and l_r as typed in from the hand calculation's result.
+fn assert_lengths(v: &Vehicle, l_f: f64, l_r: f64) {
+    assert_close("l_f literal", v.params.l_f(), l_f);
+    assert_close("l_r literal", v.params.l_r(), l_r);
+}
+
+/// The wheel izz of the file is the solid cylinder of the wheel's mass and radius and width
+/// `width_m`: m (3 R² + w²) / 12.
+fn assert_cylinder_izz(h: &Hand, width_m: f64) {
+    assert_close(
+        "cylinder izz",
+        h.m_wheel * (3.0 * h.r * h.r + width_m * width_m) / 12.0,
+        h.izz_wheel,
+    );
+}
+
 fn check_against_hand(v: &Vehicle, h: &Hand) {
     // m: chassis + 4 wheels.
     let m = h.m_chassis + 4.0 * h.m_wheel;
@@ -132,18 +148,13 @@ fn p3at_parameters_match_hand_calculation() {
     };
     check_against_hand(&v, &h);
     assert_close("I literal", v.params.i(), 0.39475425);
-    assert_close("l_f literal", v.params.l_f(), 0.12);
-    assert_close("l_r literal", v.params.l_r(), 0.14);
+    assert_lengths(&v, 0.12, 0.14);
     // Front loads 13 · 9.81 · 0.14 / 0.52 / ... per wheel: 34.335 N; rear 29.43 N.
     let n = v.params.static_loads_n();
     assert_close("N_FL literal", n[0], 34.335);
     assert_close("N_RL literal", n[2], 29.43);
     // The wheel inertia in the file is the solid cylinder of R = 0.11, w = 0.095, m = 0.75.
-    assert_close(
-        "cylinder izz",
-        0.75 * (3.0 * 0.11 * 0.11 + 0.095 * 0.095) / 12.0,
-        0.0028328125,
-    );
+    assert_cylinder_izz(&h, 0.095);
     assert_close("width", v.wheels[0].width_m, 0.095);
 }
 
@@ -167,13 +178,8 @@ fn husky_parameters_match_hand_calculation() {
         r: 0.165,
     };
     check_against_hand(&v, &h);
-    assert_close("l_f literal", v.params.l_f(), 0.230656);
-    assert_close("l_r literal", v.params.l_r(), 0.281344);
-    assert_close(
-        "cylinder izz",
-        2.6 * (3.0 * 0.165 * 0.165 + 0.1143 * 0.1143) / 12.0,
-        0.0205268895,
-    );
+    assert_lengths(&v, 0.230656, 0.281344);
+    assert_cylinder_izz(&h, 0.1143);
     assert_close("cylinder iyy", 2.6 * 0.165 * 0.165 / 2.0, 0.0353925);
 }
 
