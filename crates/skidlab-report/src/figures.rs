@@ -109,6 +109,23 @@ impl<'a> Figure<'a> {
         keys
     }
 
+    /// The solid lines of the runs that `keep` keeps, each row drawn at `xy(row)`, then the
+    /// dashed reference mapped by `reference` (drawn last so it stays visible).
+    fn lines_with_reference(
+        &self,
+        keep: impl Fn(&Run<'_>) -> bool,
+        xy: impl Fn(&Row) -> (f64, f64),
+        reference: impl Fn(f64, [f64; 2]) -> (f64, f64),
+    ) -> Vec<Line> {
+        let mut lines = Vec::new();
+        for r in self.rs.iter().filter(|r| keep(r)) {
+            let pts = points(r.rows.iter().map(|row| xy(row)));
+            lines.push(self.run_line(r, pts));
+        }
+        lines.push(self.reference_line(reference));
+        lines
+    }
+
     /// The dashed reference line, mapped by `f` from (t, ζ*).
     fn reference_line(&self, f: impl Fn(f64, [f64; 2]) -> (f64, f64)) -> Line {
         Line {
@@ -370,6 +387,22 @@ fn new_root<'a>(
     Ok((root, panels))
 }
 
+/// A figure of `layout` (rows, columns) panels under `title`, with the legend strip of
+/// `keys`: `panel(k, area)` draws the k-th panel, row by row.
+fn panel_figure(
+    path: &Path,
+    title: &str,
+    keys: &[Key],
+    layout: (usize, usize),
+    mut panel: impl FnMut(usize, &Area<'_>) -> Result<(), ReportError>,
+) -> Result<(), ReportError> {
+    let (root, inner) = new_root(path, title, keys)?;
+    for (k, area) in inner.split_evenly(layout).iter().enumerate() {
+        panel(k, area)?;
+    }
+    root.present().map_err(pe)
+}
+
 /// Draws `keys` in columns: a short line in the run's colour (dashed for the reference),
 /// then the label.
 fn draw_legend(area: &Area<'_>, keys: &[Key]) -> Result<(), ReportError> {
@@ -425,51 +458,44 @@ fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
 /// Fig. 2: D in the plane against the reference, one panel per plant.
 pub(crate) fn fig2_xy(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
     let ps = plants(&f.rs);
-    let (root, inner) = new_root(
+    let title = format!(
+        "Fig. 2 — output point D in the plane against ζ* ({})",
+        f.m.title()
+    );
+    panel_figure(
         path,
-        &format!(
-            "Fig. 2 — output point D in the plane against ζ* ({})",
-            f.m.title()
-        ),
+        &title,
         &f.keys(true),
-    )?;
-    let panels = inner.split_evenly((1, ps.len().max(1)));
-    for (plant, area) in ps.iter().zip(&panels) {
-        let mut lines = Vec::new();
-        for r in f.rs.iter().filter(|r| r.plant == *plant) {
-            let pts = points(r.rows.iter().map(|row| (row.zeta_m[0], row.zeta_m[1])));
-            lines.push(f.run_line(r, pts));
-        }
-        lines.push(f.reference_line(|_, p| (p[0], p[1])));
-        linear_panel(
-            area,
-            &format!("{plant} plant"),
-            "x [m]",
-            "y [m]",
-            &lines,
-            true,
-        )?;
-    }
-    root.present().map_err(pe)
+        (1, ps.len().max(1)),
+        |k, area| {
+            // No run: one empty panel.
+            let Some(plant) = ps.get(k) else {
+                return Ok(());
+            };
+            let lines = f.lines_with_reference(
+                |r| r.plant == *plant,
+                |row| (row.zeta_m[0], row.zeta_m[1]),
+                |_, p| (p[0], p[1]),
+            );
+            linear_panel(
+                area,
+                &format!("{plant} plant"),
+                "x [m]",
+                "y [m]",
+                &lines,
+                true,
+            )
+        },
+    )
 }
 
 /// Fig. 3: x and y of D against time.
 pub(crate) fn fig3_x_y_time(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 3 — coordinates of D against time ({})", f.m.title()),
-        &f.keys(true),
-    )?;
-    let panels = inner.split_evenly((2, 1));
-    for (j, area) in panels.iter().enumerate() {
+    let title = format!("Fig. 3 — coordinates of D against time ({})", f.m.title());
+    panel_figure(path, &title, &f.keys(true), (2, 1), |j, area| {
         let axis = ["x", "y"][j];
-        let mut lines = Vec::new();
-        for r in &f.rs {
-            let pts = points(r.rows.iter().map(|row| (row.t_s, row.zeta_m[j])));
-            lines.push(f.run_line(r, pts));
-        }
-        // The reference, drawn last so it stays visible.
-        lines.push(f.reference_line(|t, p| (t, p[j])));
+        let lines =
+            f.lines_with_reference(|_| true, |row| (row.t_s, row.zeta_m[j]), |t, p| (t, p[j]));
         linear_panel(
             area,
             &format!("{axis} of D and of ζ*"),
@@ -477,25 +503,19 @@ pub(crate) fn fig3_x_y_time(f: &Figure<'_>, path: &Path) -> Result<(), ReportErr
             &format!("{axis} [m]"),
             &lines,
             false,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Fig. 4: errors of position and of its two estimated derivatives, log scale.
 pub(crate) fn fig4_errors_log(f: &Figure<'_>, path: &Path) -> Result<(), ReportError> {
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 4 — tracking errors, log scale ({})", f.m.title()),
-        &f.keys(false),
-    )?;
-    let panels = inner.split_evenly((3, 1));
+    let title = format!("Fig. 4 — tracking errors, log scale ({})", f.m.title());
     let titles = [
         ("|ζ − ζ*| (true D)", "[m]"),
         ("|ζ' estimated − ζ*'|", "[m/s]"),
         ("|ζ'' estimated − ζ*''|", "[m/s²]"),
     ];
-    for (k, area) in panels.iter().enumerate() {
+    panel_figure(path, &title, &f.keys(false), (3, 1), |k, area| {
         let mut lines = Vec::new();
         for r in &f.rs {
             let (d1, d2) = reference_derivatives(&r.rows);
@@ -512,9 +532,8 @@ pub(crate) fn fig4_errors_log(f: &Figure<'_>, path: &Path) -> Result<(), ReportE
             });
             lines.push(f.run_line(r, points(pts)));
         }
-        log_panel(area, titles[k].0, "t [s]", titles[k].1, &lines)?;
-    }
-    root.present().map_err(pe)
+        log_panel(area, titles[k].0, "t [s]", titles[k].1, &lines)
+    })
 }
 
 /// Fig. 5: adaptive gains K(t), one panel per gain.
@@ -529,14 +548,9 @@ pub(crate) fn fig5_gains(f: &Figure<'_>, path: &Path) -> Result<(), ReportError>
             .filter(|r| has_gains(r))
             .map(|r| f.run_key(r))
             .collect();
-    let (root, inner) = new_root(
-        path,
-        &format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title()),
-        &keys,
-    )?;
-    let panels = inner.split_evenly((2, 3));
+    let title = format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title());
     let names = ["k_pos", "k_vel", "k_acc"];
-    for (g, area) in panels.iter().enumerate() {
+    panel_figure(path, &title, &keys, (2, 3), |g, area| {
         let (axis, j) = (["x", "y"][g / 3], g % 3);
         let mut lines = Vec::new();
         for r in &f.rs {
@@ -558,9 +572,8 @@ pub(crate) fn fig5_gains(f: &Figure<'_>, path: &Path) -> Result<(), ReportError>
             &format!("{} [-]", names[j]),
             &lines,
             false,
-        )?;
-    }
-    root.present().map_err(pe)
+        )
+    })
 }
 
 /// Plants compared: D in the plane and the error against time, every run; the legend gives
