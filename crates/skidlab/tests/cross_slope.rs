@@ -92,14 +92,11 @@ fn cross_slope(tag: &str, angle_deg: f64, model: &str) -> RunSpec {
     let root = common::root();
     let text = std::fs::read_to_string(root.join("scenarios/slope-circle.toml")).expect("read");
     assert!(text.contains("angle_deg = 5.0") && text.contains("uphill_deg = 90.0"));
-    let robot = root.join("robots/p3at.urdf");
-    let text = text
-        .replace("angle_deg = 5.0", &format!("angle_deg = {angle_deg:?}"))
-        .replace("model = \"slope\"", &format!("model = \"{model}\""))
-        .replace(
-            "\"../robots/p3at.urdf\"",
-            &format!("{:?}", robot.display().to_string()),
-        );
+    let text = common::with_absolute_robot(
+        &text
+            .replace("angle_deg = 5.0", &format!("angle_deg = {angle_deg:?}"))
+            .replace("model = \"slope\"", &format!("model = \"{model}\"")),
+    );
     let path = std::env::temp_dir().join(format!(
         "skidlab-cross-slope-{tag}-{}.toml",
         std::process::id()

@@ -20,16 +20,6 @@ fn validate(scenario: &str) -> serde_json::Value {
     v
 }
 
-fn mean(v: &serde_json::Value, name: &str) -> f64 {
-    v["validation"]["assumptions"]
-        .as_array()
-        .expect("assumptions")
-        .iter()
-        .find(|a| a["name"] == name)
-        .and_then(|a| a["mean"].as_f64())
-        .unwrap_or_else(|| panic!("{name} missing"))
-}
-
 /// Measured (mean position error of the restarted planar model, level / on the local slope):
 ///
 /// | scenario | 0.5 s | 1 s |
@@ -50,8 +40,8 @@ fn the_local_slope_is_what_the_planar_model_needs_on_a_ramp_and_on_rough_ground(
     ] {
         let v = validate(scenario);
         let (level, local) = (
-            mean(&v, "prediction_planar_1s"),
-            mean(&v, "prediction_planar_local_1s"),
+            common::mean_of(&v, "prediction_planar_1s"),
+            common::mean_of(&v, "prediction_planar_local_1s"),
         );
         assert!(
             local < ratio * level,
