@@ -141,3 +141,38 @@ fn bad_geometry_flags_name_the_flag() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// On a 10° slope (asphalt, 20 s, `robust` on rapier), the level model's load and residual
+/// verdicts are violated where the slope model's hold. Measured in the per-preset sweeps of
+/// docs/terrain.md (1° steps): the level model's static loads first fail at 8°, its residual
+/// at 4°; the slope model's at 17° and 18°. Here, at 10°: the level model's loads are off by a
+/// mean 0.274 (threshold 0.25; violated 77 % of the time), its ‖f̂‖² 993 N² (f⁺ 651 N²; 73 %);
+/// the slope model's 0.024 (1 %) and 135 N² (0.9 %).
+#[test]
+fn on_a_10_degree_slope_the_level_models_loads_fail_and_the_slope_models_hold() {
+    let root = common::root();
+    let text = std::fs::read_to_string(root.join("scenarios/slope-circle.toml")).expect("read");
+    let verdicts = |model: &str| -> (String, String) {
+        let t = common::with_absolute_robot(&text)
+            .replace("angle_deg = 5.0", "angle_deg = 10.0")
+            .replace("model = \"slope\"", &format!("model = \"{model}\""));
+        let path = common::temp_path(&format!("slope10-{model}.toml"));
+        std::fs::write(&path, t).expect("write");
+        let json = common::temp_path(&format!("slope10-{model}.json"));
+        let v = common::validate_json(&path, "20", &json);
+        let _ = std::fs::remove_file(&path);
+        let verdict = |name: &str| {
+            v["validation"]["assumptions"]
+                .as_array()
+                .expect("assumptions")
+                .iter()
+                .find(|a| a["name"] == name)
+                .and_then(|a| a["verdict"].as_str())
+                .unwrap_or_else(|| panic!("{name}"))
+                .to_string()
+        };
+        (verdict("static_loads"), verdict("bounded_residual"))
+    };
+    assert_eq!(verdicts("slope"), ("holds".into(), "holds".into()));
+    assert_eq!(verdicts("flat"), ("violated".into(), "violated".into()));
+}
