@@ -162,13 +162,9 @@ fn on_a_10_degree_slope_the_level_models_loads_fail_and_the_slope_models_hold() 
         let v = common::validate_json(&path, "20", &json);
         let _ = std::fs::remove_file(&path);
         let verdict = |name: &str| {
-            v["validation"]["assumptions"]
-                .as_array()
-                .expect("assumptions")
-                .iter()
-                .find(|a| a["name"] == name)
-                .and_then(|a| a["verdict"].as_str())
-                .unwrap_or_else(|| panic!("{name}"))
+            common::assumption(&v, name)["verdict"]
+                .as_str()
+                .unwrap_or_else(|| panic!("{name}: no verdict"))
                 .to_string()
         };
         (verdict("static_loads"), verdict("bounded_residual"))

@@ -196,15 +196,21 @@ pub fn circle_out_save(plant: &str, controller: &str, duration_s: &str, dir: &Pa
     assert_eq!(code, 0, "{out}");
 }
 
-/// The mean of the assumption `name` in a validation report.
-pub fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
+/// The assumption `name` of a validation report (its JSON object).
+pub fn assumption<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     v["validation"]["assumptions"]
         .as_array()
         .expect("assumptions")
         .iter()
         .find(|a| a["name"] == name)
-        .and_then(|a| a["mean"].as_f64())
         .unwrap_or_else(|| panic!("{name} missing"))
+}
+
+/// The mean of the assumption `name` in a validation report.
+pub fn mean_of(v: &serde_json::Value, name: &str) -> f64 {
+    assumption(v, name)["mean"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{name}: no mean"))
 }
 
 /// A scenario's text with its robot `"../robots/p3at.urdf"` made absolute (for a copy in
