@@ -542,6 +542,10 @@ struct ScenarioOverrides {
     /// Override the duration [s].
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// Tilt the ground plane by this angle [deg], 0 to 45: `[terrain.slope] angle_deg`, or a
+    /// slope rising along +x with the slope model where the scenario has none.
+    #[arg(long, allow_negative_numbers = true)]
+    slope: Option<f64>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -559,7 +563,7 @@ struct ValidateArgs {
     /// but the lists.
     #[arg(long, value_parser = one_controller_arg)]
     controller: Option<ControllerChoice>,
-    /// --robot, --mu, --duration.
+    /// --robot, --mu, --duration, --slope.
     #[command(flatten)]
     over: ScenarioOverrides,
     /// Override the reference speed [m/s].
@@ -640,7 +644,7 @@ struct RunArgs {
     /// Output folder for metrics.json and timeseries.csv.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// --robot, --mu, --duration.
+    /// --robot, --mu, --duration, --slope.
     #[command(flatten)]
     over: ScenarioOverrides,
     /// Override the seed.
@@ -706,6 +710,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         robot: a.over.robot.clone(),
         mu: a.over.mu,
         duration_s: a.over.duration,
+        slope_deg: a.over.slope,
         seed: a.seed,
         mu_belief_scale: a.mu_belief,
         speed_m_s: a.speed,
@@ -893,6 +898,7 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
         robot: a.over.robot.clone(),
         mu: a.over.mu,
         duration_s: a.over.duration,
+        slope_deg: a.over.slope,
         speed_m_s: a.speed,
         urdf: a.urdf_args.clone(),
         ..Default::default()

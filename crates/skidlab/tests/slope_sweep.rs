@@ -172,3 +172,35 @@ fn on_a_10_degree_slope_the_level_models_loads_fail_and_the_slope_models_hold() 
     assert_eq!(verdicts("slope"), ("holds".into(), "holds".into()));
     assert_eq!(verdicts("flat"), ("violated".into(), "violated".into()));
 }
+
+/// `validate --slope` tilts any scenario's ground: the paper circle on 10° (10 s) reads a
+/// contact plane of 10.01° (flat ground violated) and reports the level model's predictions
+/// (1 s: 0.62 m on average against the slope model's 0.066 m, measured; the bound is a third
+/// of that ratio).
+#[test]
+fn validate_slope_tilts_any_scenario() {
+    let json = common::temp_path("validate-slope.json");
+    let (code, out) = common::skidlab(&[
+        "validate",
+        "scenarios/paper-circle.toml",
+        "--slope",
+        "10",
+        "--duration",
+        "10",
+        "--json",
+        json.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let v = common::read_json(&json);
+    let _ = std::fs::remove_file(&json);
+    let flat = common::assumption(&v, "flat_ground");
+    assert_eq!(flat["verdict"], "violated");
+    let g = flat["mean"].as_f64().expect("mean");
+    assert!((g - 10.0).abs() < 0.05, "contact plane {g}°");
+    let level = common::mean_of(&v, "prediction_planar_level_1s");
+    let slope = common::mean_of(&v, "prediction_planar_1s");
+    assert!(
+        level > 3.0 * slope,
+        "level {level} m vs slope model {slope} m"
+    );
+}
