@@ -15,7 +15,7 @@ pub const VALIDITY_SIZE: (u32, u32) = (1600, 1000);
 
 /// Assumptions drawn (sweep.csv columns `{name}_verdict`, where the file has them), with their
 /// panel titles.
-pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 8] = [
+pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 9] = [
     ("icr_admissible", "ICR inside (-l_r, l_f)"),
     ("static_loads", "loads near static"),
     ("no_longitudinal_slip", "no longitudinal slip"),
@@ -23,6 +23,7 @@ pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 8] = [
     ("flat_ground", "flat ground"),
     ("prediction_planar_1s", "planar prediction, 1 s"),
     ("prediction_planar_level_1s", "level planar prediction, 1 s"),
+    ("prediction_planar_local_1s", "local-slope planar prediction, 1 s"),
     ("prediction_reduced_1s", "reduced prediction, 1 s"),
 ];
 
