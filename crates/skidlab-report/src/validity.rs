@@ -23,7 +23,10 @@ pub const VALIDITY_ASSUMPTIONS: [(&str, &str); 9] = [
     ("flat_ground", "flat ground"),
     ("prediction_planar_1s", "planar prediction, 1 s"),
     ("prediction_planar_level_1s", "level planar prediction, 1 s"),
-    ("prediction_planar_local_1s", "local-slope planar prediction, 1 s"),
+    (
+        "prediction_planar_local_1s",
+        "local-slope planar prediction, 1 s",
+    ),
     ("prediction_reduced_1s", "reduced prediction, 1 s"),
 ];
 
