@@ -56,7 +56,8 @@ impl PlantTruth {
 }
 
 /// The local ground under the vehicle, seen against gravity (issue 17): the slope of the plane
-/// through the wheels' contact points and its pitch and roll along the body axes.
+/// through the wheels' contact points, the direction it rises, and its pitch and roll along the
+/// body axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundTilt {
     /// Angle between the contact plane's normal and the vertical (−g) [rad].
@@ -65,6 +66,9 @@ pub struct GroundTilt {
     pub pitch_rad: f64,
     /// Rise of the contact plane to the left of the heading [rad] (positive: left side up).
     pub roll_rad: f64,
+    /// Direction of steepest ascent of the contact plane in the world's x-y plane, from +x
+    /// counter-clockwise [rad] (0 on a level plane).
+    pub uphill_rad: f64,
 }
 
 /// The tilt of the plane with upward unit normal `normal` (world frame) against the gravity
@@ -87,10 +91,18 @@ pub fn ground_tilt(normal: [f64; 3], gravity_m_s2: [f64; 3], theta_rad: f64) -> 
     };
     let fwd = on_plane([c, s, 0.0]);
     let left = on_plane([-s, c, 0.0]);
+    let k = dot(normal, up);
+    // The vertical's part along the plane points uphill.
+    let rise = [up[0] - k * normal[0], up[1] - k * normal[1]];
     GroundTilt {
-        slope_rad: dot(normal, up).clamp(-1.0, 1.0).acos(),
+        slope_rad: k.clamp(-1.0, 1.0).acos(),
         pitch_rad: dot(fwd, up).clamp(-1.0, 1.0).asin(),
         roll_rad: dot(left, up).clamp(-1.0, 1.0).asin(),
+        uphill_rad: if rise[0].hypot(rise[1]) > 1e-12 {
+            rise[1].atan2(rise[0])
+        } else {
+            0.0
+        },
     }
 }
 
@@ -190,9 +202,12 @@ mod tests {
         assert!((along.slope_rad - a).abs() < 1e-12, "{along:?}");
         assert!((along.pitch_rad - a).abs() < 1e-12, "{along:?}");
         assert!(along.roll_rad.abs() < 1e-12, "{along:?}");
+        assert!(along.uphill_rad.abs() < 1e-12, "{along:?}");
         let across = ground_tilt(n, g, std::f64::consts::FRAC_PI_2);
         assert!((across.roll_rad + a).abs() < 1e-12, "{across:?}");
         assert!(across.pitch_rad.abs() < 1e-12, "{across:?}");
+        // The direction of ascent is the ground's, whatever the heading.
+        assert_eq!(across.uphill_rad, along.uphill_rad);
         // Three wheels touching give the same plane; two give none.
         let mut three = pts;
         three[1] = [f64::NAN; 3];

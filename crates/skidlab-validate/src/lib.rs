@@ -348,22 +348,11 @@ impl ExtraModel {
 }
 
 /// The slope of the plane through the wheels' contact points against the gravity `g_m_s2`
-/// (world frame): its angle and the direction of steepest ascent in the world's x-y plane, with
-/// the CoM height for the load transfer; `None` without three contacts or beyond 45°.
+/// (world frame), as a [`Slope`] with the CoM height for the load transfer; `None` without
+/// three contacts or beyond 45°.
 fn local_slope(t: &PlantTruth, g_m_s2: [f64; 3], com_height_m: f64) -> Option<Slope> {
-    let n = t.contact_plane_normal()?;
-    let gn = (g_m_s2[0] * g_m_s2[0] + g_m_s2[1] * g_m_s2[1] + g_m_s2[2] * g_m_s2[2]).sqrt();
-    let down = g_m_s2.map(|g| g / gn);
-    let k = down[0] * n[0] + down[1] * n[1] + down[2] * n[2];
-    let angle = (-k).clamp(-1.0, 1.0).acos();
-    // Gravity's part along the surface points downhill; uphill is its opposite.
-    let along = [down[0] - k * n[0], down[1] - k * n[1]];
-    let uphill = if along[0].hypot(along[1]) > 1e-12 {
-        (-along[1]).atan2(-along[0])
-    } else {
-        0.0
-    };
-    Slope::new(angle, uphill)
+    let g = skidlab_core::kinematics::ground_tilt(t.contact_plane_normal()?, g_m_s2, t.theta_rad);
+    Slope::new(g.slope_rad, g.uphill_rad)
         .and_then(|s| s.with_com_height(com_height_m))
         .ok()
 }
@@ -388,9 +377,9 @@ pub struct Validator {
     /// The planar models predicted beside the scenario's own: level on a sloped ground, local
     /// slope on a shaped one.
     extras: Vec<ExtraModel>,
-    /// Their series, one per horizon each.
-    pred_extra: Vec<Vec<Series>>,
-    pred: Vec<Series>,
+    /// The prediction series, one per horizon, of each model: those of [`PREDICTION_MODELS`],
+    /// then the extras.
+    pred: Vec<Vec<Series>>,
     predictors: Vec<Predictor>,
     window: std::collections::VecDeque<(f64, PlantTruth, WheelTorques)>,
     next_restart_s: f64,
@@ -464,8 +453,7 @@ impl Validator {
             flat: Series::default(),
             ground_gravity_m_s2: model.slope.gravity_m_s2(),
             extras: Vec::new(),
-            pred_extra: Vec::new(),
-            pred: vec![Series::default(); 2 * HORIZONS_S.len()],
+            pred: vec![vec![Series::default(); HORIZONS_S.len()]; PREDICTION_MODELS.len()],
             predictors: Vec::new(),
             window: std::collections::VecDeque::new(),
             next_restart_s: 0.0,
@@ -499,7 +487,8 @@ impl Validator {
     fn push_extra(&mut self, m: ExtraModel) {
         self.extras.retain(|e| e.name() != m.name());
         self.extras.push(m);
-        self.pred_extra = vec![vec![Series::default(); HORIZONS_S.len()]; self.extras.len()];
+        let models = PREDICTION_MODELS.len() + self.extras.len();
+        self.pred = vec![vec![Series::default(); HORIZONS_S.len()]; models];
     }
 
     /// The report, once the run has finished.
@@ -681,7 +670,7 @@ impl Validator {
                 {
                     let q = plant.truth();
                     let e = (q.x_m - t.x_m).hypot(q.y_m - t.y_m);
-                    self.pred[j * HORIZONS_S.len() + pr.next].push(pr.t0_s, e, e > tol);
+                    self.pred[j][pr.next].push(pr.t0_s, e, e > tol);
                     self.checks.push(Check {
                         name: format!("prediction_{}_{h}s", PREDICTION_MODELS[j]),
                         value: e,
@@ -695,7 +684,7 @@ impl Validator {
                     };
                     let q = plant.truth();
                     let e = (q.x_m - t.x_m).hypot(q.y_m - t.y_m);
-                    self.pred_extra[j][pr.next].push(pr.t0_s, e, e > tol);
+                    self.pred[PREDICTION_MODELS.len() + j][pr.next].push(pr.t0_s, e, e > tol);
                     let name = format!("prediction_{}_{h}s", self.extras[j].name());
                     self.check(&name, e, tol, e <= tol);
                 }
@@ -877,11 +866,7 @@ impl Observer for Validator {
             .collect();
         for (j, model) in models.iter().enumerate() {
             for (k, h) in HORIZONS_S.iter().enumerate() {
-                let s = match j.checked_sub(PREDICTION_MODELS.len()) {
-                    Some(x) => &self.pred_extra[x][k],
-                    None => &self.pred[j * HORIZONS_S.len() + k],
-                };
-                let mut p = s.summarise(
+                let mut p = self.pred[j][k].summarise(
                     &format!("prediction_{model}_{h}s"),
                     "position_error_m",
                     th.prediction_abs_m,
