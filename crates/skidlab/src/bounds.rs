@@ -54,6 +54,18 @@ pub fn positive_flag(flag: &str, v: f64) -> Result<f64, Failure> {
     }
 }
 
+/// Checks a `--slope` angle [deg]: in [0, 45], the range of `[terrain.slope] angle_deg`.
+pub fn slope_flag(v: f64) -> Result<f64, Failure> {
+    if (0.0..=45.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Failure::Input(format!(
+            "error: invalid value `{}` for `--slope`: expected an angle in [0, 45] degrees",
+            short(v)
+        )))
+    }
+}
+
 /// Sub-steps per control sample of the finest plant the scenario configures (the analytic
 /// plants' fixed step, rapier's `physics.dt_s`; 1 for the adaptive `dopri5`, whose steps are
 /// not known in advance).

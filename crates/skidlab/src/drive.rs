@@ -149,15 +149,20 @@ struct Acc {
 
 impl Acc {
     fn add(&mut self, p: &VehicleParams, t: &PlantTruth) {
-        self.n += 1.0;
-        self.vx += t.vx_m_s;
-        self.vy += t.vy_m_s;
-        self.w += t.omega_rad_s;
         let s = t.wheel_slip(p, 0.05).unwrap_or([0.0; 4]);
         let l = t.normal_load_n.unwrap_or(p.static_loads_n());
+        self.add_state([t.vx_m_s, t.vy_m_s, t.omega_rad_s], s, l);
+    }
+
+    /// Adds body velocities (v_x, v_y, ω), slips and loads of one sample.
+    fn add_state(&mut self, v: [f64; 3], slip: [f64; 4], load: [f64; 4]) {
+        self.n += 1.0;
+        self.vx += v[0];
+        self.vy += v[1];
+        self.w += v[2];
         for i in 0..4 {
-            self.slip[i] += s[i];
-            self.load[i] += l[i];
+            self.slip[i] += slip[i];
+            self.load[i] += load[i];
         }
     }
 
@@ -260,14 +265,15 @@ pub fn drive_vehicle(
 
 /// The quasi-steady isotropic-Coulomb state at the heading of `t` on `slope`, with the loads
 /// rapier measures (the static ones where it has none) and the in-plane gravity as an external
-/// force: a [`PlantTruth`] of the model's body velocities for [`Acc::add`].
-fn coulomb_on_slope(
+/// force, added to `acc` like a sample of rapier.
+fn add_coulomb_on_slope(
+    acc: &mut Acc,
     p: &VehicleParams,
     material: &Material,
     slope: &Slope,
     wheels_rad_s: [f64; 4],
     t: &PlantTruth,
-) -> (PlantTruth, [f64; 4]) {
+) {
     let [gx, gy] = slope.body_gravity_m_s2(t.theta_rad);
     let force = [p.m() * gx, p.m() * gy, 0.0];
     let loads = t.normal_load_n.unwrap_or(p.static_loads_n());
@@ -279,14 +285,7 @@ fn coulomb_on_slope(
         wheels_rad_s,
         force,
     );
-    let truth = PlantTruth {
-        vx_m_s: q.vx_m_s,
-        vy_m_s: q.vy_m_s,
-        omega_rad_s: q.omega_rad_s,
-        normal_load_n: Some(loads),
-        ..PlantTruth::default()
-    };
-    (truth, q.slip)
+    acc.add_state([q.vx_m_s, q.vy_m_s, q.omega_rad_s], q.slip, loads);
 }
 
 /// [`drive_vehicle`] on a ground plane tilted by `slope` (issue 17): rapier under the tilted
@@ -337,7 +336,6 @@ pub fn drive_on_slope(
         [0.0, 0.0, 0.0],
     );
     let (mut ar, mut ap, mut ac) = (Acc::default(), Acc::default(), Acc::default());
-    let mut coulomb_slip = [0.0; 4];
     for k in 0..n {
         plant
             .advance(&tau, dt)
@@ -352,11 +350,7 @@ pub fn drive_on_slope(
             ar.add(&p, &t);
             ap.add(&p, &planar.truth());
             if let (true, DriveInput::WheelSpeed([l, r])) = (sloped, input) {
-                let (q, slip) = coulomb_on_slope(&p, &material, &slope, [l, r, l, r], &t);
-                ac.add(&p, &q);
-                for i in 0..4 {
-                    coulomb_slip[i] += slip[i];
-                }
+                add_coulomb_on_slope(&mut ac, &p, &material, &slope, [l, r, l, r], &t);
             }
         }
     }
@@ -364,9 +358,7 @@ pub fn drive_on_slope(
     let (planar, coulomb) = match input {
         DriveInput::Torque(_) => (ap.done(), None),
         DriveInput::WheelSpeed([l, r]) if sloped => {
-            let mut c = ac.done();
-            let k = ac.n.max(1.0);
-            c.slip = PerWheel::from_array(coulomb_slip.map(|s| s / k));
+            let c = ac.done();
             (planar_wheel_speed_steady_state(&p, &terrain, l, r), Some(c))
         }
         DriveInput::WheelSpeed([l, r]) => {

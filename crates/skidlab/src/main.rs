@@ -443,7 +443,7 @@ fn parse_pair(flag: &str, s: &str) -> Result<[f64; 2], Failure> {
 }
 
 fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
-    use skidlab::drive::{DriveInput, drive_vehicle, table};
+    use skidlab::drive::{DriveInput, table};
     use skidlab_core::Material;
     let mut m = match (&a.terrain, a.mu) {
         (Some(t), _) => Material::preset(t).ok_or_else(|| {
@@ -498,27 +498,22 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     };
     let (_, vehicle) = skidlab_urdf::load_vehicle_with(&a.robot, &a.urdf_args.load_options()?)?;
     skidlab::params::print_warnings(&vehicle);
-    let r = match a.slope {
-        None => drive_vehicle(&vehicle, m, input, a.duration, 1e-3)?,
+    let slope = match a.slope {
+        None => skidlab_core::Slope::FLAT,
         Some(angle) => {
+            let angle = skidlab::bounds::slope_flag(angle)?;
             let uphill = a.uphill.unwrap_or(90.0);
-            if !(0.0..=45.0).contains(&angle) {
-                return Err(Failure::Input(format!(
-                    "error: invalid value `{}` for `--slope`: expected an angle in [0, 45] degrees",
-                    short(angle)
-                )));
-            }
             if !uphill.is_finite() {
                 return Err(Failure::Input(format!(
                     "error: invalid value `{}` for `--uphill`: expected a finite angle in degrees",
                     short(uphill)
                 )));
             }
-            let slope = skidlab_core::Slope::new(angle.to_radians(), uphill.to_radians())
-                .map_err(|e| Failure::Input(format!("error: --slope: {e}")))?;
-            skidlab::drive::drive_on_slope(&vehicle, m, input, a.duration, 1e-3, slope)?
+            skidlab_core::Slope::new(angle.to_radians(), uphill.to_radians())
+                .map_err(|e| Failure::Input(format!("error: --slope: {e}")))?
         }
     };
+    let r = skidlab::drive::drive_on_slope(&vehicle, m, input, a.duration, 1e-3, slope)?;
     if a.json {
         skidlab::outln!(
             "{}",

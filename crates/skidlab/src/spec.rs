@@ -440,19 +440,9 @@ fn slope_spec(sc: &Scenario, ov: &Overrides) -> Option<skidlab_scenario::SlopeSp
 /// The ground plane's slope of `[terrain.slope]` and `--slope` (level without either).
 fn resolve_slope(sc: &Scenario, ov: &Overrides) -> Result<skidlab_core::Slope, Failure> {
     if let Some(a) = ov.slope_deg {
-        let bad = || {
-            Failure::Input(format!(
-                "error: invalid value `{}` for `--slope`: expected an angle in [0, 45] degrees",
-                skidlab_core::num::short(a)
-            ))
-        };
-        if !(0.0..=45.0).contains(&a) {
-            return Err(bad());
-        }
-        let uphill = slope_spec(sc, ov).map_or(0.0, |s| s.uphill_deg);
-        return skidlab_core::Slope::new(a.to_radians(), uphill.to_radians()).map_err(|_| bad());
+        crate::bounds::slope_flag(a)?;
     }
-    match &sc.spec.terrain.slope {
+    match slope_spec(sc, ov) {
         None => Ok(skidlab_core::Slope::FLAT),
         Some(s) => skidlab_core::Slope::new(s.angle_deg.to_radians(), s.uphill_deg.to_radians())
             .map_err(|e| {
