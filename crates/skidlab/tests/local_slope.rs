@@ -4,20 +4,11 @@
 
 mod common;
 
-/// `validate SCENARIO --json` (robust on rapier, the scenario's duration): the report.
-fn validate(scenario: &str) -> serde_json::Value {
+/// `validate SCENARIO --duration D --json` (robust on rapier): the report.
+fn validate(scenario: &str, duration_s: &str) -> serde_json::Value {
     let json = common::temp_path(&format!("local-slope-{scenario}.json"));
-    let (code, out) = common::skidlab(&[
-        "validate",
-        &format!("scenarios/{scenario}.toml"),
-        "--json",
-        json.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{out}");
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
-    let _ = std::fs::remove_file(&json);
-    v
+    let path = common::root().join(format!("scenarios/{scenario}.toml"));
+    common::validate_json(&path, duration_s, &json)
 }
 
 /// Measured (mean position error of the restarted planar model, level / on the local slope):
@@ -34,11 +25,12 @@ fn validate(scenario: &str) -> serde_json::Value {
 /// errors within a factor 2 of the measured ones (so the comparison is with the same runs).
 #[test]
 fn the_local_slope_is_what_the_planar_model_needs_on_a_ramp_and_on_rough_ground() {
-    for (scenario, ratio, level_1s) in [
-        ("ramp-climb", 0.3, 0.278),
-        ("rough-grass-circle", 0.6, 0.0489),
+    // The scenarios' own durations, those of the measurements.
+    for (scenario, duration_s, ratio, level_1s) in [
+        ("ramp-climb", "12", 0.3, 0.278),
+        ("rough-grass-circle", "20", 0.6, 0.0489),
     ] {
-        let v = validate(scenario);
+        let v = validate(scenario, duration_s);
         let (level, local) = (
             common::mean_of(&v, "prediction_planar_1s"),
             common::mean_of(&v, "prediction_planar_local_1s"),
@@ -53,7 +45,7 @@ fn the_local_slope_is_what_the_planar_model_needs_on_a_ramp_and_on_rough_ground(
         );
     }
     // Level ground has no local-slope series.
-    let flat = validate("paper-circle");
+    let flat = validate("paper-circle", "10");
     let names: Vec<&str> = flat["validation"]["assumptions"]
         .as_array()
         .expect("assumptions")

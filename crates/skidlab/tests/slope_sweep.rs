@@ -3,22 +3,6 @@
 
 mod common;
 
-/// The rows of a sweep.csv, as (header, rows).
-fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).expect("sweep.csv");
-    let header = r
-        .headers()
-        .expect("header")
-        .iter()
-        .map(String::from)
-        .collect();
-    let rows = r
-        .records()
-        .map(|x| x.expect("row").iter().map(String::from).collect())
-        .collect();
-    (header, rows)
-}
-
 /// Measured on asphalt (μ 0.8), the same runs as the 2.5° sweep of docs/terrain.md:
 ///
 /// | slope | ground slope (mean) | `flat_ground` (4.57°) | level model, 0.1 s | slope model, 0.1 s | level, 1 s | slope, 1 s | static loads (slope model) |
@@ -55,7 +39,7 @@ fn a_sweep_over_the_slope_finds_where_the_flat_ground_assumption_fails() {
         out.to_str().expect("utf-8"),
     ]);
     assert_eq!(code, 0, "{text}");
-    let (h, rows) = read_csv(&out.join("sweep.csv"));
+    let (h, rows) = skidlab::sweep::read_csv(&out.join("sweep.csv")).expect("sweep.csv");
     assert_eq!(
         &h[..6],
         [
@@ -82,7 +66,7 @@ fn a_sweep_over_the_slope_finds_where_the_flat_ground_assumption_fails() {
     );
     let ground = col("flat_ground_mean");
     assert_eq!(rows.len(), 4);
-    for r in &rows {
+    for r in rows.values() {
         let a: f64 = r[slope].parse().expect("slope");
         let g: f64 = r[ground].parse().expect("ground slope");
         assert!((g - a).abs() < 0.05, "contact plane {g}° on a {a}° slope");
@@ -180,19 +164,12 @@ fn on_a_10_degree_slope_the_level_models_loads_fail_and_the_slope_models_hold() 
 #[test]
 fn validate_slope_tilts_any_scenario() {
     let json = common::temp_path("validate-slope.json");
-    let (code, out) = common::skidlab(&[
-        "validate",
-        "scenarios/paper-circle.toml",
-        "--slope",
+    let v = common::validate_json_with(
+        &common::root().join("scenarios/paper-circle.toml"),
         "10",
-        "--duration",
-        "10",
-        "--json",
-        json.to_str().expect("utf-8"),
-    ]);
-    assert_eq!(code, 0, "{out}");
-    let v = common::read_json(&json);
-    let _ = std::fs::remove_file(&json);
+        &["--slope", "10"],
+        &json,
+    );
     let flat = common::assumption(&v, "flat_ground");
     assert_eq!(flat["verdict"], "violated");
     let g = flat["mean"].as_f64().expect("mean");

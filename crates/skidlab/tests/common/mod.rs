@@ -165,23 +165,40 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("json")
 }
 
-/// `validate SCENARIO --duration D FLAG PATH`, which must exit 0.
-pub fn validate_to(scenario: &Path, duration_s: &str, flag: &str, path: &Path) {
-    let (code, out) = skidlab(&[
+/// `validate SCENARIO --duration D EXTRA...`, which must exit 0.
+pub fn validate_with(scenario: &Path, duration_s: &str, extra: &[&str]) {
+    let mut args = vec![
         "validate",
         scenario.to_str().expect("utf-8"),
         "--duration",
         duration_s,
-        flag,
-        path.to_str().expect("utf-8"),
-    ]);
+    ];
+    args.extend(extra);
+    let (code, out) = skidlab(&args);
     assert_eq!(code, 0, "{out}");
+}
+
+/// `validate SCENARIO --duration D FLAG PATH`, which must exit 0.
+pub fn validate_to(scenario: &Path, duration_s: &str, flag: &str, path: &Path) {
+    validate_with(scenario, duration_s, &[flag, path.to_str().expect("utf-8")]);
 }
 
 /// `validate SCENARIO --duration D --json JSON`, which must exit 0: the report, read back (the
 /// file is removed).
 pub fn validate_json(scenario: &Path, duration_s: &str, json: &Path) -> serde_json::Value {
-    validate_to(scenario, duration_s, "--json", json);
+    validate_json_with(scenario, duration_s, &[], json)
+}
+
+/// [`validate_json`] with more flags (`--slope 10`, ...).
+pub fn validate_json_with(
+    scenario: &Path,
+    duration_s: &str,
+    extra: &[&str],
+    json: &Path,
+) -> serde_json::Value {
+    let mut args = extra.to_vec();
+    args.extend(["--json", json.to_str().expect("utf-8")]);
+    validate_with(scenario, duration_s, &args);
     let v = read_json(json);
     let _ = std::fs::remove_file(json);
     v
