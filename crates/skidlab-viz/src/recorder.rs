@@ -1,5 +1,6 @@
 //! The observer that records one plant × controller run.
 
+use nalgebra::{UnitQuaternion, Vector3};
 use rerun::{
     Arrows3D, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextLog, TimeColumn,
     Transform3D,
@@ -869,8 +870,7 @@ impl ValidationLogger {
 /// that the chassis' up axis is the plane's normal and lifted to the plane's height there.
 /// Without contacts (the analytic plants, a wheel in the air) the level pose.
 fn on_contact_plane(tr: &PlantTruth, level: [f64; 3]) -> ([f32; 3], [f32; 4]) {
-    let (hs, hc) = (0.5 * tr.theta_rad).sin_cos();
-    let yaw = [0.0, 0.0, hs, hc];
+    let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), tr.theta_rad);
     let plane = tr.contact_plane_normal().and_then(|n| {
         let cp = tr.contact_point_m?;
         let touching: Vec<&[f64; 3]> = cp
@@ -884,45 +884,63 @@ fn on_contact_plane(tr: &PlantTruth, level: [f64; 3]) -> ([f32; 3], [f32; 4]) {
         Some((n, mean))
     });
     let Some((n, mean)) = plane else {
-        return (level.map(|v| v as f32), yaw.map(|v| v as f32));
+        let q = yaw.into_inner().coords;
+        return (
+            level.map(|v| v as f32),
+            [q[0], q[1], q[2], q[3]].map(|v| v as f32),
+        );
     };
     // Height of the contact plane under the CoM.
     let h = mean[2] - (n[0] * (tr.x_m - mean[0]) + n[1] * (tr.y_m - mean[1])) / n[2];
-    // The rotation taking z to n: about z × n = (−n_y, n_x, 0) by acos(n_z).
-    let s = (n[0] * n[0] + n[1] * n[1]).sqrt();
-    let (ts, tc) = (0.5 * n[2].clamp(-1.0, 1.0).acos()).sin_cos();
-    let tilt = if s > 1e-12 {
-        [-n[1] / s * ts, n[0] / s * ts, 0.0, tc]
-    } else {
-        [0.0, 0.0, 0.0, 1.0]
-    };
-    let rotate = |v: [f64; 3]| {
-        // v' = v + 2 w (q × v) + 2 q × (q × v), q = (x, y, z), w.
-        let (q, w) = ([tilt[0], tilt[1], tilt[2]], tilt[3]);
-        let cross = |a: [f64; 3], b: [f64; 3]| {
-            [
-                a[1] * b[2] - a[2] * b[1],
-                a[2] * b[0] - a[0] * b[2],
-                a[0] * b[1] - a[1] * b[0],
-            ]
-        };
-        let t = cross(q, v).map(|c| 2.0 * c);
-        let u = cross(q, t);
-        [
-            v[0] + w * t[0] + u[0],
-            v[1] + w * t[1] + u[1],
-            v[2] + w * t[2] + u[2],
-        ]
-    };
-    let r = rotate([level[0] - tr.x_m, level[1] - tr.y_m, level[2]]);
+    // The shortest rotation taking z to the plane's (upward) normal, after the yaw.
+    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::from(n))
+        .unwrap_or_else(UnitQuaternion::identity);
+    let r = tilt * Vector3::new(level[0] - tr.x_m, level[1] - tr.y_m, level[2]);
     let base = [tr.x_m + r[0], tr.y_m + r[1], h + r[2]];
-    // tilt ⊗ yaw.
-    let (a, b) = (tilt, yaw);
-    let quat = [
-        a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1],
-        a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0],
-        a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3],
-        a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2],
-    ];
-    (base.map(|v| v as f32), quat.map(|v| v as f32))
+    let q = (tilt * yaw).into_inner().coords;
+    (
+        base.map(|v| v as f32),
+        [q[0], q[1], q[2], q[3]].map(|v| v as f32),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Level contacts leave the level pose; contacts on a plane rising 10° along +x tilt the
+    /// chassis' up axis onto that plane's normal and keep the yaw about it.
+    #[test]
+    fn the_chassis_sits_on_its_contact_plane() {
+        let level = [0.1, 0.0, 0.05];
+        let mut tr = PlantTruth {
+            theta_rad: 0.3,
+            contact_point_m: Some([
+                [0.13, 0.2, 0.0],
+                [0.13, -0.2, 0.0],
+                [-0.13, 0.2, 0.0],
+                [-0.13, -0.2, 0.0],
+            ]),
+            ..PlantTruth::default()
+        };
+        let (base, q) = on_contact_plane(&tr, level);
+        assert_eq!(base, level.map(|v| v as f32));
+        let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3);
+        let c = yaw.into_inner().coords;
+        assert!((0..4).all(|k| (q[k] - c[k] as f32).abs() < 1e-6), "{q:?}");
+        let a = 10f64.to_radians();
+        tr.contact_point_m = tr
+            .contact_point_m
+            .map(|p| p.map(|[x, y, _]| [x, y, x * a.tan()]));
+        let (_, q) = on_contact_plane(&tr, level);
+        let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            f64::from(q[3]),
+            f64::from(q[0]),
+            f64::from(q[1]),
+            f64::from(q[2]),
+        ));
+        let up = rot * Vector3::z();
+        let n = Vector3::new(-a.sin(), 0.0, a.cos());
+        assert!((up - n).norm() < 1e-6, "{up:?}");
+    }
 }
