@@ -5,14 +5,13 @@ pub mod build;
 pub mod estimator;
 pub mod lyapunov;
 pub mod paper;
-pub mod reference;
 
 pub use build::{AdaptiveGains, ControlContext, EstimatorConfig, build};
 pub use estimator::{
     Differentiator, Discretisation, Estimate, LevantConfig, LevantRed, StaConfig, StepByStepSta,
 };
 pub use paper::{ControlError, K0_PAPER, Law, PaperConfig, PaperController};
-pub use reference::{RefSample, Trajectory};
+pub use skidlab_core::reference::{self, RefSample, Trajectory};
 
 // Issue 9: robust remedies for the free ICR (see docs/robust-control.md).
 pub mod cascade;

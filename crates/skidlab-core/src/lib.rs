@@ -11,6 +11,7 @@ pub mod kinds;
 pub mod kinematics;
 pub mod num;
 pub mod params;
+pub mod reference;
 pub mod sgn;
 pub mod stop;
 pub mod terrain;
@@ -25,5 +26,6 @@ pub use kinds::{
     IntegratorKind, PlantKind, UnknownKind, WheelContact,
 };
 pub use params::{GRAVITY_M_S2, ParamError, Slope, TerrainParams, VehicleParams, WheelId};
+pub use reference::Trajectory;
 pub use sgn::{sgn, sgn_reg};
 pub use terrain::{Material, Region, RegionShape, TerrainMap};

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use skidlab_core::num::{short, short_list};
 use skidlab_core::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
-    IntegratorKind, Material, PlantKind, WheelContact,
+    IntegratorKind, Material, PlantKind, Trajectory, WheelContact,
 };
 
 use crate::diag::{Diagnostic, ScenarioError};
@@ -43,7 +43,7 @@ pub struct ScenarioSpec {
     #[serde(default)]
     pub sim: SimSpec,
     /// Reference trajectory of the output point.
-    pub trajectory: TrajectorySpec,
+    pub trajectory: Trajectory,
     /// Controllers.
     #[serde(default)]
     pub controller: ControllerSpec,
@@ -399,49 +399,6 @@ impl Default for SimSpec {
             max_steps: None,
         }
     }
-}
-
-/// `[trajectory]`, tagged by `kind`.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum TrajectorySpec {
-    /// Circle (paper eq. 2).
-    Circle {
-        /// Centre [m].
-        #[serde(default)]
-        centre_m: [f64; 2],
-        /// Radius [m].
-        radius_m: f64,
-        /// Angular rate [rad/s].
-        omega_rad_s: f64,
-        /// Phase at t = 0 [rad].
-        #[serde(default)]
-        phase_rad: f64,
-    },
-    /// Figure-eight (lemniscate of Gerono).
-    FigureEight {
-        /// Centre [m].
-        #[serde(default)]
-        centre_m: [f64; 2],
-        /// Half width [m].
-        half_width_m: f64,
-        /// Rate [rad/s].
-        omega_rad_s: f64,
-    },
-    /// Straight line with a lane change.
-    LaneChange {
-        /// Start point [m].
-        #[serde(default)]
-        start_m: [f64; 2],
-        /// Speed [m/s].
-        speed_m_s: f64,
-        /// Lateral offset [m].
-        offset_m: f64,
-        /// Start of the change [s].
-        t_start_s: f64,
-        /// Duration of the change [s].
-        duration_s: f64,
-    },
 }
 
 /// `[controller]`: which controllers run and their settings.
@@ -1411,7 +1368,7 @@ impl Scenario {
 
     fn check_trajectory(&self, d: &mut Vec<Diagnostic>) {
         match &self.spec.trajectory {
-            TrajectorySpec::Circle {
+            Trajectory::Circle {
                 centre_m,
                 radius_m,
                 omega_rad_s,
@@ -1439,7 +1396,7 @@ impl Scenario {
                     ));
                 }
             }
-            TrajectorySpec::FigureEight {
+            Trajectory::FigureEight {
                 centre_m,
                 half_width_m,
                 omega_rad_s,
@@ -1463,7 +1420,7 @@ impl Scenario {
                     ));
                 }
             }
-            TrajectorySpec::LaneChange {
+            Trajectory::LaneChange {
                 start_m,
                 speed_m_s,
                 offset_m,

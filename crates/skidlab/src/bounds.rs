@@ -152,3 +152,10 @@ pub fn check_mu(sc: &Scenario, mu: f64, mu_flag: bool) -> Result<(), Failure> {
             .into())
     }
 }
+
+/// `A SEP B` with both halves parsed (white space around them allowed): the shape of
+/// `--wheel-speed L,R` and `--shard I/N`; `None` if either half does not parse.
+pub fn split_two<T: std::str::FromStr>(s: &str, sep: char) -> Option<(T, T)> {
+    let (a, b) = s.split_once(sep)?;
+    Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+}

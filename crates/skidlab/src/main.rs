@@ -7,29 +7,27 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use skidlab::output::{AtomicFile, OutputDir, check_target, write_json_for};
+use skidlab::output::{RunFiles, RunFilesWritten, check_target, write_json_for};
 use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
 use skidlab_core::num::short;
 use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
 
-/// A `--plant` value: `reduced`, `planar`, `rapier`, `all`, or a comma-separated list.
+/// A list-valued flag: `--plant` (`reduced`, `planar`, `rapier`, `all`, or a comma-separated
+/// list) or `--controller` (a name, `both`, `all`, a comma-separated list, or `exec:COMMAND`).
+/// A newtype, because clap reads a `Vec` field as repeated flags.
 #[derive(Debug, Clone)]
-struct Plants(Vec<PlantKind>);
+struct List<T>(Vec<T>);
 
-fn plants_arg(s: &str) -> Result<Plants, String> {
-    skidlab_core::kinds::parse_plants(s)
-        .map(Plants)
-        .map_err(|e| e.to_string())
-}
+/// The `--plant` value.
+type Plants = List<PlantKind>;
+/// The `--controller` value.
+type Controllers = List<ControllerChoice>;
 
-/// A `--controller` value: a name, `both`, `all`, a comma-separated list, or `exec:COMMAND`.
-#[derive(Debug, Clone)]
-struct Controllers(Vec<ControllerChoice>);
-
-fn controllers_arg(s: &str) -> Result<Controllers, String> {
-    skidlab_core::kinds::parse_controllers(s)
-        .map(Controllers)
-        .map_err(|e| e.to_string())
+/// A clap value parser from one of `skidlab_core::kinds`' list parsers.
+fn list_arg<T: Clone + Send + Sync + 'static>(
+    parse: fn(&str) -> Result<Vec<T>, skidlab_core::kinds::UnknownKind>,
+) -> impl Fn(&str) -> Result<List<T>, String> + Clone + Send + Sync + 'static {
+    move |s| parse(s).map(List).map_err(|e| e.to_string())
 }
 
 fn one_plant_arg(s: &str) -> Result<PlantKind, String> {
@@ -199,11 +197,11 @@ struct ReportArgs {
     #[arg(long)]
     out: PathBuf,
     /// Plants: reduced, planar, rapier, all (default), or a comma-separated list.
-    #[arg(long, alias = "plants", default_value = "all", value_parser = plants_arg)]
+    #[arg(long, alias = "plants", default_value = "all", value_parser = list_arg(skidlab_core::kinds::parse_plants))]
     plant: Plants,
     /// Controllers: adaptive, state-feedback, robust, cascade, dob, integral, icr-adaptive,
     /// both (default: the paper's two), all, a comma-separated list, or exec:COMMAND.
-    #[arg(long, alias = "controllers", default_value = "both", value_parser = controllers_arg)]
+    #[arg(long, alias = "controllers", default_value = "both", value_parser = list_arg(skidlab_core::kinds::parse_controllers))]
     controller: Controllers,
     /// Override the duration [s].
     #[arg(long, allow_negative_numbers = true)]
@@ -222,18 +220,19 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
         ..Default::default()
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
-    let out = OutputDir::acquire("--out", &a.out)?;
-    out.check_files("--out", &["metrics.json", "timeseries.csv"])?;
-    let mut ts = AtomicFile::create_for("--out", &out.join("timeseries.csv"))?;
+    let mut files = RunFiles::open("--out", &a.out)?;
     let outputs = MatrixOutputs {
-        timeseries: Some(&mut ts),
+        timeseries: Some(&mut files.timeseries),
         recording: None,
         validate: false,
     };
     let report = run_matrix(&spec, outputs)?;
     print_summary(&report);
-    let ts_path = ts.commit()?;
-    let metrics = write_json_for("--out", &out.join("metrics.json"), &report)?;
+    let RunFilesWritten {
+        dir: out,
+        metrics,
+        timeseries: ts_path,
+    } = files.finish(&report)?;
     // The reference over the whole scenario, so that it is drawn whole where runs stopped early.
     let reference: Vec<(f64, [f64; 2])> = {
         let ts = spec.sim.sample_period_s;
@@ -267,10 +266,10 @@ struct CompareArgs {
     #[arg(long, alias = "terrain", default_value = "all")]
     terrains: String,
     /// Plants: reduced, planar, rapier, all (default), or a comma-separated list.
-    #[arg(long, alias = "plant", default_value = "all", value_parser = plants_arg)]
+    #[arg(long, alias = "plant", default_value = "all", value_parser = list_arg(skidlab_core::kinds::parse_plants))]
     plants: Plants,
     /// Controllers: a name, both, all (default), or a comma-separated list.
-    #[arg(long, alias = "controller", default_value = "all", value_parser = controllers_arg)]
+    #[arg(long, alias = "controller", default_value = "all", value_parser = list_arg(skidlab_core::kinds::parse_controllers))]
     controllers: Controllers,
     /// Override the duration [s].
     #[arg(long, allow_negative_numbers = true)]
@@ -433,9 +432,7 @@ fn parse_pair(flag: &str, s: &str) -> Result<[f64; 2], Failure> {
             "error: invalid value `{s}` for `{flag}`: expected two finite numbers L,R (e.g. 2,4)"
         ))
     };
-    let (a, b) = s.split_once(',').ok_or_else(bad)?;
-    let a: f64 = a.trim().parse().map_err(|_| bad())?;
-    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    let (a, b): (f64, f64) = skidlab::bounds::split_two(s, ',').ok_or_else(bad)?;
     if !(a.is_finite() && b.is_finite()) {
         return Err(bad());
     }
@@ -609,7 +606,7 @@ struct SweepArgs {
     plant: PlantKind,
     /// Controllers whose final tracking error is reported (comma-separated; default
     /// robust,adaptive,state-feedback).
-    #[arg(long, alias = "controllers", default_value = "robust,adaptive,state-feedback", value_parser = controllers_arg)]
+    #[arg(long, alias = "controllers", default_value = "robust,adaptive,state-feedback", value_parser = list_arg(skidlab_core::kinds::parse_controllers))]
     controller: Controllers,
     /// Controller of the validated run (default: the first of --controller).
     #[arg(long, value_parser = one_controller_arg)]
@@ -629,12 +626,12 @@ struct RunArgs {
     scenario: PathBuf,
     /// Plant(s): reduced, planar, rapier, all, or a comma-separated list (default: the
     /// scenario's `sim.plants`).
-    #[arg(long, alias = "plants", value_parser = plants_arg)]
+    #[arg(long, alias = "plants", value_parser = list_arg(skidlab_core::kinds::parse_plants))]
     plant: Option<Plants>,
     /// Controller(s): adaptive, state-feedback, robust, cascade, dob, integral, icr-adaptive,
     /// both, all, a comma-separated list, or exec:COMMAND (an external process speaking
     /// docs/controller-protocol.md); default: the scenario's `controller.names`.
-    #[arg(long, alias = "controllers", value_parser = controllers_arg)]
+    #[arg(long, alias = "controllers", value_parser = list_arg(skidlab_core::kinds::parse_controllers))]
     controller: Option<Controllers>,
     /// Output folder for metrics.json and timeseries.csv.
     #[arg(long)]
@@ -718,24 +715,14 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
-    let out = a
+    let mut files = a
         .out
         .as_deref()
-        .map(|d| OutputDir::acquire("--out", d))
+        .map(|d| RunFiles::open("--out", d))
         .transpose()?;
-    let mut ts = match &out {
-        Some(dir) => {
-            dir.check_files("--out", &["metrics.json"])?;
-            Some(AtomicFile::create_for(
-                "--out",
-                &dir.join("timeseries.csv"),
-            )?)
-        }
-        None => None,
-    };
     let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let outputs = MatrixOutputs {
-        timeseries: ts.as_mut(),
+        timeseries: files.as_mut().map(|f| &mut f.timeseries),
         recording: rec.as_ref(),
         validate: a.validate,
     };
@@ -746,15 +733,12 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         .map_or(Ok(()), Err)
         .and(finish_recording(rec, rrd, &a.record));
     print_summary(&report);
-    if let Some(dir) = &out {
-        if let Some(f) = ts {
-            f.commit()?;
-        }
-        let p = write_json_for("--out", &dir.join("metrics.json"), &report)?;
+    if let Some(f) = files {
+        let w = f.finish(&report)?;
         skidlab::outln!(
             "wrote {} and {}",
-            p.display(),
-            dir.join("timeseries.csv").display()
+            w.metrics.display(),
+            w.timeseries.display()
         );
     }
     all_of(recorded, stopped_early(&report, a.out.is_some()))

@@ -444,6 +444,54 @@ impl OutputDir {
     }
 }
 
+/// The two files of a run's output folder (`skidlab run --out DIR`, `report`,
+/// `Testbed::out`): the folder is locked and both targets checked before any work,
+/// `timeseries.csv` is written as the runs go, and each file appears only when complete.
+#[derive(Debug)]
+pub struct RunFiles {
+    flag: String,
+    dir: OutputDir,
+    /// `DIR/timeseries.csv`, being written.
+    pub timeseries: AtomicFile,
+}
+
+/// What [`RunFiles::finish`] wrote.
+#[derive(Debug)]
+pub struct RunFilesWritten {
+    /// The folder, still locked.
+    pub dir: OutputDir,
+    /// `DIR/metrics.json`.
+    pub metrics: PathBuf,
+    /// `DIR/timeseries.csv`.
+    pub timeseries: PathBuf,
+}
+
+impl RunFiles {
+    /// Locks `dir` (created if missing), checks that `metrics.json` may be replaced and starts
+    /// `timeseries.csv`; `flag` names the option in errors.
+    pub fn open(flag: &str, dir: &Path) -> Result<Self, Failure> {
+        let dir = OutputDir::acquire(flag, dir)?;
+        dir.check_files(flag, &["metrics.json"])?;
+        let timeseries = AtomicFile::create_for(flag, &dir.join("timeseries.csv"))?;
+        Ok(Self {
+            flag: flag.to_string(),
+            dir,
+            timeseries,
+        })
+    }
+
+    /// Commits `timeseries.csv`, then writes `report` as `metrics.json`.
+    pub fn finish<T: serde::Serialize>(self, report: &T) -> Result<RunFilesWritten, Failure> {
+        let timeseries = self.timeseries.commit()?;
+        let metrics = write_json_for(&self.flag, &self.dir.join("metrics.json"), report)?;
+        Ok(RunFilesWritten {
+            dir: self.dir,
+            metrics,
+            timeseries,
+        })
+    }
+}
+
 /// The first error met writing standard output, once one has been (later output is dropped).
 static STDOUT_ERROR: Mutex<Option<std::io::Error>> = Mutex::new(None);
 

@@ -13,7 +13,7 @@ use skidlab_core::{
     RegionShape, TerrainMap, TerrainParams, WheelContact,
 };
 use skidlab_models::Integrator;
-use skidlab_scenario::{Scenario, ScenarioSpec, TrajectorySpec};
+use skidlab_scenario::{Scenario, ScenarioSpec};
 use skidlab_sim::{SensorConfig, SimConfig};
 use skidlab_urdf::Vehicle;
 use skidlab_validate::Thresholds;
@@ -130,89 +130,26 @@ fn check_override(name: &str, v: f64, positive: bool) -> Result<f64, Failure> {
 }
 
 /// The same trajectory at another reference speed [m/s].
-pub fn with_speed(t: Trajectory, v: f64) -> Trajectory {
-    match t {
-        Trajectory::Circle {
-            centre_m,
-            radius_m,
-            omega_rad_s,
-            phase_rad,
-        } => Trajectory::Circle {
-            centre_m,
-            radius_m,
-            omega_rad_s: omega_rad_s.signum() * v / radius_m,
-            phase_rad,
-        },
-        Trajectory::FigureEight {
-            centre_m,
-            half_width_m,
-            omega_rad_s,
-        } => {
-            let peak = Trajectory::FigureEight {
-                centre_m,
-                half_width_m,
-                omega_rad_s,
-            }
-            .max_speed_m_s(2.0 * std::f64::consts::PI / omega_rad_s);
-            Trajectory::FigureEight {
-                centre_m,
-                half_width_m,
-                omega_rad_s: omega_rad_s * v / peak,
-            }
+pub fn with_speed(mut t: Trajectory, v: f64) -> Trajectory {
+    // A figure-eight's speed peaks once per lap: scale its rate by v over that peak.
+    let lap_peak_m_s = match t {
+        Trajectory::FigureEight { omega_rad_s, .. } => {
+            t.max_speed_m_s(2.0 * std::f64::consts::PI / omega_rad_s)
         }
-        Trajectory::LaneChange {
-            start_m,
-            offset_m,
-            t_start_s,
-            duration_s,
+        _ => f64::NAN,
+    };
+    match &mut t {
+        Trajectory::Circle {
+            radius_m,
+            omega_rad_s,
             ..
-        } => Trajectory::LaneChange {
-            start_m,
-            speed_m_s: v,
-            offset_m,
-            t_start_s,
-            duration_s,
-        },
+        } => *omega_rad_s = omega_rad_s.signum() * v / *radius_m,
+        Trajectory::FigureEight { omega_rad_s, .. } => {
+            *omega_rad_s = *omega_rad_s * v / lap_peak_m_s
+        }
+        Trajectory::LaneChange { speed_m_s, .. } => *speed_m_s = v,
     }
-}
-
-/// The scenario's trajectory as the controllers' reference.
-fn trajectory_of(spec: &TrajectorySpec) -> Trajectory {
-    match spec.clone() {
-        TrajectorySpec::Circle {
-            centre_m,
-            radius_m,
-            omega_rad_s,
-            phase_rad,
-        } => Trajectory::Circle {
-            centre_m,
-            radius_m,
-            omega_rad_s,
-            phase_rad,
-        },
-        TrajectorySpec::FigureEight {
-            centre_m,
-            half_width_m,
-            omega_rad_s,
-        } => Trajectory::FigureEight {
-            centre_m,
-            half_width_m,
-            omega_rad_s,
-        },
-        TrajectorySpec::LaneChange {
-            start_m,
-            speed_m_s,
-            offset_m,
-            t_start_s,
-            duration_s,
-        } => Trajectory::LaneChange {
-            start_m,
-            speed_m_s,
-            offset_m,
-            t_start_s,
-            duration_s,
-        },
-    }
+    t
 }
 
 /// The base material (scenario preset and overrides, then `--terrain` and `--mu`) and the
@@ -401,7 +338,7 @@ fn resolve_trajectory(
     ov: &Overrides,
     sim: &SimConfig,
 ) -> Result<Trajectory, Failure> {
-    let trajectory = trajectory_of(&sc.spec.trajectory);
+    let trajectory = sc.spec.trajectory.clone();
     let trajectory = match ov.speed_m_s {
         None => trajectory,
         Some(v) => with_speed(trajectory, check_override("--speed", v, true)?),

@@ -103,9 +103,7 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), Failure> {
             "error: invalid value `{s}` for `--shard`: expected I/N with 0 <= I < N (e.g. 0/4)"
         ))
     };
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let i: usize = i.trim().parse().map_err(|_| bad())?;
-    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    let (i, n): (usize, usize) = crate::bounds::split_two(s, '/').ok_or_else(bad)?;
     if n == 0 || i >= n {
         return Err(bad());
     }

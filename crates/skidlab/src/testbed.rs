@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use skidlab_core::{Controller, PlantKind};
 
 use crate::error::Failure;
-use crate::output::{AtomicFile, OutputDir, PendingPath, write_json_for};
+use crate::output::{PendingPath, RunFiles};
 use crate::runner::{MatrixOutputs, RunReport, report, run_one, write_timeseries_header};
 use crate::spec::{Overrides, RunSpec};
 
@@ -104,21 +104,11 @@ impl Testbed {
         mut make: impl FnMut(&RunSpec, PlantKind) -> Result<C, Failure>,
     ) -> Result<RunReport, Failure> {
         let spec = &self.spec;
-        let dir = self
+        let mut files = self
             .out_dir
             .as_deref()
-            .map(|d| OutputDir::acquire("Testbed::out", d))
+            .map(|d| RunFiles::open("Testbed::out", d))
             .transpose()?;
-        let mut ts = match &dir {
-            Some(d) => {
-                d.check_files("Testbed::out", &["metrics.json"])?;
-                Some(AtomicFile::create_for(
-                    "Testbed::out",
-                    &d.join("timeseries.csv"),
-                )?)
-            }
-            None => None,
-        };
         let rrd = self
             .save
             .as_deref()
@@ -131,15 +121,15 @@ impl Testbed {
                 )?),
                 None => None,
             };
-        if let Some(f) = ts.as_mut() {
-            write_timeseries_header(f)?;
+        if let Some(f) = files.as_mut() {
+            write_timeseries_header(&mut f.timeseries)?;
         }
         let reference = match rec {
             Some(_) => spec.reference_polyline_m(),
             None => Vec::new(),
         };
         let mut out = MatrixOutputs {
-            timeseries: ts.as_mut(),
+            timeseries: files.as_mut().map(|f| &mut f.timeseries),
             recording: rec.as_ref(),
             validate: false,
         };
@@ -166,11 +156,8 @@ impl Testbed {
             p.commit()?;
         }
         let report = report(spec, runs);
-        if let Some(d) = &dir {
-            if let Some(f) = ts {
-                f.commit()?;
-            }
-            write_json_for("Testbed::out", &d.join("metrics.json"), &report)?;
+        if let Some(f) = files {
+            f.finish(&report)?;
         }
         Ok(report)
     }

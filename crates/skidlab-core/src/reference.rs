@@ -1,27 +1,32 @@
 //! Reference trajectories of the output point D with analytic derivatives up to the third
 //! (spec sec. 7).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-pub use skidlab_core::RefSample;
+pub use crate::block::RefSample;
 
-/// A reference trajectory.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// A reference trajectory: the scenario's `[trajectory]` table, tagged by `kind`
+/// (`circle`, `figure-eight`, `lane-change`), and the loop's reference block.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Trajectory {
     /// Circle ζ* = centre + ρ (cos(Ω t + φ), sin(Ω t + φ)) (paper eq. 2).
     Circle {
-        /// Centre [m].
+        /// Centre [m] (default (0, 0)).
+        #[serde(default)]
         centre_m: [f64; 2],
         /// Radius ρ [m].
         radius_m: f64,
         /// Angular rate Ω [rad/s] (positive: counter-clockwise).
         omega_rad_s: f64,
-        /// Phase φ at t = 0 [rad].
+        /// Phase φ at t = 0 [rad] (default 0).
+        #[serde(default)]
         phase_rad: f64,
     },
     /// Figure-eight (lemniscate of Gerono): ζ* = centre + (a sin Ω t, (a/2) sin 2Ω t).
     FigureEight {
-        /// Centre [m].
+        /// Centre [m] (default (0, 0)).
+        #[serde(default)]
         centre_m: [f64; 2],
         /// Half width a [m].
         half_width_m: f64,
@@ -32,7 +37,8 @@ pub enum Trajectory {
     /// `offset_m` in y that starts at `t_start_s` and lasts `duration_s`, shaped by the
     /// 7th-order smoothstep (continuous jerk).
     LaneChange {
-        /// Start point [m].
+        /// Start point [m] (default (0, 0)).
+        #[serde(default)]
         start_m: [f64; 2],
         /// Speed along x [m/s].
         speed_m_s: f64,
@@ -65,7 +71,7 @@ fn smoothstep7(tau: f64) -> [f64; 4] {
     ]
 }
 
-impl skidlab_core::Reference for Trajectory {
+impl crate::block::Reference for Trajectory {
     fn eval(&self, t_s: f64) -> RefSample {
         Trajectory::eval(self, t_s)
     }
