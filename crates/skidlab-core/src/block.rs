@@ -98,6 +98,28 @@ pub struct PlantTruth {
 }
 
 impl PlantTruth {
+    /// The state for a diagnostic, in units: `X = 1 m, Y = 2 m, θ = 0.5 rad, v_x = ... m/s,
+    /// v_y = ... m/s, ω = ... rad/s`, then the wheel speeds where the plant has them.
+    pub fn state_text(&self) -> String {
+        use crate::num::short;
+        let mut s = format!(
+            "X = {} m, Y = {} m, θ = {} rad, v_x = {} m/s, v_y = {} m/s, ω = {} rad/s",
+            short(self.x_m),
+            short(self.y_m),
+            short(self.theta_rad),
+            short(self.vx_m_s),
+            short(self.vy_m_s),
+            short(self.omega_rad_s)
+        );
+        if let Some(w) = self.wheel_speed_rad_s {
+            s.push_str(&format!(
+                ", wheel speeds FL, FR, RL, RR = {} rad/s",
+                crate::num::short_list(&w)
+            ));
+        }
+        s
+    }
+
     /// World-frame generalised velocity q̇ = (Ẋ, Ẏ, θ̇) [m/s, m/s, rad/s].
     pub fn q_dot(&self) -> [f64; 3] {
         let (s, c) = self.theta_rad.sin_cos();

@@ -26,8 +26,17 @@ pub enum InputError {
         limit: u64,
     },
     /// The file is not UTF-8 text.
-    #[error("the file is not UTF-8 text: {0}")]
-    NotUtf8(std::string::FromUtf8Error),
+    #[error(
+        "the file is not UTF-8 text: byte 0x{byte:02X} at line {line}, column {column} (save it as UTF-8)"
+    )]
+    NotUtf8 {
+        /// The first byte that is not valid UTF-8.
+        byte: u8,
+        /// Its line, from 1.
+        line: usize,
+        /// Its column in characters, from 1.
+        column: usize,
+    },
     /// Any other I/O error (missing file, permission).
     #[error("{0}")]
     Io(#[from] std::io::Error),
@@ -59,6 +68,20 @@ pub fn kind_of(ft: &std::fs::FileType) -> &'static str {
         "regular file"
     } else {
         "special file"
+    }
+}
+
+/// Why `path` is not a readable regular file (symbolic links followed), for messages: `no
+/// such file` or `not a regular file (a directory)`; `None` if it is one.
+pub fn not_a_file(path: &std::path::Path) -> Option<String> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => None,
+        Ok(m) => Some(format!(
+            "not a regular file (a {})",
+            kind_of(&m.file_type())
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some("no such file".into()),
+        Err(e) => Some(format!("cannot read it: {e}")),
     }
 }
 
@@ -96,12 +119,38 @@ pub fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, InputError> {
 
 /// [`read_input`] as UTF-8 text.
 pub fn read_input_text(path: &Path, limit: u64) -> Result<String, InputError> {
-    String::from_utf8(read_input(path, limit)?).map_err(InputError::NotUtf8)
+    String::from_utf8(read_input(path, limit)?).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        // The valid prefix is UTF-8: count lines and characters in it.
+        let before = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        InputError::NotUtf8 {
+            byte: bytes[at],
+            line: before.matches('\n').count() + 1,
+            column: before[line_start..].chars().count() + 1,
+        }
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_latin1_byte_is_located_by_line_and_column() {
+        let dir = std::env::temp_dir().join(format!("skidlab-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let p = dir.join("latin1.toml");
+        // "é" in Latin-1 is the single byte 0xE9, on line 2 after "ab".
+        std::fs::write(&p, b"x = 1\nab\xE9 = 2\n").expect("write");
+        let e = read_input_text(&p, 1 << 20).expect_err("not UTF-8");
+        assert_eq!(
+            e.to_string(),
+            "the file is not UTF-8 text: byte 0xE9 at line 2, column 3 (save it as UTF-8)"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn refuses_devices_directories_and_large_files() {

@@ -19,6 +19,17 @@ pub fn short_list(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
+/// Formats a value for a fixed-width table column: `decimals` places (`{:.N}`) up to 1e9 in
+/// magnitude, scientific with three places beyond (a torque of 1e308 N m is `1.000e308`,
+/// not 309 digits). NaN and infinities as `{}` prints them.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() >= 1e9 {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
+}
+
 /// Formats a value for a table or a line meant for people: rounded to `sig` significant
 /// digits (at least 1) with trailing zeros dropped, so that floating-point noise does not
 /// show (`50.00000000000001` → `50`, `0.4000000000000001` → `0.4`, `-3.0` → `-3`);
@@ -58,6 +69,15 @@ fn trim_zeros(s: &str) -> &str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_keeps_table_widths() {
+        assert_eq!(fixed(12.34567, 3), "12.346");
+        assert_eq!(fixed(-999_999_999.0, 1), "-999999999.0");
+        assert_eq!(fixed(1e308, 3), "1.000e308");
+        assert_eq!(fixed(-2.5e12, 5), "-2.500e12");
+        assert_eq!(fixed(f64::NAN, 3), "NaN");
+    }
 
     #[test]
     fn rounded_hides_floating_point_noise() {

@@ -522,13 +522,36 @@ fn stderr_reader(
         if n == 0 {
             break;
         }
+        let mut cut_bytes = 0usize;
         if raw.last() != Some(&b'\n') && raw.len() >= MAX_STDERR_LINE_BYTES {
-            // Drop the rest of an overlong line.
-            let mut rest = Vec::new();
-            let _ = r.read_until(b'\n', &mut rest);
+            // Skip the rest of an overlong line without holding it, counting what is dropped.
+            loop {
+                let buf = match r.fill_buf() {
+                    Ok(b) if !b.is_empty() => b,
+                    _ => break,
+                };
+                match buf.iter().position(|&c| c == b'\n') {
+                    Some(i) => {
+                        cut_bytes += i;
+                        r.consume(i + 1);
+                        break;
+                    }
+                    None => {
+                        let n = buf.len();
+                        cut_bytes += n;
+                        r.consume(n);
+                    }
+                }
+            }
         }
         let text = String::from_utf8_lossy(&raw);
-        let line = format!("{prefix}{}", text.trim_end_matches(['\n', '\r']));
+        let mut line = format!("{prefix}{}", text.trim_end_matches(['\n', '\r']));
+        if cut_bytes > 0 {
+            line.push_str(&format!(
+                " [… line cut at {} KiB: {cut_bytes} more bytes not shown]",
+                MAX_STDERR_LINE_BYTES >> 10
+            ));
+        }
         match &sink {
             StderrSink::Parent => {
                 let mut e = std::io::stderr().lock();

@@ -214,6 +214,42 @@ fn stderr_is_passed_through_prefixed() {
     assert_eq!(lines.lines(), want);
 }
 
+/// A stderr line over 8 KiB is cut there with a note of what was dropped; the next line
+/// comes through whole.
+#[test]
+fn an_overlong_stderr_line_is_cut_with_a_note() {
+    let h = handshake(0.01);
+    let (cfg, lines) = captured(&fixture("longline"));
+    let mut ctl = spawn(&cfg, &h).expect("spawn");
+    let probe = ctl.failure_probe();
+    let (out, _) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
+    assert!(out.error.is_none(), "{:?}", out.error);
+    ctl.finish();
+    drop(ctl);
+    let t0 = Instant::now();
+    while lines.lines().len() < 2 && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let got = lines.lines();
+    assert_eq!(
+        got.len(),
+        2,
+        "{:?}",
+        got.iter().map(|l| l.len()).collect::<Vec<_>>()
+    );
+    // 8192 bytes kept (the prefix is added after), 20000 − 8192 = 11808 dropped.
+    assert!(
+        got[0].starts_with(&format!("[ctrl] {}", "x".repeat(8192))),
+        "kept part"
+    );
+    assert!(
+        got[0].ends_with(" [… line cut at 8 KiB: 11808 more bytes not shown]"),
+        "{}",
+        &got[0][got[0].len() - 80..]
+    );
+    assert_eq!(got[1], "[ctrl] after the long line");
+}
+
 fn alive(pid: u32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
         // A zombie waiting for init to reap it is dead.

@@ -503,7 +503,7 @@ impl RapierPlant {
     }
 
     fn state_string(&self) -> String {
-        format!("{:?}", self.truth)
+        self.truth.state_text()
     }
 
     fn check(&self) -> Result<(), PlantError> {
@@ -538,6 +538,15 @@ impl RapierPlant {
             reason,
             state: self.state_string(),
         };
+        // The ground ends at ±ground_half_extent_m: a chassis past it falls, which the tilt
+        // check would report as a tip-over; name the cause instead.
+        let half_m = self.options.ground_half_extent_m;
+        let (x_m, y_m) = (cb.translation().x as f64, cb.translation().y as f64);
+        if x_m.abs().max(y_m.abs()) > half_m - 1.0 {
+            return Err(envelope(format!(
+                "reached the edge of the ground at ({x_m:.1}, {y_m:.1}) m (it extends ±{half_m} m in x and y)"
+            )));
+        }
         let speed = cb.linvel().length() as f64;
         if speed > env.max_speed_m_s {
             return Err(envelope(format!(

@@ -129,3 +129,24 @@ fn sub_threshold_torque_creeps_at_the_regularised_balance() {
     assert!((w / w_expected - 1.0).abs() < 0.03, "spin {w}");
     assert!((a.vx / (params.r() * w) - 1.0).abs() < 0.03, "vx {}", a.vx);
 }
+
+/// Driving off rapier's finite ground is named as such, not as the tip-over it turns into:
+/// on a ground of ±6 m, straight at R ω = 0.11 × 15 = 1.65 m/s, the chassis passes 5 m (1 m
+/// from the edge) after about 3 s and the plant stops there, before it can fall.
+#[test]
+fn reaching_the_edge_of_the_ground_is_named() {
+    let options = RapierOptions {
+        ground_half_extent_m: 6.0,
+        ..speed_options()
+    };
+    let mut p = plant("p3at", uniform(0.8, 0.015), options);
+    p.set_wheel_speeds(sides(15.0, 15.0));
+    let err = (0..10_000)
+        .find_map(|_| p.advance(&WheelTorques::default(), 1e-3).err())
+        .expect("the vehicle reaches the edge within 10 s");
+    let text = err.to_string();
+    assert!(text.contains("reached the edge of the ground"), "{text}");
+    assert!(text.contains("±6 m"), "{text}");
+    let t = p.truth();
+    assert!(t.x_m > 4.9 && t.x_m < 5.2, "stopped at x = {} m", t.x_m);
+}

@@ -439,6 +439,38 @@ pub struct ControllerSpec {
     /// Adaptive law.
     #[serde(default)]
     pub adaptive: AdaptiveSpec,
+    /// External controllers (`exec:COMMAND`): their timeouts.
+    #[serde(default)]
+    pub exec: ExecSpec,
+}
+
+/// `[controller.exec]`: how long skidlab waits for an external controller
+/// (docs/controller-protocol.md).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExecSpec {
+    /// Time allowed for the `ready` line after the hello [s] (default 10).
+    #[serde(default = "default_startup_timeout")]
+    pub startup_timeout_s: f64,
+    /// Time allowed for each sample's reply [s] (default 2).
+    #[serde(default = "default_sample_timeout")]
+    pub sample_timeout_s: f64,
+}
+
+fn default_startup_timeout() -> f64 {
+    10.0
+}
+fn default_sample_timeout() -> f64 {
+    2.0
+}
+
+impl Default for ExecSpec {
+    fn default() -> Self {
+        Self {
+            startup_timeout_s: default_startup_timeout(),
+            sample_timeout_s: default_sample_timeout(),
+        }
+    }
 }
 
 fn default_traction() -> f64 {
@@ -478,6 +510,7 @@ impl Default for ControllerSpec {
             heading_lipschitz: default_heading_l(),
             traction_limit_factor: default_traction(),
             adaptive: AdaptiveSpec::default(),
+            exec: ExecSpec::default(),
         }
     }
 }
@@ -913,11 +946,11 @@ impl Scenario {
                 &["vehicle", "robot"],
                 "vehicle.robot is empty: expected a URDF path".into(),
             ));
-        } else if !self.robot_path().is_file() {
+        } else if let Some(why) = skidlab_core::io::not_a_file(&self.robot_path()) {
             d.push(self.diag_at(
                 &["vehicle", "robot"],
                 format!(
-                    "vehicle.robot = \"{}\": no such file `{}` (paths are relative to the scenario file)",
+                    "vehicle.robot = \"{}\": {why} `{}` (paths are relative to the scenario file)",
                     v.robot,
                     self.robot_path().display()
                 ),
@@ -937,6 +970,16 @@ impl Scenario {
                 format!(
                     "vehicle.initial_pose = {} must be finite",
                     short_list(&v.initial_pose)
+                ),
+            ));
+        } else if v.initial_pose[2].abs() > std::f64::consts::TAU {
+            // A heading: beyond a turn or two it only loses precision (at 1e20 rad the
+            // heading can no longer change by a sample's rotation).
+            d.push(self.diag_at(
+                &["vehicle", "initial_pose"],
+                format!(
+                    "vehicle.initial_pose: heading θ = {} rad must be within ±2π rad",
+                    short(v.initial_pose[2])
                 ),
             ));
         }
@@ -1199,11 +1242,11 @@ impl Scenario {
                 key,
                 format!("{name} = \"{file}\": expected a .png or .csv file"),
             ));
-        } else if !p.is_file() {
+        } else if let Some(why) = skidlab_core::io::not_a_file(&p) {
             d.push(self.diag_at(
                 key,
                 format!(
-                    "{name} = \"{file}\": no such file `{}` (paths are relative to the scenario file)",
+                    "{name} = \"{file}\": {why} `{}` (paths are relative to the scenario file)",
                     p.display()
                 ),
             ));
@@ -1364,6 +1407,12 @@ impl Scenario {
                 ),
             ));
         }
+        if let Some(p) = repeated(&m.plants) {
+            d.push(self.diag_at(
+                &["sim", "plants"],
+                format!("sim.plants lists `{p}` more than once: each plant runs once"),
+            ));
+        }
     }
 
     fn check_trajectory(&self, d: &mut Vec<Diagnostic>) {
@@ -1390,8 +1439,13 @@ impl Scenario {
                     ));
                 }
                 if centre_m.iter().chain([phase_rad]).any(|v| !v.is_finite()) {
+                    let key = if phase_rad.is_finite() {
+                        "centre_m"
+                    } else {
+                        "phase_rad"
+                    };
                     d.push(self.diag_at(
-                        &["trajectory"],
+                        &["trajectory", key],
                         "trajectory: centre_m and phase_rad must be finite".into(),
                     ));
                 }
@@ -1464,8 +1518,28 @@ impl Scenario {
                 ),
             ));
         }
+        if let Some(n) = repeated(&c.names) {
+            d.push(self.diag_at(
+                &["controller", "names"],
+                format!("controller.names lists `{n}` more than once: each controller runs once"),
+            ));
+        }
         if let Some(d0) = c.d0_m {
             self.pos(d, &["controller", "d0_m"], "controller.d0_m", d0);
+        }
+        for (key, v) in [
+            ("startup_timeout_s", c.exec.startup_timeout_s),
+            ("sample_timeout_s", c.exec.sample_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
+                d.push(self.diag_at(
+                    &["controller", "exec", key],
+                    format!(
+                        "controller.exec.{key} = {} must be in (0, 3600] s",
+                        short(v)
+                    ),
+                ));
+            }
         }
         if let Some(e) = c.eta1_min_m_s {
             self.pos(
@@ -1594,6 +1668,14 @@ impl Scenario {
             ));
         }
     }
+}
+
+/// The first entry of `v` that an earlier one repeats.
+fn repeated<T: PartialEq>(v: &[T]) -> Option<&T> {
+    v.iter()
+        .enumerate()
+        .find(|(i, x)| v[..*i].contains(x))
+        .map(|(_, x)| x)
 }
 
 fn keyref(v: &[String]) -> Vec<&str> {

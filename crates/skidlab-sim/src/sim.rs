@@ -1,6 +1,7 @@
 //! The loop: sense → estimate → control → hold → advance, once per sample.
 
 use serde::Serialize;
+use skidlab_core::num::short;
 use skidlab_core::{
     ControlTrace, Controller, Plant, PlantError, PlantTruth, PoseSample, RefSample, Reference,
     WheelTorques,
@@ -79,7 +80,7 @@ pub enum SimError {
         last_tau: WheelTorques,
     },
     /// The truth left the sane envelope.
-    #[error("diverged at t = {t_s} s on plant `{plant}`: {reason}; state {state}; last torques τ_L = {} N m, τ_R = {} N m", last_tau.tau_l_nm, last_tau.tau_r_nm)]
+    #[error("diverged at t = {t_s} s on plant `{plant}`: {reason}; state {state}; last torques τ_L = {} N m, τ_R = {} N m", short(last_tau.tau_l_nm), short(last_tau.tau_r_nm))]
     Diverged {
         /// Time [s].
         t_s: f64,
@@ -129,9 +130,11 @@ impl SimError {
         match self {
             SimError::Plant { summary, .. } => summary.clone(),
             SimError::Diverged { reason, .. } => reason.clone(),
-            // The controller's own diagnostic (sample, line sent, reply, stderr tail) is what
-            // its author needs, and holds no plant state: kept whole.
-            SimError::ControllerFailed { message, .. } => message.clone(),
+            // The first line of the controller's own diagnostic; the whole of it (line sent,
+            // reply, stderr tail) is printed when it fails and kept in the full message.
+            SimError::ControllerFailed { message, .. } => {
+                message.lines().next().unwrap_or_default().to_string()
+            }
             SimError::ControllerNonFinite { .. } => {
                 "the controller produced non-finite torques".into()
             }
@@ -172,10 +175,7 @@ fn check_truth(
             t_s: t.t_s,
             plant: plant.to_string(),
             reason,
-            state: format!(
-                "X = {} m, Y = {} m, θ = {} rad, v_x = {} m/s, v_y = {} m/s, ω = {} rad/s",
-                t.x_m, t.y_m, t.theta_rad, t.vx_m_s, t.vy_m_s, t.omega_rad_s
-            ),
+            state: t.state_text(),
             last_tau: last,
         }),
     }
@@ -287,7 +287,12 @@ pub fn run(
 fn plant_error(e: PlantError, t_s: f64, last_tau: WheelTorques) -> SimError {
     SimError::Plant {
         t_s,
-        message: e.to_string(),
+        // The diagnostic of a divergence names the torques that drove it (as `Diverged` does).
+        message: format!(
+            "{e}; last torques τ_L = {} N m, τ_R = {} N m",
+            short(last_tau.tau_l_nm),
+            short(last_tau.tau_r_nm)
+        ),
         summary: e.summary(),
         last_tau,
     }

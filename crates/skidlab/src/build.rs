@@ -78,6 +78,8 @@ impl RunSpec {
             ControllerChoice::Exec(cmd) => {
                 let mut cfg = skidlab_exec::ExecConfig::new(cmd.clone());
                 cfg.name = c.name();
+                cfg.startup_timeout_s = self.control.exec_startup_timeout_s;
+                cfg.sample_timeout_s = self.control.exec_sample_timeout_s;
                 let c = skidlab_exec::ExecController::spawn(
                     &cfg,
                     self.handshake(),

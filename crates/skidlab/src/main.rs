@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use skidlab::output::{RunFiles, RunFilesWritten, check_target, write_json_for};
 use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
-use skidlab_core::num::short;
+use skidlab_core::num::{fixed, short};
 use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
 
 /// A list-valued flag: `--plant` (`reduced`, `planar`, `rapier`, `all`, or a comma-separated
@@ -336,9 +336,12 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
                         .into(),
                 ));
             }
-            if let Some(p) = robots.iter().find(|p| !p.is_file()) {
+            if let Some((p, why)) = robots
+                .iter()
+                .find_map(|p| skidlab_core::io::not_a_file(p).map(|w| (p, w)))
+            {
                 return Err(Failure::Input(format!(
-                    "error: invalid value `{}` for `--robots`: no such file",
+                    "error: invalid value `{}` for `--robots`: {why}",
                     p.display()
                 )));
             }
@@ -678,20 +681,30 @@ fn print_summary(r: &RunReport) {
     );
     for run in &r.runs {
         let m = &run.metrics;
-        let opt = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
+        let opt = |v: Option<f64>| v.map(|x| fixed(x, 4)).unwrap_or_else(|| "-".into());
         skidlab::outln!(
-            "{:<9} {:<15} {:>11.5} {:>12.3e} {:>11} {:>10} {:>11.3} {:>9}",
+            "{:<9} {:<15} {:>11} {:>12.3e} {:>11} {:>10} {:>11} {:>9}",
             run.plant,
             run.controller,
-            m.rms_error_m,
+            fixed(m.rms_error_m, 5),
             m.final_error_m,
             opt(m.overshoot_m),
             opt(m.settling_time_s),
-            m.max_abs_torque_nm,
+            fixed(m.max_abs_torque_nm, 3),
             opt(m.x_icr_final_m)
         );
         if run.error.is_some() {
             skidlab::outln!("  ! {}", skidlab::runner::stop_line(run));
+            // An external controller's diagnostic goes on past its first line (the line sent,
+            // the reply, its stderr): shown here once, indented; the list at the end keeps one
+            // line per run.
+            if let (Some(e), Some(first)) = (&run.error, &run.stop_reason)
+                && let Some(rest) = e.strip_prefix(first.as_str())
+            {
+                for l in rest.lines().filter(|l| !l.trim().is_empty()) {
+                    skidlab::outln!("    {l}");
+                }
+            }
         }
     }
 }

@@ -159,9 +159,14 @@ fn temp_beside(target: &Path, ext: Option<&str>) -> Result<NamedTempFile, Failur
         Some(x) => format!(".partial.{x}"),
         None => ".partial".to_string(),
     };
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(&suffix)
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(&suffix);
+    // The file becomes an output: the mode of any file the user creates (0666 less the
+    // umask), not tempfile's owner-only 0600.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let tmp = builder
         .tempfile_in(dir)
         .map_err(|e| io_err(&dir.join(format!(".{name}.*{suffix}")), e))?;
     // Marks the file as live; cannot fail on a file nobody else has seen yet.

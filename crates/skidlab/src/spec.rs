@@ -66,6 +66,10 @@ pub struct ControlSettings {
     pub estimator: EstimatorConfig,
     /// `robust`'s traction limit factor (0 disables it).
     pub traction_limit_factor: f64,
+    /// External controllers' `ready` timeout [s].
+    pub exec_startup_timeout_s: f64,
+    /// External controllers' per-sample timeout [s].
+    pub exec_sample_timeout_s: f64,
 }
 
 /// Everything a run needs, resolved once from a scenario and the overrides.
@@ -150,6 +154,55 @@ pub fn with_speed(mut t: Trajectory, v: f64) -> Trajectory {
         Trajectory::LaneChange { speed_m_s, .. } => *speed_m_s = v,
     }
     t
+}
+
+/// Rapier's ground is a square of ±`ground_half_extent_m`: a start off it, or a reference
+/// that leaves it within the run, would only end in a fall; both are refused before the run,
+/// at their scenario key.
+fn check_on_ground(
+    sc: &Scenario,
+    physics: &skidlab_physics::RapierOptions,
+    trajectory: &Trajectory,
+    duration_s: f64,
+) -> Result<(), Failure> {
+    // The start keeps 2 m to the edge (the physics plant's own check), the reference 1 m.
+    let half_m = physics.ground_half_extent_m;
+    let off = |p: [f64; 2], margin_m: f64| p[0].abs().max(p[1].abs()) > half_m - margin_m;
+    let pose = sc.spec.vehicle.initial_pose;
+    if off([pose[0], pose[1]], 2.0) {
+        return Err(sc
+            .error_at(
+                &["vehicle", "initial_pose"],
+                format!(
+                    "vehicle.initial_pose = {}: the start is off rapier's ground, which extends ±{} m in x and y (start within ±{} m, or run without the rapier plant)",
+                    skidlab_core::num::short_list(&pose),
+                    skidlab_core::num::short(half_m),
+                    skidlab_core::num::short(half_m - 2.0)
+                ),
+            )
+            .into());
+    }
+    // At most 100 000 samples of the reference, at least one per second of the run.
+    let n = (duration_s.ceil() as u64).clamp(1, 100_000);
+    for k in 0..=n {
+        let t = duration_s * k as f64 / n as f64;
+        let p = trajectory.eval(t).p_m;
+        if off(p, 1.0) {
+            return Err(sc
+                .error_at(
+                    &["trajectory"],
+                    format!(
+                        "trajectory: the reference reaches ({}, {}) m at t = {} s, off rapier's ground, which extends ±{} m in x and y (shorten the run with --duration, or run without the rapier plant)",
+                        skidlab_core::num::short(p[0]),
+                        skidlab_core::num::short(p[1]),
+                        skidlab_core::num::short(t),
+                        skidlab_core::num::short(half_m)
+                    ),
+                )
+                .into());
+        }
+    }
+    Ok(())
 }
 
 /// The base material (scenario preset and overrides, then `--terrain` and `--mu`) and the
@@ -279,6 +332,8 @@ fn resolve_control(s: &ScenarioSpec) -> ControlSettings {
             }),
         },
         traction_limit_factor: c.traction_limit_factor,
+        exec_startup_timeout_s: c.exec.startup_timeout_s,
+        exec_sample_timeout_s: c.exec.sample_timeout_s,
     }
 }
 
@@ -472,6 +527,11 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     };
     let trajectory = resolve_trajectory(sc, ov, &sim)?;
     let validation = resolve_validation(s, &vehicle, terrain.mu);
+    let plants = ov.plants.clone().unwrap_or_else(|| s.sim.plants.clone());
+    let physics = resolve_physics(s, &sim);
+    if plants.contains(&PlantKind::Rapier) {
+        check_on_ground(sc, &physics, &trajectory, sim.duration_s)?;
+    }
     Ok(RunSpec {
         scenario_path: sc.path.clone(),
         scenario_name: s.name.clone(),
@@ -489,11 +549,11 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
         trajectory,
         integrator: resolve_integrator(s),
         control: resolve_control(s),
-        physics: resolve_physics(s, &sim),
+        physics,
         sim,
         validation,
         timeseries_every: s.outputs.timeseries_every as u64,
-        plants: ov.plants.clone().unwrap_or_else(|| s.sim.plants.clone()),
+        plants,
         controllers: ov
             .controllers
             .clone()

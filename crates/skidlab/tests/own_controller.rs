@@ -111,3 +111,60 @@ fn a_failing_external_controller_stops_the_run_with_a_diagnostic() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// `[controller.exec] sample_timeout_s` sets the per-sample timeout: a controller that takes
+/// 1.5 s for its first reply passes with the default 2 s and stops the run at sample 0 with
+/// 0.3 s.
+#[test]
+fn the_scenario_sets_the_external_controllers_timeouts() {
+    let root = common::root();
+    let dir = temp("exec-timeout");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let py = dir.join("slow.py");
+    std::fs::write(
+        &py,
+        "import sys, json, time\n\
+         print(json.dumps({'type': 'ready'}), flush=True)\n\
+         sys.stdin.readline()\n\
+         for line in sys.stdin:\n\
+         \x20   m = json.loads(line)\n\
+         \x20   if m['type'] == 'end':\n\
+         \x20       break\n\
+         \x20   if m['k'] == 0:\n\
+         \x20       time.sleep(1.5)\n\
+         \x20   print(json.dumps({'k': m['k'], 'tau_l_nm': 0.0, 'tau_r_nm': 0.0}), flush=True)\n",
+    )
+    .expect("script");
+    let base = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
+    let robot = root.join("robots/p3at.urdf");
+    let base = base.replace(
+        "\"../robots/p3at.urdf\"",
+        &format!("{:?}", robot.display().to_string()),
+    );
+    let cmd = format!("exec:python3 {}", py.display());
+    for (tag, section, want_code) in [
+        ("default", String::new(), 0),
+        (
+            "short",
+            "\n[controller.exec]\nsample_timeout_s = 0.3\n".to_string(),
+            1,
+        ),
+    ] {
+        let sc = dir.join(format!("{tag}.toml"));
+        std::fs::write(&sc, format!("{base}{section}")).expect("write scenario");
+        let out_dir = dir.join(format!("out-{tag}"));
+        let (code, out) = common::skidlab(&common::plant_args(
+            "run",
+            sc.to_str().expect("utf-8"),
+            "reduced",
+            &cmd,
+            "0.01",
+            &["--out", out_dir.to_str().expect("utf-8")],
+        ));
+        assert_eq!(code, want_code, "{tag}: {out}");
+        if want_code == 1 {
+            assert!(out.contains("no reply within 0.3 s"), "{tag}: {out}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

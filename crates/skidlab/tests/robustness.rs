@@ -46,7 +46,13 @@ fn divergence_stops_with_a_diagnostic_and_readable_outputs() {
     let run = &m["runs"][0];
     assert_eq!(run["completed"], serde_json::Value::Bool(false));
     let err = run["error"].as_str().expect("the diagnostic");
-    for needle in ["left its envelope at t = ", "state", "x_m"] {
+    // Time, the state in units and the torques that drove it (no Debug dump).
+    for needle in [
+        "left its envelope at t = ",
+        "state X = ",
+        " m/s, ω = ",
+        "last torques τ_L = ",
+    ] {
         assert!(
             err.contains(needle),
             "metrics.json error lacks `{needle}`: {err}"

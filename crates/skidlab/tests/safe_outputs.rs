@@ -673,3 +673,27 @@ fn the_testbed_outputs_are_locked_and_refuse_links() {
     assert!(partials(&d).is_empty() && partials(&out).is_empty());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Outputs get the mode of any file the user creates (0666 less the umask), not the temporary
+/// file's owner-only 0600: `metrics.json` and `timeseries.csv` must be readable by whoever
+/// may read a file `File::create` makes in the same folder.
+#[cfg(unix)]
+#[test]
+fn outputs_have_the_mode_of_a_created_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let out = tmp("mode");
+    let (code, err) = quick_run(&out, &[]);
+    assert_eq!(code, 0, "{err}");
+    let reference = out.join("reference-file");
+    std::fs::File::create(&reference).expect("create");
+    let mode = |p: &Path| std::fs::metadata(p).expect("stat").permissions().mode() & 0o777;
+    let want = mode(&reference);
+    for f in ["metrics.json", "timeseries.csv"] {
+        assert_eq!(
+            mode(&out.join(f)),
+            want,
+            "{f}: mode {:o}, a created file gets {want:o}",
+            mode(&out.join(f))
+        );
+    }
+}
