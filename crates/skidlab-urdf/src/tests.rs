@@ -231,3 +231,54 @@ fn messages_name_source_link_and_value() {
         "{msg}"
     );
 }
+
+#[test]
+fn other_urdf_rs_errors_carry_the_line_of_the_refused_element() {
+    // URDF 1.1 refuses an origin with both rpy and quat_xyzw; the pass does not check it,
+    // urdf-rs does, and the joint it is in is found by parsing each element alone.
+    let text = tricky()
+        .replace(
+            r#"<robot name="tricky">"#,
+            r#"<robot name="tricky" version="1.1">"#,
+        )
+        .replace(
+            r#"<origin xyz="0 0 0.1"/></joint>"#,
+            r#"<origin xyz="0 0 0.1" rpy="0 0 0" quat_xyzw="0 0 0 1"/></joint>"#,
+        );
+    let err = parse_vehicle(&text, "q.urdf").expect_err("rpy and quat");
+    let m = err.to_string();
+    assert!(matches!(err, UrdfError::Syntax { line: 10, .. }), "{m}");
+    assert!(
+        m.starts_with("q.urdf:10:11: in <joint>: joint `footprint_joint`: urdf-rs:")
+            && m.contains("quat_xyzw"),
+        "{m}"
+    );
+}
+
+#[test]
+fn repeated_limit_and_second_shape_are_warned_and_the_first_used() {
+    let text = tricky()
+        .replace(
+            r#"<limit lower="-10" upper="10" effort="10" velocity="10"/>"#,
+            r#"<limit lower="-10" upper="10" effort="10" velocity="10"/><limit effort="99" velocity="1"/>"#,
+        )
+        .replacen(
+            r#"<geometry><cylinder radius="0.1" length="0.05"/>"#,
+            r#"<geometry><cylinder radius="0.1" length="0.05"/><box size="9 9 9"/>"#,
+            1,
+        );
+    let (_, v) = parse_vehicle(&text, "t").expect("loads");
+    assert_eq!(v.torque_limit.side_nm, 20.0);
+    assert!((v.params.r() - 0.1).abs() < TOL);
+    let dup: Vec<&str> = v
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("used the first"))
+        .map(|w| w.message.as_str())
+        .collect();
+    assert_eq!(dup.len(), 5, "{dup:?}");
+    assert!(
+        dup.iter().any(|m| m.contains("second shape <box>")),
+        "{dup:?}"
+    );
+}

@@ -450,12 +450,37 @@ pub fn parse_vehicle_with(
         });
     }
     let scan = crate::xml::scan(text, source)?;
-    let robot = urdf_rs::read_from_string(&scan.cleaned).map_err(|e| UrdfError::Parse {
-        path: source.to_owned(),
-        message: format!("urdf-rs: {e}"),
-    })?;
+    let robot = urdf_rs::read_from_string(&scan.cleaned)
+        .map_err(|e| urdf_rs_error(&scan, source, &e.to_string()))?;
     let vehicle = crate::derive::derive(&robot, source, Some(&scan), urdf_dir, opts)?;
     Ok((robot, vehicle))
+}
+
+/// The error of urdf-rs on the cleaned text, with the line and column of the first link or
+/// joint that urdf-rs refuses on its own (each is parsed alone under the file's own
+/// `<robot>` tag); without a position when none is refused alone.
+fn urdf_rs_error(scan: &Scan, source: &str, message: &str) -> UrdfError {
+    let head = scan.cleaned.get(..scan.robot_tag.1).unwrap_or("");
+    if !head.trim_end().ends_with("/>") {
+        for t in &scan.top {
+            let Some(body) = scan.cleaned.get(t.range.0..t.range.1) else {
+                continue;
+            };
+            if let Err(e) = urdf_rs::read_from_string(&format!("{head}{body}</robot>")) {
+                return UrdfError::Syntax {
+                    path: source.to_owned(),
+                    line: t.pos.line,
+                    column: t.pos.column,
+                    element: t.kind.to_owned(),
+                    message: format!("{} `{}`: urdf-rs: {e}", t.kind, t.name),
+                };
+            }
+        }
+    }
+    UrdfError::Parse {
+        path: source.to_owned(),
+        message: format!("urdf-rs: {message}"),
+    }
 }
 
 /// Derives the skid-steer vehicle from an already parsed robot with the default options

@@ -1,6 +1,9 @@
 //! The positioned XML pass that runs before urdf-rs: input limits (size, nesting depth), the
-//! line and column of every link, joint and `<inertia>`, attribute checks that name the element
-//! and its position, and text that ROS's parser ignores (blanked out, with a warning).
+//! line and column of every link, joint and `<inertia>`, attribute and child checks that name
+//! the element and its position, text that ROS's parser ignores (blanked out, with a warning)
+//! and repeated single-valued children (a second shape in `<geometry>`, a second `<limit>`):
+//! ROS's urdfdom reads the first and ignores the rest, urdf-rs refuses them, so every one
+//! after the first is blanked out, with a warning.
 //!
 //! urdf-rs reports neither line nor column and parses recursively; this pass uses quick-xml's
 //! streaming reader, so a 30 000-deep document is refused here without deep recursion.
@@ -41,16 +44,34 @@ pub(crate) struct LinkPos {
     pub inertia: Option<Pos>,
 }
 
+/// A `<link>` or `<joint>` under `<robot>`: where it is in the text.
+#[derive(Debug, Clone)]
+pub(crate) struct TopElement {
+    /// `link` or `joint`.
+    pub kind: &'static str,
+    /// Its `name` attribute.
+    pub name: String,
+    /// Position of its start tag.
+    pub pos: Pos,
+    /// Byte range of the whole element (start tag to end tag).
+    pub range: (usize, usize),
+}
+
 /// What the pass found.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Scan {
-    /// The text handed to urdf-rs: the input with ignored text blanked out (same length and
-    /// line structure, so positions stay valid).
+    /// The text handed to urdf-rs: the input with ignored text and repeated elements blanked
+    /// out byte for byte (same length and line structure, so byte offsets stay valid).
     pub cleaned: String,
     pub links: HashMap<String, LinkPos>,
     pub joints: HashMap<String, Pos>,
-    /// (position, message) of every ignored piece of text.
+    /// (position, message) of every ignored piece of text or repeated element, in document
+    /// order.
     pub ignored_text: Vec<(Pos, String)>,
+    /// Byte range of the `<robot ...>` start tag.
+    pub robot_tag: (usize, usize),
+    /// Every link and joint under `<robot>`, in document order.
+    pub top: Vec<TopElement>,
 }
 
 /// Maps byte offsets to line:column.
@@ -149,7 +170,74 @@ const REQUIRED: &[(&str, &str, &str)] = &[
     ("cylinder", "geometry", "length"),
     ("sphere", "geometry", "radius"),
     ("mesh", "geometry", "filename"),
+    // urdf-rs refuses these without the attribute (ROS's urdfdom too).
+    ("inertia", "inertial", "ixx"),
+    ("inertia", "inertial", "ixy"),
+    ("inertia", "inertial", "ixz"),
+    ("inertia", "inertial", "iyy"),
+    ("inertia", "inertial", "iyz"),
+    ("inertia", "inertial", "izz"),
+    ("axis", "joint", "xyz"),
+    ("limit", "joint", "velocity"),
+    ("mimic", "joint", "joint"),
+    ("safety_controller", "joint", "k_velocity"),
+    ("capsule", "geometry", "radius"),
+    ("capsule", "geometry", "length"),
+    ("material", "visual", "name"),
+    ("material", "robot", "name"),
+    ("color", "material", "rgba"),
+    ("texture", "material", "filename"),
 ];
+
+/// Required children: (element, child); a shape is any of [`SHAPES`].
+const REQUIRED_CHILDREN: &[(&str, &str)] = &[
+    ("joint", "parent"),
+    ("joint", "child"),
+    ("inertial", "mass"),
+    ("inertial", "inertia"),
+    ("visual", "geometry"),
+    ("collision", "geometry"),
+    ("geometry", "shape"),
+];
+
+/// The shapes of `<geometry>`: exactly one is read.
+const SHAPES: &[&str] = &["box", "cylinder", "sphere", "mesh", "capsule"];
+
+/// Children of which ROS's urdfdom reads only the first (`FirstChildElement`) and urdf-rs
+/// refuses a second (`duplicate field`, or for a second shape `Expected token EndElement`):
+/// (parent, child). A shape counts as the child `shape`.
+const SINGLE: &[(&str, &str)] = &[
+    ("link", "inertial"),
+    ("inertial", "origin"),
+    ("inertial", "mass"),
+    ("inertial", "inertia"),
+    ("visual", "origin"),
+    ("visual", "geometry"),
+    ("visual", "material"),
+    ("collision", "origin"),
+    ("collision", "geometry"),
+    ("geometry", "shape"),
+    ("material", "color"),
+    ("material", "texture"),
+    ("joint", "origin"),
+    ("joint", "parent"),
+    ("joint", "child"),
+    ("joint", "axis"),
+    ("joint", "limit"),
+    ("joint", "calibration"),
+    ("joint", "dynamics"),
+    ("joint", "mimic"),
+    ("joint", "safety_controller"),
+];
+
+/// The key of `child` in the single-valued table under `parent` (`shape` for a shape).
+fn child_key<'n>(parent: &str, child: &'n str) -> &'n str {
+    if parent == "geometry" && SHAPES.contains(&child) {
+        "shape"
+    } else {
+        child
+    }
+}
 
 const JOINT_TYPES: &[&str] = &[
     "revolute",
@@ -165,6 +253,12 @@ struct Frame {
     name: String,
     urdf: bool,
     pos: Pos,
+    /// Byte offset of its start tag.
+    start: usize,
+    /// The URDF children read so far: (key, element name, position).
+    children: Vec<(String, String, Pos)>,
+    /// A repeated single-valued element (or inside one): blanked out whole, not checked.
+    dropped: bool,
 }
 
 /// The state of the pass: open elements, what has been found, text ranges to blank.
@@ -174,6 +268,8 @@ struct Scanner<'a> {
     out: Scan,
     blank: Vec<(usize, usize)>,
     current_link: Option<String>,
+    /// The link or joint being read: (kind, name).
+    current_top: Option<(&'static str, String)>,
     saw_robot: bool,
 }
 
@@ -189,9 +285,16 @@ impl Scanner<'_> {
         }
     }
 
-    /// An opening (or empty) element at `pos`: depth limit, the root must be `<robot>`, the
-    /// checks of a URDF element; pushed unless it is empty.
-    fn open(&mut self, e: &BytesStart<'_>, is_empty: bool, pos: Pos) -> Result<(), UrdfError> {
+    /// An opening (or empty) element at `pos`, whose text spans `range`: depth limit, the
+    /// root must be `<robot>`, the checks of a URDF element, repeated single-valued children;
+    /// pushed unless it is empty.
+    fn open(
+        &mut self,
+        e: &BytesStart<'_>,
+        is_empty: bool,
+        pos: Pos,
+        range: (usize, usize),
+    ) -> Result<(), UrdfError> {
         let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
         if self.stack.len() + 1 > MAX_DEPTH {
             return Err(self.err(
@@ -206,6 +309,7 @@ impl Scanner<'_> {
             None => true,
             Some(p) => p.urdf && URDF_ELEMENTS.contains(&name.as_str()),
         };
+        let mut dropped = parent.is_some_and(|p| p.dropped);
         if parent.is_none() {
             if name != "robot" {
                 return Err(self.err(
@@ -215,33 +319,143 @@ impl Scanner<'_> {
                 ));
             }
             self.saw_robot = true;
+            self.out.robot_tag = range;
         }
-        if urdf {
-            check_element(
-                e,
-                &name,
-                &parent_name,
-                pos,
-                &mut self.out,
-                &mut self.current_link,
-            )
-            .map_err(|m| self.err(pos, &name, m))?;
+        if urdf && !dropped {
+            let key = child_key(&parent_name, &name).to_owned();
+            let first = self.stack.last().and_then(|p| {
+                SINGLE
+                    .contains(&(p.name.as_str(), key.as_str()))
+                    .then(|| p.children.iter().find(|c| c.0 == key))
+                    .flatten()
+                    .cloned()
+            });
+            if let Some((_, first_name, first_pos)) = first {
+                dropped = true;
+                let msg = self.repeated_message(&name, &parent_name, &first_name, first_pos);
+                self.out.ignored_text.push((pos, msg));
+                if is_empty {
+                    self.blank.push(range);
+                }
+            } else {
+                if let Some(p) = self.stack.last_mut() {
+                    p.children.push((key, name.clone(), pos));
+                }
+                check_element(
+                    e,
+                    &name,
+                    &parent_name,
+                    pos,
+                    &mut self.out,
+                    &mut self.current_link,
+                )
+                .map_err(|m| self.err(pos, &name, m))?;
+                if parent_name == "robot" && (name == "link" || name == "joint") {
+                    let kind = if name == "link" { "link" } else { "joint" };
+                    let n = attr(e, "name").ok().flatten().unwrap_or_default();
+                    self.current_top = Some((kind, n.clone()));
+                    self.out.top.push(TopElement {
+                        kind,
+                        name: n,
+                        pos,
+                        range,
+                    });
+                }
+                if is_empty {
+                    self.check_children(&name, &[], pos)?;
+                }
+            }
         }
         if !is_empty {
-            self.stack.push(Frame { name, urdf, pos });
+            self.stack.push(Frame {
+                name,
+                urdf,
+                pos,
+                start: range.0,
+                children: Vec::new(),
+                dropped,
+            });
         } else if name == "link" && parent_name == "robot" {
             self.current_link = None;
         }
         Ok(())
     }
 
-    /// A closing element.
-    fn close(&mut self, e: &BytesEnd<'_>) {
+    /// The warning for a repeated `<name>` in `<parent>` whose first is `<first>` at `at`.
+    fn repeated_message(&self, name: &str, parent: &str, first: &str, at: Pos) -> String {
+        let owner = match &self.current_top {
+            Some((kind, n)) if parent != *kind => format!(" of {kind} `{n}`"),
+            Some((_, n)) => format!(" `{n}`"),
+            None => String::new(),
+        };
+        if parent == "geometry" {
+            format!(
+                "<geometry>{owner} has a second shape <{name}>: used the first, <{first}> at \
+                 line {at}, as ROS does; <{name}> ignored"
+            )
+        } else {
+            format!(
+                "<{parent}>{owner} has a second <{name}>: used the first, at line {at}, as ROS \
+                 does; this one ignored"
+            )
+        }
+    }
+
+    /// The children a URDF element must have (urdf-rs and urdfdom refuse it without them).
+    fn check_children(
+        &self,
+        name: &str,
+        children: &[(String, String, Pos)],
+        pos: Pos,
+    ) -> Result<(), UrdfError> {
+        for (el, child) in REQUIRED_CHILDREN {
+            if *el == name && !children.iter().any(|c| c.0 == *child) {
+                let owner = match &self.current_top {
+                    Some((kind, n)) if name != *kind => format!(" of {kind} `{n}`"),
+                    Some((_, n)) => format!(" `{n}`"),
+                    None => String::new(),
+                };
+                let what = if *child == "shape" {
+                    format!("a shape ({})", SHAPES.join(", "))
+                } else {
+                    format!("a <{child}>")
+                };
+                return Err(self.err(
+                    pos,
+                    name,
+                    format!("<{name}>{owner} has no {what}; ROS's parser requires it too"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A closing element ending at byte `end`.
+    fn close(&mut self, e: &BytesEnd<'_>, end: usize) -> Result<(), UrdfError> {
         let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
-        self.stack.pop();
+        let Some(frame) = self.stack.pop() else {
+            return Ok(());
+        };
+        let parent_dropped = self.stack.last().is_some_and(|p| p.dropped);
+        if frame.dropped && !parent_dropped {
+            self.blank.push((frame.start, end));
+        }
+        if frame.urdf && !frame.dropped {
+            self.check_children(&frame.name, &frame.children, frame.pos)?;
+            if self.stack.len() == 1
+                && let Some(t) = self.out.top.last_mut()
+                && t.range.0 == frame.start
+            {
+                t.range.1 = end;
+            }
+        }
         if name == "link" && self.stack.len() == 1 {
             self.current_link = None;
         }
+        if self.stack.len() == 1 {
+            self.current_top = None;
+        }
+        Ok(())
     }
 }
 
@@ -256,6 +470,7 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
         out: Scan::default(),
         blank: Vec::new(),
         current_link: None,
+        current_top: None,
         saw_robot: false,
     };
     loop {
@@ -273,13 +488,15 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
             }
         };
         let pos = lines.pos(start);
+        let range = (offset(start), offset(reader.buffer_position()));
         match event {
-            Event::Start(e) => sc.open(&e, false, pos)?,
-            Event::Empty(e) => sc.open(&e, true, pos)?,
-            Event::End(e) => sc.close(&e),
+            Event::Start(e) => sc.open(&e, false, pos, range)?,
+            Event::Empty(e) => sc.open(&e, true, pos, range)?,
+            Event::End(e) => sc.close(&e, range.1)?,
             Event::Text(t) => {
                 if let Some(top) = sc.stack.last()
                     && top.urdf
+                    && !top.dropped
                 {
                     let end = reader.buffer_position();
                     let (blank, out) = (&mut sc.blank, &mut sc.out);
@@ -313,21 +530,24 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
     Ok(out)
 }
 
-/// `text` with the byte ranges `blank` replaced by spaces (newlines kept).
+/// A reader offset as a byte index.
+fn offset(o: u64) -> usize {
+    usize::try_from(o).unwrap_or(usize::MAX)
+}
+
+/// `text` with the byte ranges `blank` replaced by spaces byte for byte (newlines kept), so
+/// that byte offsets of the original text are valid in the result.
 fn blanked(text: &str, blank: Vec<(usize, usize)>) -> String {
-    let mut cleaned = text.to_owned();
-    for (b, e) in blank.into_iter().rev() {
-        if let Some(seg) = text.get(b..e) {
-            let spaces: String = seg
-                .chars()
-                .map(|c| if c == '\n' { '\n' } else { ' ' })
-                .collect();
-            // Replacing characters by single-byte spaces may shorten the text; positions of
-            // later elements are taken from the original text, so that does not matter.
-            cleaned.replace_range(b..e, &spaces);
+    let mut bytes = text.as_bytes().to_vec();
+    for (b, e) in blank {
+        if let Some(seg) = bytes.get_mut(b..e.min(text.len())) {
+            for c in seg.iter_mut().filter(|c| **c != b'\n') {
+                *c = b' ';
+            }
         }
     }
-    cleaned
+    // Ranges start and end at markup (`<`, `>`), so no character is cut; lossy anyway.
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 /// Records non-blank text inside a URDF element: blanked in the cleaned text, warned.
@@ -490,6 +710,167 @@ mod tests {
                 );
             }
             other => panic!("{other:?}"),
+        }
+    }
+
+    /// A robot with every single-valued child once (distinct values, so each snippet is
+    /// unique in the text).
+    const FULL: &str = r#"<robot name="r"><link name="a"><inertial><origin xyz="0 0 1"/><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial><visual><origin xyz="0 0 2"/><geometry><box size="1 1 2"/></geometry><material name="m"><color rgba="1 1 1 1"/><texture filename="t.png"/></material></visual><collision><origin xyz="0 0 3"/><geometry><box size="1 1 3"/></geometry></collision></link><link name="b"/><joint name="j" type="revolute"><origin xyz="0 0 4"/><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/><calibration rising="0"/><dynamics damping="0"/><mimic joint="k"/><safety_controller k_velocity="1"/></joint></robot>"#;
+
+    /// (parent, child, snippet in [`FULL`]) of every single-valued child.
+    const SINGLE_CASES: &[(&str, &str, &str)] = &[
+        ("link", "inertial", "<inertial>"),
+        ("inertial", "origin", r#"<origin xyz="0 0 1"/>"#),
+        ("inertial", "mass", r#"<mass value="1"/>"#),
+        (
+            "inertial",
+            "inertia",
+            r#"<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>"#,
+        ),
+        ("visual", "origin", r#"<origin xyz="0 0 2"/>"#),
+        (
+            "visual",
+            "geometry",
+            r#"<geometry><box size="1 1 2"/></geometry>"#,
+        ),
+        (
+            "visual",
+            "material",
+            r#"<material name="m"><color rgba="1 1 1 1"/><texture filename="t.png"/></material>"#,
+        ),
+        ("collision", "origin", r#"<origin xyz="0 0 3"/>"#),
+        (
+            "collision",
+            "geometry",
+            r#"<geometry><box size="1 1 3"/></geometry>"#,
+        ),
+        ("geometry", "box", r#"<box size="1 1 3"/>"#),
+        ("material", "color", r#"<color rgba="1 1 1 1"/>"#),
+        ("material", "texture", r#"<texture filename="t.png"/>"#),
+        ("joint", "origin", r#"<origin xyz="0 0 4"/>"#),
+        ("joint", "parent", r#"<parent link="a"/>"#),
+        ("joint", "child", r#"<child link="b"/>"#),
+        ("joint", "axis", r#"<axis xyz="0 1 0"/>"#),
+        (
+            "joint",
+            "limit",
+            r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+        ),
+        ("joint", "calibration", r#"<calibration rising="0"/>"#),
+        ("joint", "dynamics", r#"<dynamics damping="0"/>"#),
+        ("joint", "mimic", r#"<mimic joint="k"/>"#),
+        (
+            "joint",
+            "safety_controller",
+            r#"<safety_controller k_velocity="1"/>"#,
+        ),
+    ];
+
+    #[test]
+    fn repeated_single_children_are_refused_by_urdf_rs_and_dropped_here() {
+        urdf_rs::read_from_string(FULL).expect("the full robot parses");
+        for (parent, child, snippet) in SINGLE_CASES {
+            let twice = if *snippet == "<inertial>" {
+                let whole = FULL
+                    .split_once("<inertial>")
+                    .and_then(|(_, r)| r.split_once("</inertial>"))
+                    .map(|(inner, _)| format!("<inertial>{inner}</inertial>"))
+                    .expect("inertial");
+                FULL.replacen(&whole, &format!("{whole}\n{whole}"), 1)
+            } else if *parent == "geometry" {
+                FULL.replacen(
+                    snippet,
+                    &format!("{snippet}\n<cylinder radius=\"1\" length=\"1\"/>"),
+                    1,
+                )
+            } else {
+                FULL.replacen(snippet, &format!("{snippet}\n{snippet}"), 1)
+            };
+            assert_ne!(twice, FULL, "{parent}/{child}");
+            assert!(
+                urdf_rs::read_from_string(&twice).is_err(),
+                "urdf-rs accepts a repeated <{child}> in <{parent}>"
+            );
+            let s = scan(&twice, "dup.urdf").unwrap_or_else(|e| panic!("{parent}/{child}: {e}"));
+            assert_eq!(s.cleaned.len(), twice.len());
+            urdf_rs::read_from_string(&s.cleaned)
+                .unwrap_or_else(|e| panic!("{parent}/{child}: cleaned text refused: {e}"));
+            assert_eq!(
+                s.ignored_text.len(),
+                1,
+                "{parent}/{child}: {:?}",
+                s.ignored_text
+            );
+            let (pos, m) = &s.ignored_text[0];
+            assert_eq!(pos.line, 2, "{parent}/{child}");
+            assert!(
+                m.contains(&format!("<{parent}>"))
+                    && m.contains("used the first")
+                    && m.contains("as ROS does"),
+                "{m}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_first_of_repeated_children_is_kept() {
+        let text = "<robot name=\"r\"><link name=\"a\"><collision><geometry>\n  <cylinder radius=\"0.1\" length=\"0.2\"/>\n  <box size=\"1 2 3\"/></geometry></collision></link>\n<link name=\"b\"/><joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/>\n<limit effort=\"5\" velocity=\"1\"/>\n<limit effort=\"7\" velocity=\"2\"/></joint></robot>";
+        let s = scan(text, "t.urdf").expect("scan");
+        let r = urdf_rs::read_from_string(&s.cleaned).expect("cleaned parses");
+        assert!(matches!(
+            r.links[0].collision[0].geometry,
+            urdf_rs::Geometry::Cylinder { radius, .. } if radius == 0.1
+        ));
+        assert_eq!(r.joints[0].limit.effort, 5.0);
+        let m: Vec<String> = s
+            .ignored_text
+            .iter()
+            .map(|(p, m)| format!("{p} {m}"))
+            .collect();
+        assert!(
+            m[0].starts_with("3:3 <geometry> of link `a` has a second shape <box>"),
+            "{m:?}"
+        );
+        assert!(m[0].contains("<cylinder> at line 2:3"), "{m:?}");
+        assert!(
+            m[1].starts_with("6:1 <joint> `j` has a second <limit>: used the first, at line 5:1"),
+            "{m:?}"
+        );
+    }
+
+    #[test]
+    fn attributes_and_children_urdf_rs_needs_are_checked_with_their_position() {
+        for (from, to) in [
+            (r#" ixz="0""#, ""),
+            (r#" velocity="1""#, ""),
+            (r#"<axis xyz="0 1 0"/>"#, "<axis/>"),
+            (r#"<mimic joint="k"/>"#, "<mimic/>"),
+            (r#" k_velocity="1""#, ""),
+            (r#"<material name="m">"#, "<material>"),
+            (r#" rgba="1 1 1 1""#, ""),
+            (r#" filename="t.png""#, ""),
+            (r#"<parent link="a"/>"#, ""),
+            (r#"<mass value="1"/>"#, ""),
+            (
+                r#"<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>"#,
+                "",
+            ),
+            (r#"<box size="1 1 3"/>"#, ""),
+            (r#"<geometry><box size="1 1 2"/></geometry>"#, ""),
+        ] {
+            let text = FULL.replacen(from, to, 1);
+            assert_ne!(text, FULL, "{from}");
+            assert!(
+                urdf_rs::read_from_string(&text).is_err(),
+                "urdf-rs accepts it without {from}"
+            );
+            match scan(&text, "t.urdf") {
+                Err(e @ UrdfError::Syntax { .. }) => {
+                    let m = e.to_string();
+                    assert!(m.starts_with("t.urdf:1:"), "{m}");
+                }
+                other => panic!("without {from}: {other:?}"),
+            }
         }
     }
 }
