@@ -15,8 +15,8 @@ use crate::frame::{
 use crate::mesh::{MeshResolver, ros_package_path};
 use crate::tree::Tree;
 use crate::vehicle::{
-    LoadOptions, LockedJoint, Placement, RADIUS_TOLERANCE_M, RigidPart, Shape, ShapeKind,
-    TorqueLimit, Vehicle, Warning, WheelInfo, static_loads_n,
+    LoadOptions, LockedJoint, MAX_WHEEL_RADIUS_M, Placement, RADIUS_TOLERANCE_M, RigidPart, Shape,
+    ShapeKind, TorqueLimit, Vehicle, Warning, WheelInfo, static_loads_n,
 };
 use crate::xml::{Pos, Scan};
 
@@ -148,9 +148,40 @@ impl<'a> Ctx<'a> {
                 .all(|v| *v == 0.0))
     }
 
+    /// The fixed joint whose child link `l` is (the link is merged into its parent).
+    fn fixed_parent_joint(&self, l: usize) -> Option<&'a urdf_rs::Joint> {
+        let j = self.tree.parent_joint.get(l).copied().flatten()?;
+        self.joint(j).filter(|j| j.joint_type == JointType::Fixed)
+    }
+
+    /// Why link `l` cannot be massless or a point mass: it is the root or moves on its own
+    /// joint (`; ...`).
+    fn needs_own_inertia(&self, l: usize) -> String {
+        let name = self.link_name(l);
+        let how = match self.tree.parent_joint.get(l).copied().flatten() {
+            Some(j) => {
+                let joint = self.joint(j);
+                format!(
+                    "moves on its own {} joint `{}`",
+                    joint
+                        .map(|j| format!("{:?}", j.joint_type).to_ascii_lowercase())
+                        .unwrap_or_default(),
+                    joint.map(|j| j.name.as_str()).unwrap_or("")
+                )
+            }
+            None => "is the root of the tree".to_owned(),
+        };
+        format!(
+            "; link `{name}` {how}, so it is a body of its own and needs a mass > 0 and a \
+             positive-definite inertia tensor (only a link fixed to another, merged into it, may \
+             be a point mass with a zero tensor, as ROS tools accept)"
+        )
+    }
+
     /// Checks a link's `<inertial>` and returns its mass properties in the link frame (None
-    /// when the link has no `<inertial>`).
-    fn link_lump(&self, l: usize) -> Result<Option<Lump>, UrdfError> {
+    /// when the link has no `<inertial>`, or is fixed to another and weighs 0 kg). A link
+    /// fixed to another with a zero inertia tensor is a point mass (warned).
+    fn link_lump(&mut self, l: usize) -> Result<Option<Lump>, UrdfError> {
         if !self.has_inertial(l) {
             return Ok(None);
         }
@@ -160,12 +191,39 @@ impl<'a> Ctx<'a> {
         let inertial = &link.inertial;
         let mass = inertial.mass.value;
         let name = &link.name;
+        let i = &inertial.inertia;
+        let t = tensor(i);
+        let zero = t.iter().flatten().all(|v| *v == 0.0);
+        let fixed = self.fixed_parent_joint(l);
+        let inertia_at = self
+            .scan
+            .and_then(|s| s.links.get(name))
+            .and_then(|p| p.inertia.or(p.pos));
+        if let Some(j) = fixed
+            && zero
+            && mass == 0.0
+        {
+            self.warn(
+                inertia_at,
+                format!(
+                    "link `{name}` (fixed to `{}` by joint `{}`) has mass 0 kg and a zero \
+                     inertia tensor: it weighs nothing",
+                    j.parent.link, j.name
+                ),
+            );
+            return Ok(None);
+        }
         if !(mass.is_finite() && mass > 0.0) {
             return Err(UrdfError::NonPositiveMass {
                 path: self.path.clone(),
                 at: self.at(name),
                 link: name.clone(),
                 value: mass,
+                why: if mass == 0.0 && fixed.is_none() {
+                    self.needs_own_inertia(l)
+                } else {
+                    String::new()
+                },
             });
         }
         check_finite(
@@ -178,20 +236,29 @@ impl<'a> Ctx<'a> {
             |k| format!("inertial origin {} of link `{name}`", RPY[k % 3]),
             &self.path,
         )?;
-        let i = &inertial.inertia;
-        let t = tensor(i);
+        if let Some(j) = fixed
+            && zero
+        {
+            self.warn(
+                inertia_at,
+                format!(
+                    "link `{name}` ({mass} kg, fixed to `{}` by joint `{}`) has a zero inertia \
+                     tensor: taken as a point mass at its CoM, as ROS tools do",
+                    j.parent.link, j.name
+                ),
+            );
+            return Ok(Some(Lump {
+                m: mass,
+                com: inertial.origin.xyz.0,
+                inertia: [[0.0; 3]; 3],
+            }));
+        }
         let minors = leading_minors(&t);
         let finite = t.iter().flatten().all(|v| v.is_finite());
         if !(finite && minors.iter().all(|m| *m > 0.0)) {
-            let at = self
-                .scan
-                .and_then(|s| s.links.get(name))
-                .and_then(|p| p.inertia.or(p.pos))
-                .map(|p| format!(":{p}"))
-                .unwrap_or_default();
             return Err(UrdfError::InertiaNotPositiveDefinite {
                 path: self.path.clone(),
-                at,
+                at: inertia_at.map(|p| format!(":{p}")).unwrap_or_default(),
                 link: name.clone(),
                 ixx: i.ixx,
                 iyy: i.iyy,
@@ -200,6 +267,11 @@ impl<'a> Ctx<'a> {
                 ixz: i.ixz,
                 iyz: i.iyz,
                 minors,
+                why: if zero {
+                    self.needs_own_inertia(l)
+                } else {
+                    String::new()
+                },
             });
         }
         let r = rpy_to_matrix(inertial.origin.rpy.0);
@@ -209,6 +281,38 @@ impl<'a> Ctx<'a> {
             inertia: rotate_tensor(&r, &t),
         }))
     }
+}
+
+/// A rigid part whose links are all point masses has no rotational inertia: refused, naming
+/// the part's links.
+pub(crate) fn check_part_inertia(
+    path: &str,
+    what: &str,
+    part: &RigidPart,
+) -> Result<(), UrdfError> {
+    let t = &part.inertia_kgm2;
+    let minors = leading_minors(t);
+    if part.mass_kg <= 0.0 || minors.iter().all(|m| *m > 0.0) {
+        return Ok(());
+    }
+    Err(UrdfError::InertiaNotPositiveDefinite {
+        path: path.to_owned(),
+        at: String::new(),
+        link: part.frame_link.clone(),
+        ixx: t[0][0],
+        iyy: t[1][1],
+        izz: t[2][2],
+        ixy: t[0][1],
+        ixz: t[0][2],
+        iyz: t[1][2],
+        minors,
+        why: format!(
+            "; this is the merged tensor of {what} ({}): its links with a mass are point \
+             masses (zero inertia tensors) on one point or line, so the body cannot rotate; give \
+             one of them a positive-definite <inertia>",
+            part.links.join(", ")
+        ),
+    })
 }
 
 /// Derives the vehicle. `scan` gives positions and which links have an `<inertial>`.
@@ -231,10 +335,7 @@ pub(crate) fn derive(
         scan,
         path: path.clone(),
         opts,
-        meshes: MeshResolver {
-            urdf_dir: urdf_dir.map(Path::to_path_buf),
-            package_paths,
-        },
+        meshes: MeshResolver::new(urdf_dir.map(Path::to_path_buf), package_paths),
         warnings: Vec::new(),
         lumps: Vec::new(),
     };
@@ -244,11 +345,14 @@ pub(crate) fn derive(
         }
     }
     if let Some(r) = opts.wheel_radius_m
-        && !(r.is_finite() && r > 0.0)
+        && !(r.is_finite() && r > 0.0 && r <= MAX_WHEEL_RADIUS_M)
     {
         return Err(UrdfError::Option {
             path,
-            message: format!("wheel radius override {r} m must be finite and > 0"),
+            message: format!(
+                "wheel radius override {r} m (`--wheel-radius` or scenario key `[vehicle] \
+                 wheel_radius_m`) must be finite, > 0 and at most {MAX_WHEEL_RADIUS_M} m"
+            ),
         });
     }
     for name in &opts.lock_joints {
@@ -388,6 +492,7 @@ fn build_vehicle(
             links: chassis.links.join(", "),
         });
     }
+    check_part_inertia(&cx.path, "the chassis", &chassis)?;
     let mut wheels = Vec::with_capacity(4);
     for (&j, id) in wheel_joints.iter().zip(WheelId::ALL) {
         wheels.push(crate::wheels::wheel_info(

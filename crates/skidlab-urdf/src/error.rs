@@ -120,7 +120,7 @@ pub enum UrdfError {
         links: String,
     },
     /// A link mass is zero, negative or not finite.
-    #[error("{path}{at}: link `{link}` has mass {value} kg; it must be finite and > 0")]
+    #[error("{path}{at}: link `{link}` has mass {value} kg; it must be finite and > 0{why}")]
     NonPositiveMass {
         /// File or source label.
         path: String,
@@ -130,12 +130,14 @@ pub enum UrdfError {
         link: String,
         /// The mass found [kg].
         value: f64,
+        /// Why this link needs one (`; ...`), or empty.
+        why: String,
     },
     /// A link inertia tensor is not symmetric positive definite (or not finite).
     #[error(
         "{path}{at}: inertia tensor of link `{link}` is not positive definite: ixx = {ixx}, \
          iyy = {iyy}, izz = {izz}, ixy = {ixy}, ixz = {ixz}, iyz = {iyz} kg m^2 \
-         (leading minors {minors:?}); a body with it cannot be simulated"
+         (leading minors {minors:?}); a body with it cannot be simulated{why}"
     )]
     InertiaNotPositiveDefinite {
         /// File or source label.
@@ -158,6 +160,8 @@ pub enum UrdfError {
         iyz: f64,
         /// The three leading principal minors (all must be > 0).
         minors: [f64; 3],
+        /// Why a zero tensor (a point mass) is not accepted here (`; ...`), or empty.
+        why: String,
     },
     /// A number that enters the derivation (an origin, an axis) is NaN or infinite.
     #[error("{path}: {item} is {value}; it must be finite")]

@@ -39,8 +39,9 @@ mod tests;
 pub use error::UrdfError;
 pub use urdf_rs;
 pub use vehicle::{
-    LoadOptions, LockedJoint, ParamsReport, PerWheel, Placement, RADIUS_TOLERANCE_M, RigidPart,
-    Shape, ShapeKind, TorqueLimit, Vehicle, Warning, WheelInfo, load_vehicle, load_vehicle_with,
-    parse_vehicle, parse_vehicle_with, read_limited, static_loads_n, vehicle_from_robot, wheel_key,
+    LoadOptions, LockedJoint, MAX_WHEEL_RADIUS_M, ParamsReport, PerWheel, Placement,
+    RADIUS_TOLERANCE_M, RigidPart, Shape, ShapeKind, TorqueLimit, Vehicle, Warning, WheelInfo,
+    load_vehicle, load_vehicle_with, parse_vehicle, parse_vehicle_with, read_limited,
+    static_loads_n, vehicle_from_robot, wheel_key,
 };
 pub use xml::{MAX_DEPTH, MAX_FILE_BYTES, Pos};

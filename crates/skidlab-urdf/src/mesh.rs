@@ -1,22 +1,63 @@
 //! Mesh file names of URDF collisions: `package://PKG/...` through package folders and
 //! `ROS_PACKAGE_PATH`, `file://` and relative paths; the vertices through mesh-loader.
 
+use std::cell::RefCell;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
+
+use quick_xml::events::Event;
 
 /// Where mesh files are searched.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct MeshResolver {
     /// Folder of the URDF file (relative mesh paths).
     pub urdf_dir: Option<PathBuf>,
-    /// Package folders: each is a package itself (its name is the folder's name) or holds
-    /// packages (one or two levels down).
+    /// Package folders: each is a package itself or holds packages. A package is found by
+    /// its folder's name (the folder itself, or one to three levels down), then, as ROS
+    /// does, by the `<name>` of a `package.xml` in the folder or a subfolder up to
+    /// [`MANIFEST_DEPTH`] levels down.
     pub package_paths: Vec<PathBuf>,
+    /// Per package folder: the packages found by their `package.xml`, built on first use.
+    manifests: RefCell<HashMap<PathBuf, Vec<(String, PathBuf)>>>,
 }
+
+/// How deep below a package folder a `package.xml` is looked for (`ws/src/repo/group/pkg`).
+pub(crate) const MANIFEST_DEPTH: usize = 4;
+
+/// At most this many folders are visited below one package folder.
+const MAX_FOLDERS: usize = 20_000;
+
+/// Largest `package.xml` read [bytes].
+const MAX_MANIFEST_BYTES: u64 = 1024 * 1024;
 
 /// The mesh's vertices in its own frame, scaled [m].
 pub(crate) type Vertices = Vec<[f64; 3]>;
 
 impl MeshResolver {
+    /// A resolver for meshes relative to `urdf_dir` and in the package folders
+    /// `package_paths` (searched in order).
+    pub(crate) fn new(urdf_dir: Option<PathBuf>, package_paths: Vec<PathBuf>) -> Self {
+        Self {
+            urdf_dir,
+            package_paths,
+            manifests: RefCell::default(),
+        }
+    }
+
+    /// The folders of package `pkg` found by their `package.xml` under `dir` (sorted, first
+    /// found first).
+    fn by_manifest(&self, dir: &Path, pkg: &str) -> Vec<PathBuf> {
+        let mut cache = self.manifests.borrow_mut();
+        let index = cache
+            .entry(dir.to_path_buf())
+            .or_insert_with(|| manifest_index(dir));
+        index
+            .iter()
+            .filter(|(name, _)| name == pkg)
+            .map(|(_, p)| p.clone())
+            .collect()
+    }
+
     /// The file a URDF mesh name points at, or why none was found (naming where it looked).
     pub(crate) fn resolve(&self, filename: &str) -> Result<PathBuf, String> {
         if let Some(rest) = filename.strip_prefix("package://") {
@@ -27,14 +68,20 @@ impl MeshResolver {
                      --package-path nor ROS_PACKAGE_PATH is set)"
                 ));
             }
-            let mut tried = Vec::new();
             for dir in &self.package_paths {
-                for root in package_roots(dir, pkg) {
-                    let p = root.join(rel);
-                    if p.is_file() {
-                        return Ok(p);
-                    }
-                    tried.push(p.display().to_string());
+                // Folder names first (the rule before package.xml was read), then manifests.
+                let by_name = package_roots(dir, pkg);
+                if let Some(p) = by_name.iter().map(|r| r.join(rel)).find(|p| p.is_file()) {
+                    return Ok(p);
+                }
+                let found = self
+                    .by_manifest(dir, pkg)
+                    .into_iter()
+                    .filter(|r| !by_name.contains(r))
+                    .map(|r| r.join(rel))
+                    .find(|p| p.is_file());
+                if let Some(p) = found {
+                    return Ok(p);
                 }
             }
             return Err(format!(
@@ -132,6 +179,85 @@ fn package_roots(dir: &Path, pkg: &str) -> Vec<PathBuf> {
     out
 }
 
+/// Every package below `dir` (`dir` itself and subfolders up to [`MANIFEST_DEPTH`] levels
+/// down) as (`<name>` of its `package.xml`, folder): breadth first, each level sorted, hidden
+/// folders and folders marked `COLCON_IGNORE`, `CATKIN_IGNORE` or `AMENT_IGNORE` skipped, no
+/// search inside a package (packages do not nest), each folder visited once (symlink loops
+/// end), at most [`MAX_FOLDERS`] folders.
+fn manifest_index(dir: &Path) -> Vec<(String, PathBuf)> {
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    let mut level = vec![dir.to_path_buf()];
+    for depth in 0..=MANIFEST_DEPTH {
+        let mut next = Vec::new();
+        for d in level {
+            let Ok(canonical) = std::fs::canonicalize(&d) else {
+                continue;
+            };
+            if seen.len() >= MAX_FOLDERS || !seen.insert(canonical) {
+                continue;
+            }
+            let manifest = d.join("package.xml");
+            if manifest.is_file() {
+                if let Some(name) = package_name(&manifest) {
+                    out.push((name, d));
+                }
+                continue;
+            }
+            let ignored = ["COLCON_IGNORE", "CATKIN_IGNORE", "AMENT_IGNORE"]
+                .iter()
+                .any(|m| d.join(m).exists());
+            if ignored || depth == MANIFEST_DEPTH {
+                continue;
+            }
+            let Ok(rd) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            let mut subs: Vec<PathBuf> = rd
+                .flatten()
+                .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                .map(|e| e.path())
+                .filter(|p| p.is_dir())
+                .collect();
+            subs.sort();
+            next.extend(subs);
+        }
+        level = next;
+    }
+    out
+}
+
+/// The `<name>` of a `package.xml` (the child of its root `<package>`), if it has one.
+fn package_name(manifest: &Path) -> Option<String> {
+    let meta = std::fs::metadata(manifest).ok()?;
+    if meta.len() > MAX_MANIFEST_BYTES {
+        return None;
+    }
+    let text = std::fs::read_to_string(manifest).ok()?;
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut depth = 0usize;
+    let mut in_name = false;
+    let mut name = String::new();
+    loop {
+        match reader.read_event().ok()? {
+            Event::Start(e) => {
+                depth += 1;
+                in_name = depth == 2 && e.local_name().as_ref() == b"name";
+            }
+            Event::End(_) => {
+                if in_name {
+                    let n = name.trim();
+                    return (!n.is_empty()).then(|| n.to_owned());
+                }
+                depth = depth.saturating_sub(1);
+            }
+            Event::Text(t) if in_name => name.push_str(&String::from_utf8_lossy(&t)),
+            Event::Eof => return None,
+            _ => {}
+        }
+    }
+}
+
 /// Package folders from `ROS_PACKAGE_PATH` (colon-separated), in order.
 pub(crate) fn ros_package_path() -> Vec<PathBuf> {
     std::env::var_os("ROS_PACKAGE_PATH")
@@ -153,10 +279,7 @@ mod tests {
         let pkg = dir.join("ws").join("src").join("my_robot_description");
         std::fs::create_dir_all(pkg.join("meshes")).expect("mkdir");
         std::fs::write(pkg.join("meshes").join("w.stl"), "solid w\nendsolid w\n").expect("write");
-        let r = MeshResolver {
-            urdf_dir: None,
-            package_paths: vec![dir.join("ws")],
-        };
+        let r = MeshResolver::new(None, vec![dir.join("ws")]);
         let p = r
             .resolve("package://my_robot_description/meshes/w.stl")
             .expect("found");
@@ -169,6 +292,56 @@ mod tests {
             .resolve("package://p/m.dae")
             .expect_err("no paths");
         assert!(none.contains("ROS_PACKAGE_PATH"), "{none}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn packages_are_found_by_the_name_in_their_package_xml() {
+        let dir = std::env::temp_dir().join(format!("skidlab-manifest-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let manifest = |folder: &Path, name: &str| {
+            std::fs::create_dir_all(folder.join("meshes")).expect("mkdir");
+            std::fs::write(
+                folder.join("package.xml"),
+                format!("<?xml version=\"1.0\"?>\n<package format=\"3\">\n  <name> {name} </name>\n  <version>1.0.0</version>\n</package>\n"),
+            )
+            .expect("write");
+        };
+        // A clone named after its branch, the package itself given as the folder.
+        let clone = dir.join("robotnik_sensors-humble-devel");
+        manifest(&clone, "robotnik_sensors");
+        std::fs::write(clone.join("meshes/a.stl"), "solid a\nendsolid a\n").expect("write");
+        // A workspace four levels deep, a hidden copy and an ignored copy that must not win,
+        // a symlink loop that must end.
+        let ws = dir.join("ws");
+        let deep = ws.join("src/group/repo-main/my_pkg_ros2");
+        manifest(&deep, "my_pkg");
+        std::fs::write(deep.join("meshes/b.stl"), "solid b\nendsolid b\n").expect("write");
+        manifest(&ws.join("src/.hidden/copy"), "my_pkg");
+        std::fs::write(ws.join("src/.hidden/copy/meshes/b.stl"), "x").expect("write");
+        #[cfg(unix)]
+        let _ = std::os::unix::fs::symlink(&ws, ws.join("src/group/loop"));
+        let too_deep = dir.join("deep/a/b/c/d/e");
+        manifest(&too_deep, "buried");
+        std::fs::write(too_deep.join("meshes/c.stl"), "x").expect("write");
+
+        let r = MeshResolver::new(None, vec![clone.clone(), ws.clone(), dir.join("deep")]);
+        let p = r
+            .resolve("package://robotnik_sensors/meshes/a.stl")
+            .expect("clone");
+        assert_eq!(p, clone.join("meshes/a.stl"));
+        let p = r
+            .resolve("package://my_pkg/meshes/b.stl")
+            .expect("workspace");
+        assert_eq!(p, deep.join("meshes/b.stl"));
+        let missing = r
+            .resolve("package://buried/meshes/c.stl")
+            .expect_err("too deep");
+        assert!(
+            missing.contains("package `buried` searched in")
+                && missing.contains("robotnik_sensors-humble-devel"),
+            "{missing}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -282,3 +282,84 @@ fn repeated_limit_and_second_shape_are_warned_and_the_first_used() {
         "{dup:?}"
     );
 }
+
+#[test]
+fn mimic_and_rangeless_revolute_wheels_are_warned() {
+    // A mimic on a continuous wheel (as in scout_v2 with the rear wheels mimicking the front
+    // ones) and a revolute wheel with lower = upper: both stay wheels, each named in a warning
+    // with the line of its joint.
+    let text = tricky()
+        .replacen(
+            r#"<axis xyz="0 -1 0"/>"#,
+            r#"<axis xyz="0 -1 0"/><mimic joint="back_left_wheel" multiplier="2"/>"#,
+            1,
+        )
+        .replacen(
+            r#"type="revolute"><parent link="axle_mount"/><child link="wfr"/>
+             <origin xyz="0.2 -0.25 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-10" upper="10""#,
+            r#"type="revolute"><parent link="axle_mount"/><child link="wfr"/>
+             <origin xyz="0.2 -0.25 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0""#,
+            1,
+        );
+    let (_, v) = parse_vehicle(&text, "t").expect("loads");
+    assert!(v.locked_joints.is_empty());
+    let mimic = v
+        .warnings
+        .iter()
+        .find(|w| w.message.contains("<mimic"))
+        .expect("mimic warned");
+    assert!(
+        mimic.message.contains("`front_left_wheel`")
+            && mimic.message.contains("back_left_wheel")
+            && mimic.message.contains("multiplier 2")
+            && mimic.at.is_some(),
+        "{mimic}"
+    );
+    let fixed = v
+        .warnings
+        .iter()
+        .find(|w| w.message.contains("lower = upper"))
+        .expect("range warned");
+    assert!(
+        fixed.message.contains("`front_right_wheel`") && fixed.at.is_some(),
+        "{fixed}"
+    );
+}
+
+#[test]
+fn wheel_radius_overrides_are_bounded_and_far_ones_warned() {
+    use crate::{LoadOptions, parse_vehicle_with};
+    let text = tricky();
+    for bad in [1e9, 1e3, 10.5, f64::INFINITY, f64::NAN, 0.0, -0.1] {
+        let opts = LoadOptions {
+            wheel_radius_m: Some(bad),
+            ..LoadOptions::default()
+        };
+        match parse_vehicle_with(&text, "big.urdf", None, &opts) {
+            Err(e @ UrdfError::Option { .. }) => {
+                let m = e.to_string();
+                assert!(
+                    m.contains("big.urdf")
+                        && m.contains("--wheel-radius")
+                        && m.contains("at most 10"),
+                    "{m}"
+                );
+            }
+            other => panic!("{bad}: {other:?}"),
+        }
+    }
+    let far = |r: f64| {
+        let opts = LoadOptions {
+            wheel_radius_m: Some(r),
+            ..LoadOptions::default()
+        };
+        let (_, v) = parse_vehicle_with(&text, "t", None, &opts).expect("loads");
+        v.warnings
+            .iter()
+            .filter(|w| w.message.contains("more than 2"))
+            .count()
+    };
+    assert_eq!(far(0.25), 4);
+    assert_eq!(far(0.04), 4);
+    assert_eq!(far(0.15), 0);
+}

@@ -12,7 +12,6 @@ use crate::frame::Pose;
 pub(crate) struct Tree<'a> {
     pub robot: &'a Robot,
     /// Per link: index of the joint whose child it is.
-    #[allow(dead_code)]
     pub parent_joint: Vec<Option<usize>>,
     /// Per link: indices of its child joints.
     pub child_joints: Vec<Vec<usize>>,

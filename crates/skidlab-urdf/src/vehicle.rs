@@ -12,15 +12,23 @@ use crate::xml::{MAX_FILE_BYTES, Pos, Scan};
 /// Two wheel radii closer than this are "the same" [m].
 pub const RADIUS_TOLERANCE_M: f64 = 1e-3;
 
+/// Largest wheel radius override accepted [m] (the largest wheels of field robots are under
+/// 1 m; a bigger value is a unit mistake).
+pub const MAX_WHEEL_RADIUS_M: f64 = 10.0;
+
 /// How a URDF is read: where meshes are, and what the file does not say.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadOptions {
-    /// Package folders for `package://PKG/...` mesh names, searched before `ROS_PACKAGE_PATH`
-    /// (each is the package itself, or holds packages up to two levels down).
+    /// Package folders for `package://PKG/...` mesh names, searched before `ROS_PACKAGE_PATH`:
+    /// a folder named PKG (the folder itself, or up to three levels down), else, as ROS
+    /// finds packages, a `package.xml` whose `<name>` is PKG in the folder or a subfolder up
+    /// to four levels down.
     pub package_paths: Vec<PathBuf>,
     /// Also search the folders of `ROS_PACKAGE_PATH` (default true).
     pub use_ros_package_path: bool,
-    /// Wheel radius to use instead of the one measured from the collision [m].
+    /// Wheel radius to use instead of the one measured from the collision [m]; finite, > 0
+    /// and at most [`MAX_WHEEL_RADIUS_M`] (warned when it is more than a factor of 2 from the
+    /// measured one).
     pub wheel_radius_m: Option<f64>,
     /// Movable joints to lock at zero on request (a continuous joint named here is never
     /// taken for a wheel).

@@ -409,6 +409,7 @@ pub(crate) fn wheel_info(
             links: part.links.join(", "),
         });
     }
+    crate::derive::check_part_inertia(&path, &format!("wheel link `{link_name}`"), &part)?;
     let geometry_err = |reason: String| UrdfError::WheelGeometry {
         path: path.clone(),
         link: link_name.clone(),
@@ -456,6 +457,7 @@ pub(crate) fn wheel_info(
             "collision cylinder length is {width_m} m; it must be finite and > 0"
         )));
     }
+    warn_wheel_joint(cx, &joint);
     let centre_in_base = frame_in_base.point(centre);
     let effort = joint.limit.effort;
     Ok(WheelInfo {
@@ -481,6 +483,38 @@ pub(crate) fn wheel_info(
         effort_limit_nm: (effort.is_finite() && effort > 0.0).then_some(effort),
         part,
     })
+}
+
+/// Warns about a wheel joint that ROS would not spin freely: one with `<mimic>` (driven as a
+/// wheel of its own here, not locked) and a revolute one without range (lower = upper).
+fn warn_wheel_joint(cx: &mut Context<'_>, joint: &urdf_rs::Joint) {
+    let at = cx.pos_of_joint(&joint.name);
+    if let Some(m) = &joint.mimic {
+        cx.push_warning(
+            at,
+            format!(
+                "wheel joint `{}` carries <mimic joint=\"{}\"> (multiplier {}, offset {}): in ROS \
+                 it follows `{}`; skidlab drives it as a wheel of its own, like the other three \
+                 (the mimic is ignored, the joint is not locked)",
+                joint.name,
+                m.joint,
+                m.multiplier.unwrap_or(1.0),
+                m.offset.unwrap_or(0.0),
+                m.joint
+            ),
+        );
+    }
+    let l = &joint.limit;
+    if joint.joint_type == JointType::Revolute && l.lower == l.upper {
+        cx.push_warning(
+            at,
+            format!(
+                "revolute wheel joint `{}` has lower = upper = {} rad (no range: in ROS it \
+                 cannot turn); skidlab spins it freely as a wheel",
+                joint.name, l.lower
+            ),
+        );
+    }
 }
 
 /// The sign that makes the axis point along +y in the base frame, and the angle between them
@@ -573,10 +607,20 @@ fn rolling_of(
     match (cx.override_radius(), measured) {
         (Some(r), Some(m)) => {
             if (m.radius_m - r).abs() > RADIUS_TOLERANCE_M {
+                let ratio = (r / m.radius_m).max(m.radius_m / r);
+                let far = if ratio > 2.0 {
+                    format!(
+                        " (a factor of {ratio:.1} apart, more than 2: check the value and its \
+                         unit, metres)"
+                    )
+                } else {
+                    String::new()
+                };
                 cx.push_warning(
                     at,
                     format!(
-                        "wheel `{joint_name}`: radius {r} m given, the {} says {} m; using {r} m",
+                        "wheel `{joint_name}`: radius {r} m given, the {} says {} m; using {r} \
+                         m{far}",
                         m.source, m.radius_m
                     ),
                 );

@@ -364,3 +364,47 @@ fn input_limits() {
     ));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_light_fixed_link_with_zero_inertia_is_a_point_mass() {
+    // As in /tmp/probe panther_zero_inertia_imu.urdf (Husarion Panther with a 0.05 kg IMU
+    // whose inertia components are all 0): accepted, warned, its mass counted.
+    let text = std::fs::read_to_string(fixture("fixed_merge.urdf")).expect("read");
+    let zero = r#"<inertial><origin xyz="0.1 0 0"/><mass value="0.05"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#;
+    let imu = text.replace(
+        r#"<link name="acme_imu_link"/>"#,
+        &format!("<link name=\"acme_imu_link\">\n    {zero}\n  </link>"),
+    );
+    let (_, v) = skidlab_urdf::parse_vehicle_with(&imu, "imu.urdf", None, &quiet()).expect("loads");
+    close("chassis mass", v.chassis.mass_kg, 10.05);
+    let w = v
+        .warnings
+        .iter()
+        .find(|w| w.message.contains("point mass"))
+        .expect("warned");
+    assert!(
+        w.message.contains("acme_imu_link") && w.message.contains("acme_imu_joint"),
+        "{w}"
+    );
+    assert_eq!(w.at.map(|p| p.line), Some(22));
+    // The same on a wheel link, which spins on its own joint: refused, saying why.
+    let wheel = text.replacen(
+        r#"<inertia ixx="0.003" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.003"/>"#,
+        r#"<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+        1,
+    );
+    assert_ne!(wheel, text);
+    match skidlab_urdf::parse_vehicle_with(&wheel, "wheel.urdf", None, &quiet()) {
+        Err(e @ UrdfError::InertiaNotPositiveDefinite { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("acme_front_left_wheel_link")
+                    && m.contains("moves on its own continuous joint")
+                    && m.contains("point mass"),
+                "{m}"
+            );
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a zero-inertia wheel loaded"),
+    }
+}

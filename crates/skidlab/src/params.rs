@@ -30,10 +30,12 @@ impl UrdfArgs {
     /// The reader options these flags ask for.
     pub fn load_options(&self) -> Result<LoadOptions, Failure> {
         if let Some(r) = self.wheel_radius
-            && !(r.is_finite() && r > 0.0)
+            && !(r.is_finite() && r > 0.0 && r <= skidlab_urdf::MAX_WHEEL_RADIUS_M)
         {
             return Err(Failure::Input(format!(
-                "error: invalid value `{r}` for `--wheel-radius`: expected a finite number > 0 [m]"
+                "error: invalid value `{r}` for `--wheel-radius`: expected a finite number > 0 \
+                 and at most {} [m]",
+                skidlab_urdf::MAX_WHEEL_RADIUS_M
             )));
         }
         Ok(LoadOptions {
