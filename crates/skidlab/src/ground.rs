@@ -214,7 +214,6 @@ fn check_reach(
 
 /// The ground's shape of `[terrain.ground]` (the plane without it).
 pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground, Failure> {
-    let key = ["terrain", "ground"];
     let mut spec = sc.spec.terrain.ground.clone();
     if let Some(rms) = rough_rms_m {
         match &mut spec {
@@ -268,80 +267,119 @@ pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground,
             cell_m,
             size_m,
             origin_m,
-        } => {
-            let cell = cell_m.unwrap_or(0.25 * correlation_length_m);
-            let origin = corner(*origin_m, *size_m);
-            check_reach(sc, &key, "terrain.ground (rough)", origin, *size_m)?;
-            let grid = rough_grid(
-                *rms_height_m,
-                *correlation_length_m,
-                cell,
-                origin,
-                *size_m,
-                *seed,
-            )
-            .map_err(|e| {
-                Failure::from(sc.error_at(&key, format!("terrain.ground (rough): {e}")))
-            })?;
-            Ground::Grid {
-                grid,
-                source: GridSource::Rough {
-                    rms_height_m: *rms_height_m,
-                    correlation_length_m: *correlation_length_m,
-                    seed: *seed,
-                },
-            }
-        }
+        } => rough_ground(
+            sc,
+            *rms_height_m,
+            *correlation_length_m,
+            *seed,
+            *cell_m,
+            *size_m,
+            *origin_m,
+        )?,
         GroundSpec::Heightfield {
             file,
             cell_m,
             height_scale_m,
             height_offset_m,
             origin_m,
-        } => {
-            let fkey = ["terrain", "ground", "file"];
-            let path = sc.data_path(file);
-            let bad = |m: String| -> Failure {
-                sc.error_at(
-                    &fkey,
-                    format!(
-                        "terrain.ground.file = \"{file}\" (`{}`): {m}",
-                        path.display()
-                    ),
-                )
-                .into()
-            };
-            let data = read_data_grid(&path).map_err(bad)?;
-            if data.columns < 2 || data.rows < 2 {
-                return Err(bad(format!(
-                    "{} × {} values: a heightfield needs at least 2 × 2",
-                    data.columns, data.rows
-                )));
-            }
-            let heights: Vec<f64> = data
-                .south_west_values()
-                .iter()
-                .map(|v| v * height_scale_m + height_offset_m)
-                .collect();
-            let size = [
-                (data.columns - 1) as f64 * cell_m,
-                (data.rows - 1) as f64 * cell_m,
-            ];
-            let origin = corner(*origin_m, size);
-            check_reach(
-                sc,
-                &fkey,
-                &format!("terrain.ground.file = \"{file}\""),
-                origin,
-                size,
-            )?;
-            let grid = HeightGrid::new(origin, *cell_m, data.columns, data.rows, heights)
-                .map_err(|e| bad(e.to_string()))?;
-            Ground::Grid {
-                grid,
-                source: GridSource::File { path: file.clone() },
-            }
-        }
+        } => heightfield_ground(
+            sc,
+            file,
+            *cell_m,
+            *height_scale_m,
+            *height_offset_m,
+            *origin_m,
+        )?,
+    })
+}
+
+/// `kind = "rough"`: the seeded rough grid (cell a quarter of the correlation length unless
+/// given), checked to lie on the physics ground.
+fn rough_ground(
+    sc: &Scenario,
+    rms_height_m: f64,
+    correlation_length_m: f64,
+    seed: u64,
+    cell_m: Option<f64>,
+    size_m: [f64; 2],
+    origin_m: Option<[f64; 2]>,
+) -> Result<Ground, Failure> {
+    let key = ["terrain", "ground"];
+    let cell = cell_m.unwrap_or(0.25 * correlation_length_m);
+    let origin = corner(origin_m, size_m);
+    check_reach(sc, &key, "terrain.ground (rough)", origin, size_m)?;
+    let grid = rough_grid(
+        rms_height_m,
+        correlation_length_m,
+        cell,
+        origin,
+        size_m,
+        seed,
+    )
+    .map_err(|e| Failure::from(sc.error_at(&key, format!("terrain.ground (rough): {e}"))))?;
+    Ok(Ground::Grid {
+        grid,
+        source: GridSource::Rough {
+            rms_height_m,
+            correlation_length_m,
+            seed,
+        },
+    })
+}
+
+/// `kind = "heightfield"`: the grid of a PNG or CSV file, scaled and offset, checked to lie on
+/// the physics ground.
+fn heightfield_ground(
+    sc: &Scenario,
+    file: &str,
+    cell_m: f64,
+    height_scale_m: f64,
+    height_offset_m: f64,
+    origin_m: Option<[f64; 2]>,
+) -> Result<Ground, Failure> {
+    let fkey = ["terrain", "ground", "file"];
+    let path = sc.data_path(file);
+    let bad = |m: String| -> Failure {
+        sc.error_at(
+            &fkey,
+            format!(
+                "terrain.ground.file = \"{file}\" (`{}`): {m}",
+                path.display()
+            ),
+        )
+        .into()
+    };
+    let data = read_data_grid(&path).map_err(bad)?;
+    if data.columns < 2 || data.rows < 2 {
+        return Err(bad(format!(
+            "{} × {} values: a heightfield needs at least 2 × 2",
+            data.columns, data.rows
+        )));
+    }
+    let heights: Vec<f64> = data
+        .south_west_values()
+        .iter()
+        .map(|v| v * height_scale_m + height_offset_m)
+        .collect();
+    let size = [
+        (data.columns - 1) as f64 * cell_m,
+        (data.rows - 1) as f64 * cell_m,
+    ];
+    let origin = corner(origin_m, size);
+    check_reach(
+        sc,
+        &fkey,
+        &format!("terrain.ground.file = \"{file}\""),
+        origin,
+        size,
+    )?;
+    let grid = HeightGrid::new(origin, cell_m, data.columns, data.rows, heights)
+        .map_err(|e| bad(e.to_string()))?;
+    Ok(Ground::Grid {
+        grid,
+        source: GridSource::File {
+            path: file.to_string(),
+        },
     })
 }
 

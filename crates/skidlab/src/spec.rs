@@ -463,10 +463,27 @@ fn resolve_vehicle(
     })?;
     match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {
         Ok((robot, vehicle)) => Ok((robot_path, robot, vehicle)),
-        Err(e) if ov.robot.is_none() => Err(sc
-            .error_at(&["vehicle", "robot"], format!("vehicle.robot: {e}"))
-            .into()),
-        Err(e) => Err(e.into()),
+        Err(e) => {
+            // A joint to lock that the file lacks, named by the scenario (not by
+            // `--lock-joint`): point at `lock_joints` and name that key.
+            let text = e.to_string();
+            if let Some(name) = s.vehicle.lock_joints.iter().find(|n| {
+                !ov.urdf.lock_joint.contains(n)
+                    && text.contains(&format!("--lock-joint `{n}`: no such joint"))
+            }) {
+                let msg = text.replace(
+                    &format!("--lock-joint `{name}`"),
+                    &format!("vehicle.lock_joints: `{name}`"),
+                );
+                return Err(sc.error_at(&["vehicle", "lock_joints"], msg).into());
+            }
+            match ov.robot {
+                None => Err(sc
+                    .error_at(&["vehicle", "robot"], format!("vehicle.robot: {text}"))
+                    .into()),
+                Some(_) => Err(e.into()),
+            }
+        }
     }
 }
 
