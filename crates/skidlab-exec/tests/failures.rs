@@ -190,47 +190,41 @@ fn a_child_that_never_reads_times_out() {
     );
 }
 
-#[test]
-fn stderr_is_passed_through_prefixed() {
+/// Runs `fixture.py MODE` for 10 ms on the reduced plant with stderr captured under `prefix`;
+/// returns the captured lines once `want` of them came (or after 2 s).
+fn stderr_lines(mode: &str, prefix: &str, want: usize) -> Vec<String> {
     let h = handshake(0.01);
-    let (mut cfg, lines) = captured(&fixture("stderr"));
-    cfg.stderr_prefix = "[my-ctrl] ".into();
+    let (mut cfg, lines) = captured(&fixture(mode));
+    cfg.stderr_prefix = prefix.into();
     let mut ctl = spawn(&cfg, &h).expect("spawn");
     let probe = ctl.failure_probe();
     let (out, _) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
     assert!(out.error.is_none(), "{:?}", out.error);
     ctl.finish();
     drop(ctl);
+    // The stderr reader may still be draining right after the exit.
+    let t0 = Instant::now();
+    while lines.lines().len() < want && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    lines.lines()
+}
+
+#[test]
+fn stderr_is_passed_through_prefixed() {
     let mut want = vec![
         "[my-ctrl] hello from the controller".to_string(),
         "[my-ctrl] second line".to_string(),
     ];
     want.extend((0..=10).map(|k| format!("[my-ctrl] sample {k}")));
-    // The stderr reader may still be draining right after the exit.
-    let t0 = Instant::now();
-    while lines.lines().len() < want.len() && t0.elapsed() < Duration::from_secs(2) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    assert_eq!(lines.lines(), want);
+    assert_eq!(stderr_lines("stderr", "[my-ctrl] ", want.len()), want);
 }
 
 /// A stderr line over 8 KiB is cut there with a note of what was dropped; the next line
 /// comes through whole.
 #[test]
 fn an_overlong_stderr_line_is_cut_with_a_note() {
-    let h = handshake(0.01);
-    let (cfg, lines) = captured(&fixture("longline"));
-    let mut ctl = spawn(&cfg, &h).expect("spawn");
-    let probe = ctl.failure_probe();
-    let (out, _) = run_loop(PlantKind::Reduced, &mut ctl, 0.01, &|| probe.get());
-    assert!(out.error.is_none(), "{:?}", out.error);
-    ctl.finish();
-    drop(ctl);
-    let t0 = Instant::now();
-    while lines.lines().len() < 2 && t0.elapsed() < Duration::from_secs(2) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let got = lines.lines();
+    let got = stderr_lines("longline", "[ctrl] ", 2);
     assert_eq!(
         got.len(),
         2,

@@ -543,6 +543,19 @@ struct ScenarioOverrides {
     slope: Option<f64>,
 }
 
+impl ScenarioOverrides {
+    /// These four as [`Overrides`], the rest left unset.
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            robot: self.robot.clone(),
+            mu: self.mu,
+            duration_s: self.duration,
+            slope_deg: self.slope,
+            ..Default::default()
+        }
+    }
+}
+
 #[derive(Debug, clap::Args)]
 struct ValidateArgs {
     /// Scenario file.
@@ -712,10 +725,6 @@ fn print_summary(r: &RunReport) {
 fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     // clap → overrides → resolve → build and run (in `run_matrix`) → outputs.
     let ov = Overrides {
-        robot: a.over.robot.clone(),
-        mu: a.over.mu,
-        duration_s: a.over.duration,
-        slope_deg: a.over.slope,
         seed: a.seed,
         mu_belief_scale: a.mu_belief,
         speed_m_s: a.speed,
@@ -723,7 +732,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         plants: a.plant.as_ref().map(|p| p.0.clone()),
         controllers: a.controller.as_ref().map(|c| c.0.clone()),
         urdf: a.urdf_args.clone(),
-        ..Default::default()
+        ..a.over.overrides()
     };
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
     let spec = RunSpec::load(&a.scenario, &ov)?;
@@ -887,13 +896,9 @@ fn stopped_early(report: &RunReport, wrote_metrics: bool) -> Result<(), Failure>
 
 fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     let ov = Overrides {
-        robot: a.over.robot.clone(),
-        mu: a.over.mu,
-        duration_s: a.over.duration,
-        slope_deg: a.over.slope,
         speed_m_s: a.speed,
         urdf: a.urdf_args.clone(),
-        ..Default::default()
+        ..a.over.overrides()
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
