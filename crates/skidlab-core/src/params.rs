@@ -97,6 +97,10 @@ fn non_negative(name: &'static str, value: f64) -> Result<f64, ParamError> {
     }
 }
 
+/// Largest wheel radius override accepted [m] (the largest wheels of field robots are under
+/// 1 m; a bigger value is a unit mistake).
+pub const MAX_WHEEL_RADIUS_M: f64 = 10.0;
+
 /// Vehicle parameters of the Caracciolo model (spec sec. 1 table), derived once from the URDF
 /// and shared by every plant and controller. Fields are private: build with [`VehicleParams::new`],
 /// which rejects non-physical values.

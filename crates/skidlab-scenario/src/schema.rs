@@ -963,6 +963,17 @@ impl Scenario {
                 "vehicle.wheel_radius_m",
                 r,
             );
+            let max = skidlab_core::params::MAX_WHEEL_RADIUS_M;
+            if r.is_finite() && r > max {
+                d.push(self.diag_at(
+                    &["vehicle", "wheel_radius_m"],
+                    format!(
+                        "vehicle.wheel_radius_m = {} m must be at most {} m",
+                        short(r),
+                        short(max)
+                    ),
+                ));
+            }
         }
         if v.initial_pose.iter().any(|x| !x.is_finite()) {
             d.push(self.diag_at(

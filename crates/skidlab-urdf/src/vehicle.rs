@@ -12,9 +12,7 @@ use crate::xml::{MAX_FILE_BYTES, Pos, Scan};
 /// Two wheel radii closer than this are "the same" [m].
 pub const RADIUS_TOLERANCE_M: f64 = 1e-3;
 
-/// Largest wheel radius override accepted [m] (the largest wheels of field robots are under
-/// 1 m; a bigger value is a unit mistake).
-pub const MAX_WHEEL_RADIUS_M: f64 = 10.0;
+pub use skidlab_core::params::MAX_WHEEL_RADIUS_M;
 
 /// How a URDF is read: where meshes are, and what the file does not say.
 #[derive(Debug, Clone, PartialEq)]
