@@ -146,54 +146,9 @@ impl Handshake {
 }
 
 fn push_trajectory(s: &mut String, t: &Trajectory) {
-    match *t {
-        Trajectory::Circle {
-            centre_m,
-            radius_m,
-            omega_rad_s,
-            phase_rad,
-        } => {
-            s.push_str("{\"kind\":\"circle\",\"centre_m\":");
-            push_pair(s, centre_m);
-            s.push_str(",\"radius_m\":");
-            push_f64(s, radius_m);
-            s.push_str(",\"omega_rad_s\":");
-            push_f64(s, omega_rad_s);
-            s.push_str(",\"phase_rad\":");
-            push_f64(s, phase_rad);
-        }
-        Trajectory::FigureEight {
-            centre_m,
-            half_width_m,
-            omega_rad_s,
-        } => {
-            s.push_str("{\"kind\":\"figure-eight\",\"centre_m\":");
-            push_pair(s, centre_m);
-            s.push_str(",\"half_width_m\":");
-            push_f64(s, half_width_m);
-            s.push_str(",\"omega_rad_s\":");
-            push_f64(s, omega_rad_s);
-        }
-        Trajectory::LaneChange {
-            start_m,
-            speed_m_s,
-            offset_m,
-            t_start_s,
-            duration_s,
-        } => {
-            s.push_str("{\"kind\":\"lane-change\",\"start_m\":");
-            push_pair(s, start_m);
-            s.push_str(",\"speed_m_s\":");
-            push_f64(s, speed_m_s);
-            s.push_str(",\"offset_m\":");
-            push_f64(s, offset_m);
-            s.push_str(",\"t_start_s\":");
-            push_f64(s, t_start_s);
-            s.push_str(",\"duration_s\":");
-            push_f64(s, duration_s);
-        }
-    }
-    s.push('}');
+    // The scenario's own serde form (tag `kind`, fields in order); serde_json prints numbers
+    // with ryu like `push_f64`. It cannot fail for this type; `null` keeps the line JSON.
+    s.push_str(&serde_json::to_string(t).unwrap_or_else(|_| "null".into()));
 }
 
 fn trajectory_from(v: &Value) -> Result<Trajectory, String> {
@@ -744,6 +699,39 @@ mod tests {
                 ..handshake()
             };
             assert_eq!(Handshake::from_json(&h.to_json()), Ok(h));
+        }
+    }
+
+    /// The trajectory's JSON is the documented one (docs/controller-protocol.md), to the byte.
+    #[test]
+    fn trajectory_json_is_the_documented_form() {
+        let cases = [
+            (
+                Trajectory::Circle {
+                    centre_m: [0.0, 0.0],
+                    radius_m: 2.0,
+                    omega_rad_s: 0.2,
+                    phase_rad: 0.1,
+                },
+                r#"{"kind":"circle","centre_m":[0.0,0.0],"radius_m":2.0,"omega_rad_s":0.2,"phase_rad":0.1}"#,
+            ),
+            (
+                Trajectory::FigureEight {
+                    centre_m: [1.0, -1.0],
+                    half_width_m: 3.0,
+                    omega_rad_s: 0.15,
+                },
+                r#"{"kind":"figure-eight","centre_m":[1.0,-1.0],"half_width_m":3.0,"omega_rad_s":0.15}"#,
+            ),
+            (
+                handshake().trajectory,
+                r#"{"kind":"lane-change","start_m":[0.0,-0.5],"speed_m_s":0.7,"offset_m":1.5,"t_start_s":5.0,"duration_s":6.0}"#,
+            ),
+        ];
+        for (t, want) in cases {
+            let mut s = String::new();
+            push_trajectory(&mut s, &t);
+            assert_eq!(s, want);
         }
     }
 
