@@ -76,11 +76,19 @@ fn check_rise(
     Ok(())
 }
 
+/// Longest run of a ramp from its foot to its plateau [m] (the physics ground is ±500 m).
+pub const MAX_RAMP_RUN_M: f64 = 490.0;
+
+/// Largest |height| of a grid node [m]: a ground within ±500 m of the origin, in the physics'
+/// single precision (1000 m keeps its steps near 0.1 mm).
+pub const MAX_GRID_HEIGHT_M: f64 = 1000.0;
+
 /// A regular grid of heights at its nodes, in the plane's frame. Node (i, j) sits at
 /// (x0 + i cell, y0 + j cell), i = 0..nx along +x, j = 0..ny along +y; each cell is two
 /// triangles split along the diagonal from (i+1, j) to (i, j+1) (the physics collider's
-/// triangles). Outside the grid the ground is z = 0, joined to the grid's border by a ring of
-/// triangles that slope to zero at the edge of the ground.
+/// triangles). A skirt one cell wide joins the border to z = 0: the grid extended by a ring
+/// of nodes at z = 0 one cell outside it, triangulated the same way ([`HeightGrid::surface_m`]);
+/// beyond the skirt the ground is z = 0.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HeightGrid {
     /// Position (x0, y0) of node (0, 0), the grid's south-west corner [m].
@@ -118,10 +126,13 @@ impl HeightGrid {
         if heights_m.len() != nx * ny {
             return err(format!("{} heights for {nx} × {ny} nodes", heights_m.len()));
         }
-        if let Some((h, i, j)) = first_refused(&heights_m, nx, |h| h.is_finite()) {
+        if let Some((h, i, j)) = first_refused(&heights_m, nx, |h| {
+            h.is_finite() && h.abs() <= MAX_GRID_HEIGHT_M
+        }) {
             return err(format!(
-                "height {} at node ({i}, {j}) is not finite",
-                crate::num::short(h)
+                "height {} m at node ({i}, {j}) must be finite and within ±{} m",
+                crate::num::short(h),
+                crate::num::short(MAX_GRID_HEIGHT_M)
             ));
         }
         Ok(Self {
@@ -177,6 +188,43 @@ impl HeightGrid {
         } else {
             d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
         })
+    }
+
+    /// Height of node (i, j) of the skirted grid [m]: (nx + 2) × (ny + 2) nodes from
+    /// (x0 − cell, y0 − cell), node (i + 1, j + 1) being the grid's (i, j) and the outer ring
+    /// z = 0.
+    pub fn skirted_node_m(&self, i: usize, j: usize) -> f64 {
+        if i == 0 || j == 0 || i > self.nx || j > self.ny {
+            0.0
+        } else {
+            self.node_m(i - 1, j - 1)
+        }
+    }
+
+    /// Height of the ground at (x, y) [m]: on the grid [`HeightGrid::height_at`], on the skirt
+    /// the same triangles over the skirted grid, beyond it z = 0 (the physics mesh's surface).
+    pub fn surface_m(&self, x: f64, y: f64) -> f64 {
+        if let Some(h) = self.height_at(x, y) {
+            return h;
+        }
+        let u = (x - self.origin_m[0]) / self.cell_m + 1.0;
+        let v = (y - self.origin_m[1]) / self.cell_m + 1.0;
+        let (umax, vmax) = ((self.nx + 1) as f64, (self.ny + 1) as f64);
+        if !((0.0..=umax).contains(&u) && (0.0..=vmax).contains(&v)) {
+            return 0.0;
+        }
+        let i = (u.floor() as usize).min(self.nx);
+        let j = (v.floor() as usize).min(self.ny);
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let a = self.skirted_node_m(i, j);
+        let b = self.skirted_node_m(i + 1, j);
+        let c = self.skirted_node_m(i, j + 1);
+        let d = self.skirted_node_m(i + 1, j + 1);
+        if fu + fv <= 1.0 {
+            a + fu * (b - a) + fv * (c - a)
+        } else {
+            d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
+        }
     }
 
     /// Root mean square of the heights about their mean [m].
@@ -284,6 +332,17 @@ impl Ground {
                         crate::num::short(*angle_rad)
                     ));
                 }
+                // The ramp must reach its plateau within the physics ground (±500 m).
+                let run_m = height_m / angle_rad.tan();
+                if run_m > MAX_RAMP_RUN_M {
+                    return err(format!(
+                        "ramp angle {} rad rises {} m over {} m, beyond the ground's {} m: give a steeper ramp or a lower plateau",
+                        crate::num::short(*angle_rad),
+                        crate::num::short(*height_m),
+                        crate::num::rounded(run_m, 4),
+                        crate::num::short(MAX_RAMP_RUN_M)
+                    ));
+                }
                 check_rise("ramp", *height_m, edge_m, *direction_rad)
             }
             Ground::Step {
@@ -294,7 +353,7 @@ impl Ground {
         }
     }
 
-    /// Surface height at (x, y) [m] (0 on the plane and off a grid).
+    /// Surface height at (x, y) [m] (0 on the plane and beyond a grid's skirt).
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
         match self {
             Ground::Plane => 0.0,
@@ -318,7 +377,7 @@ impl Ground {
                     0.0
                 }
             }
-            Ground::Grid { grid, .. } => grid.height_at(x, y).unwrap_or(0.0),
+            Ground::Grid { grid, .. } => grid.surface_m(x, y),
         }
     }
 
@@ -586,6 +645,23 @@ impl FrictionRaster {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_skirt_joins_the_border_to_zero_within_one_cell() {
+        // A flat grid at 0.3 m: 0.3 on it, halfway down half a cell out, 0 beyond one cell.
+        let g = HeightGrid::new([10.0, 10.0], 0.5, 3, 3, vec![0.3; 9]).expect("grid");
+        assert_eq!(g.surface_m(10.5, 10.5), 0.3);
+        assert!((g.surface_m(9.75, 10.5) - 0.15).abs() < 1e-12);
+        assert!((g.surface_m(11.25, 10.5) - 0.15).abs() < 1e-12);
+        assert_eq!(g.surface_m(9.4, 10.5), 0.0);
+        assert_eq!(g.surface_m(0.0, 0.0), 0.0);
+        assert_eq!(g.surface_m(-100.0, 300.0), 0.0);
+        let ground = Ground::Grid {
+            grid: g,
+            source: GridSource::File { path: "t".into() },
+        };
+        assert_eq!(ground.height_at(0.0, 0.0), 0.0);
+    }
 
     #[test]
     fn grid_interpolates_on_its_triangles() {

@@ -16,7 +16,9 @@ pub(crate) struct TerrainHook {
     /// Per wheel: the creep velocity (world, f32 bits) the wheel's contact point is asked to
     /// have relative to the ground, −v_creep F / (μ N) from the previous step's friction F.
     pub creep: [[AtomicU32; 3]; 4],
-    pub ground: ColliderHandle,
+    /// The ground's colliders (one for the plane, a ramp or a step; a grid's mesh and the
+    /// plane's cuboids around it).
+    pub ground: Vec<ColliderHandle>,
     pub wheels: [ColliderHandle; 4],
     pub collapse_wheel_contacts: bool,
 }
@@ -24,14 +26,15 @@ pub(crate) struct TerrainHook {
 impl PhysicsHooks for TerrainHook {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
         let (c1, c2) = (context.collider1, context.collider2);
-        if c1 != self.ground && c2 != self.ground {
+        let ground_first = self.ground.contains(&c1);
+        if !ground_first && !self.ground.contains(&c2) {
             return;
         }
-        let other = if c1 == self.ground { c2 } else { c1 };
+        let other = if ground_first { c2 } else { c1 };
         let wheel = self.wheels.iter().position(|w| *w == other);
         let is_wheel = wheel.is_some();
         // Rapier drives (v1 − v2)·t to −tangent_velocity·t.
-        let creep_sign = if c1 == self.ground { 1.0 } else { -1.0 };
+        let creep_sign = if ground_first { 1.0 } else { -1.0 };
         let creep = wheel.map(|k| {
             let c = &self.creep[k];
             let f = |i: usize| f32::from_bits(c[i].load(Ordering::Relaxed));

@@ -381,7 +381,7 @@ impl RapierPlant {
 
     fn read_contacts(&mut self) {
         let inv_dt = 1.0 / self.options.dt_s;
-        let ground = self.hook.ground;
+        let ground = &self.hook.ground;
         let simplified = self.options.friction == FrictionChoice::Simplified;
         let substeps = self.options.solver_iterations as Real;
         for k in 0..4 {
@@ -390,7 +390,11 @@ impl RapierPlant {
             let mut n_sum = 0.0f64;
             let mut f = [0.0f64; 3];
             let mut p = [0.0f64; 3];
-            if let Some(pair) = self.world.narrow_phase.contact_pair(col, ground) {
+            // A wheel on a grid's border can touch two ground colliders at once: sum them.
+            for pair in ground
+                .iter()
+                .filter_map(|&g| self.world.narrow_phase.contact_pair(col, g))
+            {
                 let wheel_first = pair.collider1 == col;
                 for m in pair.solver_manifolds() {
                     // Rapier's tangent basis (contact_constraint::compute_tangent_contact_

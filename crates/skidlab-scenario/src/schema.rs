@@ -1053,6 +1053,21 @@ impl Scenario {
                 self.ground_in_range(d, "angle_deg", *angle_deg, 0.0, 45.0, true);
                 self.ground_in_range(d, "height_m", *height_m, 0.0, 10.0, true);
                 self.check_ground_edge(d, edge_m, *direction_deg);
+                // A very shallow ramp never reaches its plateau on the physics ground.
+                let run_m = height_m / angle_deg.to_radians().tan();
+                let max = skidlab_core::ground::MAX_RAMP_RUN_M;
+                if *angle_deg > 0.0 && *height_m > 0.0 && run_m > max {
+                    d.push(self.diag_at(
+                        &["terrain", "ground", "angle_deg"],
+                        format!(
+                            "terrain.ground.angle_deg = {}: the ramp rises {} m over {} m, beyond the ground's {} m (give a steeper ramp or a lower height_m)",
+                            short(*angle_deg),
+                            short(*height_m),
+                            skidlab_core::num::rounded(run_m, 4),
+                            short(max)
+                        ),
+                    ));
+                }
             }
             Some(GroundSpec::Step {
                 height_m,

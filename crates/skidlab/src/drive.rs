@@ -106,7 +106,8 @@ pub struct DriveReport {
     pub relative_difference: RelDiff,
     /// Ideal isotropic-Coulomb steady state with rapier's measured loads (wheel-speed input);
     /// on a slope the quasi-steady state at each sample's heading with the in-plane gravity as
-    /// an external force, averaged like rapier.
+    /// an external force, averaged like rapier; `null` for torque input and on a slope steeper
+    /// than tan α = μ, where no steady state exists.
     pub coulomb: Option<DriveAverages>,
     /// Slope angle of the ground plane [deg] (`--slope`; absent on level ground).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -358,8 +359,14 @@ pub fn drive_on_slope(
     let (planar, coulomb) = match input {
         DriveInput::Torque(_) => (ap.done(), None),
         DriveInput::WheelSpeed([l, r]) if sloped => {
+            // Past tan α = μ the in-plane gravity exceeds what friction can hold on the slope:
+            // there is no steady state (the balance diverges), so none is reported.
+            let holds = slope.angle_rad.tan() <= material.mu;
             let c = ac.done();
-            (planar_wheel_speed_steady_state(&p, &terrain, l, r), Some(c))
+            (
+                planar_wheel_speed_steady_state(&p, &terrain, l, r),
+                holds.then_some(c),
+            )
         }
         DriveInput::WheelSpeed([l, r]) => {
             let loads = [

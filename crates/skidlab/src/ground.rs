@@ -119,6 +119,8 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
 }
 
 fn read_csv(text: &str) -> Result<DataGrid, String> {
+    // Spreadsheets' "CSV UTF-8" starts with a byte-order mark: not part of the first value.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut values = Vec::new();
     let mut columns = 0usize;
     let mut first_line = 0usize;
@@ -141,8 +143,16 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
         }
         for (c, cell) in cells.iter().enumerate() {
             let v: f64 = cell.parse().map_err(|_| {
+                // Name the likely cause: another separator, or an empty cell.
+                let hint = if cell.is_empty() {
+                    " (an empty cell: a trailing or doubled comma?)"
+                } else if cell.contains([';', '\t']) || cell.split_whitespace().nth(1).is_some() {
+                    " (values are separated by commas only, not semicolons, tabs or spaces)"
+                } else {
+                    ""
+                };
                 format!(
-                    "line {line_no}, column {}: `{}` is not a number",
+                    "line {line_no}, column {}: `{}` is not a number{hint}",
                     c + 1,
                     cell.chars().take(40).collect::<String>()
                 )
@@ -464,6 +474,16 @@ mod tests {
         let e = read_csv("1,x\n").expect_err("text");
         assert!(e.contains("`x` is not a number"), "{e}");
         assert!(read_csv("\n# only a comment\n").is_err());
+        // A spreadsheet's byte-order mark is dropped; other separators and empty cells are
+        // named as the likely cause.
+        let g = read_csv("\u{feff}1,2\n3,4\n").expect("BOM");
+        assert_eq!(g.values, vec![1.0, 2.0, 3.0, 4.0]);
+        let e = read_csv("1;2\n").expect_err("semicolons");
+        assert!(e.contains("separated by commas only"), "{e}");
+        let e = read_csv("1\t2\n").expect_err("tabs");
+        assert!(e.contains("separated by commas only"), "{e}");
+        let e = read_csv("1,2,\n").expect_err("trailing comma");
+        assert!(e.contains("an empty cell"), "{e}");
     }
 
     #[test]

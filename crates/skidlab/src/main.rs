@@ -226,7 +226,8 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
         recording: None,
         validate: false,
     };
-    let report = run_matrix(&spec, outputs)?;
+    let (report, failed) = run_matrix(&spec, outputs);
+    let failed = keep_finished_runs(&report, failed)?;
     print_summary(&report);
     let RunFilesWritten {
         dir: out,
@@ -251,7 +252,7 @@ fn cmd_report(a: &ReportArgs) -> Result<(), Failure> {
     for f in figs {
         skidlab::outln!("wrote {}", f.display());
     }
-    stopped_early(&report, true)
+    all_of(failed, stopped_early(&report, true))
 }
 
 #[derive(Debug, clap::Args)]
@@ -748,12 +749,14 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         recording: rec.as_ref(),
         validate: a.validate,
     };
-    let report = run_matrix(&spec, outputs)?;
+    let (report, failed) = run_matrix(&spec, outputs);
+    let failed = keep_finished_runs(&report, failed)?;
     // A viewer that does not answer must not cost the run's own outputs: they are written
     // first, its error is returned after them.
     let recorded = no_viewer
         .map_or(Ok(()), Err)
-        .and(finish_recording(rec, rrd, &a.record));
+        .and(finish_recording(rec, rrd, &a.record))
+        .and(failed);
     print_summary(&report);
     if let Some(f) = files {
         let w = f.finish(&report)?;
@@ -764,6 +767,29 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         );
     }
     all_of(recorded, stopped_early(&report, a.out.is_some()))
+}
+
+/// What to do when the run matrix ended on a failure: with no run finished there is nothing to
+/// keep (the failure returns at once and no file is written); else the finished runs are
+/// written first and the failure comes after them, saying so.
+fn keep_finished_runs(
+    report: &RunReport,
+    failed: Option<Failure>,
+) -> Result<Result<(), Failure>, Failure> {
+    match failed {
+        None => Ok(Ok(())),
+        Some(f) if report.runs.is_empty() => Err(f),
+        Some(f) => {
+            let note = format!(
+                "\n(the {} run(s) before it are written and kept)",
+                report.runs.len()
+            );
+            Ok(Err(match f {
+                Failure::Input(m) => Failure::Input(m + &note),
+                Failure::Runtime(m) => Failure::Runtime(m + &note),
+            }))
+        }
+    }
 }
 
 /// Both results: the first error, with the second's message appended when both failed.

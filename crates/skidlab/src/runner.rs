@@ -441,8 +441,21 @@ pub fn run_one(
 
 /// Runs every plant × controller of the spec's matrix into the outputs. Runs are independent:
 /// a diverging run is recorded with its diagnostic and the others still run. A signal stops
-/// the current run and skips the rest.
-pub fn run_matrix(spec: &RunSpec, mut out: MatrixOutputs<'_>) -> Result<RunReport, Failure> {
+/// the current run and skips the rest. A run that cannot be built or written (a vehicle that
+/// does not settle on its ground, a controller that cannot start, a full disk) ends the
+/// matrix: the report of the runs before it comes back with the failure, so that they can
+/// still be written.
+pub fn run_matrix(spec: &RunSpec, out: MatrixOutputs<'_>) -> (RunReport, Option<Failure>) {
+    let mut runs = Vec::new();
+    let failure = run_matrix_into(spec, out, &mut runs).err();
+    (report(spec, runs), failure)
+}
+
+fn run_matrix_into(
+    spec: &RunSpec,
+    mut out: MatrixOutputs<'_>,
+    runs: &mut Vec<RunRecord>,
+) -> Result<(), Failure> {
     if let Some(f) = out.timeseries.as_deref_mut() {
         write_timeseries_header(f)?;
     }
@@ -460,7 +473,6 @@ pub fn run_matrix(spec: &RunSpec, mut out: MatrixOutputs<'_>) -> Result<RunRepor
         r.send_layout(&runs, &skidlab_validate::assumption_names())
             .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
     }
-    let mut runs = Vec::new();
     for &plant_kind in &spec.plants {
         for ctl in &spec.controllers {
             let c = spec.make_controller(ctl)?;
@@ -473,9 +485,9 @@ pub fn run_matrix(spec: &RunSpec, mut out: MatrixOutputs<'_>) -> Result<RunRepor
                 &reference,
             )?);
             if interrupted() {
-                return Ok(report(spec, runs));
+                return Ok(());
             }
         }
     }
-    Ok(report(spec, runs))
+    Ok(())
 }

@@ -697,3 +697,33 @@ fn outputs_have_the_mode_of_a_created_file() {
         );
     }
 }
+
+/// A run of the matrix that cannot even start (here an external controller whose command does
+/// not exist) ends the command with exit 1, but the runs finished before it are written:
+/// `metrics.json` holds the first run and the error says they were kept.
+#[test]
+fn a_run_that_cannot_start_keeps_the_runs_before_it() {
+    let out = tmp("keep-finished");
+    let o = s(&out);
+    let args = common::circle_args(
+        "reduced",
+        "robust,exec:no_such_command_for_skidlab_tests",
+        "1",
+        &["--out", &o],
+    );
+    let (code, text) = common::skidlab(&args);
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("the 1 run(s) before it are written and kept"),
+        "{text}"
+    );
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("metrics.json")).expect("metrics.json written"),
+    )
+    .expect("valid json");
+    let runs = m["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 1, "{m}");
+    assert_eq!(runs[0]["controller"], "robust");
+    assert!(out.join("timeseries.csv").exists());
+    assert!(partials(&out).is_empty(), "{:?}", partials(&out));
+}

@@ -343,15 +343,15 @@ impl RapierPlant {
         validate(&options, &pose)?;
         let mut world = new_world(&options, &terrain.slope);
         let ground = if terrain.ground.is_plane() {
-            insert_ground(&mut world, &terrain, &options)
+            vec![insert_ground(&mut world, &terrain, &options)]
         } else {
             super::ground::insert_shaped_ground(&mut world, &terrain, &options)?
         };
         let mut at = placement(vehicle, &pose);
-        // On a shaped ground the vehicle starts above the surface under its wheels and
-        // settles onto it.
+        // On a shaped ground the vehicle starts 1 mm above the surface under its wheels (raised,
+        // or lowered onto a grid below z = 0) and settles onto it.
         let lift = super::ground::lift_m(vehicle, &at, &terrain.ground);
-        if lift > 0.0 {
+        if lift != 0.0 {
             at.translation.z += lift as Real;
         }
         let level_start = super::ground::level_under_wheels(vehicle, &at, &terrain.ground);

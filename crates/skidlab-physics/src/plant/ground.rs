@@ -1,13 +1,14 @@
-//! Shaped ground (issue 17): the one fixed ground collider for a ramp, a step or a height
-//! grid, so that the contact hook and the contact readout stay those of the plane (one ground
-//! collider handle). The plane itself keeps `build::insert_ground`'s cuboid.
+//! Shaped ground (issue 17): the fixed ground colliders of a ramp, a step or a height grid,
+//! each with the plane's contact hook and read out like it. The plane itself keeps
+//! `build::insert_ground`'s cuboid.
 //!
 //! - Ramp and step: a compound of cuboids (ball–cuboid contacts are analytic, also far from
 //!   the origin in f32): the plane's cuboid, the step's block (or the ramp's inclined slab
 //!   and its plateau block).
 //! - Grid: a triangle mesh of the grid's cells (two triangles per cell, split as
-//!   [`skidlab_core::HeightGrid::height_at`] does) and a ring of triangles from its border to
-//!   the corners of the ground at z = 0, with rapier's internal-edge fix.
+//!   [`skidlab_core::HeightGrid::height_at`] does) with a skirt one cell wide down to z = 0,
+//!   with rapier's internal-edge fix; around it the plane as four cuboids. These are the
+//!   ground's colliders, all with the contact hook.
 
 use rapier3d::prelude::*;
 use skidlab_core::{Ground, HeightGrid, TerrainMap};
@@ -43,12 +44,13 @@ fn from_edge(edge_m: &[f64; 2], direction_rad: f64, d: f64, z: Real) -> [Real; 3
     [(edge_m[0] + d * c) as Real, (edge_m[1] + d * s) as Real, z]
 }
 
-/// Inserts the ground collider of a shaped ground (not the plane).
+/// Inserts the ground colliders of a shaped ground (not the plane): one for a ramp or a step;
+/// for a grid its skirted mesh and the plane's cuboids around it.
 pub(super) fn insert_shaped_ground(
     world: &mut PhysicsWorld,
     terrain: &TerrainMap,
     o: &RapierOptions,
-) -> Result<ColliderHandle, BuildError> {
+) -> Result<Vec<ColliderHandle>, BuildError> {
     terrain
         .ground
         .check()
@@ -98,67 +100,94 @@ pub(super) fn insert_shaped_ground(
                 -0.5,
             )
         }
-        Ground::Grid { grid, .. } => (grid_mesh(grid, half)?, 0.0),
+        Ground::Grid { grid, .. } => return insert_grid_ground(world, terrain, grid, half),
     };
     let body = world
         .bodies
         .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, body_z)));
-    Ok(world
-        .colliders
-        .insert_with_parent(ground_collider(shape, terrain), body, &mut world.bodies))
+    Ok(vec![world.colliders.insert_with_parent(
+        ground_collider(shape, terrain),
+        body,
+        &mut world.bodies,
+    )])
 }
 
-/// The grid's triangles and the ring out to the ground's corners (all counter-clockwise seen
-/// from above, so every normal points up).
-fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> {
-    let (nx, ny) = (g.nx, g.ny);
+/// A grid's ground: the skirted mesh ([`grid_mesh`]) and, around its outer border, the plane
+/// z = 0 as up to four cuboids (exact, as on the plane, wherever the vehicle leaves the grid;
+/// no long thin triangles out to the ground's edge).
+fn insert_grid_ground(
+    world: &mut PhysicsWorld,
+    terrain: &TerrainMap,
+    grid: &HeightGrid,
+    half: Real,
+) -> Result<Vec<ColliderHandle>, BuildError> {
+    let mesh = grid_mesh(grid, half)?;
+    let [xa, ya, xb, yb] = skirt_rect(grid).map(|v| v as Real);
+    // West and east strips over the full y range, south and north between them.
+    let strips = [
+        [-half, -half, xa, half],
+        [xb, -half, half, half],
+        [xa, -half, xb, ya],
+        [xa, yb, xb, half],
+    ];
+    let body = world.bodies.insert(RigidBodyBuilder::fixed());
+    let mut out = vec![world.colliders.insert_with_parent(
+        ground_collider(mesh, terrain),
+        body,
+        &mut world.bodies,
+    )];
+    for [x0, y0, x1, y1] in strips {
+        let box_ = ColliderBuilder::cuboid(0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5)
+            .translation(Vector::new(0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5));
+        out.push(world.colliders.insert_with_parent(
+            ground_collider(box_, terrain),
+            body,
+            &mut world.bodies,
+        ));
+    }
+    Ok(out)
+}
+
+/// The skirted grid's outer border [x0, y0, x1, y1] [m]: the grid grown by one cell.
+fn skirt_rect(g: &HeightGrid) -> [f64; 4] {
     let [w, h] = g.size_m();
     let [x0, y0] = g.origin_m;
+    let c = g.cell_m;
+    [x0 - c, y0 - c, x0 + w + c, y0 + h + c]
+}
+
+/// The skirted grid's triangles ([`HeightGrid::skirted_node_m`]: the grid and a ring of nodes
+/// at z = 0 one cell outside it), all counter-clockwise seen from above so every normal points
+/// up, split as [`HeightGrid::height_at`] does.
+fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> {
+    let [xa, ya, xb, yb] = skirt_rect(g);
     let f = half as f64 - 1.0;
-    if x0 <= -f || y0 <= -f || x0 + w >= f || y0 + h >= f {
+    if xa <= -f || ya <= -f || xb >= f || yb >= f {
         return Err(BuildError::Option(format!(
-            "the height grid [{x0}, {}] × [{y0}, {}] m reaches beyond the ground (±{f} m)",
-            x0 + w,
-            y0 + h
+            "the height grid and its one-cell skirt [{xa}, {xb}] × [{ya}, {yb}] m reach beyond the ground (±{f} m)"
         )));
     }
-    let mut v: Vec<Vector> = Vec::with_capacity(nx * ny + 4);
-    for j in 0..ny {
-        for i in 0..nx {
+    let (sx, sy) = (g.nx + 2, g.ny + 2);
+    let [x0, y0] = g.origin_m;
+    let mut v: Vec<Vector> = Vec::with_capacity(sx * sy);
+    for j in 0..sy {
+        for i in 0..sx {
             v.push(Vector::new(
-                (x0 + i as f64 * g.cell_m) as Real,
-                (y0 + j as f64 * g.cell_m) as Real,
-                g.node_m(i, j) as Real,
+                (x0 + (i as f64 - 1.0) * g.cell_m) as Real,
+                (y0 + (j as f64 - 1.0) * g.cell_m) as Real,
+                g.skirted_node_m(i, j) as Real,
             ));
         }
     }
-    let id = |i: usize, j: usize| (j * nx + i) as u32;
-    let far = v.len() as u32;
-    let fr = f as Real;
-    for (x, y) in [(-fr, -fr), (fr, -fr), (fr, fr), (-fr, fr)] {
-        v.push(Vector::new(x, y, 0.0));
-    }
-    let (fsw, fse, fne, fnw) = (far, far + 1, far + 2, far + 3);
-    let mut t: Vec<[u32; 3]> = Vec::with_capacity(2 * (nx - 1) * (ny - 1) + 2 * (nx + ny) + 4);
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
+    let id = |i: usize, j: usize| (j * sx + i) as u32;
+    let mut t: Vec<[u32; 3]> = Vec::with_capacity(2 * (sx - 1) * (sy - 1));
+    for j in 0..sy - 1 {
+        for i in 0..sx - 1 {
             let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i, j + 1), id(i + 1, j + 1));
             t.push([a, b, c]);
             t.push([b, d, c]);
         }
     }
-    for i in 0..nx - 1 {
-        t.push([fsw, id(i + 1, 0), id(i, 0)]);
-        t.push([fne, id(i, ny - 1), id(i + 1, ny - 1)]);
-    }
-    for j in 0..ny - 1 {
-        t.push([fse, id(nx - 1, j + 1), id(nx - 1, j)]);
-        t.push([fnw, id(0, j), id(0, j + 1)]);
-    }
-    t.push([fsw, fse, id(nx - 1, 0)]);
-    t.push([fse, fne, id(nx - 1, ny - 1)]);
-    t.push([fne, fnw, id(0, ny - 1)]);
-    t.push([fnw, fsw, id(0, 0)]);
     ColliderBuilder::trimesh_with_flags(v, t, TriMeshFlags::FIX_INTERNAL_EDGES)
         .map_err(|e| BuildError::Option(format!("the height grid's triangle mesh: {e}")))
 }
@@ -187,9 +216,10 @@ fn heights_under_wheels(v: &Vehicle, at: &Pose, ground: &Ground) -> Vec<f64> {
     out
 }
 
-/// How far to raise the vehicle placed for the plane so that no wheel starts below the
-/// surface: nothing if the surface under every wheel is at or below z = 0, else its highest
-/// point within a wheel radius of a wheel centre, plus 1 mm.
+/// How far to raise the vehicle placed for the plane so that it starts 1 mm above the highest
+/// point of the surface within a wheel radius of a wheel centre. On a ramp or a step that is
+/// nothing where the surface under every wheel is z = 0; a grid may lie below z = 0 (a DEM
+/// with its mean removed), and the vehicle is lowered onto it rather than dropped.
 pub(super) fn lift_m(v: &Vehicle, at: &Pose, ground: &Ground) -> f64 {
     if ground.is_plane() {
         return 0.0;
@@ -197,7 +227,11 @@ pub(super) fn lift_m(v: &Vehicle, at: &Pose, ground: &Ground) -> f64 {
     let top = heights_under_wheels(v, at, ground)
         .into_iter()
         .fold(f64::NEG_INFINITY, f64::max);
-    if top > 0.0 { top + 1e-3 } else { 0.0 }
+    if top > 0.0 || matches!(ground, Ground::Grid { .. }) {
+        top + 1e-3
+    } else {
+        0.0
+    }
 }
 
 /// True if the surface is level (one height) within a wheel radius of every wheel centre:
