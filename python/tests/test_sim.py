@@ -78,3 +78,17 @@ def test_bad_inputs():
         skidlab.Sim(str(SCENARIO), plant="nope")
     with pytest.raises(skidlab.InputError, match="unknown option"):
         skidlab.Sim(str(SCENARIO), plant="planar", nope=1)
+
+
+def test_out_of_range_seeds_and_counts_are_input_errors():
+    # A seed is an integer from 0 to 2**64 - 1 and timeseries_every one from 1: anything else
+    # is skidlab.InputError naming the argument, not a raw OverflowError or TypeError.
+    sim = skidlab.Sim(str(SCENARIO), plant="reduced")
+    for bad in (-1, 2**64, 1.5, True):
+        with pytest.raises(skidlab.InputError, match="`seed`"):
+            sim.reset(seed=bad)
+    for bad in (0, -1, 10**30, 2.0):
+        with pytest.raises(skidlab.InputError, match="`timeseries_every`"):
+            skidlab.run(str(SCENARIO), plant="reduced", controller="robust",
+                        duration_s=0.01, timeseries_every=bad)
+    assert sim.reset(seed=2**64 - 1) is not None

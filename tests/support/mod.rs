@@ -25,5 +25,8 @@ pub fn run(spec: &RunSpec, plants: &[&str], controllers: &[&str]) -> RunReport {
         .iter()
         .map(|s| s.parse().expect("controller name"))
         .collect();
-    skidlab::run_matrix(&spec, MatrixOutputs::default()).expect("run")
+    match skidlab::run_matrix(&spec, MatrixOutputs::default()) {
+        (report, None) => report,
+        (_, Some(e)) => panic!("run: {e}"),
+    }
 }

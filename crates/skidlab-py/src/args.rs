@@ -35,6 +35,23 @@ fn bad_value(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>, want: &str) -> PyE
     )
 }
 
+/// A seed: an integer from 0 to 2^64 − 1 (a bool or a float is refused), as `InputError`.
+pub fn seed(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad_value(py, key, v, "an integer from 0 to 2^64 - 1"));
+    }
+    v.extract::<u64>()
+        .map_err(|_| bad_value(py, key, v, "an integer from 0 to 2^64 - 1"))
+}
+
+/// A positive count (`timeseries_every`): an integer from 1 to 2^64 − 1, as `InputError`.
+pub fn count(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    match v.extract::<u64>() {
+        Ok(n) if n >= 1 && !v.is_instance_of::<pyo3::types::PyBool>() => Ok(n),
+        _ => Err(bad_value(py, key, v, "an integer from 1 to 2^64 - 1")),
+    }
+}
+
 fn number(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     if v.is_instance_of::<pyo3::types::PyBool>() {
         return Err(bad_value(py, key, v, "a number"));
@@ -74,12 +91,7 @@ pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Ove
             "mu" => ov.mu = Some(number(py, &key, &v)?),
             "mu_belief" => ov.mu_belief_scale = Some(number(py, &key, &v)?),
             "speed_m_s" => ov.speed_m_s = Some(number(py, &key, &v)?),
-            "seed" => {
-                ov.seed = Some(
-                    v.extract::<u64>()
-                        .map_err(|_| bad_value(py, &key, &v, "an integer >= 0"))?,
-                )
-            }
+            "seed" => ov.seed = Some(seed(py, &key, &v)?),
             "robot" => {
                 ov.robot = Some(
                     v.extract::<PathBuf>()

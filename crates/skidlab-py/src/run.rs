@@ -46,9 +46,12 @@ pub fn run<'py>(
     controller: &Bound<'py, PyAny>,
     overrides: Option<&Bound<'py, PyDict>>,
     name: Option<String>,
-    timeseries_every: Option<u64>,
+    timeseries_every: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     errors::guard(py, || {
+        let timeseries_every = timeseries_every
+            .map(|v| args::count(py, "timeseries_every", v))
+            .transpose()?;
         let spec = args::load(py, scenario, overrides)?;
         let kind = args::plant(py, plant)?;
         let (ctl, ctl_name, slot): (Box<dyn Controller>, String, Option<FailureSlot>) =

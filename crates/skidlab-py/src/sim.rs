@@ -238,8 +238,13 @@ impl Sim {
     /// `reset(seed=None) -> pose`: a fresh plant at the initial pose, the sensor seeded with
     /// `seed` (kept for later resets; default the scenario's), and the pose dict of sample 0.
     #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyDict>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         errors::guard(py, || {
+            let seed = seed.map(|v| crate::args::seed(py, "seed", v)).transpose()?;
             self.do_reset(py, seed)?;
             self.pose_dict(py)
         })
@@ -265,8 +270,13 @@ impl Sim {
     /// `reset_array(seed=None) -> tuple`: `reset` with the observation as a tuple of the 11
     /// `OBS_FIELDS`.
     #[pyo3(signature = (seed=None))]
-    fn reset_array(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<[f64; 11]> {
+    fn reset_array(
+        &mut self,
+        py: Python<'_>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<[f64; 11]> {
         errors::guard(py, || {
+            let seed = seed.map(|v| crate::args::seed(py, "seed", v)).transpose()?;
             self.do_reset(py, seed)?;
             Ok(self.obs_array())
         })
