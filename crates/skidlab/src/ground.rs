@@ -77,9 +77,17 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
     if color != png::ColorType::Grayscale
         || !matches!(depth, png::BitDepth::Eight | png::BitDepth::Sixteen)
     {
+        let kind = match color {
+            png::ColorType::Grayscale => "grayscale",
+            png::ColorType::Rgb => "RGB",
+            png::ColorType::Indexed => "palette (indexed-colour)",
+            png::ColorType::GrayscaleAlpha => "grayscale with alpha",
+            png::ColorType::Rgba => "RGBA",
+        };
+        let bits = depth as u8;
+        let plural = if bits == 1 { "" } else { "s" };
         return Err(format!(
-            "a {color:?} PNG of {} bits per sample; expected 8- or 16-bit grayscale",
-            depth as u8
+            "a {kind} PNG with {bits} bit{plural} per sample; expected 8- or 16-bit grayscale (save it as a grayscale PNG)"
         ));
     }
     if w.saturating_mul(h) > MAX_GRID_NODES {
@@ -353,8 +361,8 @@ fn heightfield_ground(
         sc.error_at(
             &fkey,
             format!(
-                "terrain.ground.file = \"{file}\" (`{}`): {m}",
-                path.display()
+                "terrain.ground.file = \"{file}\"{}: {m}",
+                resolved(file, &path)
             ),
         )
         .into()
@@ -405,8 +413,8 @@ pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Fai
             Failure::from(sc.error_at(
                 &["terrain", "friction_map", field],
                 format!(
-                    "terrain.friction_map.{field} = \"{file}\" (`{}`): {m}",
-                    path.display()
+                    "terrain.friction_map.{field} = \"{file}\"{}: {m}",
+                    resolved(file, &path)
                 ),
             ))
         })?;
@@ -455,6 +463,16 @@ pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Fai
         )
         .into()
     })
+}
+
+/// ` (`PATH`)`: where a data file's path resolved to, when that differs from what the
+/// scenario wrote (a path relative to the scenario's folder); empty otherwise.
+fn resolved(file: &str, path: &std::path::Path) -> String {
+    if std::path::Path::new(file) == path {
+        String::new()
+    } else {
+        format!(" (`{}`)", path.display())
+    }
 }
 
 #[cfg(test)]
