@@ -221,3 +221,16 @@ def test_every_builtin_scenario_resolves():
     for n in names:
         sim = skidlab.Sim(n, plant="reduced")
         assert sim.n_samples > 1, n
+
+
+def test_a_trace_attribute_that_is_not_a_list_of_names_is_an_input_error():
+    class Bad:
+        def __init__(self, trace):
+            self.trace = trace
+
+        def __call__(self, obs):
+            return (0.0, 0.0)
+
+    for bad in (5, "abc", [1, 2]):
+        with pytest.raises(skidlab.InputError, match="`trace` attribute must be a list"):
+            skidlab.run(str(SCENARIO), plant="reduced", controller=Bad(bad), duration_s=0.01)

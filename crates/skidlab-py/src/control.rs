@@ -83,7 +83,23 @@ impl PyController {
         d0_m: f64,
     ) -> PyResult<(Self, FailureSlot)> {
         let declared = match f.getattr_opt(intern!(py, "trace"))? {
-            Some(t) if !t.is_none() && !t.is_callable() => Some(t.extract::<Vec<String>>()?),
+            Some(t) if !t.is_none() && !t.is_callable() => {
+                // A str is a sequence too: refuse it rather than read one channel per letter.
+                let names = if t.is_instance_of::<pyo3::types::PyString>() {
+                    None
+                } else {
+                    t.extract::<Vec<String>>().ok()
+                };
+                Some(names.ok_or_else(|| {
+                    crate::errors::input(
+                        py,
+                        format!(
+                            "error: the controller's `trace` attribute must be a list of channel names (str), not {}",
+                            t.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into())
+                        ),
+                    )
+                })?)
+            }
             _ => None,
         };
         let channels = declared
