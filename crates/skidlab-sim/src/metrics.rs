@@ -36,6 +36,10 @@ pub struct Metrics {
     pub completed: bool,
 }
 
+/// Length of the window at the end of a run over which `final_error_m`,
+/// `final_mean_error_m` and `x_icr_final_m` are taken [s].
+pub const FINAL_WINDOW_S: f64 = 10.0;
+
 /// Smallest |ω| for the mean x_ICR of the metrics [rad/s].
 pub const X_ICR_OMEGA_MIN_RAD_S: f64 = 0.05;
 
@@ -115,7 +119,7 @@ impl Observer for MetricsObserver {
         while self
             .tail
             .front()
-            .is_some_and(|(t, _)| *t < rec.t_s - 10.0 - 1e-9)
+            .is_some_and(|(t, _)| *t < rec.t_s - FINAL_WINDOW_S - 1e-9)
         {
             self.tail.pop_front();
         }
@@ -152,7 +156,7 @@ impl Observer for MetricsObserver {
         if rec.saturated {
             self.n_sat += 1;
         }
-        if rec.t_s >= self.duration_s - 10.0
+        if rec.t_s >= self.duration_s - FINAL_WINDOW_S
             && let Some(x) = t.x_icr_m(X_ICR_OMEGA_MIN_RAD_S)
         {
             self.icr_sum += x;
@@ -166,7 +170,7 @@ impl Observer for MetricsObserver {
         let tail: Vec<f64> = self
             .tail
             .iter()
-            .filter(|(t, _)| *t >= t_end - 10.0)
+            .filter(|(t, _)| *t >= t_end - FINAL_WINDOW_S)
             .map(|e| e.1)
             .collect();
         let final_error_m = tail.iter().copied().fold(0.0, f64::max);

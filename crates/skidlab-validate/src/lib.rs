@@ -357,6 +357,11 @@ fn local_slope(t: &PlantTruth, g_m_s2: [f64; 3], com_height_m: f64) -> Option<Sl
         .ok()
 }
 
+/// Fewest evaluated samples for a verdict of a per-sample assumption (x_ICR, slip, loads,
+/// residual, flat ground): 50, i.e. 50 ms at the paper's 1 kHz; fewer are reported with their
+/// statistics and `not-evaluated`. The predictions, sampled once per restart, are exempt.
+pub const MIN_SAMPLES_FOR_VERDICT: usize = 50;
+
 /// The validator observer.
 pub struct Validator {
     p: VehicleParams,
@@ -860,6 +865,13 @@ impl Observer for Validator {
                 gap,
             ),
         ];
+        // A per-sample verdict from a handful of samples is one instant (x_ICR on a straight
+        // line that turns only over a curb): not evaluated, its statistics kept.
+        for x in a.iter_mut() {
+            if x.samples > 0 && x.samples < MIN_SAMPLES_FOR_VERDICT {
+                x.verdict = Verdict::NotEvaluated;
+            }
+        }
         let models: Vec<&str> = PREDICTION_MODELS
             .into_iter()
             .chain(self.extras.iter().map(ExtraModel::name))

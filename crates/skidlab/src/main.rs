@@ -682,6 +682,18 @@ struct RunArgs {
 }
 
 fn print_summary(r: &RunReport) {
+    print_table(r);
+    let window = skidlab_sim::metrics::FINAL_WINDOW_S;
+    if r.runs.iter().any(|x| x.metrics.t_end_s <= window + 1e-9) {
+        skidlab::outln!(
+            "note: final_err_m is the largest error over the last {} s; a run of {} s or less includes its start",
+            short(window),
+            short(window)
+        );
+    }
+}
+
+fn print_table(r: &RunReport) {
     skidlab::outln!(
         "{:<9} {:<15} {:>11} {:>12} {:>11} {:>10} {:>11} {:>9}",
         "plant",
@@ -1071,7 +1083,7 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
     }
     exit_rule(
         &c.stopped,
-        "their rows have completed = false or a NaN final error; `skidlab validate` on one case gives its diagnostic",
+        "their rows have completed = false or a NaN final error; `skidlab validate SCENARIO --mu M --controller NAME` (with the case's --speed or --slope) gives one case's diagnostic",
     )
 }
 

@@ -210,8 +210,14 @@ impl Observer for StreamedValidator {
 
 /// The readable table of a validated run.
 pub fn table(v: &ValidatedRun) -> String {
+    let window = skidlab_sim::metrics::FINAL_WINDOW_S;
+    let includes_start = if v.run.metrics.t_end_s <= window + 1e-9 {
+        " (over the whole run: it is not longer than the 10 s window, so the start counts)"
+    } else {
+        ""
+    };
     let mut s = format!(
-        "validation of {} on {} ({} / {}), terrain {}, final tracking error {:.4} m\n",
+        "validation of {} on {} ({} / {}), terrain {}, final tracking error {:.4} m{includes_start}\n",
         v.scenario,
         v.run.plant,
         v.run.controller,
@@ -242,17 +248,31 @@ pub fn table(v: &ValidatedRun) -> String {
         } else {
             String::new()
         };
+        // Nothing measured (no sample) prints "-", not NaN.
+        let e = |x: f64| {
+            if x.is_nan() {
+                "-".to_string()
+            } else {
+                format!("{x:.4e}")
+            }
+        };
+        let few = if a.samples > 0 && a.samples < skidlab_validate::MIN_SAMPLES_FOR_VERDICT {
+            format!(" (only {} samples)", a.samples)
+        } else {
+            String::new()
+        };
         s.push_str(&format!(
-            "{:<28} {:<26} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e}  {:<13} {}{}\n",
+            "{:<28} {:<26} {:>11} {:>11} {:>11} {:>11}  {:<13} {}{}{}\n",
             a.name,
             a.statistic,
-            a.mean,
-            a.p95,
-            a.max,
-            a.threshold,
+            e(a.mean),
+            e(a.p95),
+            e(a.max),
+            e(a.threshold),
             a.verdict.as_str(),
             iv.join(", "),
-            more
+            more,
+            few
         ));
     }
     s.push_str(&format!(

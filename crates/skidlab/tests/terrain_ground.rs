@@ -431,3 +431,31 @@ fn a_friction_raster_gives_the_same_run_as_the_region() {
     assert_eq!(runs(&m_region), runs(&m_raster));
     assert_eq!(ts_region, ts_raster);
 }
+
+/// A verdict needs at least `MIN_SAMPLES_FOR_VERDICT` samples: on the curb crossing (a
+/// straight line) the vehicle turns fast enough for an x_ICR only at an instant of the curb,
+/// and that one sample is reported with its statistics but `not-evaluated`, not `holds`.
+#[test]
+fn an_instant_of_turning_gives_no_icr_verdict() {
+    let json = common::temp_path("curb-validate.json");
+    let v = common::validate_json_with(
+        &common::root().join("scenarios/curb-crossing.toml"),
+        "10",
+        &[],
+        &json,
+    );
+    let a = v["validation"]["assumptions"]
+        .as_array()
+        .expect("assumptions")
+        .iter()
+        .find(|a| a["name"] == "icr_admissible")
+        .expect("icr_admissible")
+        .clone();
+    let n = a["samples"].as_u64().expect("samples") as usize;
+    // Measured: 1 sample at the curb.
+    assert!(
+        n > 0 && n < skidlab_validate::MIN_SAMPLES_FOR_VERDICT,
+        "{a}"
+    );
+    assert_eq!(a["verdict"], "not-evaluated", "{a}");
+}
