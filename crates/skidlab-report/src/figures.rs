@@ -596,7 +596,8 @@ pub(crate) fn plants_compare(f: &Figure<'_>, path: &Path) -> Result<(), ReportEr
     let (root, inner) = new_root(
         path,
         &format!(
-            "Plants compared: rapier vs planar vs reduced ({})",
+            "Plants compared: {} ({})",
+            plants(&f.rs).join(" vs "),
             f.m.title()
         ),
         &keys,
