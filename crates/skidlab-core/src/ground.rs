@@ -83,6 +83,17 @@ pub const MAX_RAMP_RUN_M: f64 = 490.0;
 /// single precision (1000 m keeps its steps near 0.1 mm).
 pub const MAX_GRID_HEIGHT_M: f64 = 1000.0;
 
+/// Height inside a cell of corner heights [(i, j), (i+1, j), (i, j+1), (i+1, j+1)] at the
+/// fractions (fu, fv) across it, on the cell's two triangles split along the diagonal from
+/// (i+1, j) to (i, j+1) (the physics collider's triangles).
+fn on_cell_triangles([a, b, c, d]: [f64; 4], fu: f64, fv: f64) -> f64 {
+    if fu + fv <= 1.0 {
+        a + fu * (b - a) + fv * (c - a)
+    } else {
+        d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
+    }
+}
+
 /// A regular grid of heights at its nodes, in the plane's frame. Node (i, j) sits at
 /// (x0 + i cell, y0 + j cell), i = 0..nx along +x, j = 0..ny along +y; each cell is two
 /// triangles split along the diagonal from (i+1, j) to (i, j+1) (the physics collider's
@@ -179,15 +190,16 @@ impl HeightGrid {
         let i = (u.floor() as usize).min(self.nx - 2);
         let j = (v.floor() as usize).min(self.ny - 2);
         let (fu, fv) = (u - i as f64, v - j as f64);
-        let a = self.node_m(i, j);
-        let b = self.node_m(i + 1, j);
-        let c = self.node_m(i, j + 1);
-        let d = self.node_m(i + 1, j + 1);
-        Some(if fu + fv <= 1.0 {
-            a + fu * (b - a) + fv * (c - a)
-        } else {
-            d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
-        })
+        Some(on_cell_triangles(
+            [
+                self.node_m(i, j),
+                self.node_m(i + 1, j),
+                self.node_m(i, j + 1),
+                self.node_m(i + 1, j + 1),
+            ],
+            fu,
+            fv,
+        ))
     }
 
     /// Height of node (i, j) of the skirted grid [m]: (nx + 2) × (ny + 2) nodes from
@@ -216,15 +228,16 @@ impl HeightGrid {
         let i = (u.floor() as usize).min(self.nx);
         let j = (v.floor() as usize).min(self.ny);
         let (fu, fv) = (u - i as f64, v - j as f64);
-        let a = self.skirted_node_m(i, j);
-        let b = self.skirted_node_m(i + 1, j);
-        let c = self.skirted_node_m(i, j + 1);
-        let d = self.skirted_node_m(i + 1, j + 1);
-        if fu + fv <= 1.0 {
-            a + fu * (b - a) + fv * (c - a)
-        } else {
-            d + (1.0 - fu) * (c - d) + (1.0 - fv) * (b - d)
-        }
+        on_cell_triangles(
+            [
+                self.skirted_node_m(i, j),
+                self.skirted_node_m(i + 1, j),
+                self.skirted_node_m(i, j + 1),
+                self.skirted_node_m(i + 1, j + 1),
+            ],
+            fu,
+            fv,
+        )
     }
 
     /// Root mean square of the heights about their mean [m].

@@ -11,7 +11,8 @@ mod options;
 mod plant;
 
 pub use options::{
-    DriveMode, Envelope, FrictionChoice, JointKind, RapierOptions, WheelGeometry, WheelInertia,
+    DriveMode, EDGE_MARGIN_M, Envelope, FrictionChoice, JointKind, RapierOptions,
+    START_EDGE_MARGIN_M, WheelGeometry, WheelInertia,
 };
 pub use plant::{Attitude, BuildError, PlanarPose, RapierPlant, WheelContact};
 pub use skidlab_urdf::{Vehicle, WheelInfo};

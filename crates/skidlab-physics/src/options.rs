@@ -166,3 +166,10 @@ impl Default for RapierOptions {
         }
     }
 }
+
+/// Distance a start pose keeps from the edge of the ground [m] (`±ground_half_extent_m`).
+pub const START_EDGE_MARGIN_M: f64 = 2.0;
+
+/// Distance from the edge of the ground at which the chassis centre stops the run as having
+/// reached it [m] (beyond it the vehicle would fall off), and the margin a reference keeps.
+pub const EDGE_MARGIN_M: f64 = 1.0;

@@ -7,7 +7,9 @@ use rapier3d::utils::OrthonormalBasis;
 use skidlab_core::{Plant, PlantError, PlantTruth, WheelId, WheelTorques, sgn_reg};
 
 use crate::hooks::TerrainHook;
-use crate::options::{DriveMode, FrictionChoice, RapierOptions};
+use crate::options::{
+    DriveMode, EDGE_MARGIN_M, FrictionChoice, RapierOptions, START_EDGE_MARGIN_M,
+};
 use skidlab_urdf::Vehicle;
 
 mod build;
@@ -546,7 +548,7 @@ impl RapierPlant {
         // check would report as a tip-over; name the cause instead.
         let half_m = self.options.ground_half_extent_m;
         let (x_m, y_m) = (cb.translation().x as f64, cb.translation().y as f64);
-        if x_m.abs().max(y_m.abs()) > half_m - 1.0 {
+        if x_m.abs().max(y_m.abs()) > half_m - EDGE_MARGIN_M {
             return Err(envelope(format!(
                 "reached the edge of the ground at ({x_m:.1}, {y_m:.1}) m (it extends ±{half_m} m in x and y)"
             )));
@@ -704,7 +706,7 @@ fn validate(o: &RapierOptions, pose: &PlanarPose) -> Result<(), BuildError> {
     if !p.iter().all(|v| v.is_finite()) {
         return bad("initial pose must be finite".into());
     }
-    if pose.x_m.abs().max(pose.y_m.abs()) > o.ground_half_extent_m - 2.0 {
+    if pose.x_m.abs().max(pose.y_m.abs()) > o.ground_half_extent_m - START_EDGE_MARGIN_M {
         return bad("initial pose outside the ground".into());
     }
     Ok(())

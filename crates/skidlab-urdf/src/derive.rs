@@ -357,16 +357,10 @@ pub(crate) fn derive(
     }
     for name in &opts.lock_joints {
         if !robot.joints.iter().any(|j| &j.name == name) {
-            return Err(UrdfError::Option {
+            return Err(UrdfError::UnknownLockJoint {
                 path,
-                message: format!(
-                    "--lock-joint `{name}`: no such joint; joints in the file: {:?}",
-                    robot
-                        .joints
-                        .iter()
-                        .map(|j| j.name.as_str())
-                        .collect::<Vec<_>>()
-                ),
+                name: name.clone(),
+                known: robot.joints.iter().map(|j| j.name.clone()).collect(),
             });
         }
     }

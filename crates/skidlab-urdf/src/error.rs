@@ -224,14 +224,23 @@ pub enum UrdfError {
         /// Why it could not be read (not found, where searched; or the loader's message).
         reason: String,
     },
-    /// An option passed with the file is invalid (a negative radius override, an unknown
-    /// joint to lock).
+    /// An option passed with the file is invalid (e.g. a radius override out of range).
     #[error("{path}: {message}")]
     Option {
         /// File or source label.
         path: String,
         /// What is wrong.
         message: String,
+    },
+    /// A joint to lock (`--lock-joint`, scenario `[vehicle] lock_joints`) that the file lacks.
+    #[error("{path}: --lock-joint `{name}`: no such joint; joints in the file: {known:?}")]
+    UnknownLockJoint {
+        /// File or source label.
+        path: String,
+        /// The joint asked for.
+        name: String,
+        /// The joints the file has.
+        known: Vec<String>,
     },
     /// The four wheel radii differ by more than 1 mm.
     #[error("{path}: wheel radii differ by more than 1 mm: {links:?} have radii {radii_m:?} m")]

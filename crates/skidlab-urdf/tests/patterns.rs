@@ -289,7 +289,8 @@ fn locking_a_joint_on_request_keeps_it_from_being_a_wheel() {
     };
     assert!(matches!(
         skidlab_urdf::parse_vehicle_with(&text, "five.urdf", None, &opts),
-        Err(UrdfError::Option { .. })
+        Err(UrdfError::UnknownLockJoint { name, known, .. })
+            if name == "nope" && known.iter().any(|j| j == "spinner_joint")
     ));
 }
 

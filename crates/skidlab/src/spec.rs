@@ -165,11 +165,12 @@ fn check_on_ground(
     trajectory: &Trajectory,
     duration_s: f64,
 ) -> Result<(), Failure> {
-    // The start keeps 2 m to the edge (the physics plant's own check), the reference 1 m.
+    // The margins of the physics plant's own start check and edge stop.
+    use skidlab_physics::{EDGE_MARGIN_M, START_EDGE_MARGIN_M};
     let half_m = physics.ground_half_extent_m;
     let off = |p: [f64; 2], margin_m: f64| p[0].abs().max(p[1].abs()) > half_m - margin_m;
     let pose = sc.spec.vehicle.initial_pose;
-    if off([pose[0], pose[1]], 2.0) {
+    if off([pose[0], pose[1]], START_EDGE_MARGIN_M) {
         return Err(sc
             .error_at(
                 &["vehicle", "initial_pose"],
@@ -177,7 +178,7 @@ fn check_on_ground(
                     "vehicle.initial_pose = {}: the start is off rapier's ground, which extends ±{} m in x and y (start within ±{} m, or run without the rapier plant)",
                     skidlab_core::num::short_list(&pose),
                     skidlab_core::num::short(half_m),
-                    skidlab_core::num::short(half_m - 2.0)
+                    skidlab_core::num::short(half_m - START_EDGE_MARGIN_M)
                 ),
             )
             .into());
@@ -187,7 +188,7 @@ fn check_on_ground(
     for k in 0..=n {
         let t = duration_s * k as f64 / n as f64;
         let p = trajectory.eval(t).p_m;
-        if off(p, 1.0) {
+        if off(p, EDGE_MARGIN_M) {
             return Err(sc
                 .error_at(
                     &["trajectory"],
@@ -463,27 +464,24 @@ fn resolve_vehicle(
     })?;
     match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {
         Ok((robot, vehicle)) => Ok((robot_path, robot, vehicle)),
-        Err(e) => {
-            // A joint to lock that the file lacks, named by the scenario (not by
-            // `--lock-joint`): point at `lock_joints` and name that key.
-            let text = e.to_string();
-            if let Some(name) = s.vehicle.lock_joints.iter().find(|n| {
-                !ov.urdf.lock_joint.contains(n)
-                    && text.contains(&format!("--lock-joint `{n}`: no such joint"))
-            }) {
-                let msg = text.replace(
-                    &format!("--lock-joint `{name}`"),
-                    &format!("vehicle.lock_joints: `{name}`"),
-                );
-                return Err(sc.error_at(&["vehicle", "lock_joints"], msg).into());
-            }
-            match ov.robot {
-                None => Err(sc
-                    .error_at(&["vehicle", "robot"], format!("vehicle.robot: {text}"))
-                    .into()),
-                Some(_) => Err(e.into()),
-            }
+        // A joint to lock that the file lacks, named by the scenario (not by `--lock-joint`):
+        // point at `lock_joints` and name that key.
+        Err(skidlab_urdf::UrdfError::UnknownLockJoint { path, name, known })
+            if s.vehicle.lock_joints.contains(&name) && !ov.urdf.lock_joint.contains(&name) =>
+        {
+            Err(sc
+                .error_at(
+                    &["vehicle", "lock_joints"],
+                    format!(
+                        "{path}: vehicle.lock_joints: `{name}`: no such joint; joints in the file: {known:?}"
+                    ),
+                )
+                .into())
         }
+        Err(e) if ov.robot.is_none() => Err(sc
+            .error_at(&["vehicle", "robot"], format!("vehicle.robot: {e}"))
+            .into()),
+        Err(e) => Err(e.into()),
     }
 }
 

@@ -212,9 +212,12 @@ impl Observer for StreamedValidator {
 pub fn table(v: &ValidatedRun) -> String {
     let window = skidlab_sim::metrics::FINAL_WINDOW_S;
     let includes_start = if v.run.metrics.t_end_s <= window + 1e-9 {
-        " (over the whole run: it is not longer than the 10 s window, so the start counts)"
+        format!(
+            " (over the whole run: it is not longer than the {} s window, so the start counts)",
+            skidlab_core::num::short(window)
+        )
     } else {
-        ""
+        String::new()
     };
     let mut s = format!(
         "validation of {} on {} ({} / {}), terrain {}, final tracking error {:.4} m{includes_start}\n",

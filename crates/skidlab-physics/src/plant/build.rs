@@ -181,11 +181,7 @@ fn insert_ground(
         .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.5)));
     let h = o.ground_half_extent_m as Real;
     world.colliders.insert_with_parent(
-        ColliderBuilder::cuboid(h, h, 0.5)
-            .friction(terrain.base.mu as Real)
-            .friction_combine_rule(CoefficientCombineRule::Multiply)
-            .restitution(0.0)
-            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
+        super::ground::ground_collider(ColliderBuilder::cuboid(h, h, 0.5), terrain),
         body,
         &mut world.bodies,
     )

@@ -21,7 +21,9 @@ use crate::options::RapierOptions;
 /// and under the plateau).
 const RAMP_SLAB_M: Real = 0.5;
 
-fn ground_collider(shape: ColliderBuilder, terrain: &TerrainMap) -> ColliderBuilder {
+/// A ground collider of `shape`: the base material's μ (combined by multiplying), no
+/// restitution, and the terrain contact hook (the plane's settings, for every ground shape).
+pub(super) fn ground_collider(shape: ColliderBuilder, terrain: &TerrainMap) -> ColliderBuilder {
     shape
         .friction(terrain.base.mu as Real)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
