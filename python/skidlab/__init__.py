@@ -110,7 +110,8 @@ def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_
     attribute (list of names) declares the trace channels (else the first reply's do).
     ``overrides``: ``duration_s``, ``mu``, ``seed``, ``robot``, ``terrain``, ``mu_belief``,
     ``speed_m_s``, and the URDF flags ``package_path`` (a folder or a list), ``wheel_radius_m``,
-    ``lock_joint`` (a name or a list), as ``skidlab run``'s options.
+    ``lock_joint`` (a name or a list), ``xacro_args`` (a dict of a xacro robot's arguments,
+    as ``--xacro-arg NAME:=VALUE``), as ``skidlab run``'s options.
 
     Raises :class:`InputError` for bad input, :class:`SimulationError` for runtime
     failures, and :class:`ControllerError` (with ``result``, the run so far, and the

@@ -156,54 +156,51 @@ impl Parser<'_> {
     }
 
     fn object(&mut self, depth: usize) -> Result<Value, JsonError> {
-        self.i += 1;
-        let mut members = Vec::new();
-        self.ws();
-        if self.eat("}") {
-            return Ok(Value::Obj(members));
-        }
-        loop {
-            self.ws();
-            if self.s.get(self.i) != Some(&b'"') {
-                return Err(self.err("a string key"));
+        let members = self.sequence(b'}', |p| {
+            if p.s.get(p.i) != Some(&b'"') {
+                return Err(p.err("a string key"));
             }
-            let k = self.string()?;
-            self.ws();
-            if !self.eat(":") {
-                return Err(self.err("`:`"));
+            let k = p.string()?;
+            p.ws();
+            if !p.eat(":") {
+                return Err(p.err("`:`"));
             }
-            self.ws();
-            let v = self.value(depth + 1)?;
-            members.push((k, v));
-            self.ws();
-            if self.eat(",") {
-                continue;
-            }
-            if self.eat("}") {
-                return Ok(Value::Obj(members));
-            }
-            return Err(self.err("`,` or `}`"));
-        }
+            p.ws();
+            Ok((k, p.value(depth + 1)?))
+        })?;
+        Ok(Value::Obj(members))
     }
 
     fn array(&mut self, depth: usize) -> Result<Value, JsonError> {
+        Ok(Value::Arr(self.sequence(b']', |p| p.value(depth + 1))?))
+    }
+
+    /// The comma-separated items of an object or array, from its opening bracket through
+    /// `close`.
+    fn sequence<T>(
+        &mut self,
+        close: u8,
+        mut item: impl FnMut(&mut Self) -> Result<T, JsonError>,
+    ) -> Result<Vec<T>, JsonError> {
         self.i += 1;
         let mut items = Vec::new();
         self.ws();
-        if self.eat("]") {
-            return Ok(Value::Arr(items));
+        if self.s.get(self.i) == Some(&close) {
+            self.i += 1;
+            return Ok(items);
         }
         loop {
             self.ws();
-            items.push(self.value(depth + 1)?);
+            items.push(item(self)?);
             self.ws();
             if self.eat(",") {
                 continue;
             }
-            if self.eat("]") {
-                return Ok(Value::Arr(items));
+            if self.s.get(self.i) == Some(&close) {
+                self.i += 1;
+                return Ok(items);
             }
-            return Err(self.err("`,` or `]`"));
+            return Err(self.err(&format!("`,` or `{}`", close as char)));
         }
     }
 

@@ -152,15 +152,7 @@ fn push_trajectory(s: &mut String, t: &Trajectory) {
 }
 
 fn trajectory_from(v: &Value) -> Result<Trajectory, String> {
-    let pair = |key: &str| -> Result<[f64; 2], String> {
-        match v.get(key) {
-            Some(Value::Arr(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
-                (Some(x), Some(y)) => Ok([x, y]),
-                _ => Err(format!("trajectory `{key}` is not two numbers")),
-            },
-            _ => Err(format!("trajectory `{key}` is missing or not [x, y]")),
-        }
-    };
+    let pair = |key: &str| pair_at(v, "trajectory", key);
     match str_at(v, "kind")? {
         "circle" => Ok(Trajectory::Circle {
             centre_m: pair("centre_m")?,
@@ -181,6 +173,17 @@ fn trajectory_from(v: &Value) -> Result<Trajectory, String> {
             duration_s: num_at(v, "duration_s")?,
         }),
         other => Err(format!("unknown trajectory kind `{other}`")),
+    }
+}
+
+/// The member `key` of the object `what` as `[x, y]`.
+fn pair_at(v: &Value, what: &str, key: &str) -> Result<[f64; 2], String> {
+    match v.get(key) {
+        Some(Value::Arr(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
+            (Some(x), Some(y)) => Ok([x, y]),
+            _ => Err(format!("{what} `{key}` is not two numbers")),
+        },
+        _ => Err(format!("{what} `{key}` is missing or not [x, y]")),
     }
 }
 
@@ -299,15 +302,7 @@ impl SampleMsg {
             other => return Err(format!("unknown line type `{other}`")),
         }
         let r = obj_at(&v, "ref")?;
-        let pair = |key: &str| -> Result<[f64; 2], String> {
-            match r.get(key) {
-                Some(Value::Arr(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
-                    (Some(x), Some(y)) => Ok([x, y]),
-                    _ => Err(format!("ref `{key}` is not two numbers")),
-                },
-                _ => Err(format!("ref `{key}` is missing or not [x, y]")),
-            }
-        };
+        let pair = |key: &str| pair_at(r, "ref", key);
         Ok(Incoming::Sample(SampleMsg {
             pose: PoseSample {
                 k: uint_at(&v, "k")?,
@@ -558,14 +553,7 @@ pub fn encode_reply(out: &mut String, k: u64, tau_l_nm: f64, tau_r_nm: f64, trac
     push_f64(out, tau_r_nm);
     if !trace.is_empty() {
         out.push_str(",\"trace\":{");
-        for (i, (n, v)) in trace.iter().enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            push_str(out, n);
-            out.push(':');
-            push_f64(out, *v);
-        }
+        push_members(out, trace);
         out.push('}');
     }
     out.push('}');

@@ -22,6 +22,7 @@ pub const OVERRIDE_KEYS: &[&str] = &[
     "package_path",
     "wheel_radius_m",
     "lock_joint",
+    "xacro_args",
 ];
 
 fn bad_value(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>, want: &str) -> PyErr {
@@ -77,6 +78,34 @@ fn one_or_many<'py, T: FromPyObjectOwned<'py>>(
         .map_err(|_| bad_value(py, key, v, want))
 }
 
+/// xacro arguments: a dict of names to values (str, or a number or bool, written as Python
+/// writes it: `True`, `0.5`), as `--xacro-arg NAME:=VALUE`.
+fn xacro_args(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<(String, String)>> {
+    let want = "a dict of argument names to values";
+    let d = v
+        .cast::<PyDict>()
+        .map_err(|_| bad_value(py, key, v, want))?;
+    let mut out = Vec::new();
+    for (k, val) in d.iter() {
+        let name: String = k.extract().map_err(|_| bad_value(py, key, v, want))?;
+        if let Some(why) = skidlab_scenario::xacro_arg_name_problem(&name) {
+            return Err(errors::input(
+                py,
+                format!("error: invalid value for `{key}`: `{name}`: {why}"),
+            ));
+        }
+        let value = match val.extract::<String>() {
+            Ok(s) => s,
+            Err(_) => val
+                .str()
+                .map_err(|_| bad_value(py, key, v, want))?
+                .to_string(),
+        };
+        out.push((name, value));
+    }
+    Ok(out)
+}
+
 /// The overrides of a keyword dict; `None` values are ignored, unknown keys refused.
 pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Overrides> {
     let mut ov = Overrides::default();
@@ -105,6 +134,7 @@ pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Ove
             "lock_joint" => {
                 ov.urdf.lock_joint = one_or_many(py, &key, &v, "a joint name or a list of them")?
             }
+            "xacro_args" => ov.urdf.xacro_arg = xacro_args(py, &key, &v)?,
             "terrain" => {
                 ov.terrain = Some(
                     v.extract::<String>()

@@ -446,10 +446,19 @@ fn run_label(r: &Run<'_>) -> String {
 }
 
 fn plants<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
+    distinct(rs.iter().map(|r| r.plant))
+}
+
+/// The controllers of the runs, each once, in order of first appearance.
+fn controllers<'a>(rs: &[Run<'a>]) -> Vec<&'a str> {
+    distinct(rs.iter().map(|r| r.controller))
+}
+
+fn distinct<'a>(names: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     let mut out: Vec<&str> = Vec::new();
-    for r in rs {
-        if !out.contains(&r.plant) {
-            out.push(r.plant);
+    for n in names {
+        if !out.contains(&n) {
+            out.push(n);
         }
     }
     out
@@ -548,7 +557,16 @@ pub(crate) fn fig5_gains(f: &Figure<'_>, path: &Path) -> Result<(), ReportError>
             .filter(|r| has_gains(r))
             .map(|r| f.run_key(r))
             .collect();
-    let title = format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title());
+    let title = if keys.is_empty() {
+        // `robust`, the remedies and external controllers log no gains: say so once.
+        format!(
+            "Fig. 5 — feedback gains K(t): none logged by {} (the paper's adaptive and state-feedback controllers log them) ({})",
+            controllers(&f.rs).join(", "),
+            f.m.title()
+        )
+    } else {
+        format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title())
+    };
     let names = ["k_pos", "k_vel", "k_acc"];
     panel_figure(path, &title, &keys, (2, 3), |g, area| {
         let (axis, j) = (["x", "y"][g / 3], g % 3);

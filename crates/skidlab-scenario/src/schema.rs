@@ -84,6 +84,21 @@ pub struct VehicleSpec {
     /// Movable joints to lock at zero (a continuous joint named here is never a wheel).
     #[serde(default)]
     pub lock_joints: Vec<String>,
+    /// Arguments of a xacro robot (`name = "value"`, as `xacro FILE name:=value`).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub xacro_args: std::collections::BTreeMap<String, String>,
+}
+
+/// Why `name` cannot be a xacro argument name (empty, or holding white space, `:=` or `=`),
+/// if it cannot.
+pub fn xacro_arg_name_problem(name: &str) -> Option<&'static str> {
+    if name.is_empty() {
+        Some("an argument name must not be empty")
+    } else if name.chars().any(char::is_whitespace) || name.contains('=') {
+        Some("an argument name holds no white space and no `=`")
+    } else {
+        None
+    }
 }
 
 /// `[terrain]`: a preset, optional μ / f_r overrides, ε of sgn, and regions.
@@ -955,6 +970,14 @@ impl Scenario {
                     self.robot_path().display()
                 ),
             ));
+        }
+        for name in v.xacro_args.keys() {
+            if let Some(why) = xacro_arg_name_problem(name) {
+                d.push(self.diag_at(
+                    &["vehicle", "xacro_args"],
+                    format!("vehicle.xacro_args: `{name}`: {why}"),
+                ));
+            }
         }
         if let Some(r) = v.wheel_radius_m {
             self.pos(

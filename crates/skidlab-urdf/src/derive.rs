@@ -12,7 +12,7 @@ use crate::frame::{
     IDENTITY, Mat3, Pose, Vec3, add, leading_minors, parallel_axis, rotate_tensor, rpy_to_matrix,
     sub,
 };
-use crate::mesh::{MeshResolver, ros_package_path};
+use crate::mesh::{MeshResolver, package_search_paths};
 use crate::tree::Tree;
 use crate::vehicle::{
     LoadOptions, LockedJoint, MAX_WHEEL_RADIUS_M, Placement, RADIUS_TOLERANCE_M, RigidPart, Shape,
@@ -325,10 +325,8 @@ pub(crate) fn derive(
 ) -> Result<Vehicle, UrdfError> {
     let path = source.to_owned();
     let tree = Tree::build(robot, &path)?;
-    let mut package_paths = opts.package_paths.clone();
-    if opts.use_ros_package_path {
-        package_paths.extend(ros_package_path());
-    }
+    let package_paths =
+        package_search_paths(&opts.package_paths, opts.use_ros_package_path, urdf_dir);
     let mut cx = Ctx {
         robot,
         tree,

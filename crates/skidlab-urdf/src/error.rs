@@ -36,6 +36,14 @@ pub enum UrdfError {
         /// What it is instead.
         kind: String,
     },
+    /// A xacro file could not be expanded (no xacro program, or xacro refused it).
+    #[error("{path}: {message}")]
+    Xacro {
+        /// The xacro file.
+        path: String,
+        /// What went wrong, with xacro's own message.
+        message: String,
+    },
     /// The positioned XML pass found malformed XML or a malformed URDF element.
     #[error("{path}:{line}:{column}: in <{element}>: {message}")]
     Syntax {

@@ -31,6 +31,7 @@ mod plausible;
 mod tree;
 mod vehicle;
 mod wheels;
+pub mod xacro;
 mod xml;
 
 #[cfg(test)]

@@ -258,6 +258,45 @@ fn package_name(manifest: &Path) -> Option<String> {
     }
 }
 
+/// Where packages are searched for a file in `urdf_dir`: the folders given, then
+/// `ROS_PACKAGE_PATH` (if asked), then the workspace around the file ([`workspace_of`]).
+pub(crate) fn package_search_paths(
+    given: &[PathBuf],
+    use_ros_package_path: bool,
+    urdf_dir: Option<&Path>,
+) -> Vec<PathBuf> {
+    let mut dirs = given.to_vec();
+    if use_ros_package_path {
+        dirs.extend(ros_package_path());
+    }
+    if let Some(ws) = urdf_dir.and_then(workspace_of)
+        && !dirs.contains(&ws)
+    {
+        dirs.push(ws);
+    }
+    dirs
+}
+
+/// How many folders up from a file its own `package.xml` is looked for (`pkg/urdf/robots/x`).
+const OWN_PACKAGE_LEVELS: usize = 4;
+
+/// The workspace around a file in `dir`: the folder that holds the nearest package at or
+/// above `dir` (a folder with a `package.xml`, at most [`OWN_PACKAGE_LEVELS`] up), so that the
+/// file's own package and its siblings in the same repository are found without flags.
+pub(crate) fn workspace_of(dir: &Path) -> Option<PathBuf> {
+    let dir = std::fs::canonicalize(dir).ok()?;
+    dir.ancestors()
+        .take(OWN_PACKAGE_LEVELS + 1)
+        .find(|d| d.join("package.xml").is_file())
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+}
+
+/// Every package found by its `package.xml` under the folders, in their order (name, folder).
+pub(crate) fn packages_in(dirs: &[PathBuf]) -> Vec<(String, PathBuf)> {
+    dirs.iter().flat_map(|d| manifest_index(d)).collect()
+}
+
 /// Package folders from `ROS_PACKAGE_PATH` (colon-separated), in order.
 pub(crate) fn ros_package_path() -> Vec<PathBuf> {
     std::env::var_os("ROS_PACKAGE_PATH")

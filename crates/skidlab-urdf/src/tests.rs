@@ -303,11 +303,13 @@ fn mimic_and_rangeless_revolute_wheels_are_warned() {
         );
     let (_, v) = parse_vehicle(&text, "t").expect("loads");
     assert!(v.locked_joints.is_empty());
-    let mimic = v
-        .warnings
-        .iter()
-        .find(|w| w.message.contains("<mimic"))
-        .expect("mimic warned");
+    let warned = |needle: &str| {
+        v.warnings
+            .iter()
+            .find(|w| w.message.contains(needle))
+            .unwrap_or_else(|| panic!("no warning with `{needle}`: {:?}", v.warnings))
+    };
+    let mimic = warned("<mimic");
     assert!(
         mimic.message.contains("`front_left_wheel`")
             && mimic.message.contains("back_left_wheel")
@@ -315,11 +317,7 @@ fn mimic_and_rangeless_revolute_wheels_are_warned() {
             && mimic.at.is_some(),
         "{mimic}"
     );
-    let fixed = v
-        .warnings
-        .iter()
-        .find(|w| w.message.contains("lower = upper"))
-        .expect("range warned");
+    let fixed = warned("lower = upper");
     assert!(
         fixed.message.contains("`front_right_wheel`") && fixed.at.is_some(),
         "{fixed}"
@@ -362,4 +360,43 @@ fn wheel_radius_overrides_are_bounded_and_far_ones_warned() {
     assert_eq!(far(0.25), 4);
     assert_eq!(far(0.04), 4);
     assert_eq!(far(0.15), 0);
+}
+
+#[test]
+fn a_xacro_file_without_xacro_says_how_to_get_it() {
+    let p = std::path::Path::new("robot.urdf.xacro");
+    assert!(crate::xacro::is_xacro(p, "<robot/>"));
+    assert!(crate::xacro::is_xacro(
+        std::path::Path::new("r.urdf"),
+        "<robot><xacro:include filename=\"x\"/></robot>"
+    ));
+    // A plain URDF that only declares the namespace (as the Pioneer 3-AT's does) is not one.
+    assert!(!crate::xacro::is_xacro(
+        std::path::Path::new("r.urdf"),
+        "<robot name=\"r\" xmlns:xacro=\"http://ros.org/wiki/xacro\"/>"
+    ));
+    let e = crate::xacro::expand_with(None, p, &[], &[], &[]).expect_err("no xacro");
+    let m = e.to_string();
+    assert!(
+        m.starts_with("robot.urdf.xacro: ")
+            && m.contains("pip install xacro")
+            && m.contains("SKIDLAB_XACRO")
+            && m.contains("xacro robot.urdf.xacro > robot.urdf"),
+        "{m}"
+    );
+}
+
+#[test]
+fn a_xacro_program_that_fails_or_is_missing_is_named() {
+    let p = std::path::Path::new("robot.urdf.xacro");
+    let gone = std::path::PathBuf::from("/nonexistent/xacro");
+    let m = crate::xacro::expand_with(Some(gone), p, &[], &[], &[])
+        .expect_err("missing program")
+        .to_string();
+    assert!(m.contains("cannot run xacro `/nonexistent/xacro`"), "{m}");
+    // `false` exits 1 and says nothing.
+    let m = crate::xacro::expand_with(Some("false".into()), p, &[], &[], &[])
+        .expect_err("failing program")
+        .to_string();
+    assert!(m.contains("xacro `false` failed (exit status 1)"), "{m}");
 }

@@ -31,6 +31,9 @@ pub struct LoadOptions {
     /// Movable joints to lock at zero on request (a continuous joint named here is never
     /// taken for a wheel).
     pub lock_joints: Vec<String>,
+    /// Arguments `name:=value` of a xacro file (see [`crate::xacro`]); warned about and
+    /// ignored for a plain URDF.
+    pub xacro_args: Vec<(String, String)>,
 }
 
 impl Default for LoadOptions {
@@ -40,6 +43,7 @@ impl Default for LoadOptions {
             use_ros_package_path: true,
             wheel_radius_m: None,
             lock_joints: Vec::new(),
+            xacro_args: Vec::new(),
         }
     }
 }
@@ -386,10 +390,34 @@ pub fn load_vehicle(path: &Path) -> Result<(Robot, Vehicle), UrdfError> {
     load_vehicle_with(path, &LoadOptions::default())
 }
 
-/// Reads a URDF file and derives the vehicle with the given options.
+/// Reads a URDF file and derives the vehicle with the given options. A xacro file
+/// ([`crate::xacro::is_xacro`]) is expanded by the `xacro` program first; errors in the
+/// expansion are then located in xacro's output, labelled `FILE [xacro expansion]`.
 pub fn load_vehicle_with(path: &Path, opts: &LoadOptions) -> Result<(Robot, Vehicle), UrdfError> {
     let text = read_limited(path)?;
-    parse_vehicle_with(&text, &path.display().to_string(), path.parent(), opts)
+    if crate::xacro::is_xacro(path, &text) {
+        let dirs = crate::mesh::package_search_paths(
+            &opts.package_paths,
+            opts.use_ros_package_path,
+            path.parent(),
+        );
+        let packages = crate::mesh::packages_in(&dirs);
+        let urdf = crate::xacro::expand(path, &opts.xacro_args, &packages, &dirs)?;
+        let label = format!("{} [xacro expansion]", path.display());
+        return parse_vehicle_with(&urdf, &label, path.parent(), opts);
+    }
+    let (robot, mut vehicle) =
+        parse_vehicle_with(&text, &path.display().to_string(), path.parent(), opts)?;
+    if !opts.xacro_args.is_empty() {
+        let names: Vec<&str> = opts.xacro_args.iter().map(|(k, _)| k.as_str()).collect();
+        vehicle.warnings.push(Warning {
+            at: None,
+            message: format!(
+                "xacro arguments {names:?} ignored: the file is a plain URDF, not a xacro file"
+            ),
+        });
+    }
+    Ok((robot, vehicle))
 }
 
 /// Reads a text file of at most [`MAX_FILE_BYTES`], refusing anything but a regular file.

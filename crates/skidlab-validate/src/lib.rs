@@ -362,14 +362,28 @@ fn local_slope(t: &PlantTruth, g_m_s2: [f64; 3], com_height_m: f64) -> Option<Sl
 /// statistics and `not-evaluated`. The predictions, sampled once per restart, are exempt.
 pub const MIN_SAMPLES_FOR_VERDICT: usize = 50;
 
+/// What a validator judges against, fixed for the run (MuJoCo's model beside the
+/// [`Validator`]'s data): the vehicle, the analytic models' terrain, d0, the sample period, the
+/// integrator of the predictions and the thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValidatorModel {
+    /// Vehicle parameters.
+    pub vehicle: VehicleParams,
+    /// The analytic models' terrain (μ, f_r, ε, slope).
+    pub terrain: TerrainParams,
+    /// d0: the ICR abscissa the reduced model assumes [m].
+    pub d0_m: f64,
+    /// Control sample period T_s [s].
+    pub sample_period_s: f64,
+    /// Integrator of the predictions.
+    pub integrator: Integrator,
+    /// Thresholds of the verdicts.
+    pub thresholds: Thresholds,
+}
+
 /// The validator observer.
 pub struct Validator {
-    p: VehicleParams,
-    model: TerrainParams,
-    d0_m: f64,
-    ts_s: f64,
-    integrator: Integrator,
-    th: Thresholds,
+    m: ValidatorModel,
     icr: Series,
     icr_d0: Series,
     slip: Series,
@@ -398,7 +412,7 @@ pub struct Validator {
 impl std::fmt::Debug for Validator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Validator")
-            .field("thresholds", &self.th)
+            .field("thresholds", &self.m.thresholds)
             .finish_non_exhaustive()
     }
 }
@@ -433,30 +447,17 @@ pub struct ValidationSample {
 const FHAT_WINDOW: usize = 10;
 
 impl Validator {
-    /// A validator for a vehicle, the analytic models' terrain, d0, sample period, integrator and
-    /// thresholds.
-    pub fn new(
-        p: VehicleParams,
-        model: TerrainParams,
-        d0_m: f64,
-        ts_s: f64,
-        integrator: Integrator,
-        th: Thresholds,
-    ) -> Self {
+    /// A validator of a run against its model.
+    pub fn new(m: ValidatorModel) -> Self {
         Self {
-            p,
-            model,
-            d0_m,
-            ts_s,
-            integrator,
-            th,
+            m,
             icr: Series::default(),
             icr_d0: Series::default(),
             slip: Series::default(),
             load: Series::default(),
             fhat: Series::default(),
             flat: Series::default(),
-            ground_gravity_m_s2: model.slope.gravity_m_s2(),
+            ground_gravity_m_s2: m.terrain.slope.gravity_m_s2(),
             extras: Vec::new(),
             pred: vec![vec![Series::default(); HORIZONS_S.len()]; PREDICTION_MODELS.len()],
             predictors: Vec::new(),
@@ -476,7 +477,7 @@ impl Validator {
     pub fn with_ground_slope(mut self, slope: Slope) -> Self {
         self.ground_gravity_m_s2 = slope.gravity_m_s2();
         if slope.angle_rad != 0.0 {
-            self.push_extra(ExtraModel::Level(self.model.with_slope(Slope::FLAT)));
+            self.push_extra(ExtraModel::Level(self.m.terrain.with_slope(Slope::FLAT)));
         }
         self
     }
@@ -550,8 +551,8 @@ impl Validator {
         }
         let tau = WheelTorques::new(tl / (n - 1) as f64, tr / (n - 1) as f64);
         let model = PlanarModel {
-            params: self.p,
-            terrain: self.model,
+            params: self.m.vehicle,
+            terrain: self.m.terrain,
         };
         let qd = m.q_dot();
         let x = skidlab_models::planar::PlanarState::from([
@@ -567,9 +568,9 @@ impl Validator {
         // On a slope the in-plane gravity is a known force of the model (spec sec. 2b).
         let g = model.gravity_n();
         let f = [
-            b[0] + g[0] - self.p.m() * qdd[0] - q[0],
-            b[1] + g[1] - self.p.m() * qdd[1] - q[1],
-            b[2] + g[2] - self.p.i() * qdd[2] - q[2],
+            b[0] + g[0] - self.m.vehicle.m() * qdd[0] - q[0],
+            b[1] + g[1] - self.m.vehicle.m() * qdd[1] - q[1],
+            b[2] + g[2] - self.m.vehicle.i() * qdd[2] - q[2],
         ];
         Some(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     }
@@ -579,20 +580,21 @@ impl Validator {
     /// x_ICR against (−l_r, l_f) and against d0.
     fn observe_icr(&mut self, ts: f64, t: &PlantTruth, sample: &mut ValidationSample) {
         // ICR.
-        if let Some(x) = t.x_icr_m(self.th.omega_min_rad_s) {
+        if let Some(x) = t.x_icr_m(self.m.thresholds.omega_min_rad_s) {
             sample.x_icr_m = x;
-            let admissible = x > -self.p.l_r() && x < self.p.l_f();
+            let admissible = x > -self.m.vehicle.l_r() && x < self.m.vehicle.l_f();
             self.icr.push(ts, x, !admissible);
             // The bound that x is nearer to is the one a live view compares it with.
             let bound = if x >= 0.0 {
-                self.p.l_f()
+                self.m.vehicle.l_f()
             } else {
-                -self.p.l_r()
+                -self.m.vehicle.l_r()
             };
             self.check("icr_admissible", x, bound, admissible);
-            let dev = (x - self.d0_m).abs();
-            self.icr_d0.push(ts, dev, dev > self.th.icr_d0_tol_m);
-            let tol = self.th.icr_d0_tol_m;
+            let dev = (x - self.m.d0_m).abs();
+            self.icr_d0
+                .push(ts, dev, dev > self.m.thresholds.icr_d0_tol_m);
+            let tol = self.m.thresholds.icr_d0_tol_m;
             self.check("icr_at_d0", dev, tol, dev <= tol);
         }
     }
@@ -600,23 +602,29 @@ impl Validator {
     /// Wheel slip and normal loads (physics plants only).
     fn observe_wheels(&mut self, ts: f64, t: &PlantTruth, sample: &mut ValidationSample) {
         // Slip and loads (physics plants only).
-        if let Some(s) = t.wheel_slip(&self.p, self.th.v_min_m_s) {
+        if let Some(s) = t.wheel_slip(&self.m.vehicle, self.m.thresholds.v_min_m_s) {
             sample.slip = s;
             let worst = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            self.slip.push(ts, worst, worst > self.th.slip_tol);
-            let tol = self.th.slip_tol;
+            self.slip
+                .push(ts, worst, worst > self.m.thresholds.slip_tol);
+            let tol = self.m.thresholds.slip_tol;
             self.check("no_longitudinal_slip", worst, tol, worst <= tol);
         }
         if let Some(n) = t.normal_load_n {
             // The loads the model carries: static on cos α, with the slope model's
             // quasi-static transfer at this heading when it has one (spec sec. 2b).
-            let st = self.model.slope.wheel_loads_n(&self.p, t.theta_rad);
+            let st = self
+                .m
+                .terrain
+                .slope
+                .wheel_loads_n(&self.m.vehicle, t.theta_rad);
             let worst = (0..4)
                 .map(|i| ((n[i] - st[i]) / st[i]).abs())
                 .fold(0.0, f64::max);
             sample.normal_load_n = n;
-            self.load.push(ts, worst, worst > self.th.load_rel_tol);
-            let tol = self.th.load_rel_tol;
+            self.load
+                .push(ts, worst, worst > self.m.thresholds.load_rel_tol);
+            let tol = self.m.thresholds.load_rel_tol;
             self.check("static_loads", worst, tol, worst <= tol);
         }
     }
@@ -631,7 +639,7 @@ impl Validator {
         sample.ground_pitch_rad = g.pitch_rad;
         sample.ground_roll_rad = g.roll_rad;
         let deg = g.slope_rad.to_degrees();
-        let tol = self.th.flat_ground_deg;
+        let tol = self.m.thresholds.flat_ground_deg;
         self.flat.push(ts, deg, deg > tol);
         self.check("flat_ground", deg, tol, deg <= tol);
     }
@@ -653,8 +661,8 @@ impl Validator {
             self.f_plus = self.f_plus.max(f2);
             sample.fhat_norm = f2.sqrt();
             let tm = self.window[self.window.len() / 2].0;
-            self.fhat.push(tm, f2, f2 > self.th.f_plus_n2);
-            let tol = self.th.f_plus_n2;
+            self.fhat.push(tm, f2, f2 > self.m.thresholds.f_plus_n2);
+            let tol = self.m.thresholds.f_plus_n2;
             self.check("bounded_residual", f2, tol, f2 <= tol);
         }
     }
@@ -668,7 +676,8 @@ impl Validator {
             let age = ts - pr.t0_s;
             while pr.next < HORIZONS_S.len() && age + 1e-9 >= HORIZONS_S[pr.next] {
                 let h = HORIZONS_S[pr.next];
-                let tol = self.th.prediction_abs_m + self.th.prediction_rel * pr.dist_m;
+                let tol = self.m.thresholds.prediction_abs_m
+                    + self.m.thresholds.prediction_rel * pr.dist_m;
                 for (j, plant) in [&pr.planar as &dyn Plant, &pr.reduced as &dyn Plant]
                     .iter()
                     .enumerate()
@@ -713,22 +722,22 @@ impl Validator {
     /// Restarts the analytic models from the physics state every `restart_every_s`.
     fn restart_predictions(&mut self, ts: f64, t: &PlantTruth) {
         if ts + 1e-9 >= self.next_restart_s {
-            self.next_restart_s += self.th.restart_every_s;
+            self.next_restart_s += self.m.thresholds.restart_every_s;
             let planar = PlanarPlant::from_truth(
                 PlanarModel {
-                    params: self.p,
-                    terrain: self.model,
+                    params: self.m.vehicle,
+                    terrain: self.m.terrain,
                 },
-                self.integrator,
+                self.m.integrator,
                 t,
             );
             let reduced = ReducedPlant::from_truth(
                 ReducedModel {
-                    params: self.p,
-                    terrain: self.model,
-                    d0_m: self.d0_m,
+                    params: self.m.vehicle,
+                    terrain: self.m.terrain,
+                    d0_m: self.m.d0_m,
                 },
-                self.integrator,
+                self.m.integrator,
                 t,
             );
             let extra = self
@@ -739,15 +748,15 @@ impl Validator {
                         ExtraModel::Level(terrain) => Some(*terrain),
                         ExtraModel::Local { com_height_m } => {
                             local_slope(t, self.ground_gravity_m_s2, *com_height_m)
-                                .map(|s| self.model.with_slope(s))
+                                .map(|s| self.m.terrain.with_slope(s))
                         }
                     }?;
                     Some(PlanarPlant::from_truth(
                         PlanarModel {
-                            params: self.p,
+                            params: self.m.vehicle,
                             terrain,
                         },
-                        self.integrator,
+                        self.m.integrator,
                         t,
                     ))
                 })
@@ -777,12 +786,12 @@ impl Validator {
         for mut pr in std::mem::take(&mut self.predictors) {
             pr.dist_m += (t.x_m - pr.last_xy[0]).hypot(t.y_m - pr.last_xy[1]);
             pr.last_xy = [t.x_m, t.y_m];
-            let ok = pr.planar.advance(tau, self.ts_s).is_ok()
-                && pr.reduced.advance(tau, self.ts_s).is_ok();
+            let ok = pr.planar.advance(tau, self.m.sample_period_s).is_ok()
+                && pr.reduced.advance(tau, self.m.sample_period_s).is_ok();
             // An extra model that fails ends its own series only.
             for e in pr.extra.iter_mut() {
                 if e.as_mut()
-                    .is_some_and(|l| l.advance(tau, self.ts_s).is_err())
+                    .is_some_and(|l| l.advance(tau, self.m.sample_period_s).is_err())
                 {
                     *e = None;
                 }
@@ -802,7 +811,7 @@ impl Validator {
         if let Some(x) = self
             .predictors
             .last()
-            .and_then(|pr| pr.planar.truth().x_icr_m(self.th.omega_min_rad_s))
+            .and_then(|pr| pr.planar.truth().x_icr_m(self.m.thresholds.omega_min_rad_s))
         {
             sample.x_icr_planar_m = x;
         }
@@ -838,12 +847,12 @@ impl Observer for Validator {
     }
 
     fn on_finish(&mut self, _o: &RunOutcome) {
-        let th = self.th;
+        let th = self.m.thresholds;
         let f = th.violation_fraction;
         let gap = 0.05;
         let mut a = vec![
             self.icr
-                .summarise("icr_admissible", "x_icr_m", self.p.l_f(), f, gap),
+                .summarise("icr_admissible", "x_icr_m", self.m.vehicle.l_f(), f, gap),
             self.icr_d0
                 .summarise("icr_at_d0", "abs_x_icr_minus_d0_m", th.icr_d0_tol_m, f, gap),
             self.slip
@@ -894,10 +903,10 @@ impl Observer for Validator {
         }
         self.report = Some(ValidationReport {
             thresholds: th,
-            d0_m: self.d0_m,
-            l_front_m: self.p.l_f(),
-            l_rear_m: self.p.l_r(),
-            static_loads_n: self.p.static_loads_n(),
+            d0_m: self.m.d0_m,
+            l_front_m: self.m.vehicle.l_f(),
+            l_rear_m: self.m.vehicle.l_r(),
+            static_loads_n: self.m.vehicle.static_loads_n(),
             f_plus_measured_n2: self.f_plus,
             assumptions: a,
         });

@@ -62,9 +62,13 @@ pub(crate) fn log_world(
     for (i, region) in terrain.regions.iter().enumerate() {
         log_region(rec, i, region)?;
     }
+    // 5 mm above the ground under it, so that a ramp or a height grid does not hide it.
     let strip: Vec<[f32; 3]> = reference_xy_m
         .iter()
-        .map(|p| [p[0] as f32, p[1] as f32, 0.005])
+        .map(|p| {
+            let z = terrain.ground.height_at(p[0], p[1]) + 0.005;
+            [p[0] as f32, p[1] as f32, z as f32]
+        })
         .collect();
     rec.log_static(
         paths::REFERENCE,
@@ -133,7 +137,8 @@ fn log_ground_mesh(
                 y as f32,
                 (terrain.ground.height_at(x, y) - 1e-3) as f32,
             ]);
-            colors.push(rgba(mu_color(terrain.friction_at(x, y).0)));
+            let shade = relief_shade(&terrain.ground, x, y, 0.5 * cell);
+            colors.push(rgba(shaded(mu_color(terrain.friction_at(x, y).0), shade)));
         }
     }
     let mut tris = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
@@ -152,6 +157,33 @@ fn log_ground_mesh(
             .with_vertex_colors(colors),
     )
     .map_err(|e| log_err(paths::GROUND, e))
+}
+
+/// Light for the relief of a ground mesh: from the south-west, 30° above the horizon.
+const RELIEF_LIGHT: [f64; 3] = [-0.612, -0.612, 0.5];
+
+/// Brightness of the ground at (x, y) under [`RELIEF_LIGHT`] relative to level ground (1 on
+/// the level, less on a slope facing away, more facing the light; within [0.5, 1.4]), from
+/// the surface normal by central differences over `h_m`: the μ colours alone show no relief.
+fn relief_shade(ground: &skidlab_core::Ground, x: f64, y: f64, h_m: f64) -> f64 {
+    let dzdx = (ground.height_at(x + h_m, y) - ground.height_at(x - h_m, y)) / (2.0 * h_m);
+    let dzdy = (ground.height_at(x, y + h_m) - ground.height_at(x, y - h_m)) / (2.0 * h_m);
+    let n = [-dzdx, -dzdy, 1.0];
+    let norm = (n[0] * n[0] + n[1] * n[1] + 1.0).sqrt();
+    let l = RELIEF_LIGHT;
+    let lit = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / norm;
+    let shade = lit / l[2];
+    if shade.is_finite() {
+        shade.clamp(0.5, 1.4)
+    } else {
+        1.0
+    }
+}
+
+/// A colour with its RGB scaled by `shade` (alpha kept).
+fn shaded(c: [u8; 4], shade: f64) -> [u8; 4] {
+    let s = |v: u8| (f64::from(v) * shade).round().clamp(0.0, 255.0) as u8;
+    [s(c[0]), s(c[1]), s(c[2]), c[3]]
 }
 
 /// Logs terrain region `i`: a patch just above the ground, coloured by its μ (a rectangle as
@@ -333,6 +365,32 @@ pub(crate) fn triangulate(v: &[[f64; 2]]) -> Vec<[u32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn relief_shades_slopes_and_keeps_level_ground() {
+        let ramp = |direction_rad: f64| skidlab_core::Ground::Ramp {
+            angle_rad: 0.3,
+            height_m: 1.0,
+            edge_m: [0.0, 0.0],
+            direction_rad,
+        };
+        let toward = std::f64::consts::FRAC_PI_4; // rising to the north-east: faces the light
+        let away = toward + std::f64::consts::PI;
+        let on_slope = |g: &skidlab_core::Ground, d: f64| {
+            // A point half way up the ramp's incline.
+            let s = 0.5 / 0.3f64.tan();
+            relief_shade(g, s * d.cos(), s * d.sin(), 0.01)
+        };
+        assert_eq!(
+            relief_shade(&skidlab_core::Ground::Plane, 3.0, -2.0, 0.01),
+            1.0
+        );
+        // Level plateau far up the ramp.
+        assert!((relief_shade(&ramp(toward), 50.0, 50.0, 0.01) - 1.0).abs() < 1e-12);
+        let (lit, dark) = (on_slope(&ramp(toward), toward), on_slope(&ramp(away), away));
+        assert!(lit > 1.0 && dark < 1.0, "lit {lit}, dark {dark}");
+        assert_eq!(shaded([100, 200, 250, 7], 1.2), [120, 240, 255, 7]);
+    }
 
     #[test]
     fn triangulates_a_concave_polygon() {

@@ -30,14 +30,14 @@ impl RunSpec {
     /// The validator of this run (spec sec. 8): the vehicle, the analytic models' terrain, d0,
     /// the sample period, the integrator and the resolved thresholds.
     pub fn make_validator(&self) -> skidlab_validate::Validator {
-        let v = skidlab_validate::Validator::new(
-            self.vehicle.params,
-            self.terrain,
-            self.d0_m,
-            self.sim.sample_period_s,
-            self.integrator,
-            self.validation,
-        )
+        let v = skidlab_validate::Validator::new(skidlab_validate::ValidatorModel {
+            vehicle: self.vehicle.params,
+            terrain: self.terrain,
+            d0_m: self.d0_m,
+            sample_period_s: self.sim.sample_period_s,
+            integrator: self.integrator,
+            thresholds: self.validation,
+        })
         .with_ground_slope(self.terrain_map.slope);
         if self.terrain_map.ground.is_plane() {
             v

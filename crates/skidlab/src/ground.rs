@@ -485,23 +485,24 @@ mod tests {
         assert_eq!((g.columns, g.rows), (3, 2));
         // Row 0 is the north edge: the south-west node is the first value of the last row.
         assert_eq!(g.south_west_values(), vec![4.0, 5.0, 6.0, 1.0, 2.0, 3.0]);
-        let e = read_csv("1,2\n3\n").expect_err("ragged");
-        assert!(e.contains("line 2 has 1 values"), "{e}");
-        let e = read_csv("1,nan\n").expect_err("nan");
-        assert!(e.contains("line 1, column 2: NaN"), "{e}");
-        let e = read_csv("1,x\n").expect_err("text");
-        assert!(e.contains("`x` is not a number"), "{e}");
+        // (input, what its error names)
+        let refused = [
+            ("1,2\n3\n", "line 2 has 1 values"),
+            ("1,nan\n", "line 1, column 2: NaN"),
+            ("1,x\n", "`x` is not a number"),
+            // Other separators and empty cells are named as the likely cause.
+            ("1;2\n", "separated by commas only"),
+            ("1\t2\n", "separated by commas only"),
+            ("1,2,\n", "an empty cell"),
+        ];
+        for (text, names) in refused {
+            let e = read_csv(text).expect_err(text);
+            assert!(e.contains(names), "{text:?}: {e}");
+        }
         assert!(read_csv("\n# only a comment\n").is_err());
-        // A spreadsheet's byte-order mark is dropped; other separators and empty cells are
-        // named as the likely cause.
+        // A spreadsheet's byte-order mark is dropped.
         let g = read_csv("\u{feff}1,2\n3,4\n").expect("BOM");
         assert_eq!(g.values, vec![1.0, 2.0, 3.0, 4.0]);
-        let e = read_csv("1;2\n").expect_err("semicolons");
-        assert!(e.contains("separated by commas only"), "{e}");
-        let e = read_csv("1\t2\n").expect_err("tabs");
-        assert!(e.contains("separated by commas only"), "{e}");
-        let e = read_csv("1,2,\n").expect_err("trailing comma");
-        assert!(e.contains("an empty cell"), "{e}");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use skidlab::output::{RunFiles, RunFilesWritten, check_target, write_json_for};
+use skidlab::output::{RunFiles, RunFilesWritten, check_target, viz_failure, write_json_for};
 use skidlab::{Failure, MatrixOutputs, Overrides, RunReport, RunSpec, run_matrix};
 use skidlab_core::num::{fixed, short};
 use skidlab_core::{ControllerChoice, ControllerKind, PlantKind};
@@ -767,7 +767,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     // first, its error is returned after them.
     let recorded = no_viewer
         .map_or(Ok(()), Err)
-        .and(finish_recording(rec, rrd, &a.record))
+        .and(finish_recording(rec, rrd))
         .and(failed);
     print_summary(&report);
     if let Some(f) = files {
@@ -852,36 +852,12 @@ fn open_recording(args: &skidlab_viz::RecordArgs) -> Result<OpenedRecording, Fai
     Ok((rec, rrd, no_viewer))
 }
 
-/// A recording error as a failure: a viewer that does not answer, or a signal, is a runtime
-/// failure (exit 1); a sink that cannot be opened is bad input (exit 2).
-fn viz_failure(e: skidlab_viz::VizError) -> Failure {
-    use skidlab_viz::VizError as V;
-    match e {
-        V::NoAnswer { .. } | V::Interrupted { .. } => Failure::Runtime(format!("error: {e}")),
-        V::Open { .. } => Failure::Input(format!("error: cannot open the recording: {e}")),
-        _ => Failure::Runtime(format!("error: cannot finish the recording: {e}")),
-    }
-}
-
-/// Flushes the recording and, for `--save`, checks that the file is complete and renames it
-/// into place.
+/// [`skidlab::output::finish_recording`], saying the file it wrote.
 fn finish_recording(
     rec: Option<skidlab_viz::Recording>,
     rrd: Option<skidlab::output::PendingPath>,
-    args: &skidlab_viz::RecordArgs,
 ) -> Result<(), Failure> {
-    let Some(r) = rec else { return Ok(()) };
-    r.finish().map_err(viz_failure)?;
-    // The file sink writes the footer when the last handle is dropped.
-    drop(r);
-    if let Some(p) = rrd {
-        if !skidlab_viz::rrd_is_complete(p.path()) {
-            return Err(Failure::Runtime(format!(
-                "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
-                args.save.as_deref().unwrap_or(p.path()).display()
-            )));
-        }
-        let p = p.commit()?;
+    if let Some(p) = skidlab::output::finish_recording(rec, rrd)? {
         skidlab::outln!("wrote {}", p.display());
     }
     Ok(())
@@ -952,7 +928,7 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     let v = skidlab::validate::validate_recorded(&spec, a.plant, &ctl, rec.as_ref())?;
     let recorded = no_viewer
         .map_or(Ok(()), Err)
-        .and(finish_recording(rec, rrd, &a.record));
+        .and(finish_recording(rec, rrd));
     skidlab::out!("{}", skidlab::validate::table(&v));
     if let Some(p) = &a.json {
         let p = write_json_for("--json", p, &v)?;

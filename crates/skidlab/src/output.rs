@@ -288,6 +288,38 @@ impl PendingPath {
     }
 }
 
+/// A recording error as a failure: a viewer that does not answer, or a signal, is a runtime
+/// failure (exit 1); a sink that cannot be opened is bad input (exit 2).
+pub fn viz_failure(e: skidlab_viz::VizError) -> Failure {
+    use skidlab_viz::VizError as V;
+    match e {
+        V::NoAnswer { .. } | V::Interrupted { .. } => Failure::Runtime(format!("error: {e}")),
+        V::Open { .. } => Failure::Input(format!("error: cannot open the recording: {e}")),
+        _ => Failure::Runtime(format!("error: cannot finish the recording: {e}")),
+    }
+}
+
+/// Flushes a recording and, when it goes to a file (`rrd`, reserved with [`PendingPath`]),
+/// checks that the file is complete and renames it into place. Returns the path written, as
+/// given; `None` when there is no recording or it is a stream.
+pub fn finish_recording(
+    rec: Option<skidlab_viz::Recording>,
+    rrd: Option<PendingPath>,
+) -> Result<Option<PathBuf>, Failure> {
+    let Some(r) = rec else { return Ok(None) };
+    r.finish().map_err(viz_failure)?;
+    // The file sink writes the footer when the last handle is dropped.
+    drop(r);
+    let Some(p) = rrd else { return Ok(None) };
+    if !skidlab_viz::rrd_is_complete(p.path()) {
+        return Err(Failure::Runtime(format!(
+            "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
+            p.target.display()
+        )));
+    }
+    p.commit().map(Some)
+}
+
 /// Runs `produce` on a hidden temporary folder inside `dir` (removed afterwards, whatever
 /// happens), then moves each file it returns into `dir` under the same name, each replacing
 /// only a regular file or nothing. For libraries that write several files into a folder (the

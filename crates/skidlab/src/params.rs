@@ -24,6 +24,21 @@ pub struct UrdfArgs {
     /// taken for a wheel. Other non-wheel joints are locked anyway, with a warning.
     #[arg(long = "lock-joint", value_name = "NAME")]
     pub lock_joint: Vec<String>,
+    /// Argument of a xacro robot, as `xacro FILE NAME:=VALUE` (repeatable; on top of the
+    /// scenario's `[vehicle] xacro_args`).
+    #[arg(long = "xacro-arg", value_name = "NAME:=VALUE", value_parser = parse_xacro_arg)]
+    pub xacro_arg: Vec<(String, String)>,
+}
+
+/// `NAME:=VALUE` of `--xacro-arg`.
+fn parse_xacro_arg(s: &str) -> Result<(String, String), String> {
+    let Some((name, value)) = s.split_once(":=") else {
+        return Err(format!("`{s}` is not NAME:=VALUE"));
+    };
+    if let Some(why) = skidlab_scenario::xacro_arg_name_problem(name) {
+        return Err(format!("`{s}`: {why}"));
+    }
+    Ok((name.to_string(), value.to_string()))
 }
 
 impl UrdfArgs {
@@ -42,6 +57,7 @@ impl UrdfArgs {
             package_paths: self.package_path.clone(),
             wheel_radius_m: self.wheel_radius,
             lock_joints: self.lock_joint.clone(),
+            xacro_args: self.xacro_arg.clone(),
             ..LoadOptions::default()
         })
     }
@@ -51,6 +67,10 @@ impl UrdfArgs {
         let mine = self.load_options()?;
         base.package_paths.splice(0..0, mine.package_paths);
         base.lock_joints.extend(mine.lock_joints);
+        // A flag replaces the scenario's argument of the same name.
+        base.xacro_args
+            .retain(|(k, _)| !mine.xacro_args.iter().any(|(m, _)| m == k));
+        base.xacro_args.extend(mine.xacro_args);
         if mine.wheel_radius_m.is_some() {
             base.wheel_radius_m = mine.wheel_radius_m;
         }

@@ -460,6 +460,7 @@ fn resolve_vehicle(
         package_paths: sc.package_paths(),
         wheel_radius_m: s.vehicle.wheel_radius_m,
         lock_joints: s.vehicle.lock_joints.clone(),
+        xacro_args: s.vehicle.xacro_args.clone().into_iter().collect(),
         ..skidlab_urdf::LoadOptions::default()
     })?;
     match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use skidlab_core::{Controller, PlantKind};
 
 use crate::error::Failure;
-use crate::output::{PendingPath, RunFiles};
+use crate::output::{PendingPath, RunFiles, finish_recording};
 use crate::runner::{MatrixOutputs, RunReport, report, run_one, write_timeseries_header};
 use crate::spec::{Overrides, RunSpec};
 
@@ -139,22 +139,7 @@ impl Testbed {
             let name = c.name().to_string();
             runs.push(run_one(spec, p, Box::new(c), &name, &mut out, &reference)?);
         }
-        if let Some(r) = rec {
-            r.finish().map_err(|e| {
-                Failure::Runtime(format!("error: cannot finish the recording: {e}"))
-            })?;
-            // The file sink writes the footer when the last handle is dropped.
-            drop(r);
-        }
-        if let Some(p) = rrd {
-            if !skidlab_viz::rrd_is_complete(p.path()) {
-                return Err(Failure::Runtime(format!(
-                    "error: cannot write `{}`: the recording is incomplete (a failed write, e.g. a full disk)",
-                    self.save.as_deref().unwrap_or(p.path()).display()
-                )));
-            }
-            p.commit()?;
-        }
+        finish_recording(rec, rrd)?;
         let report = report(spec, runs);
         if let Some(f) = files {
             f.finish(&report)?;

@@ -7,9 +7,12 @@ use std::path::Path;
 use skidlab_urdf::{LoadOptions, UrdfError, Vehicle, load_vehicle_with};
 
 mod real_dir;
-// Not every test crate asks for it.
+mod xacro_here;
+// Not every test crate asks for them.
 #[allow(unused_imports)]
 pub use real_dir::real_dir;
+#[allow(unused_imports)]
+pub use xacro_here::xacro_available;
 
 /// The loading options without `ROS_PACKAGE_PATH` (the machine's packages stay out).
 pub fn quiet() -> LoadOptions {

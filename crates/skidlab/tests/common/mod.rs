@@ -7,9 +7,13 @@ use std::process::Command;
 
 #[path = "../../../skidlab-urdf/tests/common/real_dir.rs"]
 mod real_dir;
-// Not every test crate asks for it.
+#[path = "../../../skidlab-urdf/tests/common/xacro_here.rs"]
+mod xacro_here;
+// Not every test crate asks for them.
 #[allow(unused_imports)]
 pub use real_dir::real_dir;
+#[allow(unused_imports)]
+pub use xacro_here::xacro_available;
 
 /// The workspace root (scenarios, robots and the bad-input corpus are found from it).
 pub fn root() -> PathBuf {

@@ -1,0 +1,268 @@
+//! xacro files, as ROS description packages ship their robots (`robot.urdf.xacro`): expanded
+//! by the `xacro` program itself (the ROS tool, `pip install xacro`), not by a reimplementation
+//! of its macro language, so that a file expands here as it does in ROS.
+//!
+//! `$(find PKG)` is answered from the packages skidlab finds by the `<name>` of their
+//! `package.xml` (in the package folders given, `ROS_PACKAGE_PATH`, and the workspace around
+//! the file: the folder above the nearest `package.xml` above it), then from
+//! `AMENT_PREFIX_PATH` as ament does. The PyPI `xacro` asks `ament_index_python` for a package's
+//! folder, which is not on PyPI; skidlab puts a small module of that name first on
+//! `PYTHONPATH` for the one run of xacro ([`AMENT_SHIM`]). ROS 1's xacro asks rospkg, which
+//! reads `ROS_PACKAGE_PATH`: the same folders are put there.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::error::UrdfError;
+use crate::xml::MAX_FILE_BYTES;
+
+/// How long xacro may take [s] (a robot with every accessory expands in well under 1 s).
+pub const XACRO_TIMEOUT_S: u64 = 60;
+
+/// Environment variable naming the xacro program to run instead of `xacro` on `PATH`.
+pub const XACRO_ENV: &str = "SKIDLAB_XACRO";
+
+/// Environment variable through which the packages skidlab found reach [`AMENT_SHIM`] (a JSON
+/// object: package name → folder).
+const PACKAGES_ENV: &str = "SKIDLAB_XACRO_PACKAGES";
+
+/// Most bytes of xacro's standard error kept in a message.
+const MAX_STDERR_BYTES: usize = 4096;
+
+/// `ament_index_python/packages.py` as xacro sees it during a run from skidlab.
+pub const AMENT_SHIM: &str = r#""""ament_index_python as skidlab gives it to xacro for $(find PKG).
+
+The packages skidlab found by the <name> of their package.xml come first, then the prefixes of
+AMENT_PREFIX_PATH, searched as ament_index_python does.
+"""
+import json
+import os
+
+
+class PackageNotFoundError(LookupError):
+    pass
+
+
+_FOUND = json.loads(os.environ.get("SKIDLAB_XACRO_PACKAGES", "{}"))
+
+
+def get_package_prefix(package_name):
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        marker = os.path.join(
+            prefix, "share", "ament_index", "resource_index", "packages", package_name
+        )
+        if prefix and os.path.isfile(marker):
+            return prefix
+    # skidlab reads this marker from xacro's message and says where it looked.
+    raise PackageNotFoundError("%s%s" % ("skidlab-package-not-found:", package_name))
+
+
+def get_package_share_directory(package_name, print_warning=True):
+    if package_name in _FOUND:
+        return _FOUND[package_name]
+    return os.path.join(get_package_prefix(package_name), "share", package_name)
+"#;
+
+/// True if `text` (read from `path`) is a xacro file: its name ends in `.xacro`, or it uses a
+/// `xacro:` element. (A declared xacro namespace alone is not enough: plain URDFs, such as the
+/// Pioneer 3-AT's, often keep `xmlns:xacro` on their `<robot>`.)
+pub fn is_xacro(path: &Path, text: &str) -> bool {
+    path.extension().is_some_and(|e| e == "xacro") || text.contains("<xacro:")
+}
+
+/// The xacro program skidlab runs: [`XACRO_ENV`] if set, else `xacro` on `PATH`; `None` if
+/// there is none.
+pub fn program() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os(XACRO_ENV).filter(|p| !p.is_empty()) {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join("xacro"))
+        .find(|p| p.is_file())
+}
+
+/// Expands the xacro file `path` with the arguments `args` (`name:=value`), `$(find PKG)`
+/// answered from `packages` (name → folder, first wins) and the folders `package_dirs` for
+/// ROS 1's rospkg. Returns the URDF text.
+pub(crate) fn expand(
+    path: &Path,
+    args: &[(String, String)],
+    packages: &[(String, PathBuf)],
+    package_dirs: &[PathBuf],
+) -> Result<String, UrdfError> {
+    expand_with(program(), path, args, packages, package_dirs)
+}
+
+/// [`expand`] with the xacro program given (`None`: there is none).
+pub(crate) fn expand_with(
+    program: Option<PathBuf>,
+    path: &Path,
+    args: &[(String, String)],
+    packages: &[(String, PathBuf)],
+    package_dirs: &[PathBuf],
+) -> Result<String, UrdfError> {
+    let label = path.display().to_string();
+    let fail = |message: String| UrdfError::Xacro {
+        path: label.clone(),
+        message,
+    };
+    let Some(program) = program else {
+        return Err(fail(format!(
+            "this is a xacro file, which skidlab expands with the `xacro` program, and none was \
+             found on PATH: install it (`pip install xacro`, or ROS's xacro package) or set \
+             {XACRO_ENV} to it; or expand the file yourself (`xacro {label} > robot.urdf`) and \
+             give that"
+        )));
+    };
+    let shim = tempfile::Builder::new()
+        .prefix("skidlab-xacro-")
+        .tempdir()
+        .map_err(|e| fail(format!("cannot make a temporary folder for xacro: {e}")))?;
+    let module = shim.path().join("ament_index_python");
+    std::fs::create_dir(&module)
+        .and_then(|()| std::fs::write(module.join("packages.py"), AMENT_SHIM))
+        .and_then(|()| {
+            std::fs::write(
+                module.join("__init__.py"),
+                "from .packages import get_package_prefix, get_package_share_directory  # noqa\n",
+            )
+        })
+        .map_err(|e| fail(format!("cannot write xacro's package finder: {e}")))?;
+    let mut found = serde_json::Map::new();
+    for (name, dir) in packages {
+        found
+            .entry(name.clone())
+            .or_insert_with(|| dir.display().to_string().into());
+    }
+    let joined = |first: Vec<PathBuf>, var: &str| {
+        let rest = std::env::var_os(var)
+            .map(|v| std::env::split_paths(&v).collect::<Vec<_>>())
+            .unwrap_or_default();
+        std::env::join_paths(first.into_iter().chain(rest)).unwrap_or_default()
+    };
+    let mut cmd = Command::new(&program);
+    cmd.arg(path)
+        .args(args.iter().map(|(k, v)| format!("{k}:={v}")))
+        .env(
+            "PYTHONPATH",
+            joined(vec![shim.path().to_path_buf()], "PYTHONPATH"),
+        )
+        .env(PACKAGES_ENV, serde_json::Value::Object(found).to_string())
+        .env(
+            "ROS_PACKAGE_PATH",
+            joined(package_dirs.to_vec(), "ROS_PACKAGE_PATH"),
+        )
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| fail(format!("cannot run xacro `{}`: {e}", program.display())))?;
+    let out = child.stdout.take().map(|s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.take(MAX_FILE_BYTES + 1).read_to_end(&mut b);
+            b
+        })
+    });
+    let err = child.stderr.take().map(|s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.take(64 * 1024).read_to_end(&mut b);
+            b
+        })
+    });
+    let deadline = Instant::now() + Duration::from_secs(XACRO_TIMEOUT_S);
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+            Ok(None) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(fail(format!(
+                    "xacro `{}` did not finish within {XACRO_TIMEOUT_S} s",
+                    program.display()
+                )));
+            }
+            Err(e) => return Err(fail(format!("cannot wait for xacro: {e}"))),
+        }
+    };
+    let stdout = out.and_then(|t| t.join().ok()).unwrap_or_default();
+    let stderr = err.and_then(|t| t.join().ok()).unwrap_or_default();
+    if !status.success() {
+        if let Some(pkg) = missing_package(&stderr) {
+            let searched = if package_dirs.is_empty() {
+                "no folder: neither --package-path (vehicle.package_paths) nor ROS_PACKAGE_PATH \
+                 is set, and no package.xml is above the file"
+                    .to_string()
+            } else {
+                package_dirs
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            return Err(fail(format!(
+                "xacro's `$(find {pkg})`: no package `{pkg}` (a package.xml with that <name>) \
+                 in {searched}, nor in AMENT_PREFIX_PATH; give the folder that holds it with \
+                 --package-path (or the scenario's vehicle.package_paths)"
+            )));
+        }
+        let what = match status.code() {
+            Some(c) => format!("exit status {c}"),
+            None => "killed by a signal".into(),
+        };
+        return Err(fail(format!(
+            "xacro `{}` failed ({what}){}",
+            program.display(),
+            said(&stderr)
+        )));
+    }
+    if stdout.len() as u64 > MAX_FILE_BYTES {
+        return Err(UrdfError::TooLarge {
+            path: label,
+            bytes: stdout.len() as u64,
+            limit_bytes: MAX_FILE_BYTES,
+        });
+    }
+    String::from_utf8(stdout).map_err(|e| {
+        fail(format!(
+            "xacro wrote text that is not UTF-8 (byte {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+/// The package that [`AMENT_SHIM`] did not find, from xacro's standard error.
+fn missing_package(stderr: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(stderr);
+    let at = text.find(SHIM_MISSING)? + SHIM_MISSING.len();
+    let name: String = text[at..]
+        .chars()
+        .take_while(|c| !c.is_whitespace() && *c != '"' && *c != '\'')
+        .collect();
+    (!name.is_empty()).then_some(name)
+}
+
+/// The marker [`AMENT_SHIM`] puts before the name of a package it did not find.
+const SHIM_MISSING: &str = "skidlab-package-not-found:";
+
+/// xacro's standard error as the end of a message: `: ` and its text, at most
+/// [`MAX_STDERR_BYTES`]; nothing if it said nothing.
+fn said(stderr: &[u8]) -> String {
+    let text = String::from_utf8_lossy(stderr);
+    let text = text.trim();
+    if text.is_empty() {
+        return String::new();
+    }
+    let mut cut = text.len().min(MAX_STDERR_BYTES);
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let more = if cut < text.len() { " [...]" } else { "" };
+    format!(": {}{more}", &text[..cut])
+}

@@ -1,0 +1,166 @@
+//! A robot as a ROS description package ships it: a xacro file with properties, an argument and
+//! a macro from a sibling package found by `$(find PKG)` (fixtures/xacro_ws, a two-package
+//! workspace; `p3at.urdf.xacro` expands to robots/p3at.urdf). skidlab runs the `xacro` program
+//! itself. Without xacro on the machine these tests check the error that says how to get it,
+//! unless `SKIDLAB_REQUIRE_XACRO` is set (as `.ci/run` does, after `pip install xacro`): then a
+//! missing xacro fails them.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{load_or_panic, quiet};
+use skidlab_urdf::{LoadOptions, UrdfError, load_vehicle_with};
+
+fn fixture() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/xacro_ws")
+}
+
+fn xacro_file() -> PathBuf {
+    fixture().join("p3at_description/urdf/p3at.urdf.xacro")
+}
+
+fn p3at_urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/p3at.urdf")
+}
+
+/// True if xacro can run here; false (after checking the error that says so) if it cannot and
+/// it is not required.
+fn xacro_here() -> bool {
+    if common::xacro_available() {
+        return true;
+    }
+    match load_vehicle_with(&xacro_file(), &quiet()) {
+        Err(e @ UrdfError::Xacro { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("pip install xacro"), "{m}");
+        }
+        other => panic!("without xacro: {other:?}"),
+    }
+    false
+}
+
+#[test]
+fn a_xacro_robot_is_the_robot_of_its_expansion() {
+    if !xacro_here() {
+        return;
+    }
+    // The sibling package `common_parts` (folder common-parts-main) is found by the <name> of
+    // its package.xml in the workspace around the file: no flag is needed.
+    let x = load_or_panic(&xacro_file(), &quiet(), "p3at.urdf.xacro");
+    let u = load_or_panic(&p3at_urdf(), &quiet(), "p3at.urdf");
+    let (a, b) = (x.params, u.params);
+    // xacro computes the wheel inertias in floating point where the URDF writes their
+    // decimals (0.0028328125): they differ in the last bits only, a relative 1e-15 at most.
+    for (what, got, want) in [
+        ("m", a.m(), b.m()),
+        ("I", a.i(), b.i()),
+        ("l_f", a.l_f(), b.l_f()),
+        ("l_r", a.l_r(), b.l_r()),
+        ("c", a.c(), b.c()),
+        ("R", a.r(), b.r()),
+    ] {
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{what}: xacro {got}, urdf {want}"
+        );
+    }
+    assert!(
+        x.source.ends_with("p3at.urdf.xacro [xacro expansion]"),
+        "{}",
+        x.source
+    );
+}
+
+#[test]
+fn xacro_arguments_reach_the_expansion() {
+    if !xacro_here() {
+        return;
+    }
+    let opts = LoadOptions {
+        xacro_args: vec![("wheel_mass".into(), "1.5".into())],
+        ..quiet()
+    };
+    let v = load_or_panic(&xacro_file(), &opts, "wheel_mass:=1.5");
+    // Chassis 10 kg and four wheels of 1.5 kg.
+    assert!((v.params.m() - 16.0).abs() < 1e-12, "{}", v.params.m());
+}
+
+#[test]
+fn a_package_that_is_not_found_names_find_and_where_it_looked() {
+    if !xacro_here() {
+        return;
+    }
+    // The description package alone, without its sibling, in a folder of its own.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pkg = dir.path().join("p3at_description");
+    std::fs::create_dir_all(pkg.join("urdf")).expect("mkdir");
+    let src = fixture().join("p3at_description");
+    for f in ["package.xml", "urdf/p3at.urdf.xacro"] {
+        std::fs::copy(src.join(f), pkg.join(f)).expect("copy");
+    }
+    let file = pkg.join("urdf/p3at.urdf.xacro");
+    match load_vehicle_with(&file, &quiet()) {
+        Err(e @ UrdfError::Xacro { .. }) => {
+            let m = e.to_string();
+            let ws = std::fs::canonicalize(dir.path()).expect("canonical");
+            assert!(
+                m.contains("$(find common_parts)")
+                    && m.contains(&ws.display().to_string())
+                    && m.contains("--package-path"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // Given the folder that holds it, it is found.
+    let opts = LoadOptions {
+        package_paths: vec![fixture().join("common-parts-main")],
+        ..quiet()
+    };
+    let v = load_or_panic(&file, &opts, "with --package-path");
+    assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
+}
+
+#[test]
+fn a_xacro_error_is_xacros_own_message_with_the_file() {
+    if !xacro_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("broken.urdf.xacro");
+    std::fs::write(
+        &file,
+        r#"<robot name="b" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <link name="base_link"><inertial><mass value="${no_such_property}"/></inertial></link>
+</robot>"#,
+    )
+    .expect("write");
+    match load_vehicle_with(&file, &quiet()) {
+        Err(e @ UrdfError::Xacro { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("broken.urdf.xacro") && m.contains("no_such_property"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn xacro_arguments_on_a_plain_urdf_are_warned_about() {
+    let opts = LoadOptions {
+        xacro_args: vec![("wheel_mass".into(), "1.5".into())],
+        ..quiet()
+    };
+    let v = load_or_panic(&p3at_urdf(), &opts, "p3at.urdf");
+    assert!(
+        v.warnings.iter().any(|w| w
+            .message
+            .contains("xacro arguments [\"wheel_mass\"] ignored")),
+        "{:?}",
+        v.warnings
+    );
+    assert!((v.params.m() - 13.0).abs() < 1e-12);
+}
