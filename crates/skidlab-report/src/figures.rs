@@ -560,9 +560,8 @@ pub(crate) fn fig5_gains(f: &Figure<'_>, path: &Path) -> Result<(), ReportError>
     let title = if keys.is_empty() {
         // `robust`, the remedies and external controllers log no gains: say so once.
         format!(
-            "Fig. 5 — feedback gains K(t): none logged by {} (the paper's adaptive and state-feedback controllers log them) ({})",
-            controllers(&f.rs).join(", "),
-            f.m.title()
+            "Fig. 5 — no gains K(t) logged by {} (adaptive and state-feedback log them)",
+            controllers(&f.rs).join(", ")
         )
     } else {
         format!("Fig. 5 — feedback gains K(t) per axis ({})", f.m.title())
