@@ -219,7 +219,27 @@ pub fn header(
     for c in controllers {
         h.push(format!("final_error_{c}_m"));
     }
+    // Why a run stopped early (`at 15.9 s: tilt 60.1° > 60°`), empty when it completed: last,
+    // so that the columns before keep their places.
+    h.push("validated_stop_reason".into());
+    for c in controllers {
+        h.push(format!("stop_reason_{c}"));
+    }
     h
+}
+
+/// The `*stop_reason*` cell of a run: when and why it stopped early, empty if it completed.
+fn stop_cell(r: &crate::runner::RunRecord) -> String {
+    if r.error.is_none() {
+        return String::new();
+    }
+    let why = r
+        .stop_reason
+        .as_deref()
+        .or(r.error.as_deref())
+        .unwrap_or("stopped");
+    let first = why.lines().next().unwrap_or(why);
+    format!("at {:.1} s: {first}", r.metrics.t_end_s)
 }
 
 /// What a sweep runs.
@@ -547,25 +567,26 @@ fn run_case(
         }
     }
     row.push(format!("{}", v.validation.f_plus_measured_n2));
+    let mut reasons = vec![stop_cell(&v.run)];
     for ctl in &plan.controllers {
-        // A run that stopped early (diverged) has no final error: NaN.
-        let err = if *ctl == plan.validate_with {
-            if v.run.error.is_some() {
-                f64::NAN
-            } else {
-                v.run.metrics.final_error_m
-            }
+        let own;
+        let r = if *ctl == plan.validate_with {
+            &v.run
         } else {
             let mut plant = setup.make_plant(plan.plant)?;
-            let r = run_single(&setup, plan.plant, plant.as_mut(), ctl, &mut [])?;
-            if r.error.is_some() {
-                f64::NAN
-            } else {
-                r.metrics.final_error_m
-            }
+            own = run_single(&setup, plan.plant, plant.as_mut(), ctl, &mut [])?;
+            &own
+        };
+        // A run that stopped early (diverged) has no final error: NaN.
+        let err = if r.error.is_some() {
+            f64::NAN
+        } else {
+            r.metrics.final_error_m
         };
         row.push(format!("{err}"));
+        reasons.push(stop_cell(r));
     }
+    row.extend(reasons);
     Ok(row)
 }
 
@@ -768,14 +789,23 @@ pub fn stopped_lines(header: &[String], rows: &Rows) -> Vec<String> {
             num(speed)
         );
         let validated = get(with);
+        // `: at T s: why` where the row keeps the reason (rows of before it was kept: none).
+        let why = |name: &str| match col(name).map(get) {
+            Some(r) if !r.is_empty() => format!(" {r}"),
+            _ => String::new(),
+        };
         if get(done) == "false" {
             out.push(format!(
-                "{what}: the validated run ({validated}) stopped early"
+                "{what}: the validated run ({validated}) stopped early{}",
+                why("validated_stop_reason")
             ));
         }
         for &(i, c) in &finals {
             if get(i) == "NaN" && !(c == validated && get(done) == "false") {
-                out.push(format!("{what}: {c} stopped early"));
+                out.push(format!(
+                    "{what}: {c} stopped early{}",
+                    why(&format!("stop_reason_{c}"))
+                ));
             }
         }
     }

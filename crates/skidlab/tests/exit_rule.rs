@@ -107,7 +107,18 @@ fn compare_and_sweep_follow_the_same_rule() {
     let (code, _, err) = skidlab_out(&args);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("case 0 (μ = 0.9"), "{err}");
-    assert!(err.contains("stopped early"), "{err}");
+    // When and why, from the row's stop_reason column.
+    assert!(err.contains("stopped early at "), "{err}");
+    let (h, rows) = skidlab::sweep::read_csv(&d.join("sweep/sweep.csv")).expect("sweep.csv");
+    let reason = h
+        .iter()
+        .position(|c| c == "validated_stop_reason")
+        .expect("validated_stop_reason column");
+    let cell = &rows.values().next().expect("one row")[reason];
+    assert!(
+        cell.starts_with("at ") && err.contains(cell.as_str()),
+        "{cell} / {err}"
+    );
     assert!(
         d.join("sweep/validity.png").is_file(),
         "the map is drawn first"
@@ -116,7 +127,10 @@ fn compare_and_sweep_follow_the_same_rule() {
     let (_, code, out, err) = allow_stopped(&args);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("already done"), "{out}");
-    assert!(err.contains("case 0 (μ = 0.9"), "{err}");
+    assert!(
+        err.contains("case 0 (μ = 0.9") && err.contains(cell.as_str()),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
