@@ -162,12 +162,18 @@ fn log_ground_mesh(
 /// Light for the relief of a ground mesh: from the south-west, 30° above the horizon.
 const RELIEF_LIGHT: [f64; 3] = [-0.612, -0.612, 0.5];
 
+/// Vertical exaggeration of the relief shading (a hillshade's z-factor): a rough ground's
+/// slopes of a few degrees would change the brightness by a few per cent only.
+const RELIEF_EXAGGERATION: f64 = 4.0;
+
 /// Brightness of the ground at (x, y) under [`RELIEF_LIGHT`] relative to level ground (1 on
 /// the level, less on a slope facing away, more facing the light; within [0.5, 1.4]), from
-/// the surface normal by central differences over `h_m`: the μ colours alone show no relief.
+/// the surface normal by central differences over `h_m`, heights exaggerated by
+/// [`RELIEF_EXAGGERATION`]: the μ colours alone show no relief.
 fn relief_shade(ground: &skidlab_core::Ground, x: f64, y: f64, h_m: f64) -> f64 {
-    let dzdx = (ground.height_at(x + h_m, y) - ground.height_at(x - h_m, y)) / (2.0 * h_m);
-    let dzdy = (ground.height_at(x, y + h_m) - ground.height_at(x, y - h_m)) / (2.0 * h_m);
+    let k = RELIEF_EXAGGERATION / (2.0 * h_m);
+    let dzdx = k * (ground.height_at(x + h_m, y) - ground.height_at(x - h_m, y));
+    let dzdy = k * (ground.height_at(x, y + h_m) - ground.height_at(x, y - h_m));
     let n = [-dzdx, -dzdy, 1.0];
     let norm = (n[0] * n[0] + n[1] * n[1] + 1.0).sqrt();
     let l = RELIEF_LIGHT;
