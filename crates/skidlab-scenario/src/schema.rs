@@ -712,6 +712,44 @@ pub const MAX_MU: f64 = 10.0;
 /// Largest scenario file [bytes].
 pub const MAX_SCENARIO_BYTES: u64 = skidlab_core::io::MAX_INPUT_BYTES;
 
+/// serde loses the place of a wrong value inside an internally tagged table (`[terrain.ground]`
+/// with `kind = ...`): its error points at the table's header. Finds the one key of that table
+/// whose value is the one the message quotes (`invalid value: integer `-1`, expected u64`), as
+/// its dotted name and the value's span; `None` when it is not exactly one.
+fn value_in_table(
+    source: &str,
+    span: std::ops::Range<usize>,
+    message: &str,
+) -> Option<(String, std::ops::Range<usize>)> {
+    if !source.get(span.clone())?.starts_with('[') {
+        return None;
+    }
+    let quoted = message.split('`').nth(1)?;
+    let doc = toml_edit::Document::parse(source).ok()?;
+    let mut found = Vec::new();
+    let mut stack: Vec<(String, &toml_edit::Table)> = vec![(String::new(), doc.as_table())];
+    while let Some((name, t)) = stack.pop() {
+        let at_header = t.span().is_some_and(|s| s.start == span.start);
+        for (k, item) in t.iter() {
+            let dotted = if name.is_empty() {
+                k.to_string()
+            } else {
+                format!("{name}.{k}")
+            };
+            if let Some(sub) = item.as_table() {
+                stack.push((dotted, sub));
+            } else if at_header
+                && let Some(v) = item.as_value()
+                && let Some(s) = v.span()
+                && source.get(s.clone()).map(str::trim) == Some(quoted)
+            {
+                found.push((dotted, s));
+            }
+        }
+    }
+    (found.len() == 1).then(|| found.remove(0))
+}
+
 impl Scenario {
     /// Reads, parses and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
@@ -728,9 +766,16 @@ impl Scenario {
         let spec: ScenarioSpec = match toml::from_str(&source) {
             Ok(s) => s,
             Err(e) => {
-                let d = Diagnostic {
-                    message: e.message().trim().to_string(),
-                    span: e.span(),
+                let message = e.message().trim().to_string();
+                let d = match e.span().and_then(|s| value_in_table(&source, s, &message)) {
+                    Some((key, span)) => Diagnostic {
+                        message: format!("{key}: {message}"),
+                        span: Some(span),
+                    },
+                    None => Diagnostic {
+                        message,
+                        span: e.span(),
+                    },
                 };
                 return Err(ScenarioError::new(&shown, &source, vec![d]));
             }

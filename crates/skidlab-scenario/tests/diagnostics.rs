@@ -23,3 +23,27 @@ fn errors_point_at_line_and_column_of_the_key() {
     assert!(s.contains("trajectory.radius_m = -2"), "{s}");
     assert_eq!(e.diagnostics.len(), 2);
 }
+
+/// serde points a wrong value inside an internally tagged table (`[terrain.ground]`) at the
+/// table's header; the diagnostic names the key whose value the message quotes and points at
+/// that value. Two keys with the quoted value leave the header (no guess).
+#[test]
+fn a_wrong_value_in_the_ground_table_points_at_its_key() {
+    let base = "[vehicle]\nrobot = \"r.urdf\"\n[terrain.ground]\nkind = \"rough\"\nrms_height_m = 0.01\ncorrelation_length_m = 3.0\n";
+    let text = format!("{base}seed = -1\n");
+    let s = Scenario::parse(Path::new("g.toml"), text)
+        .expect_err("negative seed")
+        .to_string();
+    assert!(
+        s.contains("terrain.ground.seed: invalid value: integer `-1`") && s.contains("g.toml:7:8"),
+        "{s}"
+    );
+    let text = format!("{base}seed = -1\ncell_m = -1\n");
+    let s = Scenario::parse(Path::new("g.toml"), text)
+        .expect_err("negative seed")
+        .to_string();
+    assert!(
+        s.contains("g.toml:3:1") && !s.contains("terrain.ground.seed:"),
+        "{s}"
+    );
+}
