@@ -78,8 +78,8 @@ fn one_or_many<'py, T: FromPyObjectOwned<'py>>(
         .map_err(|_| bad_value(py, key, v, want))
 }
 
-/// xacro arguments: a dict of names to values (str, or a number or bool, written as Python
-/// writes it: `True`, `0.5`), as `--xacro-arg NAME:=VALUE`.
+/// xacro arguments: a dict of names to values (str, a number as Python writes it, a bool as
+/// `true` / `false`), as `--xacro-arg NAME:=VALUE`.
 fn xacro_args(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<(String, String)>> {
     let want = "a dict of argument names to values";
     let d = v
@@ -88,19 +88,25 @@ fn xacro_args(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<(
     let mut out = Vec::new();
     for (k, val) in d.iter() {
         let name: String = k.extract().map_err(|_| bad_value(py, key, v, want))?;
-        if let Some(why) = skidlab_scenario::xacro_arg_name_problem(&name) {
-            return Err(errors::input(
-                py,
-                format!("error: invalid value for `{key}`: `{name}`: {why}"),
-            ));
-        }
         let value = match val.extract::<String>() {
             Ok(s) => s,
+            // TOML's spelling of booleans, as the scenario key writes them.
+            Err(_) if val.is_instance_of::<pyo3::types::PyBool>() => {
+                val.is_truthy().map(|b| b.to_string())?
+            }
             Err(_) => val
                 .str()
                 .map_err(|_| bad_value(py, key, v, want))?
                 .to_string(),
         };
+        if let Some(why) = skidlab_scenario::xacro_arg_name_problem(&name)
+            .or_else(|| skidlab_scenario::xacro_arg_value_problem(&value))
+        {
+            return Err(errors::input(
+                py,
+                format!("error: invalid value for `{key}`: `{name}`: {why}"),
+            ));
+        }
         out.push((name, value));
     }
     Ok(out)

@@ -84,9 +84,47 @@ pub struct VehicleSpec {
     /// Movable joints to lock at zero (a continuous joint named here is never a wheel).
     #[serde(default)]
     pub lock_joints: Vec<String>,
-    /// Arguments of a xacro robot (`name = "value"`, as `xacro FILE name:=value`).
-    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    /// Arguments of a xacro robot (`name = "value"`, as `xacro FILE name:=value`; a number or a
+    /// boolean is written as TOML writes it: `0.5`, `true`).
+    #[serde(
+        default,
+        skip_serializing_if = "std::collections::BTreeMap::is_empty",
+        deserialize_with = "xacro_values"
+    )]
     pub xacro_args: std::collections::BTreeMap<String, String>,
+}
+
+/// `[vehicle] xacro_args`: strings, numbers and booleans, each as the text xacro is given.
+fn xacro_values<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<std::collections::BTreeMap<String, String>, D::Error> {
+    use serde::de::Error as _;
+    let raw = std::collections::BTreeMap::<String, toml::Value>::deserialize(d)?;
+    raw.into_iter()
+        .map(|(k, v)| {
+            let text = match v {
+                toml::Value::String(s) => s,
+                toml::Value::Integer(i) => i.to_string(),
+                toml::Value::Float(f) => f.to_string(),
+                toml::Value::Boolean(b) => b.to_string(),
+                other => {
+                    return Err(D::Error::custom(format!(
+                        "vehicle.xacro_args.{k} is {}: expected a string, a number or a boolean",
+                        other.type_str()
+                    )));
+                }
+            };
+            Ok((k, text))
+        })
+        .collect()
+}
+
+/// Why `value` cannot be a xacro argument's value (it holds `:=`, which xacro would read as
+/// another argument), if it cannot.
+pub fn xacro_arg_value_problem(value: &str) -> Option<&'static str> {
+    value
+        .contains(":=")
+        .then_some("a value must not hold `:=` (xacro would read it as another argument)")
 }
 
 /// Why `name` cannot be a xacro argument name (empty, or holding white space, `:=` or `=`),
@@ -1016,8 +1054,10 @@ impl Scenario {
                 ),
             ));
         }
-        for name in v.xacro_args.keys() {
-            if let Some(why) = xacro_arg_name_problem(name) {
+        for (name, value) in &v.xacro_args {
+            if let Some(why) =
+                xacro_arg_name_problem(name).or_else(|| xacro_arg_value_problem(value))
+            {
                 d.push(self.diag_at(
                     &["vehicle", "xacro_args"],
                     format!("vehicle.xacro_args: `{name}`: {why}"),

@@ -36,6 +36,12 @@ pub enum UrdfError {
         /// What it is instead.
         kind: String,
     },
+    /// A signal asked skidlab to stop while xacro ran (xacro was stopped).
+    #[error("{path}: interrupted by a signal while xacro expanded it")]
+    Interrupted {
+        /// The xacro file.
+        path: String,
+    },
     /// A xacro file could not be expanded (no xacro program, or xacro refused it).
     #[error("{path}: {message}")]
     Xacro {

@@ -41,8 +41,8 @@ pub use error::UrdfError;
 pub use urdf_rs;
 pub use vehicle::{
     LoadOptions, LockedJoint, MAX_WHEEL_RADIUS_M, ParamsReport, PerWheel, Placement,
-    RADIUS_TOLERANCE_M, RigidPart, Shape, ShapeKind, TorqueLimit, Vehicle, Warning, WheelInfo,
-    load_vehicle, load_vehicle_with, parse_vehicle, parse_vehicle_with, read_limited,
-    static_loads_n, vehicle_from_robot, wheel_key,
+    RADIUS_TOLERANCE_M, RigidPart, Shape, ShapeKind, TorqueLimit, UrdfText, Vehicle, Warning,
+    WheelInfo, load_vehicle, load_vehicle_with, parse_vehicle, parse_vehicle_with, read_limited,
+    read_urdf, static_loads_n, vehicle_from_robot, vehicle_from_text, wheel_key,
 };
 pub use xml::{MAX_DEPTH, MAX_FILE_BYTES, Pos};

@@ -284,7 +284,14 @@ const OWN_PACKAGE_LEVELS: usize = 4;
 /// above `dir` (a folder with a `package.xml`, at most [`OWN_PACKAGE_LEVELS`] up), so that the
 /// file's own package and its siblings in the same repository are found without flags.
 pub(crate) fn workspace_of(dir: &Path) -> Option<PathBuf> {
-    let dir = std::fs::canonicalize(dir).ok()?;
+    // The folder of a bare file name (`robot.urdf`) is the current one.
+    let here = Path::new(".");
+    let dir = std::fs::canonicalize(if dir.as_os_str().is_empty() {
+        here
+    } else {
+        dir
+    })
+    .ok()?;
     dir.ancestors()
         .take(OWN_PACKAGE_LEVELS + 1)
         .find(|d| d.join("package.xml").is_file())

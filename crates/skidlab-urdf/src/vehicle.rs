@@ -390,25 +390,72 @@ pub fn load_vehicle(path: &Path) -> Result<(Robot, Vehicle), UrdfError> {
     load_vehicle_with(path, &LoadOptions::default())
 }
 
-/// Reads a URDF file and derives the vehicle with the given options. A xacro file
-/// ([`crate::xacro::is_xacro`]) is expanded by the `xacro` program first; errors in the
-/// expansion are then located in xacro's output, labelled `FILE [xacro expansion]`.
-pub fn load_vehicle_with(path: &Path, opts: &LoadOptions) -> Result<(Robot, Vehicle), UrdfError> {
+/// The URDF text of a file as skidlab reads it: the file itself, or a xacro file's expansion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfText {
+    /// The text.
+    pub text: String,
+    /// Its name in messages: the path, with ` [xacro expansion]` for an expansion.
+    pub label: String,
+    /// True if it is a xacro file's expansion.
+    pub expanded: bool,
+    /// What xacro wrote on its standard error while it succeeded (one line each).
+    pub xacro_said: Vec<String>,
+}
+
+/// Reads the URDF text of `path`: a xacro file ([`crate::xacro::is_xacro`]) is expanded by the
+/// `xacro` program with the options' arguments and packages.
+pub fn read_urdf(path: &Path, opts: &LoadOptions) -> Result<UrdfText, UrdfError> {
     let text = read_limited(path)?;
-    if crate::xacro::is_xacro(path, &text) {
-        let dirs = crate::mesh::package_search_paths(
-            &opts.package_paths,
-            opts.use_ros_package_path,
-            path.parent(),
-        );
-        let packages = crate::mesh::packages_in(&dirs);
-        let urdf = crate::xacro::expand(path, &opts.xacro_args, &packages, &dirs)?;
-        let label = format!("{} [xacro expansion]", path.display());
-        return parse_vehicle_with(&urdf, &label, path.parent(), opts);
+    if !crate::xacro::is_xacro(path, &text) {
+        return Ok(UrdfText {
+            text,
+            label: path.display().to_string(),
+            expanded: false,
+            xacro_said: Vec::new(),
+        });
     }
-    let (robot, mut vehicle) =
-        parse_vehicle_with(&text, &path.display().to_string(), path.parent(), opts)?;
-    if !opts.xacro_args.is_empty() {
+    // Absolute folders: xacro resolves a relative include against the including file.
+    let dirs: Vec<PathBuf> = crate::mesh::package_search_paths(
+        &opts.package_paths,
+        opts.use_ros_package_path,
+        path.parent(),
+    )
+    .into_iter()
+    .map(|d| std::path::absolute(&d).unwrap_or(d))
+    .collect();
+    let packages = crate::mesh::packages_in(&dirs);
+    let (text, xacro_said) = crate::xacro::expand(path, &opts.xacro_args, &packages, &dirs)?;
+    Ok(UrdfText {
+        text,
+        label: format!("{} [xacro expansion]", path.display()),
+        expanded: true,
+        xacro_said,
+    })
+}
+
+/// Reads a URDF file and derives the vehicle with the given options. A xacro file
+/// ([`crate::xacro::is_xacro`]) is expanded by the `xacro` program first ([`read_urdf`]);
+/// errors in the expansion are then located in xacro's output, labelled
+/// `FILE [xacro expansion]`, and what xacro said is kept as warnings.
+pub fn load_vehicle_with(path: &Path, opts: &LoadOptions) -> Result<(Robot, Vehicle), UrdfError> {
+    vehicle_from_text(&read_urdf(path, opts)?, path, opts)
+}
+
+/// The vehicle of the text [`read_urdf`] gave for `path`, with what xacro said as warnings.
+pub fn vehicle_from_text(
+    t: &UrdfText,
+    path: &Path,
+    opts: &LoadOptions,
+) -> Result<(Robot, Vehicle), UrdfError> {
+    let (robot, mut vehicle) = parse_vehicle_with(&t.text, &t.label, path.parent(), opts)?;
+    for said in &t.xacro_said {
+        vehicle.warnings.push(Warning {
+            at: None,
+            message: format!("xacro: {said}"),
+        });
+    }
+    if !t.expanded && !opts.xacro_args.is_empty() {
         let names: Vec<&str> = opts.xacro_args.iter().map(|(k, _)| k.as_str()).collect();
         vehicle.warnings.push(Warning {
             at: None,

@@ -11,6 +11,7 @@
 //! reads `ROS_PACKAGE_PATH`: the same folders are put there.
 
 use std::io::Read;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -86,13 +87,14 @@ pub fn program() -> Option<PathBuf> {
 
 /// Expands the xacro file `path` with the arguments `args` (`name:=value`), `$(find PKG)`
 /// answered from `packages` (name → folder, first wins) and the folders `package_dirs` for
-/// ROS 1's rospkg. Returns the URDF text.
+/// ROS 1's rospkg. Returns the URDF text and what xacro said on its standard error (its
+/// warnings), one line each.
 pub(crate) fn expand(
     path: &Path,
     args: &[(String, String)],
     packages: &[(String, PathBuf)],
     package_dirs: &[PathBuf],
-) -> Result<String, UrdfError> {
+) -> Result<(String, Vec<String>), UrdfError> {
     expand_with(program(), path, args, packages, package_dirs)
 }
 
@@ -103,7 +105,7 @@ pub(crate) fn expand_with(
     args: &[(String, String)],
     packages: &[(String, PathBuf)],
     package_dirs: &[PathBuf],
-) -> Result<String, UrdfError> {
+) -> Result<(String, Vec<String>), UrdfError> {
     let label = path.display().to_string();
     let fail = |message: String| UrdfError::Xacro {
         path: label.clone(),
@@ -144,7 +146,10 @@ pub(crate) fn expand_with(
         std::env::join_paths(first.into_iter().chain(rest)).unwrap_or_default()
     };
     let mut cmd = Command::new(&program);
-    cmd.arg(path)
+    // Its own process group, so that a timeout or a signal stops xacro and anything it
+    // started (a wrapper script's children).
+    cmd.process_group(0)
+        .arg(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
         .args(args.iter().map(|(k, v)| format!("{k}:={v}")))
         .env(
             "PYTHONPATH",
@@ -179,10 +184,13 @@ pub(crate) fn expand_with(
     let status = loop {
         match child.try_wait() {
             Ok(Some(s)) => break s,
+            Ok(None) if skidlab_core::stop::stop_requested() => {
+                stop(&mut child);
+                return Err(UrdfError::Interrupted { path: label });
+            }
             Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
             Ok(None) => {
-                let _ = child.kill();
-                let _ = child.wait();
+                stop(&mut child);
                 return Err(fail(format!(
                     "xacro `{}` did not finish within {XACRO_TIMEOUT_S} s",
                     program.display()
@@ -191,6 +199,8 @@ pub(crate) fn expand_with(
             Err(e) => return Err(fail(format!("cannot wait for xacro: {e}"))),
         }
     };
+    // A child left in the group (a wrapper's) would keep the pipes open.
+    kill_group(child.id());
     let stdout = out.and_then(|t| t.join().ok()).unwrap_or_default();
     let stderr = err.and_then(|t| t.join().ok()).unwrap_or_default();
     if !status.success() {
@@ -223,18 +233,48 @@ pub(crate) fn expand_with(
         )));
     }
     if stdout.len() as u64 > MAX_FILE_BYTES {
-        return Err(UrdfError::TooLarge {
-            path: label,
-            bytes: stdout.len() as u64,
-            limit_bytes: MAX_FILE_BYTES,
-        });
+        return Err(fail(format!(
+            "xacro's expansion is larger than {MAX_FILE_BYTES} bytes, the most of a URDF that \
+             is read"
+        )));
     }
-    String::from_utf8(stdout).map_err(|e| {
+    let text = String::from_utf8(stdout).map_err(|e| {
         fail(format!(
             "xacro wrote text that is not UTF-8 (byte {})",
             e.utf8_error().valid_up_to()
         ))
-    })
+    })?;
+    let said = String::from_utf8_lossy(&stderr)
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .take(MAX_SAID_LINES)
+        .map(str::to_owned)
+        .collect();
+    Ok((text, said))
+}
+
+/// Most lines of a successful xacro's standard error kept as warnings.
+const MAX_SAID_LINES: usize = 20;
+
+/// Kills xacro's process group and reaps xacro.
+fn stop(child: &mut std::process::Child) {
+    kill_group(child.id());
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// Kills the process group of `pid` (xacro was started as a group leader).
+fn kill_group(pid: u32) {
+    if let Ok(pid) = i32::try_from(pid)
+        && pid > 0
+    {
+        // SAFETY: kill(2) with a negative pid signals a process group; it takes no pointers
+        // and has no memory effects on this process.
+        unsafe {
+            libc::kill(-pid, libc::SIGKILL);
+        }
+    }
 }
 
 /// The package that [`AMENT_SHIM`] did not find, from xacro's standard error.

@@ -614,8 +614,14 @@ fn check_element(
         if let Some(v) = attr(e, key)? {
             let parts: Vec<&str> = v.split_whitespace().collect();
             if parts.len() != *n || parts.iter().any(|p| p.parse::<f64>().is_err()) {
+                // `${...}` and `$(...)` are xacro: the file was not expanded.
+                let hint = if v.contains("${") || v.contains("$(") {
+                    " (it is a xacro expression: name the file .xacro, or expand it with xacro)"
+                } else {
+                    ""
+                };
                 return Err(format!(
-                    "attribute {key}=\"{v}\" must be {n} number{}",
+                    "attribute {key}=\"{v}\" must be {n} number{}{hint}",
                     if *n == 1 { "" } else { "s" }
                 ));
             }

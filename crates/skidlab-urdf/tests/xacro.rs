@@ -113,13 +113,54 @@ fn a_package_that_is_not_found_names_find_and_where_it_looked() {
         }
         other => panic!("{other:?}"),
     }
-    // Given the folder that holds it, it is found.
-    let opts = LoadOptions {
-        package_paths: vec![fixture().join("common-parts-main")],
-        ..quiet()
-    };
-    let v = load_or_panic(&file, &opts, "with --package-path");
-    assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
+    // Given the folder that holds it, it is found; a relative folder too (from the current
+    // folder, the crate's while testing; xacro would read it from the including file's).
+    for given in [
+        fixture().join("common-parts-main"),
+        PathBuf::from("tests/fixtures/xacro_ws/common-parts-main"),
+        PathBuf::from("tests/fixtures/xacro_ws"),
+    ] {
+        let opts = LoadOptions {
+            package_paths: vec![given.clone()],
+            ..quiet()
+        };
+        let v = load_or_panic(
+            &file,
+            &opts,
+            &format!("with --package-path {}", given.display()),
+        );
+        assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
+    }
+}
+
+#[test]
+fn what_xacro_says_is_kept_as_warnings() {
+    if !xacro_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("loud.urdf.xacro");
+    // Redefining `pi` makes xacro warn on its standard error and still succeed.
+    let text = std::fs::read_to_string(xacro_file())
+        .expect("fixture")
+        .replace(
+            r#"<xacro:property name="wheel_radius" value="0.11"/>"#,
+            r#"<xacro:property name="wheel_radius" value="0.11"/>
+  <xacro:property name="pi" value="3.141592653589793"/>"#,
+        )
+        .replace(
+            "$(find common_parts)",
+            &fixture().join("common-parts-main").display().to_string(),
+        );
+    std::fs::write(&file, text).expect("write");
+    let v = load_or_panic(&file, &quiet(), "loud.urdf.xacro");
+    assert!(
+        v.warnings
+            .iter()
+            .any(|w| w.message.starts_with("xacro: ") && w.message.contains("pi")),
+        "{:?}",
+        v.warnings
+    );
 }
 
 #[test]

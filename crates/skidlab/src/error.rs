@@ -30,7 +30,11 @@ impl From<skidlab_scenario::ScenarioError> for Failure {
 
 impl From<skidlab_urdf::UrdfError> for Failure {
     fn from(e: skidlab_urdf::UrdfError) -> Self {
-        Failure::Input(format!("error: {e}"))
+        match e {
+            // A signal, not bad input: exit 1 as every interrupted command.
+            skidlab_urdf::UrdfError::Interrupted { .. } => Failure::Runtime(format!("error: {e}")),
+            _ => Failure::Input(format!("error: {e}")),
+        }
     }
 }
 

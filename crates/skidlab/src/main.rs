@@ -73,6 +73,10 @@ enum Cmd {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Also write the URDF text that was read (a xacro file's expansion) to this file,
+        /// before it is parsed: the lines that messages and warnings name.
+        #[arg(long = "write-urdf", value_name = "FILE")]
+        write_urdf: Option<PathBuf>,
         /// URDF reading flags.
         #[command(flatten)]
         urdf_args: skidlab::params::UrdfArgs,
@@ -1082,8 +1086,9 @@ fn main() -> ExitCode {
         Cmd::Params {
             urdf,
             json,
+            write_urdf,
             urdf_args,
-        } => skidlab::params::params_command(urdf, *json, urdf_args),
+        } => skidlab::params::params_command(urdf, *json, urdf_args, write_urdf.as_deref()),
         Cmd::Check { scenario } => RunSpec::load(scenario, &Overrides::default()).map(|s| {
             skidlab::outln!(
                 "ok: {} ({} with m = {:.3} kg, d0 = {:.4} m, eta1_min = {:.3} m/s)",

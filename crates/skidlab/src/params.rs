@@ -35,7 +35,9 @@ fn parse_xacro_arg(s: &str) -> Result<(String, String), String> {
     let Some((name, value)) = s.split_once(":=") else {
         return Err(format!("`{s}` is not NAME:=VALUE"));
     };
-    if let Some(why) = skidlab_scenario::xacro_arg_name_problem(name) {
+    if let Some(why) = skidlab_scenario::xacro_arg_name_problem(name)
+        .or_else(|| skidlab_scenario::xacro_arg_value_problem(value))
+    {
         return Err(format!("`{s}`: {why}"));
     }
     Ok((name.to_string(), value.to_string()))
@@ -285,9 +287,21 @@ pub fn load(urdf: &Path, args: &UrdfArgs) -> Result<Vehicle, Failure> {
     Ok(v)
 }
 
-/// The `params` command.
-pub fn params_command(urdf: &Path, json: bool, args: &UrdfArgs) -> Result<(), Failure> {
-    let v = load(urdf, args)?;
+/// The `params` command; `write_urdf`: also write the URDF text that was read (a xacro
+/// file's expansion) to that file, before it is parsed, so that an error's line can be read.
+pub fn params_command(
+    urdf: &Path,
+    json: bool,
+    args: &UrdfArgs,
+    write_urdf: Option<&Path>,
+) -> Result<(), Failure> {
+    let opts = args.load_options()?;
+    let text = skidlab_urdf::read_urdf(urdf, &opts)?;
+    if let Some(out) = write_urdf {
+        let p = crate::output::write_atomic_for("--write-urdf", out, text.text.as_bytes())?;
+        crate::output::print_err(&format!("wrote {}\n", p.display()));
+    }
+    let (_robot, v) = skidlab_urdf::vehicle_from_text(&text, urdf, &opts)?;
     let o = params_output(&v);
     if json {
         let s = serde_json::to_string_pretty(&o).map_err(|e| Failure::Runtime(e.to_string()))?;

@@ -479,6 +479,7 @@ fn resolve_vehicle(
                 )
                 .into())
         }
+        Err(e @ skidlab_urdf::UrdfError::Interrupted { .. }) => Err(e.into()),
         Err(e) if ov.robot.is_none() => Err(sc
             .error_at(&["vehicle", "robot"], format!("vehicle.robot: {e}"))
             .into()),

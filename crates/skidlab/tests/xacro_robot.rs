@@ -41,8 +41,118 @@ fn params_reads_a_xacro_file_and_its_arguments() {
 }
 
 #[test]
+fn a_bare_file_name_finds_its_own_workspace_and_write_urdf_shows_the_expansion() {
+    if !xacro_here() {
+        return;
+    }
+    // From the file's own folder, as `cd pkg/urdf && skidlab params robot.urdf.xacro`.
+    let folder = root().join(XACRO).parent().expect("folder").to_path_buf();
+    let out = common::fresh_dir("xacro-write").join("expanded.urdf");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        .args(["params", "p3at.urdf.xacro", "--json", "--write-urdf"])
+        .arg(&out)
+        .current_dir(&folder)
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("json");
+    assert_eq!(v["mass_kg"].as_f64(), Some(13.0), "{v}");
+    let text = std::fs::read_to_string(&out).expect("expansion written");
+    assert!(
+        text.contains("<robot name=\"p3at\"")
+            && text.contains("front_left_wheel_joint")
+            && !text.contains("xacro:"),
+        "{text}"
+    );
+    assert!(
+        err.contains("wrote ") && err.contains("expanded.urdf"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(out.parent().expect("its folder"));
+}
+
+/// A signal while xacro runs stops xacro and anything it started (its process group), at once,
+/// with exit 1 (as every interrupted command), not after the 20 s safety net.
+#[test]
+fn a_signal_stops_a_slow_xacro_and_its_children() {
+    let dir = common::fresh_dir("xacro-slow");
+    let pidfile = dir.join("child.pid");
+    let script = dir.join("slow-xacro");
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/sh\nsleep 300 &\necho $! > {}\nwait\n",
+            pidfile.display()
+        ),
+    )
+    .expect("script");
+    let mut perm = std::fs::metadata(&script).expect("meta").permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
+    std::fs::set_permissions(&script, perm).expect("chmod");
+    let started = std::time::Instant::now();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        .args(["params", XACRO])
+        .env("SKIDLAB_XACRO", &script)
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // Wait until the script's child runs, then signal skidlab.
+    let mut sleeper = None;
+    for _ in 0..500 {
+        if let Some(p) = std::fs::read_to_string(&pidfile)
+            .ok()
+            .and_then(|s| s.trim().parse::<u32>().ok())
+        {
+            sleeper = Some(p);
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let sleeper = sleeper.expect("the slow xacro started");
+    let kill = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(kill.success());
+    let out = child.wait_with_output().expect("waits");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("interrupted by a signal while xacro expanded it"),
+        "{err}"
+    );
+    // Well inside the 20 s safety net (measured by hand: exit 0.011 s after the signal; the
+    // bound leaves room for a loaded machine).
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(10),
+        "{:?}",
+        started.elapsed()
+    );
+    // The script's own child is gone too (killed with the group; reaped by init).
+    let mut gone = false;
+    for _ in 0..200 {
+        let stat = std::fs::read_to_string(format!("/proc/{sleeper}/stat")).unwrap_or_default();
+        // Gone, or a zombie waiting for init.
+        if stat.is_empty() || stat.split_whitespace().nth(2) == Some("Z") {
+            gone = true;
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(gone, "the slow xacro's child {sleeper} still runs");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_bad_xacro_arg_flag_is_named() {
-    for bad in ["wheel_mass=1.5", ":=1.5", "wheel mass:=1"] {
+    for bad in [
+        "wheel_mass=1.5",
+        ":=1.5",
+        "wheel mass:=1",
+        "wheel_mass:=1:=2",
+    ] {
         let (code, _, err) = skidlab_out(&["params", XACRO, "--xacro-arg", bad]);
         assert_eq!(code, 2, "{bad}: {err}");
         assert!(
@@ -64,7 +174,7 @@ fn a_scenario_runs_a_xacro_robot_with_its_arguments() {
         .replace(
             "robot = \"../robots/p3at.urdf\"",
             &format!(
-                "robot = {:?}\nxacro_args = {{ wheel_mass = \"1.5\" }}",
+                "robot = {:?}\nxacro_args = {{ wheel_mass = 1.5 }}",
                 robot.display().to_string()
             ),
         );
@@ -90,7 +200,18 @@ fn a_scenario_runs_a_xacro_robot_with_its_arguments() {
     let tb = skidlab::Testbed::from_scenario(&sc).expect("resolves");
     let m_kg = tb.spec().vehicle.params.m();
     assert!((m_kg - 16.0).abs() < 1e-12, "{m_kg}");
-    let bad = text.replace("wheel_mass = \"1.5\"", "\"wheel mass\" = \"1.5\"");
+    // A number is given as TOML writes it; a table is refused naming the key.
+    let table = text.replace("wheel_mass = 1.5", "wheel_mass = { a = 1 }");
+    std::fs::write(&sc, table).expect("write");
+    let (code, _, err) = skidlab_out(&["check", &sc.display().to_string()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(
+            "vehicle.xacro_args.wheel_mass is table: expected a string, a number or a boolean"
+        ),
+        "{err}"
+    );
+    let bad = text.replace("wheel_mass = 1.5", "\"wheel mass\" = \"1.5\"");
     std::fs::write(&sc, bad).expect("write");
     let (code, _, err) = skidlab_out(&["run", &sc.display().to_string(), "--duration", "1"]);
     assert_eq!(code, 2, "{err}");
@@ -100,4 +221,5 @@ fn a_scenario_runs_a_xacro_robot_with_its_arguments() {
             && err.contains("xacro.toml:"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
