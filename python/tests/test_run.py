@@ -234,3 +234,28 @@ def test_a_trace_attribute_that_is_not_a_list_of_names_is_an_input_error():
     for bad in (5, "abc", [1, 2]):
         with pytest.raises(skidlab.InputError, match="`trace` attribute must be a list"):
             skidlab.run(str(SCENARIO), plant="reduced", controller=Bad(bad), duration_s=0.01)
+
+
+XACRO = ROOT / "crates/skidlab-urdf/tests/fixtures/xacro_ws/p3at_description/urdf/p3at.urdf.xacro"
+
+
+def test_xacro_args_as_the_cli():
+    # Refused before xacro runs: not a dict, a name with a space, a value holding `:=`.
+    for bad, what in [(["wheel_mass"], "a dict"), ({"wheel mass": 1}, "white space"),
+                      ({"wheel_mass": "1:=2"}, ":=")]:
+        with pytest.raises(skidlab.InputError, match=what):
+            skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
+                        robot=str(XACRO), xacro_args=bad)
+    import shutil
+    if shutil.which("xacro") is None:
+        # .ci/run installs xacro (and sets SKIDLAB_REQUIRE_XACRO); elsewhere the error says how.
+        import os
+        assert os.environ.get("SKIDLAB_REQUIRE_XACRO") is None, "xacro is required here"
+        with pytest.raises(skidlab.InputError, match="pip install xacro"):
+            skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
+                        robot=str(XACRO))
+        return
+    # A number reaches the expansion: chassis 10 kg and four wheels of 1.5 kg.
+    r = skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
+                    robot=str(XACRO), xacro_args={"wheel_mass": 1.5})
+    assert abs(r.report["params"]["mass_kg"] - 16.0) < 1e-12
