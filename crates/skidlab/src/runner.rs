@@ -66,6 +66,9 @@ pub struct RunReport {
     pub name: Option<String>,
     /// Robot URDF.
     pub robot: String,
+    /// The xacro arguments of a xacro robot (absent for a plain URDF or none given).
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub xacro_args: std::collections::BTreeMap<String, String>,
     /// Derived vehicle parameters.
     pub params: skidlab_urdf::ParamsReport,
     /// Seed.
@@ -352,6 +355,7 @@ pub fn report(spec: &RunSpec, runs: Vec<RunRecord>) -> RunReport {
         scenario: spec.scenario_path.display().to_string(),
         name: spec.scenario_name.clone(),
         robot: spec.robot_path.display().to_string(),
+        xacro_args: spec.xacro_args.iter().cloned().collect(),
         params: spec.vehicle.report(),
         seed: spec.seed,
         skidlab_version: env!("CARGO_PKG_VERSION").to_string(),

@@ -81,6 +81,11 @@ pub struct RunSpec {
     pub scenario_name: Option<String>,
     /// The URDF path in effect.
     pub robot_path: PathBuf,
+    /// The URDF text that was read (a xacro file's expansion, which depends on its arguments
+    /// and on the files it includes).
+    pub urdf_text: std::sync::Arc<str>,
+    /// The xacro arguments in effect (empty for a plain URDF).
+    pub xacro_args: Vec<(String, String)>,
     /// The parsed URDF robot (shared with the physics plant).
     pub robot: skidlab_urdf::urdf_rs::Robot,
     /// The vehicle derived from it.
@@ -448,12 +453,18 @@ fn resolve_slope(sc: &Scenario, ov: &Overrides) -> Result<skidlab_core::Slope, F
     }
 }
 
+/// What [`resolve_vehicle`] gives.
+struct ResolvedVehicle {
+    path: PathBuf,
+    urdf_text: std::sync::Arc<str>,
+    xacro_args: Vec<(String, String)>,
+    robot: skidlab_urdf::urdf_rs::Robot,
+    vehicle: Vehicle,
+}
+
 /// Loads the vehicle: `--robot` if given, else the scenario's `vehicle.robot` (its error then
 /// points at that key).
-fn resolve_vehicle(
-    sc: &Scenario,
-    ov: &Overrides,
-) -> Result<(PathBuf, skidlab_urdf::urdf_rs::Robot, Vehicle), Failure> {
+fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<ResolvedVehicle, Failure> {
     let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
     let s = &sc.spec;
     let urdf_opts = ov.urdf.over(skidlab_urdf::LoadOptions {
@@ -463,8 +474,21 @@ fn resolve_vehicle(
         xacro_args: s.vehicle.xacro_args.clone().into_iter().collect(),
         ..skidlab_urdf::LoadOptions::default()
     })?;
-    match skidlab_urdf::load_vehicle_with(&robot_path, &urdf_opts) {
-        Ok((robot, vehicle)) => Ok((robot_path, robot, vehicle)),
+    let loaded = skidlab_urdf::read_urdf(&robot_path, &urdf_opts).and_then(|t| {
+        skidlab_urdf::vehicle_from_text(&t, &robot_path, &urdf_opts).map(|rv| (t, rv))
+    });
+    match loaded {
+        Ok((text, (robot, vehicle))) => Ok(ResolvedVehicle {
+            xacro_args: if text.expanded {
+                urdf_opts.xacro_args.clone()
+            } else {
+                Vec::new()
+            },
+            urdf_text: text.text.into(),
+            path: robot_path,
+            robot,
+            vehicle,
+        }),
         // A joint to lock that the file lacks, named by the scenario (not by `--lock-joint`):
         // point at `lock_joints` and name that key.
         Err(skidlab_urdf::UrdfError::UnknownLockJoint { path, name, known })
@@ -492,7 +516,13 @@ fn resolve_vehicle(
 /// reference, the integrator, the physics and validation settings, and the run matrix.
 pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let s = &sc.spec;
-    let (robot_path, robot, vehicle) = resolve_vehicle(sc, ov)?;
+    let ResolvedVehicle {
+        path: robot_path,
+        urdf_text,
+        xacro_args,
+        robot,
+        vehicle,
+    } = resolve_vehicle(sc, ov)?;
     let terrain_map = resolve_terrain(sc, ov)?;
     let base = &terrain_map.base;
     let eps = s.terrain.eps_sgn_m_s;
@@ -553,6 +583,8 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
         scenario_path: sc.path.clone(),
         scenario_name: s.name.clone(),
         robot_path,
+        urdf_text,
+        xacro_args,
         robot,
         vehicle,
         terrain_map,

@@ -278,7 +278,7 @@ pub struct SweepMeta {
     pub scenario_sha256: String,
     /// Robot URDF (for messages).
     pub robot: String,
-    /// SHA-256 of the robot's bytes.
+    /// SHA-256 of the robot's URDF text (a xacro file's expansion).
     pub robot_sha256: String,
     /// Plant.
     pub plant: String,
@@ -336,14 +336,6 @@ impl SweepMeta {
         cases: &[Case],
         plan: &SweepPlan,
     ) -> Result<Self, Failure> {
-        let robot =
-            skidlab_core::io::read_input(&base.robot_path, skidlab_core::io::MAX_INPUT_BYTES)
-                .map_err(|e| {
-                    Failure::Input(format!(
-                        "error: cannot read `{}`: {e}",
-                        base.robot_path.display()
-                    ))
-                })?;
         let mut grid = Sha256::new();
         for c in cases {
             grid.update((c.index as u64).to_le_bytes());
@@ -379,7 +371,9 @@ impl SweepMeta {
             scenario: scenario.path.display().to_string(),
             scenario_sha256: sha256(scenario.source.as_bytes()),
             robot: base.robot_path.display().to_string(),
-            robot_sha256: sha256(&robot),
+            // The text that was read: a xacro file's expansion changes with its arguments and
+            // the files it includes; a plain URDF's is its bytes, as before.
+            robot_sha256: sha256(base.urdf_text.as_bytes()),
             plant: plan.plant.name().to_string(),
             validate_with: plan.validate_with.name(),
             controllers: plan

@@ -196,6 +196,12 @@ fn a_scenario_runs_a_xacro_robot_with_its_arguments() {
     assert_eq!(code, 0, "{err}");
     let m = common::read_json(&out.join("metrics.json"));
     assert_eq!(m["runs"].as_array().map(Vec::len), Some(1), "{m}");
+    // metrics.json records the arguments, as xacro was given them.
+    assert_eq!(
+        m["xacro_args"],
+        serde_json::json!({ "wheel_mass": "1.5" }),
+        "{m}"
+    );
     // The argument reached the vehicle: the scenario's resolved mass is 16 kg, not 13.
     let tb = skidlab::Testbed::from_scenario(&sc).expect("resolves");
     let m_kg = tb.spec().vehicle.params.m();
