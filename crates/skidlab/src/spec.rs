@@ -474,9 +474,10 @@ fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<ResolvedVehicle, Fai
         xacro_args: s.vehicle.xacro_args.clone().into_iter().collect(),
         ..skidlab_urdf::LoadOptions::default()
     })?;
-    let loaded = skidlab_urdf::read_urdf(&robot_path, &urdf_opts).and_then(|t| {
-        skidlab_urdf::vehicle_from_text(&t, &robot_path, &urdf_opts).map(|rv| (t, rv))
-    });
+    let loaded = match skidlab_urdf::read_urdf(&robot_path, &urdf_opts) {
+        Ok(t) => skidlab_urdf::vehicle_from_text(&t, &robot_path, &urdf_opts).map(|rv| (t, rv)),
+        Err(e) => Err(e),
+    };
     match loaded {
         Ok((text, (robot, vehicle))) => Ok(ResolvedVehicle {
             xacro_args: if text.expanded {
