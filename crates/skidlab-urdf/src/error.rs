@@ -29,7 +29,7 @@ pub enum UrdfError {
         limit_bytes: u64,
     },
     /// The path is not a regular file (a directory, a device, a FIFO).
-    #[error("{path}: not a regular file ({kind}); give the path of a .urdf file")]
+    #[error("{path}: not a regular file ({kind}); give the path of a .urdf or .xacro file")]
     NotRegularFile {
         /// File name.
         path: String,

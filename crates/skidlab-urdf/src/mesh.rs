@@ -278,7 +278,7 @@ pub(crate) fn package_search_paths(
 }
 
 /// How many folders up from a file its own `package.xml` is looked for (`pkg/urdf/robots/x`).
-const OWN_PACKAGE_LEVELS: usize = 4;
+pub(crate) const OWN_PACKAGE_LEVELS: usize = 4;
 
 /// The workspace around a file in `dir`: the folder that holds the nearest package at or
 /// above `dir` (a folder with a `package.xml`, at most [`OWN_PACKAGE_LEVELS`] up), so that the

@@ -206,9 +206,12 @@ pub(crate) fn expand_with(
     if !status.success() {
         if let Some(pkg) = missing_package(&stderr) {
             let searched = if package_dirs.is_empty() {
-                "no folder: neither --package-path (vehicle.package_paths) nor ROS_PACKAGE_PATH \
-                 is set, and no package.xml is above the file"
-                    .to_string()
+                format!(
+                    "no folder: neither --package-path (vehicle.package_paths) nor \
+                     ROS_PACKAGE_PATH is set, and no package.xml is in the file's folder or the \
+                     {} above it",
+                    crate::mesh::OWN_PACKAGE_LEVELS
+                )
             } else {
                 package_dirs
                     .iter()
