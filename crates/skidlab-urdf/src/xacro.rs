@@ -145,64 +145,29 @@ pub(crate) fn expand_with(
             .unwrap_or_default();
         std::env::join_paths(first.into_iter().chain(rest)).unwrap_or_default()
     };
-    let mut cmd = Command::new(&program);
-    // Its own process group, so that a timeout or a signal stops xacro and anything it
-    // started (a wrapper script's children).
-    cmd.process_group(0)
-        .arg(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
-        .args(args.iter().map(|(k, v)| format!("{k}:={v}")))
-        .env(
-            "PYTHONPATH",
-            joined(vec![shim.path().to_path_buf()], "PYTHONPATH"),
-        )
-        .env(PACKAGES_ENV, serde_json::Value::Object(found).to_string())
-        .env(
-            "ROS_PACKAGE_PATH",
-            joined(package_dirs.to_vec(), "ROS_PACKAGE_PATH"),
-        )
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| fail(format!("cannot run xacro `{}`: {e}", program.display())))?;
-    let out = child.stdout.take().map(|s| {
-        std::thread::spawn(move || {
-            let mut b = Vec::new();
-            let _ = s.take(MAX_FILE_BYTES + 1).read_to_end(&mut b);
-            b
-        })
-    });
-    let err = child.stderr.take().map(|s| {
-        std::thread::spawn(move || {
-            let mut b = Vec::new();
-            let _ = s.take(64 * 1024).read_to_end(&mut b);
-            b
-        })
-    });
-    let deadline = Instant::now() + Duration::from_secs(XACRO_TIMEOUT_S);
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(s)) => break s,
-            Ok(None) if skidlab_core::stop::stop_requested() => {
-                stop(&mut child);
-                return Err(UrdfError::Interrupted { path: label });
-            }
-            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
-            Ok(None) => {
-                stop(&mut child);
-                return Err(fail(format!(
-                    "xacro `{}` did not finish within {XACRO_TIMEOUT_S} s",
-                    program.display()
-                )));
-            }
-            Err(e) => return Err(fail(format!("cannot wait for xacro: {e}"))),
-        }
+    let make = |extra: Option<&str>| {
+        let mut cmd = Command::new(&program);
+        // Its own process group, so that a timeout or a signal stops xacro and anything it
+        // started (a wrapper script's children).
+        cmd.process_group(0)
+            .args(extra)
+            .arg(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
+            .args(args.iter().map(|(k, v)| format!("{k}:={v}")))
+            .env(
+                "PYTHONPATH",
+                joined(vec![shim.path().to_path_buf()], "PYTHONPATH"),
+            )
+            .env(
+                PACKAGES_ENV,
+                serde_json::Value::Object(found.clone()).to_string(),
+            )
+            .env(
+                "ROS_PACKAGE_PATH",
+                joined(package_dirs.to_vec(), "ROS_PACKAGE_PATH"),
+            );
+        cmd
     };
-    // A child left in the group (a wrapper's) would keep the pipes open.
-    kill_group(child.id());
-    let stdout = out.and_then(|t| t.join().ok()).unwrap_or_default();
-    let stderr = err.and_then(|t| t.join().ok()).unwrap_or_default();
+    let (status, stdout, stderr) = run(make(None), &program, &label)?;
     if !status.success() {
         if let Some(pkg) = missing_package(&stderr) {
             let searched = if package_dirs.is_empty() {
@@ -247,14 +212,136 @@ pub(crate) fn expand_with(
             e.utf8_error().valid_up_to()
         ))
     })?;
-    let said = String::from_utf8_lossy(&stderr)
+    let mut said: Vec<String> = String::from_utf8_lossy(&stderr)
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .take(MAX_SAID_LINES)
         .map(str::to_owned)
         .collect();
+    // xacro ignores an argument the file does not declare: a misspelt one would pass silently.
+    if !args.is_empty()
+        && let Ok((s, deps, _)) = run(make(Some("--deps")), &program, &label)
+        && s.success()
+        && let Some(declared) = declared_args(path, &String::from_utf8_lossy(&deps))
+    {
+        for (k, _) in args {
+            if !declared.contains(k) {
+                let shown: Vec<&str> = declared.iter().take(12).map(String::as_str).collect();
+                let more = if declared.len() > shown.len() {
+                    ", ..."
+                } else {
+                    ""
+                };
+                said.push(format!(
+                    "argument `{k}` is not declared (<xacro:arg name=\"{k}\">) by {label} or \
+                     the files it includes, so xacro ignores it; declared: {}{more}",
+                    shown.join(", ")
+                ));
+            }
+        }
+    }
     Ok((text, said))
+}
+
+/// Runs a xacro command to its end (at most [`XACRO_TIMEOUT_S`], and not past a signal):
+/// its status, standard output (at most [`MAX_FILE_BYTES`] + 1 bytes) and standard error.
+fn run(
+    mut cmd: Command,
+    program: &Path,
+    label: &str,
+) -> Result<(std::process::ExitStatus, Vec<u8>, Vec<u8>), UrdfError> {
+    let fail = |message: String| UrdfError::Xacro {
+        path: label.to_owned(),
+        message,
+    };
+    cmd.stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| fail(format!("cannot run xacro `{}`: {e}", program.display())))?;
+    let out = child.stdout.take().map(|s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.take(MAX_FILE_BYTES + 1).read_to_end(&mut b);
+            b
+        })
+    });
+    let err = child.stderr.take().map(|s| {
+        std::thread::spawn(move || {
+            let mut b = Vec::new();
+            let _ = s.take(64 * 1024).read_to_end(&mut b);
+            b
+        })
+    });
+    let deadline = Instant::now() + Duration::from_secs(XACRO_TIMEOUT_S);
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if skidlab_core::stop::stop_requested() => {
+                stop(&mut child);
+                return Err(UrdfError::Interrupted {
+                    path: label.to_owned(),
+                });
+            }
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+            Ok(None) => {
+                stop(&mut child);
+                return Err(fail(format!(
+                    "xacro `{}` did not finish within {XACRO_TIMEOUT_S} s",
+                    program.display()
+                )));
+            }
+            Err(e) => return Err(fail(format!("cannot wait for xacro: {e}"))),
+        }
+    };
+    // A child left in the group (a wrapper's) would keep the pipes open.
+    kill_group(child.id());
+    let stdout = out.and_then(|t| t.join().ok()).unwrap_or_default();
+    let stderr = err.and_then(|t| t.join().ok()).unwrap_or_default();
+    Ok((status, stdout, stderr))
+}
+
+/// The argument names declared (`<xacro:arg name="...">`) by the file and the files
+/// `xacro --deps` listed (space-separated); `None` when a listed file cannot be read (a path
+/// with a space splits): then nothing is claimed.
+fn declared_args(path: &Path, deps: &str) -> Option<Vec<String>> {
+    let mut names = Vec::new();
+    let files =
+        std::iter::once(path.to_path_buf()).chain(deps.split_whitespace().map(PathBuf::from));
+    for f in files {
+        let text = std::fs::read_to_string(&f).ok()?;
+        for (at, _) in text.match_indices("xacro:arg") {
+            let rest = &text[at..];
+            let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
+            if let Some(n) = attr_value(tag, "name")
+                && !names.contains(&n)
+            {
+                names.push(n);
+            }
+        }
+    }
+    Some(names)
+}
+
+/// The value of `key="..."` (or `'...'`) in a tag's text.
+fn attr_value(tag: &str, key: &str) -> Option<String> {
+    let mut rest = tag;
+    while let Some(at) = rest.find(key) {
+        let after = rest[at + key.len()..].trim_start();
+        let before_ok = at == 0 || rest[..at].ends_with(char::is_whitespace);
+        if before_ok && let Some(v) = after.strip_prefix('=') {
+            let v = v.trim_start();
+            let q = v.chars().next()?;
+            if q == '"' || q == '\'' {
+                let body = &v[1..];
+                return body.find(q).map(|end| body[..end].to_owned());
+            }
+        }
+        rest = &rest[at + key.len()..];
+    }
+    None
 }
 
 /// Most lines of a successful xacro's standard error kept as warnings.

@@ -84,6 +84,28 @@ fn xacro_arguments_reach_the_expansion() {
     let v = load_or_panic(&xacro_file(), &opts, "wheel_mass:=1.5");
     // Chassis 10 kg and four wheels of 1.5 kg.
     assert!((v.params.m() - 16.0).abs() < 1e-12, "{}", v.params.m());
+    assert!(
+        !v.warnings
+            .iter()
+            .any(|w| w.message.contains("not declared")),
+        "{:?}",
+        v.warnings
+    );
+    // A misspelt argument, which xacro ignores, is warned about with the declared ones.
+    let opts = LoadOptions {
+        xacro_args: vec![("wheel_mas".into(), "1.5".into())],
+        ..quiet()
+    };
+    let v = load_or_panic(&xacro_file(), &opts, "wheel_mas:=1.5");
+    assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
+    assert!(
+        v.warnings.iter().any(
+            |w| w.message.contains("argument `wheel_mas` is not declared")
+                && w.message.contains("declared: wheel_mass")
+        ),
+        "{:?}",
+        v.warnings
+    );
 }
 
 #[test]
