@@ -246,10 +246,10 @@ def test_xacro_args_as_the_cli():
         with pytest.raises(skidlab.InputError, match=what):
             skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
                         robot=str(XACRO), xacro_args=bad)
+    import os
     import shutil
-    if shutil.which("xacro") is None:
+    if not os.environ.get("SKIDLAB_XACRO") and shutil.which("xacro") is None:
         # .ci/run installs xacro (and sets SKIDLAB_REQUIRE_XACRO); elsewhere the error says how.
-        import os
         assert os.environ.get("SKIDLAB_REQUIRE_XACRO") is None, "xacro is required here"
         with pytest.raises(skidlab.InputError, match="pip install xacro"):
             skidlab.run(str(SCENARIO), plant="reduced", controller="robust", duration_s=0.1,
