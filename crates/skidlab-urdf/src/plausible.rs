@@ -61,7 +61,9 @@ pub(crate) fn check(
                     "wheel link `{}`: spin inertia {spin:.5} kg m^2 is above m r^2 = {ring:.5} \
                      kg m^2 (all of its {} kg on the rim of radius {} m): no real wheel has it; \
                      it is simulated as written",
-                    w.link_name, p.mass_kg, w.radius_m
+                    w.link_name,
+                    skidlab_core::num::rounded(p.mass_kg, 6),
+                    skidlab_core::num::rounded(w.radius_m, 4)
                 ),
             ));
         }
@@ -82,10 +84,12 @@ pub(crate) fn check(
             out.push((
                 cx.pos_of_link(&link.name),
                 format!(
-                    "link `{}`: {} kg with a moment of inertia of {i_max} kg m^2 has a radius \
+                    "link `{}`: {} kg with a moment of inertia of {} kg m^2 has a radius \
                      of gyration of {k:.3} m, far beyond its size ({size:.3} m, from {from}); \
                      the value is used as written",
-                    link.name, lump.m
+                    link.name,
+                    skidlab_core::num::rounded(lump.m, 6),
+                    skidlab_core::num::rounded(i_max, 6)
                 ),
             ));
         }
