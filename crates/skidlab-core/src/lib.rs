@@ -11,6 +11,7 @@ pub mod kinds;
 pub mod kinematics;
 pub mod num;
 pub mod params;
+pub mod process;
 pub mod reference;
 pub mod sgn;
 pub mod stop;

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::os::fd::{AsRawFd, RawFd};
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -235,27 +235,6 @@ fn quote(line: &str) -> String {
     match line.char_indices().nth(QUOTE_CHARS) {
         Some((i, _)) => format!("{}… ({} bytes)", &line[..i], line.len()),
         None => line.to_string(),
-    }
-}
-
-fn render_status(s: ExitStatus) -> String {
-    match (s.code(), s.signal()) {
-        (Some(c), _) => format!("exit status {c}"),
-        (None, Some(sig)) => format!("killed by signal {sig}"),
-        _ => format!("{s}"),
-    }
-}
-
-/// Kills the child's whole process group (it was started as a group leader).
-fn kill_group(pid: u32) {
-    if let Ok(pid) = i32::try_from(pid)
-        && pid > 0
-    {
-        // SAFETY: kill(2) with a negative pid signals a process group; it takes no pointers
-        // and has no memory effects on this process.
-        unsafe {
-            libc::kill(-pid, libc::SIGKILL);
-        }
     }
 }
 
@@ -684,7 +663,7 @@ fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
     let (Some(stdin), Some(stdout), Some(stderr)) =
         (child.stdin.take(), child.stdout.take(), child.stderr.take())
     else {
-        kill_group(pid);
+        skidlab_core::process::kill_group(pid);
         let _ = child.wait();
         return Err(ExecFailure::Spawn("pipes not available".into()));
     };
@@ -706,7 +685,7 @@ fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
                 .map_err(|e| format!("cannot start a thread: {e}"))
         });
     if let Err(e) = started {
-        kill_group(pid);
+        skidlab_core::process::kill_group(pid);
         let _ = child.wait();
         return Err(ExecFailure::Spawn(e));
     }
@@ -933,7 +912,7 @@ impl ExecController {
     /// Kills the child's process group (if not reaped yet) and reaps it.
     fn kill(&mut self) {
         if self.exited.is_none() {
-            kill_group(self.pid);
+            skidlab_core::process::kill_group(self.pid);
             if let Ok(s) = self.child.wait() {
                 self.exited = Some(s);
             }
@@ -961,7 +940,7 @@ impl ExecController {
             } else {
                 (!self.reply.is_empty()).then(|| quote(&self.reply))
             },
-            status: self.exited.map(render_status),
+            status: self.exited.map(skidlab_core::process::describe_status),
             stderr_tail: self.stderr_tail(),
         }));
         self.probe.set(e.to_string());
@@ -990,7 +969,7 @@ impl ExecController {
                 .is_some()
             {
                 // Whatever the controller started and left behind goes with it.
-                kill_group(self.pid);
+                skidlab_core::process::kill_group(self.pid);
             } else {
                 self.kill();
             }

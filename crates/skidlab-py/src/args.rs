@@ -99,9 +99,7 @@ fn xacro_args(py: Python<'_>, key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<(
                 .map_err(|_| bad_value(py, key, v, want))?
                 .to_string(),
         };
-        if let Some(why) = skidlab_scenario::xacro_arg_name_problem(&name)
-            .or_else(|| skidlab_scenario::xacro_arg_value_problem(&value))
-        {
+        if let Some(why) = skidlab_scenario::xacro_arg_problem(&name, &value) {
             return Err(errors::input(
                 py,
                 format!("error: invalid value for `{key}`: `{name}`: {why}"),

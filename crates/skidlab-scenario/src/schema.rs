@@ -119,21 +119,16 @@ fn xacro_values<'de, D: serde::Deserializer<'de>>(
         .collect()
 }
 
-/// Why `value` cannot be a xacro argument's value (it holds `:=`, which xacro would read as
-/// another argument), if it cannot.
-pub fn xacro_arg_value_problem(value: &str) -> Option<&'static str> {
-    value
-        .contains(":=")
-        .then_some("a value must not hold `:=` (xacro would read it as another argument)")
-}
-
-/// Why `name` cannot be a xacro argument name (empty, or holding white space, `:=` or `=`),
-/// if it cannot.
-pub fn xacro_arg_name_problem(name: &str) -> Option<&'static str> {
+/// Why `name := value` cannot be a xacro argument, if it cannot: an empty name, a name
+/// holding white space or `=`, or a value holding `:=` (which xacro would read as another
+/// argument).
+pub fn xacro_arg_problem(name: &str, value: &str) -> Option<&'static str> {
     if name.is_empty() {
         Some("an argument name must not be empty")
     } else if name.chars().any(char::is_whitespace) || name.contains('=') {
         Some("an argument name holds no white space and no `=`")
+    } else if value.contains(":=") {
+        Some("a value must not hold `:=` (xacro would read it as another argument)")
     } else {
         None
     }
@@ -1055,9 +1050,7 @@ impl Scenario {
             ));
         }
         for (name, value) in &v.xacro_args {
-            if let Some(why) =
-                xacro_arg_name_problem(name).or_else(|| xacro_arg_value_problem(value))
-            {
+            if let Some(why) = xacro_arg_problem(name, value) {
                 d.push(self.diag_at(
                     &["vehicle", "xacro_args"],
                     format!("vehicle.xacro_args: `{name}`: {why}"),

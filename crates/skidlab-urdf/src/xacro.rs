@@ -190,13 +190,10 @@ pub(crate) fn expand_with(
                  --package-path (or the scenario's vehicle.package_paths)"
             )));
         }
-        let what = match status.code() {
-            Some(c) => format!("exit status {c}"),
-            None => "killed by a signal".into(),
-        };
         return Err(fail(format!(
-            "xacro `{}` failed ({what}){}",
+            "xacro `{}` failed ({}){}",
             program.display(),
+            skidlab_core::process::describe_status(status),
             said(&stderr)
         )));
     }
@@ -297,51 +294,37 @@ fn run(
         }
     };
     // A child left in the group (a wrapper's) would keep the pipes open.
-    kill_group(child.id());
+    skidlab_core::process::kill_group(child.id());
     let stdout = out.and_then(|t| t.join().ok()).unwrap_or_default();
     let stderr = err.and_then(|t| t.join().ok()).unwrap_or_default();
     Ok((status, stdout, stderr))
 }
 
 /// The argument names declared (`<xacro:arg name="...">`) by the file and the files
-/// `xacro --deps` listed (space-separated); `None` when a listed file cannot be read (a path
-/// with a space splits): then nothing is claimed.
+/// `xacro --deps` listed (space-separated); `None` when a listed file cannot be read or parsed
+/// (a path with a space splits): then nothing is claimed.
 fn declared_args(path: &Path, deps: &str) -> Option<Vec<String>> {
+    use quick_xml::events::Event;
     let mut names = Vec::new();
     let files =
         std::iter::once(path.to_path_buf()).chain(deps.split_whitespace().map(PathBuf::from));
     for f in files {
         let text = std::fs::read_to_string(&f).ok()?;
-        for (at, _) in text.match_indices("xacro:arg") {
-            let rest = &text[at..];
-            let tag = &rest[..rest.find('>').unwrap_or(rest.len())];
-            if let Some(n) = attr_value(tag, "name")
-                && !names.contains(&n)
-            {
-                names.push(n);
+        let mut reader = quick_xml::Reader::from_str(&text);
+        loop {
+            match reader.read_event().ok()? {
+                Event::Start(e) | Event::Empty(e) if e.name().as_ref() == b"xacro:arg" => {
+                    let name = e.try_get_attribute("name").ok()??.unescape_value().ok()?;
+                    if !names.iter().any(|n| n == name.as_ref()) {
+                        names.push(name.into_owned());
+                    }
+                }
+                Event::Eof => break,
+                _ => {}
             }
         }
     }
     Some(names)
-}
-
-/// The value of `key="..."` (or `'...'`) in a tag's text.
-fn attr_value(tag: &str, key: &str) -> Option<String> {
-    let mut rest = tag;
-    while let Some(at) = rest.find(key) {
-        let after = rest[at + key.len()..].trim_start();
-        let before_ok = at == 0 || rest[..at].ends_with(char::is_whitespace);
-        if before_ok && let Some(v) = after.strip_prefix('=') {
-            let v = v.trim_start();
-            let q = v.chars().next()?;
-            if q == '"' || q == '\'' {
-                let body = &v[1..];
-                return body.find(q).map(|end| body[..end].to_owned());
-            }
-        }
-        rest = &rest[at + key.len()..];
-    }
-    None
 }
 
 /// Most lines of a successful xacro's standard error kept as warnings.
@@ -349,22 +332,9 @@ const MAX_SAID_LINES: usize = 20;
 
 /// Kills xacro's process group and reaps xacro.
 fn stop(child: &mut std::process::Child) {
-    kill_group(child.id());
+    skidlab_core::process::kill_group(child.id());
     let _ = child.kill();
     let _ = child.wait();
-}
-
-/// Kills the process group of `pid` (xacro was started as a group leader).
-fn kill_group(pid: u32) {
-    if let Ok(pid) = i32::try_from(pid)
-        && pid > 0
-    {
-        // SAFETY: kill(2) with a negative pid signals a process group; it takes no pointers
-        // and has no memory effects on this process.
-        unsafe {
-            libc::kill(-pid, libc::SIGKILL);
-        }
-    }
 }
 
 /// The package that [`AMENT_SHIM`] did not find, from xacro's standard error.

@@ -35,9 +35,7 @@ fn parse_xacro_arg(s: &str) -> Result<(String, String), String> {
     let Some((name, value)) = s.split_once(":=") else {
         return Err(format!("`{s}` is not NAME:=VALUE"));
     };
-    if let Some(why) = skidlab_scenario::xacro_arg_name_problem(name)
-        .or_else(|| skidlab_scenario::xacro_arg_value_problem(value))
-    {
+    if let Some(why) = skidlab_scenario::xacro_arg_problem(name, value) {
         return Err(format!("`{s}`: {why}"));
     }
     Ok((name.to_string(), value.to_string()))
@@ -278,13 +276,6 @@ pub fn params_table(o: &ParamsOutput) -> String {
         line(format!("  warning: {w}"));
     }
     s
-}
-
-/// Loads a URDF with the flags' options.
-pub fn load(urdf: &Path, args: &UrdfArgs) -> Result<Vehicle, Failure> {
-    let opts = args.load_options()?;
-    let (_robot, v) = skidlab_urdf::load_vehicle_with(urdf, &opts)?;
-    Ok(v)
 }
 
 /// The `params` command; `write_urdf`: also write the URDF text that was read (a xacro

@@ -42,15 +42,19 @@ pub struct RunRecord {
     pub validation: Option<skidlab_validate::ValidationReport>,
 }
 
+impl RunRecord {
+    /// Why the run stopped early: its one-line `stop_reason`, else its `error`; `None` for a
+    /// run that completed.
+    pub fn stop_why(&self) -> Option<&str> {
+        self.stop_reason.as_deref().or(self.error.as_deref())
+    }
+}
+
 /// One human line for a run that stopped early: `rapier / adaptive stopped at 15.9 s: tilt
 /// 60.1° > 60°` (its `stop_reason`), without the state dump that `metrics.json` keeps in
 /// `error`.
 pub fn stop_line(r: &RunRecord) -> String {
-    let why = r
-        .stop_reason
-        .as_deref()
-        .or(r.error.as_deref())
-        .unwrap_or("completed");
+    let why = r.stop_why().unwrap_or("completed");
     format!(
         "{} / {} stopped at {:.1} s: {why}",
         r.plant, r.controller, r.metrics.t_end_s

@@ -233,11 +233,7 @@ fn stop_cell(r: &crate::runner::RunRecord) -> String {
     if r.error.is_none() {
         return String::new();
     }
-    let why = r
-        .stop_reason
-        .as_deref()
-        .or(r.error.as_deref())
-        .unwrap_or("stopped");
+    let why = r.stop_why().unwrap_or("stopped");
     let first = why.lines().next().unwrap_or(why);
     format!("at {:.1} s: {first}", r.metrics.t_end_s)
 }
