@@ -1,15 +1,17 @@
 //! `skidlab compare`: every controller × plant × terrain preset × robot on one scenario, with the
 //! controller's μ belief nominal, 20 % low and 20 % high; a Markdown table (issue 9 item 3).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::Failure;
 use crate::runner::run_single;
-use crate::spec::{Overrides, RunSpec};
+use crate::spec::{LoadedVehicle, Overrides, load_vehicle, resolve};
 use skidlab_core::{ControllerChoice, PlantKind};
+use skidlab_scenario::Scenario;
 
 /// One row: a controller on a plant, terrain and robot, at three μ beliefs.
 #[derive(Debug, Clone, Serialize)]
@@ -67,47 +69,64 @@ pub struct ComparePlan {
     pub jobs: usize,
 }
 
+/// One run of a row: the controller on the robot, terrain preset and plant, with the μ belief
+/// factor `belief` (`None`: the scenario's own). Returns its metrics (the final error NaN if
+/// the run stopped early), how it stopped, and the human line of a stop.
 fn one(
     plan: &ComparePlan,
-    robot: &std::path::Path,
+    scenario: &Scenario,
+    (robot, vehicle): (&Path, &Arc<LoadedVehicle>),
     terrain: &str,
     plant: PlantKind,
     ctl: &ControllerChoice,
-    belief: f64,
-) -> Result<(skidlab_sim::Metrics, Option<String>), Failure> {
+    belief: Option<f64>,
+) -> Result<(skidlab_sim::Metrics, Option<String>, Option<String>), Failure> {
     let ov = Overrides {
         robot: Some(robot.to_path_buf()),
         terrain: Some(terrain.to_string()),
         duration_s: plan.duration_s,
-        mu_belief_scale: Some(belief),
+        mu_belief_scale: belief,
+        vehicle: Some(vehicle.clone()),
         ..Default::default()
     };
-    let s = RunSpec::load(&plan.scenario, &ov)?;
+    let s = resolve(scenario, &ov)?;
     let mut p = s.make_plant(plant)?;
     let r = run_single(&s, plant, p.as_mut(), ctl, &mut [])?;
     let mut m = r.metrics.clone();
     let stopped = r.error.is_some().then(|| {
+        let belief = belief
+            .map(|b| format!(" / μ belief {:+.0} %", (b - 1.0) * 100.0))
+            .unwrap_or_default();
         format!(
-            "{} / {terrain} / μ belief {:+.0} %: {}",
+            "{} / {terrain}{belief}: {}",
             robot.display(),
-            (belief - 1.0) * 100.0,
             crate::runner::stop_line(&r)
         )
     });
     if stopped.is_some() {
         m.final_error_m = f64::NAN;
     }
-    Ok((m, stopped))
+    Ok((m, r.error, stopped))
 }
 
-/// Runs the comparison; rows in (robot, terrain, plant, controller) order.
+/// Runs the comparison; rows in (robot, terrain, plant, controller) order. The scenario is
+/// read once and each robot once; every row's runs share them.
 pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
-    let mut combos = Vec::new();
+    let scenario = Scenario::load(&plan.scenario)?;
+    let mut vehicles = Vec::new();
     for r in &plan.robots {
+        let ov = Overrides {
+            robot: Some(r.clone()),
+            ..Default::default()
+        };
+        vehicles.push((r.as_path(), load_vehicle(&scenario, &ov)?));
+    }
+    let mut combos = Vec::new();
+    for (r, v) in &vehicles {
         for t in &plan.terrains {
             for p in &plan.plants {
                 for c in &plan.controllers {
-                    combos.push((r.clone(), t.clone(), *p, c.clone()));
+                    combos.push(((*r, v), t, *p, c));
                 }
             }
         }
@@ -120,56 +139,35 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
     let rows: Vec<Result<CompareRow, Failure>> = pool.install(|| {
         combos
             .par_iter()
-            .map(|(r, t, p, c)| {
+            .map(|&(rv, t, p, c)| {
                 if crate::runner::interrupted() {
                     return Err(Failure::Runtime("error: interrupted".into()));
                 }
-                let nominal = {
-                    let ov = Overrides {
-                        robot: Some(r.clone()),
-                        terrain: Some(t.clone()),
-                        duration_s: plan.duration_s,
-                        ..Default::default()
-                    };
-                    let s = RunSpec::load(&plan.scenario, &ov)?;
-                    let mut pl = s.make_plant(*p)?;
-                    run_single(&s, *p, pl.as_mut(), c, &mut [])?
-                };
-                let (low, low_stop) = one(plan, r, t, *p, c, 0.8)?;
-                let (high, high_stop) = one(plan, r, t, *p, c, 1.2)?;
+                let (m, error, nominal_stop) = one(plan, &scenario, rv, t, p, c, None)?;
+                let (low, _, low_stop) = one(plan, &scenario, rv, t, p, c, Some(0.8))?;
+                let (high, _, high_stop) = one(plan, &scenario, rv, t, p, c, Some(1.2))?;
                 bar.inc();
-                let m = &nominal.metrics;
-                let nominal_stop = nominal.error.is_some().then(|| {
-                    format!(
-                        "{} / {t}: {}",
-                        r.display(),
-                        crate::runner::stop_line(&nominal)
-                    )
-                });
                 let stopped = [nominal_stop, low_stop, high_stop]
                     .into_iter()
                     .flatten()
                     .collect();
                 Ok(CompareRow {
-                    robot: r
+                    robot: rv
+                        .0
                         .file_name()
                         .map(|f| f.to_string_lossy().to_string())
                         .unwrap_or_default(),
                     terrain: t.clone(),
                     plant: p.name().to_string(),
                     controller: c.name(),
-                    final_error_m: if nominal.error.is_some() {
-                        f64::NAN
-                    } else {
-                        m.final_error_m
-                    },
+                    final_error_m: m.final_error_m,
                     settling_time_s: m.settling_time_s,
                     overshoot_m: m.overshoot_m,
                     max_abs_torque_nm: m.max_abs_torque_nm,
                     control_energy: m.control_energy,
                     final_error_belief_low_m: low.final_error_m,
                     final_error_belief_high_m: high.final_error_m,
-                    error: nominal.error.clone(),
+                    error,
                     stopped,
                 })
             })

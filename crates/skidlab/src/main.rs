@@ -1009,6 +1009,7 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), Failure> {
                 mu: Some(c.mu),
                 slope_deg: c.slope_deg,
                 rough_rms_m: c.rough_rms_m,
+                vehicle: Some(spec.loaded_vehicle()),
                 ..Default::default()
             },
         )?;

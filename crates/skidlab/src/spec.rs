@@ -51,6 +51,10 @@ pub struct Overrides {
     /// RMS height of a rough ground [m] (`sweep --roughness`): replaces `[terrain.ground]
     /// rms_height_m` of a `kind = "rough"` ground (its correlation length, seed and extent stay).
     pub rough_rms_m: Option<f64>,
+    /// The vehicle as an earlier resolve of the same scenario, robot and URDF flags read it
+    /// ([`RunSpec::loaded_vehicle`]): used as it is, instead of reading `robot` again. The
+    /// cases of a sweep or a comparison share one vehicle.
+    pub vehicle: Option<std::sync::Arc<LoadedVehicle>>,
 }
 
 /// The control settings of a run that are not vehicle, terrain or clock.
@@ -453,18 +457,37 @@ fn resolve_slope(sc: &Scenario, ov: &Overrides) -> Result<skidlab_core::Slope, F
     }
 }
 
-/// What [`resolve_vehicle`] gives.
-struct ResolvedVehicle {
-    path: PathBuf,
-    urdf_text: std::sync::Arc<str>,
-    xacro_args: Vec<(String, String)>,
-    robot: skidlab_urdf::urdf_rs::Robot,
-    vehicle: Vehicle,
+/// A vehicle read from its URDF file (or a xacro file's expansion): what a run keeps of the
+/// file. [`Overrides::vehicle`] hands one to later resolves of the same scenario, which then
+/// neither read nor expand the file again.
+#[derive(Debug, Clone)]
+pub struct LoadedVehicle {
+    /// The URDF or xacro file.
+    pub path: PathBuf,
+    /// The text that was read: the file's, or its xacro expansion.
+    pub urdf_text: std::sync::Arc<str>,
+    /// The xacro arguments of the expansion (empty for a plain URDF).
+    pub xacro_args: Vec<(String, String)>,
+    /// The parsed file.
+    pub robot: skidlab_urdf::urdf_rs::Robot,
+    /// What skidlab derived from it.
+    pub vehicle: Vehicle,
 }
 
-/// Loads the vehicle: `--robot` if given, else the scenario's `vehicle.robot` (its error then
-/// points at that key).
-fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<ResolvedVehicle, Failure> {
+/// Reads the vehicle as [`resolve`] does, for [`Overrides::vehicle`] of later resolves.
+pub fn load_vehicle(
+    sc: &Scenario,
+    ov: &Overrides,
+) -> Result<std::sync::Arc<LoadedVehicle>, Failure> {
+    resolve_vehicle(sc, ov).map(std::sync::Arc::new)
+}
+
+/// Loads the vehicle: [`Overrides::vehicle`] if given, else `--robot`, else the scenario's
+/// `vehicle.robot` (its error then points at that key).
+fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<LoadedVehicle, Failure> {
+    if let Some(v) = &ov.vehicle {
+        return Ok(LoadedVehicle::clone(v));
+    }
     let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
     let s = &sc.spec;
     let urdf_opts = ov.urdf.over(skidlab_urdf::LoadOptions {
@@ -479,7 +502,7 @@ fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<ResolvedVehicle, Fai
         Err(e) => Err(e),
     };
     match loaded {
-        Ok((text, (robot, vehicle))) => Ok(ResolvedVehicle {
+        Ok((text, (robot, vehicle))) => Ok(LoadedVehicle {
             xacro_args: if text.expanded {
                 urdf_opts.xacro_args.clone()
             } else {
@@ -517,7 +540,7 @@ fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<ResolvedVehicle, Fai
 /// reference, the integrator, the physics and validation settings, and the run matrix.
 pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let s = &sc.spec;
-    let ResolvedVehicle {
+    let LoadedVehicle {
         path: robot_path,
         urdf_text,
         xacro_args,
@@ -612,6 +635,17 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
 }
 
 impl RunSpec {
+    /// The vehicle as it was read, for [`Overrides::vehicle`].
+    pub fn loaded_vehicle(&self) -> std::sync::Arc<LoadedVehicle> {
+        std::sync::Arc::new(LoadedVehicle {
+            path: self.robot_path.clone(),
+            urdf_text: self.urdf_text.clone(),
+            xacro_args: self.xacro_args.clone(),
+            robot: self.robot.clone(),
+            vehicle: self.vehicle.clone(),
+        })
+    }
+
     /// Reads and checks a scenario file, then resolves it with the overrides.
     pub fn load(path: &std::path::Path, ov: &Overrides) -> Result<Self, Failure> {
         resolve(&Scenario::load(path)?, ov)

@@ -531,6 +531,7 @@ fn run_case(
         speed_m_s: c.speed_m_s,
         slope_deg: c.slope_deg,
         rough_rms_m: c.rough_rms_m,
+        vehicle: Some(base.loaded_vehicle()),
         ..Default::default()
     };
     let setup = resolve(scenario, &ov)?;

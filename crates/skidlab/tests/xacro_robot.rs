@@ -229,3 +229,94 @@ fn a_scenario_runs_a_xacro_robot_with_its_arguments() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A sweep's cases and a comparison's rows share the vehicle their first resolve read: xacro
+/// runs once per command, not once per case and run (before: 3 + cases for a sweep, three per
+/// row for a comparison; a xacro run costs 0.25–0.6 s).
+#[test]
+fn a_sweep_and_a_comparison_expand_a_xacro_robot_once() {
+    if !xacro_here() {
+        return;
+    }
+    let dir = common::fresh_dir("xacro-once");
+    let log = dir.join("calls.log");
+    let script = dir.join("counting-xacro");
+    let xacro = std::env::var("SKIDLAB_XACRO").unwrap_or_else(|_| "xacro".into());
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/sh\necho \"$*\" >> '{}'\nexec '{xacro}' \"$@\"\n",
+            log.display()
+        ),
+    )
+    .expect("script");
+    let mut perm = std::fs::metadata(&script).expect("meta").permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
+    std::fs::set_permissions(&script, perm).expect("chmod");
+    let text = std::fs::read_to_string(root().join("scenarios/paper-circle.toml"))
+        .expect("scenario")
+        .replace(
+            "robot = \"../robots/p3at.urdf\"",
+            &format!("robot = {:?}", root().join(XACRO).display().to_string()),
+        );
+    let sc = dir.join("xacro.toml");
+    std::fs::write(&sc, &text).expect("write");
+    let calls = || {
+        let t = std::fs::read_to_string(&log).unwrap_or_default();
+        let _ = std::fs::remove_file(&log);
+        (t.lines().count(), t)
+    };
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
+            .args(args)
+            .env("SKIDLAB_XACRO", &script)
+            .current_dir(root())
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    };
+    let sc_s = sc.display().to_string();
+    let sweep_out = dir.join("sweep").display().to_string();
+    // 4 cases.
+    run(&[
+        "sweep",
+        &sc_s,
+        "--mu",
+        "0.4:0.8:0.4",
+        "--speed",
+        "0.2:0.4:0.2",
+        "--jobs",
+        "1",
+        "--duration",
+        "1",
+        "--out",
+        &sweep_out,
+    ]);
+    let (n, t) = calls();
+    assert_eq!(n, 1, "sweep: {t}");
+    // 2 terrains x 1 plant x 1 controller, three runs a row; the scenario's own robot (checked
+    // before the matrix) is the plain p3at.urdf.
+    let md = dir.join("cmp.md").display().to_string();
+    run(&[
+        "compare",
+        "scenarios/paper-circle.toml",
+        "--robots",
+        XACRO,
+        "--terrains",
+        "asphalt,ice",
+        "--plants",
+        "reduced",
+        "--controllers",
+        "robust",
+        "--duration",
+        "1",
+        "--jobs",
+        "1",
+        "--out",
+        &md,
+    ]);
+    let (n, t) = calls();
+    assert_eq!(n, 1, "compare: {t}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
