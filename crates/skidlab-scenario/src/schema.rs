@@ -888,6 +888,22 @@ impl Scenario {
         }
     }
 
+    /// Why `vehicle.robot` names no regular file, pointing at the key; `None` if it does. Not
+    /// part of the scenario's own checks: a run given another robot (`--robot`) never reads
+    /// this one, so the runner asks only when it is about to.
+    pub fn robot_file_problem(&self) -> Option<ScenarioError> {
+        let v = &self.spec.vehicle;
+        let why = skidlab_core::io::not_a_file(&self.robot_path())?;
+        Some(self.error_at(
+            &["vehicle", "robot"],
+            format!(
+                "vehicle.robot = \"{}\": {why} `{}` (paths are relative to the scenario file)",
+                v.robot,
+                self.robot_path().display()
+            ),
+        ))
+    }
+
     /// The `[vehicle]` package folders, resolved against the scenario's folder.
     pub fn package_paths(&self) -> Vec<PathBuf> {
         let dir = self.path.parent().unwrap_or(Path::new("."));
@@ -1038,15 +1054,6 @@ impl Scenario {
             d.push(self.diag_at(
                 &["vehicle", "robot"],
                 "vehicle.robot is empty: expected a URDF path".into(),
-            ));
-        } else if let Some(why) = skidlab_core::io::not_a_file(&self.robot_path()) {
-            d.push(self.diag_at(
-                &["vehicle", "robot"],
-                format!(
-                    "vehicle.robot = \"{}\": {why} `{}` (paths are relative to the scenario file)",
-                    v.robot,
-                    self.robot_path().display()
-                ),
             ));
         }
         for (name, value) in &v.xacro_args {

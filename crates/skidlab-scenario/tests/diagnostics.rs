@@ -16,12 +16,20 @@ fn span_inside_a_multibyte_character_renders() {
 #[test]
 fn errors_point_at_line_and_column_of_the_key() {
     let text = "[vehicle]\nrobot = \"nope.urdf\"\n[trajectory]\nkind = \"circle\"\nradius_m = -2.0\nomega_rad_s = 0.2\n".to_string();
-    let e = Scenario::parse(Path::new("bad.toml"), text).expect_err("invalid");
+    let e = Scenario::parse(Path::new("bad.toml"), text.clone()).expect_err("invalid");
     let s = e.to_string();
-    assert!(s.contains("bad.toml:2:9"), "{s}");
     assert!(s.contains("bad.toml:5:12"), "{s}");
     assert!(s.contains("trajectory.radius_m = -2"), "{s}");
-    assert_eq!(e.diagnostics.len(), 2);
+    assert_eq!(e.diagnostics.len(), 1);
+    // The missing robot file is not one of the scenario's own checks (a run given `--robot`
+    // never reads it); asked for, it points at its key.
+    let fixed = text.replace("radius_m = -2.0", "radius_m = 2.0");
+    let sc = Scenario::parse(Path::new("bad.toml"), fixed).expect("valid but for the file");
+    let s = sc.robot_file_problem().expect("no such file").to_string();
+    assert!(
+        s.contains("bad.toml:2:9") && s.contains("no such file"),
+        "{s}"
+    );
 }
 
 /// serde points a wrong value inside an internally tagged table (`[terrain.ground]`) at the

@@ -9,8 +9,8 @@ use urdf_rs::{Geometry, JointType, Robot};
 
 use crate::UrdfError;
 use crate::frame::{
-    IDENTITY, Mat3, Pose, Vec3, add, leading_minors, parallel_axis, rotate_tensor, rpy_to_matrix,
-    sub,
+    IDENTITY, Mat3, Pose, Vec3, add, dot, leading_minors, mul, parallel_axis, rotate_tensor,
+    rpy_to_matrix, sub,
 };
 use crate::mesh::{MeshResolver, package_search_paths};
 use crate::tree::Tree;
@@ -213,6 +213,21 @@ impl<'a> Ctx<'a> {
             );
             return Ok(None);
         }
+        if let Some(j) = fixed
+            && mass == 0.0
+            && t.iter().flatten().all(|v| v.is_finite())
+        {
+            self.warn(
+                inertia_at,
+                format!(
+                    "link `{name}` (fixed to `{}` by joint `{}`) has mass 0 kg and a non-zero \
+                     inertia tensor, which no body without mass has: it is taken as weighing \
+                     nothing, as ROS tools do",
+                    j.parent.link, j.name
+                ),
+            );
+            return Ok(None);
+        }
         if !(mass.is_finite() && mass > 0.0) {
             return Err(UrdfError::NonPositiveMass {
                 path: self.path.clone(),
@@ -368,7 +383,7 @@ pub(crate) fn derive(
         lumps.push(cx.link_lump(l)?);
     }
     let all: Vec<usize> = (0..robot.links.len()).collect();
-    let base = reference_link(&cx.tree, &all);
+    let base = reference_link(&cx.tree, &all, &lumps);
     let wheel_joints = crate::wheels::find_wheel_joints(&cx_view(&cx), base)?;
     cx.lumps = lumps.clone();
     build_vehicle(cx, &lumps, wheel_joints, base)
@@ -411,18 +426,46 @@ fn part_links(tree: &Tree<'_>, start: usize, wheel_joints: &[usize]) -> Vec<usiz
 }
 
 /// The reference link: `base_link`, else the shortest link name ending in `base_link`, else
-/// the root; it must belong to the chassis.
-fn reference_link(tree: &Tree<'_>, chassis: &[usize]) -> usize {
+/// the root, or, where the root is only a frame (`world`, `odom`: no mass, no collision, one
+/// joint to one child that is fixed, floating or planar), the first link below such frames
+/// that is more than one: the vehicle's body, not the place it was put in the world.
+fn reference_link(tree: &Tree<'_>, chassis: &[usize], lumps: &[Option<Lump>]) -> usize {
     let name = |l: usize| tree.link_name(l).to_owned();
     if let Some(&l) = chassis.iter().find(|&&l| name(l) == "base_link") {
         return l;
     }
-    chassis
+    if let Some(l) = chassis
         .iter()
         .copied()
         .filter(|&l| name(l).ends_with("base_link"))
         .min_by_key(|&l| (name(l).len(), name(l)))
-        .unwrap_or(tree.root)
+    {
+        return l;
+    }
+    let mut l = tree.root;
+    loop {
+        let only_a_frame = matches!(lumps.get(l), Some(None) | None)
+            && tree
+                .robot
+                .links
+                .get(l)
+                .is_some_and(|k| k.collision.is_empty());
+        let below = match tree.child_joints.get(l).map(Vec::as_slice) {
+            Some(&[j]) => tree.robot.joints.get(j).and_then(|joint| {
+                matches!(
+                    joint.joint_type,
+                    JointType::Fixed | JointType::Floating | JointType::Planar
+                )
+                .then(|| tree.ends.get(j).map(|e| e.1))
+                .flatten()
+            }),
+            _ => None,
+        };
+        match below {
+            Some(c) if only_a_frame && chassis.contains(&c) => l = c,
+            _ => return l,
+        }
+    }
 }
 
 fn build_vehicle(
@@ -650,6 +693,7 @@ fn finish(
     let (m, com) = (total.m, total.com);
     let yaw_inertia = total.inertia[2][2];
     let radius = common_radius(&path, &wheels)?;
+    check_units(&path, &wheels, radius)?;
     check_sides(&path, &wheels, com)?;
     let axles = Axles::of(&path, &wheels, com)?;
     let params = VehicleParams::new(m, yaw_inertia, axles.l_f, axles.l_r, axles.c, radius)
@@ -669,6 +713,22 @@ fn finish(
     );
     warn_lateral_offset(&mut cx, &params, lateral_offset_m, y_left - y_right, &loads);
     let torque_limit = torque_limit(&wheels, m, radius);
+    let weight_n = m * GRAVITY_M_S2;
+    if !(weight_n.is_finite()
+        && yaw_inertia.is_finite()
+        && loads.iter().all(|l| l.is_finite())
+        && torque_limit.side_nm.is_finite())
+    {
+        return Err(UrdfError::Implausible {
+            path,
+            message: format!(
+                "a total mass of {m:e} kg and a yaw inertia of {yaw_inertia:e} kg m^2 give a \
+                 weight, loads or torques that are not finite numbers: check the <mass> and \
+                 <inertia> values (kilograms and kg m^2)"
+            ),
+        });
+    }
+    let chassis = drop_grounded_shapes(&mut cx, chassis, &wheels);
     crate::plausible::check(&mut cx, &chassis, &wheels, radius);
     Ok(Vehicle {
         name: cx.robot.name.clone(),
@@ -685,6 +745,125 @@ fn finish(
         torque_limit,
         warnings: cx.warnings,
     })
+}
+
+/// Largest wheelbase or track accepted [m] (the largest field robots are a few metres long;
+/// a bigger value is a unit mistake).
+const MAX_VEHICLE_SIZE_M: f64 = 100.0;
+
+/// A wheel radius above [`MAX_WHEEL_RADIUS_M`] or a vehicle above [`MAX_VEHICLE_SIZE_M`] is
+/// refused as a unit mistake (a mesh or a file in millimetres), naming where the value came
+/// from.
+fn check_units(path: &str, wheels: &[WheelInfo; 4], radius_m: f64) -> Result<(), UrdfError> {
+    let hint = "a URDF's lengths are metres: a mesh drawn in millimetres needs \
+                `scale=\"0.001 0.001 0.001\"` on its <mesh>, and a file exported in millimetres \
+                needs its lengths divided by 1000";
+    if radius_m > MAX_WHEEL_RADIUS_M {
+        let w = &wheels[0];
+        return Err(UrdfError::Implausible {
+            path: path.to_owned(),
+            message: format!(
+                "wheel radius {} m (wheel link `{}`, from its {}) is over {MAX_WHEEL_RADIUS_M} \
+                 m: {hint}",
+                skidlab_core::num::rounded(radius_m, 4),
+                w.link_name,
+                w.radius_source
+            ),
+        });
+    }
+    let span = |k: usize| {
+        let v: Vec<f64> = wheels.iter().map(|w| w.contact_in_base_m[k]).collect();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        hi - lo
+    };
+    let (length, width) = (span(0), span(1));
+    if length.max(width) > MAX_VEHICLE_SIZE_M {
+        return Err(UrdfError::Implausible {
+            path: path.to_owned(),
+            message: format!(
+                "the wheels span {} m x {} m (wheelbase x track), over {MAX_VEHICLE_SIZE_M} m: \
+                 {hint}",
+                skidlab_core::num::rounded(length, 4),
+                skidlab_core::num::rounded(width, 4)
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// How far above the wheels' contact plane a chassis shape must stay [m]: closer, it is taken
+/// to stand on the ground.
+const GROUND_CLEARANCE_MIN_M: f64 = 1e-3;
+
+/// Leaves out of the chassis the collision shapes that reach within
+/// [`GROUND_CLEARANCE_MIN_M`] of the plane of the wheel contacts (or below it), with a warning
+/// each: a footprint's 1 mm box at ground level, a locked extra wheel, a chassis drawn lower
+/// than its wheels. Kept, rapier would rest the vehicle on them instead of on its four wheels.
+fn drop_grounded_shapes(
+    cx: &mut Ctx<'_>,
+    mut chassis: RigidPart,
+    wheels: &[WheelInfo; 4],
+) -> RigidPart {
+    let contact_z = wheels.iter().map(|w| w.contact_in_base_m[2]).sum::<f64>() / 4.0;
+    let part = &chassis.pose_in_base;
+    let mut kept = Vec::with_capacity(chassis.shapes.len());
+    for shape in std::mem::take(&mut chassis.shapes) {
+        let rot = mul(&part.rotation, &shape.pose.rotation);
+        let centre_z = dot(part.rotation[2], shape.pose.xyz_m) + part.xyz_m[2];
+        let down = |half: [f64; 3]| (0..3).map(|k| rot[2][k].abs() * half[k]).sum::<f64>();
+        let (reach, what) = match &shape.kind {
+            ShapeKind::Box { size_m } => (down(size_m.map(|s| 0.5 * s)), "box".to_owned()),
+            ShapeKind::MeshBounds { size_m, mesh } => {
+                (down(size_m.map(|s| 0.5 * s)), format!("mesh `{mesh}`"))
+            }
+            ShapeKind::Cylinder { radius_m, length_m } => {
+                let az = rot[2][2].abs().min(1.0);
+                (
+                    az * 0.5 * length_m + radius_m * (1.0 - az * az).sqrt(),
+                    "cylinder".to_owned(),
+                )
+            }
+            ShapeKind::Sphere { radius_m } => (*radius_m, "sphere".to_owned()),
+        };
+        let clearance = centre_z - reach - contact_z;
+        if clearance < GROUND_CLEARANCE_MIN_M {
+            let at = cx.link_pos(&shape.link);
+            let locked = cx
+                .robot
+                .joints
+                .iter()
+                .find(|j| j.child.link == shape.link && j.joint_type != JointType::Fixed)
+                .map(|j| format!(" (it hangs from joint `{}`, locked)", j.name))
+                .unwrap_or_default();
+            cx.warn(
+                at,
+                format!(
+                    "collision {what} of link `{}`{locked} {} the plane of the wheel contacts: \
+                     the vehicle would stand on it instead of on its four wheels, so it is left \
+                     out of the chassis's collision (the link's mass stays)",
+                    shape.link,
+                    if clearance < -1e-9 {
+                        format!(
+                            "reaches {} m below",
+                            skidlab_core::num::rounded(-clearance, 4)
+                        )
+                    } else if clearance > 1e-9 {
+                        format!(
+                            "comes within {} m of",
+                            skidlab_core::num::rounded(clearance, 4)
+                        )
+                    } else {
+                        "touches".to_owned()
+                    }
+                ),
+            );
+        } else {
+            kept.push(shape);
+        }
+    }
+    chassis.shapes = kept;
+    chassis
 }
 
 /// The wheel radius R: the mean of the four, which must agree within

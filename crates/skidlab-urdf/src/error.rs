@@ -190,13 +190,15 @@ pub enum UrdfError {
     /// A wheel link has no cylinder or sphere collision geometry to read the radius from.
     #[error(
         "{path}: wheel link `{link}` has no <collision> with a cylinder or sphere geometry \
-         (needed for the wheel radius)"
+         (needed for the wheel radius){hint}"
     )]
     MissingCollision {
         /// File or source label.
         path: String,
         /// Link name.
         link: String,
+        /// The way out, when the file shows one (`; ...`), else empty.
+        hint: String,
     },
     /// A wheel collision radius is zero, negative or not finite.
     #[error(
@@ -224,9 +226,9 @@ pub enum UrdfError {
     /// A wheel's only collision is a mesh that could not be read, and no radius was given.
     #[error(
         "{path}: wheel link `{link}` has only a mesh collision, `{mesh}`, which {reason}; \
-         its radius cannot be measured: give the mesh's package folder with \
-         `--package-path DIR` (or ROS_PACKAGE_PATH), or the radius with `--wheel-radius R` \
-         (scenario key `[vehicle] wheel_radius_m`)"
+         its radius cannot be measured: {}give the radius with `--wheel-radius R` (scenario \
+         key `[vehicle] wheel_radius_m`)",
+        if *package_unresolved { "give the mesh's package folder with `--package-path DIR` (or ROS_PACKAGE_PATH), or " } else { "" }
     )]
     MeshWheel {
         /// File or source label.
@@ -237,6 +239,18 @@ pub enum UrdfError {
         mesh: String,
         /// Why it could not be read (not found, where searched; or the loader's message).
         reason: String,
+        /// A `package://` mesh whose package was not found: a package folder may resolve it
+        /// (false when the file was found but could not be read or measured).
+        package_unresolved: bool,
+    },
+    /// A derived size or weight no vehicle has: a unit mistake (millimetres, grams) or a
+    /// number too large to simulate.
+    #[error("{path}: {message}")]
+    Implausible {
+        /// File or source label.
+        path: String,
+        /// What, with the values and the likely cause.
+        message: String,
     },
     /// An option passed with the file is invalid (e.g. a radius override out of range).
     #[error("{path}: {message}")]
@@ -257,7 +271,11 @@ pub enum UrdfError {
         known: Vec<String>,
     },
     /// The four wheel radii differ by more than 1 mm.
-    #[error("{path}: wheel radii differ by more than 1 mm: {links:?} have radii {radii_m:?} m")]
+    #[error(
+        "{path}: wheel radii differ by more than 1 mm: {links:?} have radii {radii_m:?} m; the \
+         model has one wheel radius R: `--wheel-radius R` (scenario key `[vehicle] \
+         wheel_radius_m`) gives all four that one"
+    )]
     RadiusMismatch {
         /// File or source label.
         path: String,

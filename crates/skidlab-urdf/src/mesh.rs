@@ -111,18 +111,41 @@ impl MeshResolver {
     }
 
     /// Loads the vertices of a mesh, scaled.
-    pub(crate) fn load(&self, filename: &str, scale: [f64; 3]) -> Result<Vertices, String> {
-        let path = self.resolve(filename)?;
-        let meta = std::fs::metadata(&path).map_err(|e| format!("cannot be read: {e}"))?;
+    pub(crate) fn load(&self, filename: &str, scale: [f64; 3]) -> Result<Vertices, MeshError> {
+        let path = self.resolve(filename).map_err(MeshError::not_found)?;
+        let found = |reason: String| MeshError {
+            reason,
+            found: true,
+        };
+        let meta = std::fs::metadata(&path).map_err(|e| found(format!("cannot be read: {e}")))?;
         if meta.len() > MAX_MESH_BYTES {
-            return Err(format!(
+            return Err(found(format!(
                 "is {} bytes, above the {MAX_MESH_BYTES} bytes read",
                 meta.len()
-            ));
+            )));
+        }
+        let bytes = std::fs::read(&path)
+            .map_err(|e| found(format!("cannot be read from {}: {e}", path.display())))?;
+        if bytes.starts_with(b"version https://git-lfs.github.com/spec/") {
+            return Err(found(format!(
+                "at {} is a Git LFS pointer, not the mesh itself: fetch the meshes with `git \
+                 lfs pull` in their repository",
+                path.display()
+            )));
         }
         let scene = mesh_loader::Loader::default()
-            .load(&path)
-            .map_err(|e| format!("could not be read from {}: {e}", path.display()))?;
+            .load_from_slice(&bytes, &path)
+            .map_err(|e| {
+                found(if e.kind() == std::io::ErrorKind::Unsupported {
+                    // mesh-loader's own message prints a `{path:?}` placeholder as it is.
+                    format!(
+                        "at {} is of a type that is not read (STL, COLLADA .dae and OBJ are)",
+                        path.display()
+                    )
+                } else {
+                    format!("could not be read from {}: {e}", path.display())
+                })
+            })?;
         let v: Vertices = scene
             .meshes
             .iter()
@@ -137,9 +160,33 @@ impl MeshResolver {
             .filter(|p| p.iter().all(|c| c.is_finite()))
             .collect();
         if v.is_empty() {
-            return Err(format!("at {} has no vertices", path.display()));
+            return Err(found(format!("at {} has no vertices", path.display())));
         }
         Ok(v)
+    }
+}
+
+/// Why a mesh gave no vertices.
+#[derive(Debug, Clone)]
+pub(crate) struct MeshError {
+    /// What happened, naming the file (`was not found at ...`, `could not be read from ...`).
+    pub reason: String,
+    /// The file was found: it could not be read, or holds no usable vertices.
+    pub found: bool,
+}
+
+impl MeshError {
+    fn not_found(reason: String) -> Self {
+        Self {
+            reason,
+            found: false,
+        }
+    }
+}
+
+impl std::fmt::Display for MeshError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.reason)
     }
 }
 

@@ -10,6 +10,15 @@ use crate::vehicle::{RigidPart, WheelInfo};
 /// A radius of gyration above this multiple of the link's size draws a warning.
 const GYRATION_FACTOR: f64 = 2.0;
 
+/// Mass per footprint area above which a warning asks about grams [kg/m²]: a block of lead
+/// 0.5 m high (11 340 kg/m³ × 0.5 m). Field robots carry 50–200 kg/m² (Husky 90, Pioneer
+/// 3-AT 110), a car about 200, a main battle tank about 2500.
+const MAX_FOOTPRINT_LOAD_KG_M2: f64 = 5670.0;
+
+/// Principal moments a tensor may exceed the sum of the other two by (relative), before the
+/// triangle-inequality warning: rounding in a file's printed digits.
+const TRIANGLE_TOLERANCE: f64 = 1e-6;
+
 /// Size of a link from its primitive collisions: the largest distance of a shape's far edge
 /// from the link origin [m]; None when it has none.
 fn link_size_m(link: &urdf_rs::Link) -> Option<f64> {
@@ -34,7 +43,7 @@ fn link_size_m(link: &urdf_rs::Link) -> Option<f64> {
 /// Adds the plausibility warnings to the context.
 pub(crate) fn check(
     cx: &mut Context<'_>,
-    _chassis: &RigidPart,
+    chassis: &RigidPart,
     wheels: &[WheelInfo; 4],
     radius_m: f64,
 ) {
@@ -93,6 +102,51 @@ pub(crate) fn check(
                 ),
             ));
         }
+    }
+    for (l, link) in robot.links.iter().enumerate() {
+        let Some(Some(lump)) = lumps.get(l) else {
+            continue;
+        };
+        let t = nalgebra::Matrix3::from_fn(|i, j| lump.inertia[i][j]);
+        let mut p: Vec<f64> = t.symmetric_eigenvalues().iter().copied().collect();
+        p.sort_by(f64::total_cmp);
+        if let [a, b, c] = p[..]
+            && c > (a + b) * (1.0 + TRIANGLE_TOLERANCE)
+        {
+            out.push((
+                cx.pos_of_link(&link.name),
+                format!(
+                    "link `{}`: principal moments of inertia {}, {} and {} kg m^2 break the \
+                     triangle inequality (the largest is more than the sum of the other two), \
+                     which every rigid body keeps: no body has this tensor; it is used as \
+                     written",
+                    link.name,
+                    skidlab_core::num::rounded(a, 6),
+                    skidlab_core::num::rounded(b, 6),
+                    skidlab_core::num::rounded(c, 6)
+                ),
+            ));
+        }
+    }
+    let mass_kg = wheels.iter().map(|w| w.part.mass_kg).sum::<f64>() + chassis.mass_kg;
+    let extent = |k: usize| {
+        let v = wheels.iter().map(|w| w.contact_in_base_m[k]);
+        v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
+    };
+    let width_m = wheels.iter().map(|w| w.width_m).fold(0.0, f64::max);
+    let area_m2 = (extent(0) + 2.0 * radius_m) * (extent(1) + width_m);
+    if area_m2 > 0.0 && mass_kg / area_m2 > MAX_FOOTPRINT_LOAD_KG_M2 {
+        out.push((
+            None,
+            format!(
+                "{} kg on a footprint of {} m^2 is {} kg per m^2, more than a block of lead \
+                 0.5 m high: are the masses in grams? (URDF masses are kilograms); the values \
+                 are used as written",
+                skidlab_core::num::rounded(mass_kg, 6),
+                skidlab_core::num::rounded(area_m2, 4),
+                skidlab_core::num::rounded(mass_kg / area_m2, 4)
+            ),
+        ));
     }
     for (at, m) in out {
         cx.push_warning(at, m);

@@ -8,6 +8,7 @@ use urdf_rs::{Geometry, JointType};
 use crate::UrdfError;
 use crate::derive::{Context, LinkLump, View, XYZ, bounds, check_finite};
 use crate::frame::{Pose, Vec3, apply, dot, norm, rpy_to_matrix};
+use crate::mesh::MeshError;
 use crate::tree::Tree;
 use crate::vehicle::{RADIUS_TOLERANCE_M, ShapeKind, WheelInfo, wheel_key};
 
@@ -154,9 +155,29 @@ fn too_few(
     let joints = &v.robot.joints;
     if let Some(&j) = continuous.iter().find(|j| !wheels.contains(j)) {
         let child = tree.ends.get(j).map(|e| e.1).unwrap_or(0);
+        let visual = fixed_subtree(tree, child).iter().any(|&l| {
+            tree.robot
+                .links
+                .get(l)
+                .is_some_and(|k| !k.visual.is_empty())
+        });
+        let hint = if let Some(t) = tracked(v) {
+            format!(
+                "; the file looks like a tracked vehicle (`{t}`): skidlab models a vehicle on \
+                 four wheels, not on tracks"
+            )
+        } else if visual {
+            "; it has a <visual> but no <collision>: add a <collision> (a copy of the \
+             <visual> geometry will do). A continuous joint whose links have no collision is \
+             not taken for a wheel, so `--wheel-radius` alone does not help"
+                .to_owned()
+        } else {
+            String::new()
+        };
         return UrdfError::MissingCollision {
             path: v.path.to_owned(),
             link: tree.link_name(child).to_owned(),
+            hint,
         };
     }
     if let Some(j) = joints.iter().enumerate().find(|(i, j)| {
@@ -189,10 +210,29 @@ fn too_few(
         found: if wheels.is_empty() {
             "no wheel was found".into()
         } else {
-            format!("found {} wheel(s): {}", wheels.len(), describe(wheels))
+            let two = if wheels.len() == 2 {
+                " (two driven wheels, with casters or skids, make a differential drive, not the \
+                 four-wheel skid-steer vehicle skidlab models)"
+            } else {
+                ""
+            };
+            format!("found {} wheel(s){two}: {}", wheels.len(), describe(wheels))
         },
         found_joints: joints.iter().map(|j| j.name.clone()).collect(),
     }
+}
+
+/// A link or joint whose name says the vehicle runs on tracks (`left_track`), if any.
+fn tracked(v: &View<'_, '_>) -> Option<String> {
+    let links = v.robot.links.iter().map(|l| &l.name);
+    let joints = v.robot.joints.iter().map(|j| &j.name);
+    links
+        .chain(joints)
+        .find(|n| {
+            let n = n.to_ascii_lowercase();
+            n.contains("track") && !n.contains("tracker")
+        })
+        .cloned()
 }
 
 /// Quadrant of a wheel from its name, if the name says it.
@@ -272,14 +312,31 @@ fn classify(
     }
     match (ok, slot) {
         (true, [Some(a), Some(b), Some(c), Some(d)]) => Ok([a, b, c, d]),
-        _ => Err(UrdfError::NotSkidSteer {
-            path: v.path.to_owned(),
-            reason: format!(
-                "the four wheels {} do not make one front-left, front-right, rear-left and \
-                 rear-right wheel around their centre (x = {mx:.4}, y = {my:.4} m)",
-                describe(wheels)
-            ),
-        }),
+        _ => {
+            let casters: Vec<String> = wheels
+                .iter()
+                .filter_map(|&j| v.robot.joints.get(j))
+                .filter(|j| j.name.to_ascii_lowercase().contains("caster"))
+                .map(|j| format!("`{}`", j.name))
+                .collect();
+            let casters = if casters.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; {} look like casters: driven wheels with casters make a differential \
+                     drive, not the four-wheel skid-steer vehicle skidlab models",
+                    casters.join(", ")
+                )
+            };
+            Err(UrdfError::NotSkidSteer {
+                path: v.path.to_owned(),
+                reason: format!(
+                    "the four wheels {} do not make one front-left, front-right, rear-left and \
+                     rear-right wheel around their centre (x = {mx:.4}, y = {my:.4} m){casters}",
+                    describe(wheels)
+                ),
+            })
+        }
     }
 }
 
@@ -555,48 +612,75 @@ fn rolling_of(
 ) -> Result<Rolling, UrdfError> {
     let path = cx.path().to_owned();
     let (prim, rejected) = rolling_primitive(&part.shapes, *axis);
-    // Mesh collisions of the wheel link itself.
-    let meshes: Vec<(String, [f64; 3], Pose)> = cx
-        .tree()
-        .robot
-        .links
-        .get(child)
-        .map(|l| {
-            l.collision
-                .iter()
-                .filter_map(|c| match &c.geometry {
-                    Geometry::Mesh { filename, scale } => Some((
-                        filename.clone(),
-                        scale.map(|s| s.0).unwrap_or([1.0; 3]),
-                        Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
-                    )),
-                    _ => None,
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let from_mesh = || -> Result<Option<Rolling>, (String, String)> {
-        let Some((file, scale, pose)) = meshes.first() else {
-            return Ok(None);
-        };
-        let v = cx
-            .meshes()
-            .load(file, *scale)
-            .map_err(|r| (file.clone(), r))?;
-        let v: Vec<[f64; 3]> = v.iter().map(|p| pose.point(*p)).collect();
-        Ok(rolling_mesh(&v, *axis, file))
+    // Mesh collisions of the wheel link and of the links fixed to it (a tyre on its own
+    // link), in the wheel link's frame.
+    let tree = cx.tree();
+    let wheel_inv = tree.pose_in_root(child).inverse();
+    let mut meshes: Vec<(String, [f64; 3], Pose)> = Vec::new();
+    for (l, link) in tree.robot.links.iter().enumerate() {
+        if !part.links.contains(&link.name) {
+            continue;
+        }
+        let link_in_wheel = wheel_inv.compose(&tree.pose_in_root(l));
+        for c in &link.collision {
+            if let Geometry::Mesh { filename, scale } = &c.geometry {
+                let origin = Pose::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
+                let entry = (
+                    filename.clone(),
+                    scale.map(|s| s.0).unwrap_or([1.0; 3]),
+                    link_in_wheel.compose(&origin),
+                );
+                // The wheel link's own meshes first.
+                if l == child {
+                    meshes.insert(0, entry);
+                } else {
+                    meshes.push(entry);
+                }
+            }
+        }
+    }
+    // The first mesh that measures as a rolling surface; else why the first unreadable one
+    // could not be read.
+    let from_mesh = || -> Result<Option<Rolling>, (String, MeshError)> {
+        let mut unreadable = None;
+        for (file, scale, pose) in &meshes {
+            match cx.meshes().load(file, *scale) {
+                Ok(v) => {
+                    let v: Vec<[f64; 3]> = v.iter().map(|p| pose.point(*p)).collect();
+                    if let Some(r) = rolling_mesh(&v, *axis, file) {
+                        return Ok(Some(r));
+                    }
+                    unreadable.get_or_insert((
+                        file.clone(),
+                        MeshError {
+                            reason: format!(
+                                "was read, but its {} vertices have no extent around the wheel \
+                                 axle (a degenerate or truncated mesh)",
+                                v.len()
+                            ),
+                            found: true,
+                        },
+                    ));
+                }
+                Err(e) => {
+                    unreadable.get_or_insert((file.clone(), e));
+                }
+            }
+        }
+        unreadable.map_or(Ok(None), Err)
     };
     let measured = match prim {
         Some(p) => Some(p),
         None => match from_mesh() {
             Ok(m) => m,
-            Err((mesh, reason)) => {
+            Err((mesh, e)) => {
                 if cx.override_radius().is_none() {
                     return Err(UrdfError::MeshWheel {
                         path,
                         link: link_name.to_owned(),
+                        package_unresolved: !e.found && mesh.starts_with("package://"),
                         mesh,
-                        reason,
+                        reason: e.reason,
                     });
                 }
                 None
@@ -657,6 +741,9 @@ fn rolling_of(
             None => UrdfError::MissingCollision {
                 path,
                 link: link_name.to_owned(),
+                hint: "; give the radius with `--wheel-radius R` (scenario key `[vehicle] \
+                       wheel_radius_m`)"
+                    .into(),
             },
         }),
     }

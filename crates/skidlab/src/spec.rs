@@ -488,6 +488,11 @@ fn resolve_vehicle(sc: &Scenario, ov: &Overrides) -> Result<LoadedVehicle, Failu
     if let Some(v) = &ov.vehicle {
         return Ok(LoadedVehicle::clone(v));
     }
+    if ov.robot.is_none()
+        && let Some(e) = sc.robot_file_problem()
+    {
+        return Err(e.into());
+    }
     let robot_path = ov.robot.clone().unwrap_or_else(|| sc.robot_path());
     let s = &sc.spec;
     let urdf_opts = ov.urdf.over(skidlab_urdf::LoadOptions {

@@ -1,6 +1,7 @@
 //! The command-line interfaces users' scripts rely on: command names, flags and JSON keys.
 
 mod common;
+use common::{root, skidlab_out};
 use common::skidlab_out as skidlab;
 
 #[test]
@@ -135,5 +136,45 @@ fn run_with_out_and_save_records_every_sample() {
     // 2001 samples at 1 ms, every 10th in the CSV (the scenario's `timeseries_every`).
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).expect("timeseries.csv");
     assert_eq!(csv.lines().count(), 1 + 201);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A scenario copied away from the robot it names still runs with `--robot`: the file it
+/// names is never read then (probe: the copy was refused, `vehicle.robot`: no such file).
+/// Without `--robot` the missing file is named at its key.
+#[test]
+fn run_with_robot_does_not_need_the_scenarios_own_robot() {
+    let dir = common::fresh_dir("robot-override");
+    let sc = dir.join("copy.toml");
+    std::fs::copy(root().join("scenarios/paper-circle.toml"), &sc).expect("copy");
+    let sc = sc.display().to_string();
+    let out = dir.join("out").display().to_string();
+    let (code, _, err) = skidlab_out(&[
+        "run",
+        &sc,
+        "--robot",
+        "robots/husky.urdf",
+        "--plant",
+        "reduced",
+        "--controller",
+        "robust",
+        "--duration",
+        "1",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let m = common::read_json(&dir.join("out/metrics.json"));
+    assert!(
+        m["params"]["mass_kg"].as_f64().is_some_and(|kg| kg > 40.0),
+        "the Husky's mass: {m}"
+    );
+    let (code, _, err) = skidlab_out(&["check", &sc]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("vehicle.robot = \"../robots/p3at.urdf\": no such file")
+            && err.contains("copy.toml:21:9"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

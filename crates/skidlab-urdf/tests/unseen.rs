@@ -1,0 +1,287 @@
+//! Files like those users bring and skidlab had not seen, from a probe of about 130 URDF
+//! variants (2026-12-23): each case is one small robot written here, changed the way real
+//! description packages differ, with what the reader must do with it.
+
+use skidlab_urdf::{UrdfError, Vehicle, parse_vehicle_with};
+
+mod common;
+
+use common::quiet;
+
+/// A wheel link with the given collision (a cylinder of radius 0.1 m along the axle unless
+/// replaced).
+fn wheel(name: &str, collision: &str, visual: &str) -> String {
+    format!(
+        r#"  <link name="{name}">
+    <inertial><mass value="1"/><inertia ixx="0.0028" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.0028"/></inertial>
+    {visual}
+    {collision}
+  </link>
+"#
+    )
+}
+
+const CYLINDER: &str = r#"<collision><origin rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.1" length="0.06"/></geometry></collision>"#;
+
+/// A four-wheel robot: a 20 kg chassis box (0.5 x 0.36 x 0.12 m, 2 cm above the ground), four
+/// 1 kg wheels of r 0.1 m at x ±0.2, y ±0.25, z 0 in `base_link`. `chassis` replaces the
+/// chassis's inertial and collision, `wheel_collision` every wheel's collision, `extra` is
+/// added before `</robot>`.
+fn robot(chassis: &str, wheel_collision: &str, wheel_visual: &str, extra: &str) -> String {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<robot name=\"probe\">\n");
+    s.push_str(&format!(
+        "  <link name=\"base_link\">\n    {chassis}\n  </link>\n"
+    ));
+    for (n, x, y) in [
+        ("fl", 0.2, 0.25),
+        ("fr", 0.2, -0.25),
+        ("rl", -0.2, 0.25),
+        ("rr", -0.2, -0.25),
+    ] {
+        s.push_str(&wheel(
+            &format!("{n}_wheel_link"),
+            wheel_collision,
+            wheel_visual,
+        ));
+        s.push_str(&format!(
+            "  <joint name=\"{n}_wheel_joint\" type=\"continuous\">\n    <parent link=\"base_link\"/>\n    <child link=\"{n}_wheel_link\"/>\n    <origin xyz=\"{x} {y} 0\"/>\n    <axis xyz=\"0 1 0\"/>\n  </joint>\n"
+        ));
+    }
+    s.push_str(extra);
+    s.push_str("</robot>\n");
+    s
+}
+
+const CHASSIS: &str = r#"<inertial><origin xyz="0 0 0.08"/><mass value="20"/><inertia ixx="0.24" ixy="0" ixz="0" iyy="0.44" iyz="0" izz="0.63"/></inertial>
+    <collision><origin xyz="0 0 0.08"/><geometry><box size="0.5 0.36 0.12"/></geometry></collision>"#;
+
+fn plain() -> String {
+    robot(CHASSIS, CYLINDER, "", "")
+}
+
+fn parse(text: &str) -> Result<Vehicle, UrdfError> {
+    parse_vehicle_with(text, "probe.urdf", None, &quiet()).map(|(_, v)| v)
+}
+
+fn warning<'a>(v: &'a Vehicle, needle: &str) -> Option<&'a str> {
+    v.warnings
+        .iter()
+        .map(|w| w.message.as_str())
+        .find(|m| m.contains(needle))
+}
+
+/// The six parameters of two vehicles agree to rounding.
+fn same_params(a: &Vehicle, b: &Vehicle) {
+    let (p, q) = (&a.params, &b.params);
+    for (what, x, y) in [
+        ("m", p.m(), q.m()),
+        ("I", p.i(), q.i()),
+        ("l_f", p.l_f(), q.l_f()),
+        ("l_r", p.l_r(), q.l_r()),
+        ("c", p.c(), q.c()),
+        ("R", p.r(), q.r()),
+    ] {
+        assert!((x - y).abs() < 1e-9, "{what}: {x} vs {y}");
+    }
+}
+
+#[test]
+fn a_footprint_box_at_ground_level_is_left_out_of_the_collision() {
+    // Old Gazebo habit: a 1 mm box on base_footprint, which sits on the ground. Kept, rapier
+    // stood the vehicle on it (probe: wheel loads 0-10 N of 64 N, the vehicle did not move).
+    let text = robot(
+        CHASSIS,
+        CYLINDER,
+        "",
+        r#"  <link name="base_footprint"><collision><geometry><box size="0.001 0.001 0.001"/></geometry></collision></link>
+  <joint name="footprint_joint" type="fixed"><parent link="base_link"/><child link="base_footprint"/><origin xyz="0 0 -0.1"/></joint>
+"#,
+    );
+    let v = parse(&text).expect("loads");
+    let w = warning(&v, "base_footprint").expect("warned");
+    assert!(
+        w.contains("reaches 0.0005 m below the plane of the wheel contacts"),
+        "{w}"
+    );
+    assert_eq!(v.chassis.shapes.len(), 1, "{:?}", v.chassis.shapes);
+    assert_eq!(v.chassis.shapes[0].link, "base_link");
+    same_params(&v, &parse(&plain()).expect("plain"));
+    // A chassis drawn 1 cm lower than its wheels' bottom goes the same way; one 2 cm above
+    // the ground stays.
+    let low = CHASSIS.replace(
+        "xyz=\"0 0 0.08\"/><geometry>",
+        "xyz=\"0 0 -0.05\"/><geometry>",
+    );
+    let v = parse(&robot(&low, CYLINDER, "", "")).expect("loads");
+    assert!(v.chassis.shapes.is_empty());
+    assert!(
+        warning(&v, "reaches 0.01 m below").is_some(),
+        "{:?}",
+        v.warnings
+    );
+    assert!(parse(&plain()).expect("plain").warnings.is_empty());
+}
+
+#[test]
+fn lengths_in_millimetres_are_refused_as_a_unit_mistake() {
+    let mm = CYLINDER.replace(
+        "radius=\"0.1\" length=\"0.06\"",
+        "radius=\"100\" length=\"60\"",
+    );
+    match parse(&robot(CHASSIS, &mm, "", "")) {
+        Err(e @ UrdfError::Implausible { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("wheel radius 100 m") && m.contains("scale=\"0.001 0.001 0.001\""),
+                "{m}"
+            );
+        }
+        other => panic!("expected Implausible, got {other:?}"),
+    }
+}
+
+#[test]
+fn masses_that_overflow_are_refused_and_grams_are_warned() {
+    let huge = CHASSIS.replace("mass value=\"20\"", "mass value=\"1e308\"");
+    match parse(&robot(&huge, CYLINDER, "", "")) {
+        Err(e @ UrdfError::Implausible { .. }) => {
+            assert!(e.to_string().contains("1e308 kg"), "{e}")
+        }
+        other => panic!("expected Implausible, got {other:?}"),
+    }
+    // 20 000 kg typed for 20 000 g on a 0.7 m x 0.56 m footprint: 51 000 kg/m^2.
+    let grams = CHASSIS.replace("mass value=\"20\"", "mass value=\"20000\"");
+    let v = parse(&robot(&grams, CYLINDER, "", "")).expect("loads");
+    let w = warning(&v, "are the masses in grams").expect("warned");
+    assert!(w.contains("20004 kg"), "{w}");
+}
+
+#[test]
+fn an_impossible_inertia_tensor_is_warned() {
+    // izz > ixx + iyy: positive definite, but no mass distribution has it.
+    let bad = CHASSIS.replace("izz=\"0.63\"", "izz=\"5\"");
+    let v = parse(&robot(&bad, CYLINDER, "", "")).expect("loads");
+    let w = warning(&v, "triangle inequality").expect("warned");
+    assert!(
+        w.contains("base_link") && w.contains("0.24, 0.44 and 5"),
+        "{w}"
+    );
+}
+
+#[test]
+fn a_massless_sensor_with_an_inertia_weighs_nothing() {
+    let imu = r#"  <link name="imu_link"><inertial><mass value="0"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial></link>
+  <joint name="imu_joint" type="fixed"><parent link="base_link"/><child link="imu_link"/><origin xyz="0 0 0.15"/></joint>
+"#;
+    let v = parse(&robot(CHASSIS, CYLINDER, "", imu)).expect("loads");
+    assert!(warning(&v, "imu_link").is_some_and(|w| w.contains("weighing nothing")));
+    same_params(&v, &parse(&plain()).expect("plain"));
+}
+
+#[test]
+fn a_world_root_placed_with_a_yaw_is_not_the_vehicle_frame() {
+    // No base_link: the chassis is `chassis`, put at (1, 2) with a yaw of 0.5 rad under a
+    // `world` link; the wheels keep their axes along the chassis's y.
+    let text = plain()
+        .replace("name=\"base_link\"", "name=\"chassis\"")
+        .replace("link=\"base_link\"", "link=\"chassis\"")
+        .replace(
+            "<robot name=\"probe\">\n",
+            "<robot name=\"probe\">\n  <link name=\"world\"/>\n  <joint name=\"world_joint\" type=\"floating\"><parent link=\"world\"/><child link=\"chassis\"/><origin xyz=\"1 2 0.1\" rpy=\"0 0 0.5\"/></joint>\n",
+        );
+    let v = parse(&text).expect("loads");
+    assert_eq!(v.base_link, "chassis");
+    same_params(&v, &parse(&plain()).expect("plain"));
+}
+
+/// An ASCII STL of a closed cylinder of radius `r` and width `w` along y, centred at `y0`.
+fn tyre_stl(r: f64, w: f64, y0: f64) -> String {
+    let n = 24;
+    let mut s = String::from("solid tyre\n");
+    let p = |k: usize, y: f64| {
+        let a = k as f64 * std::f64::consts::TAU / n as f64;
+        format!("{} {} {}", r * a.cos(), y, r * a.sin())
+    };
+    for k in 0..n {
+        let (y1, y2) = (y0 - 0.5 * w, y0 + 0.5 * w);
+        for tri in [
+            [p(k, y1), p(k + 1, y1), p(k, y2)],
+            [p(k + 1, y1), p(k + 1, y2), p(k, y2)],
+        ] {
+            s.push_str("facet normal 0 0 0\nouter loop\n");
+            for v in tri {
+                s.push_str(&format!("vertex {v}\n"));
+            }
+            s.push_str("endloop\nendfacet\n");
+        }
+    }
+    s.push_str("endsolid tyre\n");
+    s
+}
+
+#[test]
+fn a_tyre_mesh_on_a_link_fixed_to_the_wheel_gives_the_radius() {
+    let dir = std::env::temp_dir().join(format!("skidlab-unseen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(dir.join("tyre.stl"), tyre_stl(0.1, 0.06, 0.0)).expect("stl");
+    // Every wheel link carries only an inertial; its tyre, a fixed child, the mesh.
+    let mut text = robot(CHASSIS, "", "", "");
+    for n in ["fl", "fr", "rl", "rr"] {
+        text = text.replace(
+            "</robot>",
+            &format!(
+                "  <link name=\"{n}_tyre\"><collision><geometry><mesh filename=\"tyre.stl\"/></geometry></collision></link>\n  <joint name=\"{n}_tyre_joint\" type=\"fixed\"><parent link=\"{n}_wheel_link\"/><child link=\"{n}_tyre\"/></joint>\n</robot>"
+            ),
+        );
+    }
+    let v = parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet())
+        .map(|(_, v)| v)
+        .expect("loads");
+    let r = v.params.r();
+    // The mesh's 24-gon reaches r exactly at its vertices.
+    assert!((r - 0.1).abs() < 1e-6, "{r}");
+    assert!(
+        v.wheels[0].radius_source.contains("tyre.stl"),
+        "{}",
+        v.wheels[0].radius_source
+    );
+    // A Git LFS pointer in place of the mesh (a clone without `git lfs pull`) says so, and
+    // does not ask for a package folder: the file was found.
+    std::fs::write(
+        dir.join("tyre.stl"),
+        "version https://git-lfs.github.com/spec/v1\noid sha256:4d7a\nsize 39185\n",
+    )
+    .expect("pointer");
+    match parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet()) {
+        Err(e @ UrdfError::MeshWheel { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("git lfs pull") && !m.contains("--package-path"),
+                "{m}"
+            );
+        }
+        other => panic!("expected MeshWheel, got {other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn refusals_say_the_way_out() {
+    // Wheels drawn but given no collision: --wheel-radius cannot help, a <collision> can.
+    let visual = CYLINDER.replace("collision>", "visual>");
+    let e = parse(&robot(CHASSIS, "", &visual, "")).expect_err("no collision");
+    let m = e.to_string();
+    assert!(m.contains("add a <collision>"), "{m}");
+    // Two driven wheels: a differential drive, not a skid-steer vehicle.
+    let two: String = plain()
+        .split("  <link name=\"r")
+        .next()
+        .map(|s| format!("{s}</robot>\n"))
+        .expect("front half");
+    let m = parse(&two).expect_err("two wheels").to_string();
+    assert!(m.contains("differential drive"), "{m}");
+    // Radii that differ: the override that gives one.
+    let big = plain().replacen("radius=\"0.1\"", "radius=\"0.12\"", 2);
+    let m = parse(&big).expect_err("radii differ").to_string();
+    assert!(m.contains("--wheel-radius R"), "{m}");
+}
