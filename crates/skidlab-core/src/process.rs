@@ -15,6 +15,33 @@ pub fn kill_group(pid: u32) {
     }
 }
 
+/// Process groups of children still running (external controllers), for
+/// [`kill_registered_groups`].
+static RUNNING: std::sync::Mutex<Vec<u32>> = std::sync::Mutex::new(Vec::new());
+
+/// Records the group of a child started as a group leader, until [`forget_group`].
+pub fn register_group(pid: u32) {
+    if let Ok(mut g) = RUNNING.lock() {
+        g.push(pid);
+    }
+}
+
+/// Forgets a group once its leader is reaped (its id may then be reused).
+pub fn forget_group(pid: u32) {
+    if let Ok(mut g) = RUNNING.lock() {
+        g.retain(|&p| p != pid);
+    }
+}
+
+/// Kills every registered group: for a process about to exit without stopping its runs (a
+/// second signal), so that no controller outlives it.
+pub fn kill_registered_groups() {
+    let groups = RUNNING.lock().map(|g| g.clone()).unwrap_or_default();
+    for pid in groups {
+        kill_group(pid);
+    }
+}
+
 /// A child's exit status in words: `exit status 1`, `killed by signal 9`.
 pub fn describe_status(s: std::process::ExitStatus) -> String {
     use std::os::unix::process::ExitStatusExt;

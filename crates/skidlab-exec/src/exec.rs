@@ -258,9 +258,22 @@ fn poll_fd(fd: RawFd, events: libc::c_short, ms: i32) -> std::io::Result<bool> {
     Ok(r > 0)
 }
 
-/// Waits until `fd` is ready for `events` or the deadline passes; `Ok(false)` on timeout.
+/// Longest single wait in [`wait_fd`] [ms]: a signal's stop request is seen within it, however
+/// long the controller's timeout.
+const STOP_CHECK_MS: u128 = 50;
+
+/// Waits until `fd` is ready for `events` or the deadline passes; `Ok(false)` on timeout. A
+/// stop request ([`skidlab_core::stop`], set by SIGINT/SIGTERM) ends the wait within
+/// [`STOP_CHECK_MS`] with an `Interrupted` error: a controller that does not answer cannot
+/// hold the run past a signal.
 fn wait_fd(fd: RawFd, events: libc::c_short, deadline: Instant) -> std::io::Result<bool> {
     loop {
+        if skidlab_core::stop::stop_requested() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::Interrupted,
+                "stopped waiting: a signal interrupted the run",
+            ));
+        }
         let now = Instant::now();
         if now >= deadline {
             return Ok(false);
@@ -268,7 +281,7 @@ fn wait_fd(fd: RawFd, events: libc::c_short, deadline: Instant) -> std::io::Resu
         let ms = (deadline - now)
             .as_micros()
             .div_ceil(1000)
-            .min(i32::MAX as u128) as i32;
+            .min(STOP_CHECK_MS) as i32;
         if poll_fd(fd, events, ms)? {
             return Ok(true);
         }
@@ -643,16 +656,64 @@ fn open_transcript(cfg: &ExecConfig) -> Result<Option<BufWriter<File>>, ExecFail
     Ok(Some(BufWriter::new(f)))
 }
 
+/// The line `sh -c` runs: a simple command (a program and its arguments, quotes and `$VAR`
+/// allowed) as `exec COMMAND`, so that the shell becomes the program and the controller's own
+/// exit status, signal and closed stdout are what skidlab sees; anything else (`cd d && ...`,
+/// pipes, redirections, `VAR=x prog`, shell keywords) as written.
+fn shell_line(command: &str) -> String {
+    let first = command.split_whitespace().next().unwrap_or("");
+    let compound = command.chars().any(|c| {
+        matches!(
+            c,
+            ';' | '&' | '|' | '<' | '>' | '(' | ')' | '`' | '\n' | '#'
+        )
+    }) || first.contains('=')
+        || matches!(
+            first,
+            "cd" | "exec"
+                | "export"
+                | "if"
+                | "for"
+                | "while"
+                | "until"
+                | "case"
+                | "set"
+                | "eval"
+                | "."
+                | "source"
+                | "{"
+                | "!"
+                | "time"
+                | "ulimit"
+                | "umask"
+        );
+    if compound {
+        command.to_owned()
+    } else {
+        format!("exec {command}")
+    }
+}
+
 /// Starts `sh -c COMMAND` in a process group of its own with piped stdio, its stdin
 /// non-blocking and a thread forwarding its stderr; kills it again if any of that fails.
 fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
     let mut cmd = Command::new("sh");
     cmd.arg("-c")
-        .arg(&cfg.command)
+        .arg(shell_line(&cfg.command))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .process_group(0);
+    // SAFETY: the closure runs in the child between fork and exec and calls only prctl(2),
+    // which is async-signal-safe; it allocates nothing and touches no lock.
+    unsafe {
+        cmd.pre_exec(|| {
+            // The controller dies with skidlab, even when skidlab is killed with SIGKILL and
+            // cannot stop it (the signal goes when the thread that started it ends).
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            Ok(())
+        });
+    }
     if let Some(d) = &cfg.working_dir {
         cmd.current_dir(d);
     }
@@ -660,11 +721,13 @@ fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
         .spawn()
         .map_err(|e| ExecFailure::Spawn(format!("sh -c: {e}")))?;
     let pid = child.id();
+    skidlab_core::process::register_group(pid);
     let (Some(stdin), Some(stdout), Some(stderr)) =
         (child.stdin.take(), child.stdout.take(), child.stderr.take())
     else {
         skidlab_core::process::kill_group(pid);
         let _ = child.wait();
+        skidlab_core::process::forget_group(pid);
         return Err(ExecFailure::Spawn("pipes not available".into()));
     };
     let tail = Arc::new(Mutex::new(VecDeque::new()));
@@ -687,6 +750,7 @@ fn start_child(cfg: &ExecConfig) -> Result<Started, ExecFailure> {
     if let Err(e) = started {
         skidlab_core::process::kill_group(pid);
         let _ = child.wait();
+        skidlab_core::process::forget_group(pid);
         return Err(ExecFailure::Spawn(e));
     }
     Ok(Started {
@@ -901,6 +965,7 @@ impl ExecController {
             match self.child.try_wait() {
                 Ok(Some(s)) => {
                     self.exited = Some(s);
+                    skidlab_core::process::forget_group(self.pid);
                     return Some(s);
                 }
                 Ok(None) if t0.elapsed() < d => thread::sleep(Duration::from_millis(1)),
@@ -915,6 +980,7 @@ impl ExecController {
             skidlab_core::process::kill_group(self.pid);
             if let Ok(s) = self.child.wait() {
                 self.exited = Some(s);
+                skidlab_core::process::forget_group(self.pid);
             }
         }
     }
@@ -1132,6 +1198,29 @@ impl Controller for ExecController {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn simple_commands_are_execed_and_compound_ones_kept() {
+        assert_eq!(
+            shell_line("python3 ctrl.py --gain 2"),
+            "exec python3 ctrl.py --gain 2"
+        );
+        assert_eq!(
+            shell_line("'my ctrl' \"a b\" $HOME"),
+            "exec 'my ctrl' \"a b\" $HOME"
+        );
+        for compound in [
+            "cd d && python3 c.py",
+            "python3 c.py 2>/dev/null",
+            "a | b",
+            "GAIN=2 python3 c.py",
+            "exec python3 c.py",
+            "if true; then c; fi",
+            "(c)",
+        ] {
+            assert_eq!(shell_line(compound), compound);
+        }
+    }
 
     #[test]
     fn specs_and_quotes() {

@@ -213,12 +213,21 @@ pub fn run(
         // A controller that can fail without a `Result` from `update` (an external process
         // that exited, hung or wrote garbage) says so here; the sample is not recorded.
         if let Some(message) = controller.failure() {
-            outcome.error = Some(SimError::ControllerFailed {
-                k,
-                t_s: t_k,
-                controller: controller.name().to_string(),
-                message,
-            });
+            // A wait for the controller cut short by a signal is the run's interruption, not
+            // the controller's failure.
+            if skidlab_core::stop::stop_requested() {
+                outcome.stopped = Some(format!(
+                    "interrupted by a signal at t = {} s (while waiting for the controller)",
+                    skidlab_core::num::rounded(t_k, 6)
+                ));
+            } else {
+                outcome.error = Some(SimError::ControllerFailed {
+                    k,
+                    t_s: t_k,
+                    controller: controller.name().to_string(),
+                    message,
+                });
+            }
             break;
         }
         if !raw.is_finite() {

@@ -138,26 +138,36 @@ pub const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_secs(
 /// signal (128 + SIGINT, as shells report it).
 pub const FORCED_EXIT_CODE: i32 = 130;
 
-static SIGNALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+/// Signals within this time of the first count as that one: GNU `timeout` (and a kill of the
+/// process group) delivers one SIGTERM to the process and one to its group, 0.3 ms apart, and
+/// that is not a user pressing Ctrl-C twice.
+pub const SAME_SIGNAL_WINDOW: std::time::Duration = std::time::Duration::from_millis(500);
+
+static FIRST_SIGNAL: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
 
 /// Installs the Ctrl-C / SIGTERM handler: the first signal sets [`INTERRUPTED`] and
-/// [`skidlab_core::stop::request_stop`] and starts the [`INTERRUPT_GRACE`] safety net, a
-/// second one exits at once. Idempotent in effect: a second install fails quietly.
+/// [`skidlab_core::stop::request_stop`] and starts the [`INTERRUPT_GRACE`] safety net; a
+/// second one, more than [`SAME_SIGNAL_WINDOW`] after it, exits at once. Either way out kills
+/// the external controllers' process groups first. Idempotent in effect: a second install
+/// fails quietly.
 pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
-        let n = SIGNALS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let now = std::time::Instant::now();
+        let first = *FIRST_SIGNAL.get_or_init(|| now);
         request_interrupt();
-        if n == 0 {
+        if first == now {
             std::thread::spawn(|| {
                 std::thread::sleep(INTERRUPT_GRACE);
                 crate::output::print_err(&format!(
                     "error: still not stopped {} s after the signal; exiting without waiting for the remaining outputs\n",
                     INTERRUPT_GRACE.as_secs()
                 ));
+                skidlab_core::process::kill_registered_groups();
                 std::process::exit(FORCED_EXIT_CODE);
             });
-        } else {
+        } else if now.duration_since(first) > SAME_SIGNAL_WINDOW {
             crate::output::print_err("error: second signal; exiting at once\n");
+            skidlab_core::process::kill_registered_groups();
             std::process::exit(FORCED_EXIT_CODE);
         }
     });

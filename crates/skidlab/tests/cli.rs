@@ -1,8 +1,8 @@
 //! The command-line interfaces users' scripts rely on: command names, flags and JSON keys.
 
 mod common;
-use common::{root, skidlab_out};
 use common::skidlab_out as skidlab;
+use common::{root, skidlab_out};
 
 #[test]
 fn params_json_has_the_documented_keys() {

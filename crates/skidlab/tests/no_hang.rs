@@ -195,3 +195,111 @@ fn sigterm_stops_a_sweep_within_2_s_without_recording_the_cut_case() {
     assert_eq!(csv.lines().count(), 1, "only the header: {csv}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scenario whose pipe controller (`cases/stuck.py`, written here) answers `answers`
+/// samples, writes its pid to `pid`, then never answers again; a sample timeout of an hour.
+fn stuck_controller_scenario(dir: &std::path::Path, answers: u64) -> (PathBuf, PathBuf) {
+    let pid = dir.join("ctrl.pid");
+    let script = dir.join("stuck.py");
+    std::fs::write(
+        &script,
+        format!(
+            "import json, os, sys, time\nopen({pid:?}, 'w').write(str(os.getpid()))\nsys.stdin.readline()\nprint(json.dumps({{'type': 'ready', 'version': 1}}), flush=True)\nfor line in sys.stdin:\n    m = json.loads(line)\n    if m.get('k', 0) >= {answers}:\n        while True:\n            time.sleep(1)\n    print(json.dumps({{'k': m['k'], 'tau_l_nm': 0.1, 'tau_r_nm': 0.1}}), flush=True)\n",
+            pid = pid.display().to_string()
+        ),
+    )
+    .expect("test setup");
+    let robot = common::root().join("robots/p3at.urdf");
+    let sc = dir.join("stuck.toml");
+    std::fs::write(
+        &sc,
+        format!(
+            "name = \"stuck-controller\"\n[vehicle]\nrobot = {:?}\n[sim]\nduration_s = 100.0\nplants = [\"planar\"]\n[trajectory]\nkind = \"circle\"\nradius_m = 2.0\nomega_rad_s = 0.2\n[controller]\nnames = [\"exec:python3 {}\"]\n[controller.exec]\nsample_timeout_s = 3600.0\n",
+            robot.display().to_string(),
+            script.display()
+        ),
+    )
+    .expect("test setup");
+    (sc, pid)
+}
+
+/// True once process `pid` has gone (or is a zombie waiting for init).
+fn gone(pid: &str) -> bool {
+    for _ in 0..200 {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        if stat.is_empty() || stat.split_whitespace().nth(2) == Some("Z") {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    false
+}
+
+/// A signal while skidlab waits for a controller that stopped answering (its sample timeout an
+/// hour): the wait ends, the run is recorded as interrupted with its outputs, the controller
+/// is stopped. Probe (2026-12-23): the safety net ended skidlab 20 s later with exit 130, no
+/// metrics.json and the controller still running. The two signals 0.3 ms apart that GNU
+/// `timeout` sends count as one (they ended the process at once, without its outputs).
+#[test]
+fn a_signal_ends_the_wait_for_a_stuck_controller_and_stops_it() {
+    for (tag, signals) in [("stuck-1", 1), ("stuck-2", 2)] {
+        let dir = tmp(tag);
+        let (sc, pid) = stuck_controller_scenario(&dir, 200);
+        let out = dir.join("out");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
+            .args([
+                "run",
+                sc.to_str().expect("path"),
+                "--out",
+                out.to_str().expect("path"),
+            ])
+            .current_dir(common::root())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("test setup");
+        // Wait until the controller is stuck (it has answered its 200 samples by then).
+        std::thread::sleep(Duration::from_millis(2500));
+        let ctrl = std::fs::read_to_string(&pid).expect("the controller started");
+        let t0 = Instant::now();
+        for _ in 0..signals {
+            // SAFETY: kill(2) takes no pointers.
+            unsafe {
+                libc_kill(child.id() as i32, 15);
+            }
+        }
+        let status = loop {
+            if let Some(s) = child.try_wait().expect("test setup") {
+                break s;
+            }
+            if t0.elapsed() > Duration::from_secs(20) {
+                let _ = child.kill();
+                panic!("{tag}: still running 20 s after SIGTERM");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let secs = t0.elapsed().as_secs_f64();
+        let o = child.wait_with_output().expect("test setup");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        // Measured: 0.05-0.1 s; the bound leaves room for a loaded machine, far below the
+        // 20 s safety net.
+        assert!(secs < 5.0, "{tag}: {secs:.2} s after SIGTERM");
+        assert_eq!(status.code(), Some(1), "{tag}: {err}");
+        let m = common::read_json(&out.join("metrics.json"));
+        let e = m["runs"][0]["error"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        assert!(
+            e.contains("interrupted by a signal") && e.contains("waiting for the controller"),
+            "{tag}: {e}"
+        );
+        assert!(gone(ctrl.trim()), "{tag}: controller {ctrl} still runs");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+unsafe extern "C" {
+    #[link_name = "kill"]
+    fn libc_kill(pid: i32, sig: i32) -> i32;
+}
