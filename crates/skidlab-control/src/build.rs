@@ -87,10 +87,13 @@ impl ControlContext {
         }
     }
 
-    /// `robust`'s torque limit: the tighter of the loop's limit and its traction limit.
+    /// `robust`'s torque limit: the tighter of the loop's limit and its traction limit. A μ
+    /// belief of 0 (frictionless ground, a slide test) has no traction to limit to: the loop's
+    /// limit alone applies.
     pub fn robust_torque_limit_nm(&self) -> Option<f64> {
         let (p, f) = (&self.params, self.traction_limit_factor);
-        let traction = (f > 0.0).then(|| f * self.nominal.mu * p.m() * GRAVITY_M_S2 * p.r() / 2.0);
+        let traction = (f > 0.0 && self.nominal.mu > 0.0)
+            .then(|| f * self.nominal.mu * p.m() * GRAVITY_M_S2 * p.r() / 2.0);
         match (self.torque_limit_nm, traction) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),

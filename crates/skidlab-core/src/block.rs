@@ -229,6 +229,12 @@ pub trait Plant {
     fn truth(&self) -> PlantTruth;
     /// Advances by `dt_s` with the torques held constant (zero-order hold).
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError>;
+    /// Why the plant cannot start (a physics vehicle that did not settle on its ground before
+    /// t = 0): the full diagnostic and its one-line reason. The loop then records no sample and
+    /// the run stops with it, so that the run is still reported. `None` for a plant that can.
+    fn start_failure(&self) -> Option<(String, String)> {
+        None
+    }
 }
 
 /// What a controller exposes for observers (plots, CSV, validation). Fields a controller does

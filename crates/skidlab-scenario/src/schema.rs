@@ -171,8 +171,10 @@ pub struct TerrainSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum GroundSpec {
-    /// The plane z = 0 (the same as no `[terrain.ground]`).
-    Plane,
+    /// The plane z = 0 (the same as no `[terrain.ground]`). A struct variant with no fields,
+    /// so that a key written under it (`angle_deg = 5`) is refused like under the others (a
+    /// unit variant let serde ignore them).
+    Plane {},
     /// Level up to a straight edge, a ramp rising at `angle_deg` to `height_m`, a level
     /// plateau beyond.
     Ramp {
@@ -1151,7 +1153,7 @@ impl Scenario {
     fn check_ground(&self, d: &mut Vec<Diagnostic>) {
         let t = &self.spec.terrain;
         match &t.ground {
-            None | Some(GroundSpec::Plane) => {}
+            None | Some(GroundSpec::Plane {}) => {}
             Some(GroundSpec::Ramp {
                 angle_deg,
                 height_m,

@@ -185,18 +185,22 @@ impl Observer for MetricsObserver {
             None => Some(0.0),
             Some(_) => self.first_good_after_bad_s,
         };
+        // A run that recorded no sample (its plant could not start, its controller failed at
+        // the first sample) has no errors to measure: NaN and `null`, not a perfect 0.
+        let none = self.n == 0;
         let n = self.n.max(1) as f64;
+        let measured = |v: f64| if none { f64::NAN } else { v };
         self.result = Some(Metrics {
-            rms_error_m: (self.sum_sq / n).sqrt(),
-            final_error_m,
+            rms_error_m: measured((self.sum_sq / n).sqrt()),
+            final_error_m: measured(final_error_m),
             final_mean_error_m,
-            overshoot_m: self.circle.map(|_| self.overshoot),
-            settling_time_s,
+            overshoot_m: self.circle.filter(|_| !none).map(|_| self.overshoot),
+            settling_time_s: settling_time_s.filter(|_| !none),
             control_energy: self.energy,
             max_abs_torque_nm: self.max_tau,
-            estimator_rms_m: (self.est_sq / n).sqrt(),
+            estimator_rms_m: measured((self.est_sq / n).sqrt()),
             estimator_rms_d1_m_s: (self.est_d1_sq / self.n_d1.max(1) as f64).sqrt(),
-            saturated_fraction: self.n_sat as f64 / n,
+            saturated_fraction: measured(self.n_sat as f64 / n),
             x_icr_final_m: (self.icr_n > 0).then(|| self.icr_sum / self.icr_n as f64),
             t_end_s: t_end,
             completed: outcome.error.is_none() && outcome.stopped.is_none(),

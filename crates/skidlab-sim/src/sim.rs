@@ -203,6 +203,17 @@ pub fn run(
     };
     for k in 0..=n {
         let t_k = k as f64 * ts;
+        if k == 0
+            && let Some((message, summary)) = plant.start_failure()
+        {
+            outcome.error = Some(SimError::Plant {
+                t_s: 0.0,
+                message,
+                summary,
+                last_tau: last,
+            });
+            break;
+        }
         let truth = plant.truth();
         if let Err(e) = check_truth(plant.name(), &truth, cfg.max_speed_m_s, last) {
             outcome.error = Some(e);

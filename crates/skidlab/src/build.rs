@@ -21,9 +21,23 @@ impl RunSpec {
             self.initial_pose,
         ) {
             Some(p) => Ok(p),
-            None => Ok(Box::new(
-                self.make_rapier(skidlab_physics::DriveMode::Torque)?,
-            )),
+            None => match self.build_rapier(skidlab_physics::DriveMode::Torque) {
+                Ok(p) => Ok(Box::new(p)),
+                // A vehicle that does not settle on its ground is this run's result (reported
+                // with its diagnostic, the other runs go on), not the command's failure.
+                Err(e @ skidlab_physics::BuildError::Settle(_)) => {
+                    let summary = match &e {
+                        skidlab_physics::BuildError::Settle(p) => p.summary(),
+                        _ => String::new(),
+                    };
+                    Ok(Box::new(UnsettledPlant {
+                        name: kind.name(),
+                        message: e.to_string(),
+                        summary,
+                    }))
+                }
+                Err(e) => Err(Failure::Input(format!("error: {e}"))),
+            },
         }
     }
 
@@ -52,6 +66,17 @@ impl RunSpec {
         &self,
         drive: skidlab_physics::DriveMode,
     ) -> Result<skidlab_physics::RapierPlant, Failure> {
+        self.build_rapier(drive).map_err(|e| match e {
+            skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
+            _ => Failure::Input(format!("error: {e}")),
+        })
+    }
+
+    /// [`Self::make_rapier`] with the plant's own error.
+    fn build_rapier(
+        &self,
+        drive: skidlab_physics::DriveMode,
+    ) -> Result<skidlab_physics::RapierPlant, skidlab_physics::BuildError> {
         let mut o = self.physics.clone();
         o.drive = drive;
         let pose = self.initial_pose;
@@ -61,10 +86,6 @@ impl RunSpec {
             skidlab_physics::PlanarPose::new(pose[0], pose[1], pose[2]),
             o,
         )
-        .map_err(|e| match e {
-            skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
-            _ => Failure::Input(format!("error: {e}")),
-        })
     }
 
     /// Builds a controller: a built-in one through `skidlab_control::build`, or an external
@@ -154,5 +175,49 @@ impl RunSpec {
         };
         skidlab_viz::RerunRecorder::with_options(rec, info, opts)
             .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))
+    }
+}
+
+/// The physics plant of a vehicle that did not settle on its ground before t = 0: it cannot
+/// start ([`Plant::start_failure`]), so its run records no sample and stops with the settling
+/// diagnostic.
+struct UnsettledPlant {
+    name: &'static str,
+    /// The settling diagnostic (`vehicle did not settle: plant ... state ...`).
+    message: String,
+    /// Its one-line reason (`height change 35 m beyond ±0.5 m`).
+    summary: String,
+}
+
+impl Plant for UnsettledPlant {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn truth(&self) -> skidlab_core::PlantTruth {
+        skidlab_core::PlantTruth::default()
+    }
+
+    fn advance(
+        &mut self,
+        _tau: &skidlab_core::WheelTorques,
+        _dt_s: f64,
+    ) -> Result<(), skidlab_core::PlantError> {
+        Ok(())
+    }
+
+    fn start_failure(&self) -> Option<(String, String)> {
+        Some((
+            format!(
+                "{} (while the vehicle was placed on the ground before t = 0: the ground under \
+                 its start is steeper, higher or lower than it can stand on; check \
+                 vehicle.initial_pose against the ground's heights and border)",
+                self.message
+            ),
+            format!(
+                "the vehicle did not settle on its ground before t = 0: {}",
+                self.summary
+            ),
+        ))
     }
 }

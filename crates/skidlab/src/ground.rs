@@ -257,7 +257,7 @@ pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground,
         return Ok(Ground::Plane);
     };
     Ok(match g {
-        GroundSpec::Plane => Ground::Plane,
+        GroundSpec::Plane {} => Ground::Plane,
         GroundSpec::Ramp {
             angle_deg,
             height_m,

@@ -459,3 +459,177 @@ fn an_instant_of_turning_gives_no_icr_verdict() {
     );
     assert_eq!(a["verdict"], "not-evaluated", "{a}");
 }
+
+/// The first rapier row of a run's `timeseries.csv`: (x, y, v_x, v_y).
+fn first_rapier_row(out: &Path) -> [f64; 4] {
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).expect("timeseries.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).expect("column");
+    let row: Vec<&str> = lines
+        .find(|l| l.split(',').nth(1) == Some("rapier"))
+        .expect("a rapier row")
+        .split(',')
+        .collect();
+    ["x_m", "y_m", "vx_m_s", "vy_m_s"].map(|n| row[col(n)].parse().expect("number"))
+}
+
+/// A vehicle that starts on the ramp itself (its foot behind the start) starts at rest where
+/// it was put, as on `[terrain.slope]`: the wheels are held while it settles and it is placed
+/// on the local slope. Probe (2026-12-23): it rolled free for the 0.3 s of settling and began
+/// 6.2 cm downhill at 0.43 m/s (a ramp across the path: 3 cm sideways, tipping onto it).
+///
+/// Measured after the fix (this test): 0.05 mm and 0.3 mm/s along the ramp, 1.0 mm and
+/// 0.2 mm/s across it (what the 1 mm drop onto the surface leaves); `[terrain.slope]` gives
+/// 1e-6 m. The bound, 5 mm and 5 mm/s, is a tenth of what the free roll gave.
+#[test]
+fn a_vehicle_put_on_a_ramp_starts_at_rest_where_it_was_put() {
+    for (tag, direction) in [("along", 0.0), ("across", 90.0)] {
+        let ground = format!(
+            "[terrain.ground]\nkind = \"ramp\"\nangle_deg = 10.0\nheight_m = 0.5\nedge_m = [-1.0, -1.0]\ndirection_deg = {direction}\n"
+        );
+        let sc = variant(
+            "scenarios/ramp-climb.toml",
+            &ground,
+            &format!("start-{tag}"),
+        );
+        let out = tmp(&format!("start-{tag}-out"));
+        let args = common::plant_args(
+            "run",
+            sc.to_str().expect("utf-8"),
+            "rapier",
+            "robust",
+            "1",
+            &["--out", out.to_str().expect("utf-8")],
+        );
+        let (code, text) = common::skidlab(&args);
+        assert_eq!(code, 0, "{text}");
+        let [x, y, vx, vy] = first_rapier_row(&out);
+        eprintln!("{tag}: start x {x} y {y} v ({vx}, {vy})");
+        // The lane change starts at (0.06, 0) with the CoM at the initial pose (0, 0).
+        assert!(x.abs() < 5e-3 && y.abs() < 5e-3, "{tag}: ({x}, {y})");
+        assert!(vx.abs() < 5e-3 && vy.abs() < 5e-3, "{tag}: ({vx}, {vy})");
+        let _ = std::fs::remove_dir_all(&out);
+        let _ = std::fs::remove_file(&sc);
+    }
+}
+
+/// A vehicle that cannot settle on its ground (a grid whose nodata value, -9999 × 0.05, digs
+/// a 500 m pit under its start) is that run's result, not the command's end: it is in
+/// metrics.json with `completed: false`, no measured error and the settling diagnostic, the
+/// other plants' runs are kept, a sweep writes its rows, and the exit is 1 (the runtime rule).
+/// Probe: the rapier run was missing from metrics.json (an older file stayed in place),
+/// `validate --json` wrote nothing and a sweep stopped with only its header.
+#[test]
+fn a_vehicle_that_does_not_settle_is_a_recorded_run() {
+    let dir = tmp("unsettled");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let csv = dir.join("pit.csv");
+    let mut rows = Vec::new();
+    for j in 0..9 {
+        let row: Vec<&str> = (0..9)
+            .map(|i| if (i, j) == (4, 4) { "-9999" } else { "0" })
+            .collect();
+        rows.push(row.join(","));
+    }
+    std::fs::write(&csv, rows.join("\n") + "\n").expect("csv");
+    let ground = format!(
+        "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\ncell_m = 0.1\nheight_scale_m = 0.05\n",
+        csv.display().to_string()
+    );
+    let sc = variant("scenarios/paper-circle.toml", &ground, "unsettled");
+    let sc_s = sc.to_str().expect("utf-8");
+    let out = dir.join("out");
+    let args = common::plant_args(
+        "run",
+        sc_s,
+        "all",
+        "robust",
+        "2",
+        &["--out", out.to_str().expect("utf-8")],
+    );
+    let (code, text) = common::skidlab(&args);
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("did not settle on its ground before t = 0"),
+        "{text}"
+    );
+    let m = common::read_json(&out.join("metrics.json"));
+    let runs = m["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 3, "{m}");
+    let r = &runs[2];
+    assert_eq!(r["plant"], "rapier");
+    assert_eq!(r["completed"], false);
+    assert!(
+        r["rms_error_m"].is_null() && r["settling_time_s"].is_null(),
+        "{r}"
+    );
+    assert!(
+        r["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("initial_pose")),
+        "{r}"
+    );
+    assert_eq!(runs[0]["completed"], true);
+    let sweep = dir.join("sweep");
+    let (code, text) = common::skidlab(&[
+        "sweep",
+        sc_s,
+        "--mu",
+        "0.5:0.8:0.3",
+        "--duration",
+        "1",
+        "--jobs",
+        "1",
+        "--controller",
+        "robust",
+        "--allow-stopped",
+        "--out",
+        sweep.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let rows = std::fs::read_to_string(sweep.join("sweep.csv")).expect("sweep.csv");
+    assert_eq!(rows.lines().count(), 3, "{rows}");
+    assert!(
+        rows.lines().skip(1).all(|l| l.contains(",false,")),
+        "{rows}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&sc);
+}
+
+/// `[terrain.ground] kind = "plane"` refuses a key it does not have, as every other kind
+/// does (probe: `angle_deg = 5` under it was ignored without a word).
+#[test]
+fn a_key_under_a_plane_ground_is_refused() {
+    let sc = variant(
+        "scenarios/paper-circle.toml",
+        "[terrain.ground]\nkind = \"plane\"\nangle_deg = 5.0\n",
+        "plane-key",
+    );
+    let (code, text) = common::skidlab(&["check", sc.to_str().expect("utf-8")]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("angle_deg"), "{text}");
+    let _ = std::fs::remove_file(&sc);
+}
+
+/// μ = 0 (a frictionless slide test) runs with `robust`, whose traction limit needs a μ
+/// belief above 0 (probe: refused with "setting torque_limit_nm = 0 is out of range", a
+/// setting the user never wrote).
+#[test]
+fn robust_runs_on_frictionless_ground() {
+    let out = tmp("mu0");
+    let args = common::plant_args(
+        "run",
+        "scenarios/paper-circle.toml",
+        "planar",
+        "robust",
+        "1",
+        &["--mu", "0", "--out", out.to_str().expect("utf-8")],
+    );
+    let (code, text) = common::skidlab(&args);
+    assert_eq!(code, 0, "{text}");
+    let m = common::read_json(&out.join("metrics.json"));
+    assert_eq!(m["runs"][0]["completed"], true, "{m}");
+    let _ = std::fs::remove_dir_all(&out);
+}

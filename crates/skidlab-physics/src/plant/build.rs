@@ -344,13 +344,17 @@ impl RapierPlant {
             super::ground::insert_shaped_ground(&mut world, &terrain, &options)?
         };
         let mut at = placement(vehicle, &pose);
-        // On a shaped ground the vehicle starts 1 mm above the surface under its wheels (raised,
-        // or lowered onto a grid below z = 0) and settles onto it.
-        let lift = super::ground::lift_m(vehicle, &at, &terrain.ground);
-        if lift != 0.0 {
-            at.translation.z += lift as Real;
-        }
         let level_start = super::ground::level_under_wheels(vehicle, &at, &terrain.ground);
+        if level_start {
+            // On a shaped ground the vehicle starts 1 mm above the surface under its wheels
+            // (raised, or lowered onto a grid below z = 0) and settles onto it.
+            let lift = super::ground::lift_m(vehicle, &at, &terrain.ground);
+            if lift != 0.0 {
+                at.translation.z += lift as Real;
+            }
+        } else {
+            at = super::ground::on_local_slope(vehicle, &at, pose.theta_rad, &terrain.ground);
+        }
         let masses = MassSplit::new(vehicle, &options);
         let chassis = insert_chassis(&mut world, &vehicle.chassis, &at, masses.chassis);
         let wheels = insert_wheels(&mut world, vehicle, &at, chassis, &masses, &options)?;
@@ -380,7 +384,8 @@ impl RapierPlant {
         Ok(plant)
     }
 
-    /// Settles with zero inputs (wheel speeds held at zero in speed mode), frictionless for
+    /// Settles with zero inputs (wheel speeds held at zero in speed mode and, off level ground,
+    /// in torque mode), frictionless for
     /// the first two thirds, so that the drop onto four rigid wheels locks no
     /// self-equilibrated lateral friction into the contacts (what is left, the contact creep
     /// of `RapierOptions::stick_creep_m_s` relaxes); then sets t = 0.
@@ -396,7 +401,12 @@ impl RapierPlant {
         let g = self.hook.terrain.slope.gravity_m_s2();
         self.world.gravity = Vector::new(0.0, 0.0, g[2] as Real);
         if self.options.settle_s > 0.0 {
-            if let DriveMode::WheelSpeed(_) = drive {
+            // Wheel speeds are held at zero in speed mode, and off level ground in torque
+            // mode too (brakes): free wheels would roll down the local slope while the
+            // vehicle settles, and the run would start displaced and moving (probe: 6 cm and
+            // 0.43 m/s down a 10° ramp). On level ground torque mode settles on free wheels,
+            // as before.
+            if matches!(drive, DriveMode::WheelSpeed(_)) || !level {
                 self.apply_drive_mode(DriveMode::WheelSpeed([0.0; 4]));
             }
             let n = (self.options.settle_s / self.options.dt_s).round() as u64;

@@ -236,6 +236,73 @@ pub(super) fn lift_m(v: &Vehicle, at: &Pose, ground: &Ground) -> f64 {
     }
 }
 
+/// The vehicle placed on a local slope (a ramp, a tilted or rough grid under its start):
+/// pitched and rolled to the plane fitted (least squares) through the surface heights under
+/// its four wheel centres, its combined CoM kept over the pose's (x, y), and raised so that
+/// the lowest point of every wheel (a cylinder about the tilted axle) is 1 mm above the
+/// highest surface within a wheel radius of it. Placed level instead, it tipped onto the slope
+/// while settling and started centimetres off its pose (probe: 3-5 cm on a 10° ramp).
+pub(super) fn on_local_slope(v: &Vehicle, level: &Pose, yaw_rad: f64, ground: &Ground) -> Pose {
+    // Surface height under each wheel centre, by body coordinates (u, w) of the centre.
+    let pts: Vec<(f64, f64, f64)> = v
+        .wheels
+        .iter()
+        .map(|wh| {
+            let c = wh.centre_in_base_m;
+            let p = level.transform_point(Vector::new(c[0] as Real, c[1] as Real, c[2] as Real));
+            (c[0], c[1], ground.height_at(p.x as f64, p.y as f64))
+        })
+        .collect();
+    let (a, b) = plane_slopes(&pts);
+    let rot = Rotation::from_rotation_z(yaw_rad as Real)
+        * Rotation::from_rotation_y(-(a.atan()) as Real)
+        * Rotation::from_rotation_x(b.atan() as Real);
+    let com = v.com_in_base_m;
+    let com_w = rot * Vector::new(com[0] as Real, com[1] as Real, com[2] as Real);
+    let centre = level.transform_point(Vector::new(com[0] as Real, com[1] as Real, com[2] as Real));
+    let mut at = Pose::from_parts(
+        Vector::new(centre.x - com_w.x, centre.y - com_w.y, 0.0),
+        rot,
+    );
+    let axle = rot * Vector::new(0.0, 1.0, 0.0);
+    let az = (axle.z as f64).abs().min(1.0);
+    let heights = heights_under_wheels(v, &at, ground);
+    let gap = v
+        .wheels
+        .iter()
+        .zip(heights.chunks(17))
+        .map(|(wh, h)| {
+            let c = wh.centre_in_base_m;
+            let cw = at.transform_point(Vector::new(c[0] as Real, c[1] as Real, c[2] as Real));
+            let bottom = cw.z as f64 - wh.radius_m * (1.0 - az * az).sqrt() - 0.5 * wh.width_m * az;
+            bottom - h.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::INFINITY, f64::min);
+    at.translation.z += (1e-3 - gap) as Real;
+    at
+}
+
+/// Slopes (∂h/∂u, ∂h/∂w) of the least-squares plane h = h0 + a u + b w through the points.
+fn plane_slopes(pts: &[(f64, f64, f64)]) -> (f64, f64) {
+    let n = pts.len() as f64;
+    let mean = |f: &dyn Fn(&(f64, f64, f64)) -> f64| pts.iter().map(f).sum::<f64>() / n;
+    let (mu, mw, mh) = (mean(&|p| p.0), mean(&|p| p.1), mean(&|p| p.2));
+    let (mut suu, mut sww, mut suw, mut suh, mut swh) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (u, w, h) in pts {
+        let (u, w, h) = (u - mu, w - mw, h - mh);
+        suu += u * u;
+        sww += w * w;
+        suw += u * w;
+        suh += u * h;
+        swh += w * h;
+    }
+    let det = suu * sww - suw * suw;
+    if det.abs() < 1e-12 {
+        return (0.0, 0.0);
+    }
+    ((suh * sww - swh * suw) / det, (swh * suu - suh * suw) / det)
+}
+
 /// True if the surface is level (one height) within a wheel radius of every wheel centre:
 /// then the vehicle settles as on the plane (frictionless first); on a local slope it would
 /// slide, so it settles with friction.
