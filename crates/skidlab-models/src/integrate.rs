@@ -362,6 +362,32 @@ pub trait PlantKernel<const N: usize> {
     ) -> impl Fn(&SVector<f64, N>) -> SVector<f64, N> + use<Self, N>;
 }
 
+/// Largest ground speed of a wheel contact of an analytic plant, |v_x| + c |ω| [m/s]: the
+/// physics plant's envelope on a wheel's rim speed (`RapierOptions::max_rim_speed_m_s`), so
+/// that a vehicle spun up to absurd speeds stops there too. Probe (2026-12-23): ±20 N m on
+/// the planar plant "completed" at ω ≈ 1500 rad/s (300 m/s at the wheels).
+pub const MAX_CONTACT_SPEED_M_S: f64 = 100.0;
+
+/// The envelope of [`MAX_CONTACT_SPEED_M_S`] on an analytic plant's truth, c the half track.
+pub(crate) fn check_contact_speed(
+    plant: &str,
+    truth: &skidlab_core::PlantTruth,
+    half_track_m: f64,
+) -> Result<(), PlantError> {
+    let s = truth.vx_m_s.abs() + half_track_m * truth.omega_rad_s.abs();
+    if s > MAX_CONTACT_SPEED_M_S {
+        return Err(PlantError::Envelope {
+            plant: plant.into(),
+            t_s: truth.t_s,
+            reason: format!(
+                "wheel contact speed {s:.1} m/s > {MAX_CONTACT_SPEED_M_S} m/s (|v_x| + c |ω|)"
+            ),
+            state: truth.state_text(),
+        });
+    }
+    Ok(())
+}
+
 /// What an analytic plant steps: its state (heading θ = x[2]) at time `t_s` and the
 /// integrator that advances it.
 #[derive(Debug, Clone)]
@@ -423,6 +449,42 @@ impl<const N: usize> AnalyticState<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Opposite torques of 20 N m spin the P3-AT class up on the planar plant until a wheel's
+    /// contact speed passes the physics plant's rim-speed envelope: an error naming it, not a
+    /// run that "completes" at ω ≈ 1500 rad/s (measured before: 10 s, exit 0). (The reduced
+    /// model turns the same torques into 42 m/s forward at ω = 2.2 rad/s, which the
+    /// simulator's 20 m/s speed envelope stops.)
+    #[test]
+    fn a_spun_up_vehicle_leaves_the_contact_speed_envelope() {
+        use skidlab_core::{PlantKind, TerrainParams, WheelTorques};
+        for kind in [PlantKind::Planar] {
+            let mut p = crate::build_analytic(
+                kind,
+                crate::test_params(),
+                TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+                0.05,
+                Integrator::Rk4 { h_s: 1e-3 },
+                [0.0; 3],
+            )
+            .expect("analytic");
+            let tau = WheelTorques::new(-20.0, 20.0);
+            let err = (0..100_000)
+                .find_map(|_| p.advance(&tau, 1e-3).err())
+                .unwrap_or_else(|| panic!("{kind:?}: still inside after 100 s: {:?}", p.truth()));
+            let m = err.to_string();
+            assert!(
+                m.contains("wheel contact speed") && m.contains("> 100 m/s"),
+                "{m}"
+            );
+            let t = p.truth();
+            let s = t.vx_m_s.abs() + 0.2 * t.omega_rad_s.abs();
+            assert!(
+                s > MAX_CONTACT_SPEED_M_S && s < 1.1 * MAX_CONTACT_SPEED_M_S,
+                "{s}"
+            );
+        }
+    }
 
     /// x' = -x + sin t, x(0) = 1: x(t) = 1.5 e^{-t} + (sin t - cos t)/2.
     fn exact(t: f64) -> f64 {

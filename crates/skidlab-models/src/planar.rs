@@ -257,7 +257,8 @@ impl Plant for PlanarPlant {
 
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
         let kernel = PlanarKernel::new(&self.model);
-        self.run.advance("planar", &kernel, tau, dt_s)
+        self.run.advance("planar", &kernel, tau, dt_s)?;
+        crate::integrate::check_contact_speed("planar", &self.truth(), self.model.params.c())
     }
 }
 

@@ -232,7 +232,8 @@ impl Plant for ReducedPlant {
 
     fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
         let kernel = ReducedKernel::new(&self.model);
-        self.run.advance("reduced", &kernel, tau, dt_s)
+        self.run.advance("reduced", &kernel, tau, dt_s)?;
+        crate::integrate::check_contact_speed("reduced", &self.truth(), self.model.params.c())
     }
 }
 
