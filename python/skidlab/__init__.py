@@ -93,8 +93,10 @@ class RunResult:
 
     def __repr__(self):
         m = self.metrics
+        rms = m["rms_error_m"]
+        rms = "None" if rms is None else f"{rms:.6g}"
         return (f"RunResult(plant={m['plant']!r}, controller={m['controller']!r}, "
-                f"rms_error_m={m['rms_error_m']:.6g}, completed={m['completed']})")
+                f"rms_error_m={rms}, completed={m['completed']})")
 
 
 def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_every=None,
@@ -128,7 +130,8 @@ def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_
             # KeyboardInterrupt (Ctrl-C inside the callable), SystemExit: not the
             # controller's failure, so they propagate as themselves.
             raise cause
-        err = ControllerError(message, result)
+        # A controller that failed at the first sample leaves no run: ``result`` is None.
+        err = ControllerError(message, result if len(result.timeseries["t_s"]) else None)
         if cause is not None:
             raise err from cause
         raise err

@@ -119,6 +119,18 @@ def test_exception_in_callable():
     assert "ZeroDivisionError" in e.result.metrics["error"]
 
 
+def test_failure_at_the_first_sample_leaves_no_result():
+    # As documented: ``result`` is None when nothing ran (probe, 2026-12-23: an empty result
+    # with a perfect rms_error_m of 0.0).
+    def bad(obs):
+        raise ValueError("boom")
+
+    with pytest.raises(skidlab.ControllerError) as ei:
+        skidlab.run(str(SCENARIO), plant="reduced", controller=bad, duration_s=1)
+    assert ei.value.result is None
+    assert "sample k = 0" in str(ei.value)
+
+
 def test_bad_replies():
     with pytest.raises(skidlab.ControllerError, match="missing key `tau_r_nm`"):
         skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01,
