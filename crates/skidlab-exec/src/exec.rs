@@ -504,6 +504,14 @@ fn stderr_reader(
 ) {
     let mut r = BufReader::new(err);
     let mut raw = Vec::new();
+    // Our own stderr is written by a thread of its own through a bounded queue: a slow
+    // stderr (a pipe read late, `| less`) must not block the reader, or the controller would
+    // block on its full stderr pipe and be blamed for a timeout. Lines that do not fit are
+    // counted and said.
+    let forward = match &sink {
+        StderrSink::Parent => Some(StderrForwarder::start()),
+        _ => None,
+    };
     loop {
         raw.clear();
         let n = r
@@ -546,8 +554,9 @@ fn stderr_reader(
         }
         match &sink {
             StderrSink::Parent => {
-                let mut e = std::io::stderr().lock();
-                let _ = writeln!(e, "{line}");
+                if let Some(f) = &forward {
+                    f.send(&prefix, line.clone());
+                }
             }
             StderrSink::Capture(c) => c.push(line.clone()),
             StderrSink::Discard => {}
@@ -559,7 +568,81 @@ fn stderr_reader(
             }
         }
     }
+    if let Some(f) = forward {
+        f.finish();
+    }
     let _ = done.send(());
+}
+
+/// How long the end of a run waits for a controller's stderr to reach ours.
+const STDERR_DRAIN: Duration = Duration::from_secs(2);
+
+/// Lines of a controller's stderr that the queue to our stderr holds at most.
+const STDERR_QUEUE_LINES: usize = 4096;
+
+/// Writes a controller's stderr lines to our stderr on a thread of its own (see
+/// [`stderr_reader`]); the queue is dropped with it, and the thread ends once it is drained.
+struct StderrForwarder {
+    tx: Option<SyncSender<String>>,
+    thread: Option<thread::JoinHandle<()>>,
+    dropped: std::cell::Cell<u64>,
+}
+
+impl StderrForwarder {
+    fn start() -> Self {
+        let (tx, rx) = sync_channel::<String>(STDERR_QUEUE_LINES);
+        let started = thread::Builder::new()
+            .name("ctrl-stderr-out".into())
+            .spawn(move || {
+                for line in rx {
+                    let mut e = std::io::stderr().lock();
+                    let _ = writeln!(e, "{line}");
+                }
+            });
+        match started {
+            Ok(h) => Self {
+                tx: Some(tx),
+                thread: Some(h),
+                dropped: std::cell::Cell::new(0),
+            },
+            Err(_) => Self {
+                tx: None,
+                thread: None,
+                dropped: std::cell::Cell::new(0),
+            },
+        }
+    }
+
+    /// Closes the queue and waits until what it held is written (the child's stderr ended).
+    fn finish(mut self) {
+        self.tx = None;
+        if let Some(h) = self.thread.take() {
+            let _ = h.join();
+        }
+    }
+
+    /// Queues a line; one that does not fit is counted, and the count is said before the next
+    /// line that does.
+    fn send(&self, prefix: &str, line: String) {
+        let Some(tx) = &self.tx else {
+            return;
+        };
+        let n = self.dropped.get();
+        if n > 0
+            && tx
+                .try_send(format!(
+                    "{prefix}[… {n} line(s) not shown: skidlab's stderr did not keep up]"
+                ))
+                .is_err()
+        {
+            self.dropped.set(n + 1);
+            return;
+        }
+        self.dropped.set(0);
+        if tx.try_send(line).is_err() {
+            self.dropped.set(self.dropped.get() + 1);
+        }
+    }
 }
 
 /// A controller in another process (protocol version 1). Built with [`ExecController::spawn`];
@@ -1040,6 +1123,9 @@ impl ExecController {
                 self.kill();
             }
         }
+        // What the controller wrote to its stderr is forwarded to ours before the run ends
+        // (bounded: a process outside its group may hold the pipe open).
+        let _ = self.stderr_done.recv_timeout(STDERR_DRAIN);
         if let Some(t) = self.transcript.as_mut() {
             let _ = t.flush();
         }
