@@ -500,13 +500,83 @@ pub fn read_limited(path: &Path) -> Result<String, UrdfError> {
         .take(MAX_FILE_BYTES + 1)
         .read_to_end(&mut buf)
         .map_err(io)?;
-    String::from_utf8(buf).map_err(|e| UrdfError::Parse {
+    decode_text(buf).map_err(|message| UrdfError::Parse {
         path: label.clone(),
-        message: format!(
-            "the file is not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
+        message,
     })
+}
+
+/// The text of a URDF file's bytes: UTF-8 (a BOM allowed); UTF-16 with its byte-order mark
+/// (Windows editors write it); or the ISO-8859-1 / Windows-1252 that its XML declaration
+/// names. Anything else is refused with the line, column and byte, and how to convert it.
+fn decode_text(buf: Vec<u8>) -> Result<String, String> {
+    let utf16 = |be: bool, body: &[u8]| {
+        let units: Vec<u16> = body
+            .chunks(2)
+            .map(|c| match (c, be) {
+                ([a, b], true) => u16::from_be_bytes([*a, *b]),
+                ([a, b], false) => u16::from_le_bytes([*a, *b]),
+                _ => 0xFFFD,
+            })
+            .collect();
+        String::from_utf16(&units).map_err(|_| {
+            "the file starts with a UTF-16 byte-order mark but is not UTF-16 text".to_owned()
+        })
+    };
+    match buf.as_slice() {
+        [0xFF, 0xFE, body @ ..] => return utf16(false, body),
+        [0xFE, 0xFF, body @ ..] => return utf16(true, body),
+        _ => {}
+    }
+    let bad = match String::from_utf8(buf) {
+        Ok(t) => return Ok(t),
+        Err(e) => e,
+    };
+    let at = bad.utf8_error().valid_up_to();
+    let buf = bad.into_bytes();
+    // The declaration is ASCII in every encoding this reads: `<?xml ... encoding="..."?>`.
+    let head = String::from_utf8_lossy(&buf[..buf.len().min(200)]).to_ascii_lowercase();
+    let declared = head
+        .strip_prefix("<?xml")
+        .and_then(|d| d.split("?>").next())
+        .and_then(|d| d.split("encoding").nth(1))
+        .and_then(|d| d.split(['"', '\'']).nth(1))
+        .map(str::to_owned);
+    match declared.as_deref() {
+        Some("iso-8859-1" | "iso8859-1" | "latin1" | "latin-1" | "l1") => {
+            return Ok(buf.iter().map(|&b| char::from(b)).collect());
+        }
+        Some("windows-1252" | "cp1252") => {
+            return Ok(buf.iter().map(|&b| windows_1252(b)).collect());
+        }
+        _ => {}
+    }
+    let line = buf[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+    let col = at
+        - buf[..at]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |p| p + 1)
+        + 1;
+    let enc = declared.unwrap_or_else(|| "ISO-8859-1".into());
+    Err(format!(
+        "the file is not UTF-8 text (byte 0x{:02X} at line {line}, column {col}); if it is in \
+         another encoding, convert it: `iconv -f {enc} -t UTF-8 FILE > FILE.utf8`",
+        buf[at]
+    ))
+}
+
+/// One Windows-1252 byte as its character (ISO-8859-1 but for 0x80–0x9F).
+fn windows_1252(b: u8) -> char {
+    const HIGH: [char; 32] = [
+        '€', '\u{81}', '‚', 'ƒ', '„', '…', '†', '‡', 'ˆ', '‰', 'Š', '‹', 'Œ', '\u{8D}', 'Ž',
+        '\u{8F}', '\u{90}', '‘', '’', '“', '”', '•', '–', '—', '˜', '™', 'š', '›', 'œ', '\u{9D}',
+        'ž', 'Ÿ',
+    ];
+    match b {
+        0x80..=0x9F => HIGH[usize::from(b - 0x80)],
+        _ => char::from(b),
+    }
 }
 
 /// Parses URDF text with the default options; `source` names the text in error messages and

@@ -562,6 +562,33 @@ fn warn_wheel_joint(cx: &mut Context<'_>, joint: &urdf_rs::Joint) {
         );
     }
     let l = &joint.limit;
+    if !(l.effort.is_finite() && l.effort >= 0.0) {
+        cx.push_warning(
+            at,
+            format!(
+                "wheel joint `{}` has <limit effort=\"{}\">, which is no torque limit: \
+                 ignored (the torque limit is then the scaled one unless every wheel has an \
+                 effort > 0)",
+                joint.name, l.effort
+            ),
+        );
+    }
+    if joint.joint_type == JointType::Revolute
+        && l.lower < l.upper
+        && (l.upper - l.lower) < 100.0 * std::f64::consts::TAU
+    {
+        cx.push_warning(
+            at,
+            format!(
+                "revolute wheel joint `{}` is limited to [{}, {}] rad ({:.2} turns): in ROS it \
+                 stops there; skidlab spins it freely as a wheel",
+                joint.name,
+                l.lower,
+                l.upper,
+                (l.upper - l.lower) / std::f64::consts::TAU
+            ),
+        );
+    }
     if joint.joint_type == JointType::Revolute && l.lower == l.upper {
         cx.push_warning(
             at,

@@ -285,3 +285,59 @@ fn refusals_say_the_way_out() {
     let m = parse(&big).expect_err("radii differ").to_string();
     assert!(m.contains("--wheel-radius R"), "{m}");
 }
+
+#[test]
+fn latin1_and_utf16_files_are_read_as_their_declaration_and_mark_say() {
+    let dir = std::env::temp_dir().join(format!("skidlab-enc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let text = plain().replace(
+        "<?xml version=\"1.0\"?>",
+        "<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>",
+    );
+    let text = text.replace("name=\"probe\"", "name=\"r\u{f6}bot\"");
+    // ISO-8859-1: one byte per character.
+    let latin1: Vec<u8> = text
+        .chars()
+        .map(|c| u8::try_from(u32::from(c)).expect("latin-1"))
+        .collect();
+    let p = dir.join("latin1.urdf");
+    std::fs::write(&p, &latin1).expect("write");
+    let v = common::load_or_panic(&p, &quiet(), "latin1");
+    assert_eq!(v.name, "r\u{f6}bot");
+    // UTF-16 LE with its byte-order mark.
+    let mut utf16 = vec![0xFF, 0xFE];
+    utf16.extend(plain().encode_utf16().flat_map(u16::to_le_bytes));
+    let p = dir.join("utf16.urdf");
+    std::fs::write(&p, &utf16).expect("write");
+    same_params(
+        &common::load_or_panic(&p, &quiet(), "utf16"),
+        &parse(&plain()).expect("plain"),
+    );
+    // Undeclared Latin-1: refused with the place of the byte and the way to convert.
+    let p = dir.join("undeclared.urdf");
+    std::fs::write(&p, b"<?xml version=\"1.0\"?>\n<robot name=\"x\xe4\">\n").expect("write");
+    let m = skidlab_urdf::load_vehicle_with(&p, &quiet())
+        .expect_err("not UTF-8")
+        .to_string();
+    assert!(
+        m.contains("byte 0xE4 at line 2, column 15") && m.contains("iconv"),
+        "{m}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn wheel_joint_limits_that_ros_would_apply_are_warned() {
+    let text = plain().replacen(
+        "type=\"continuous\">",
+        "type=\"revolute\">\n    <limit lower=\"-3.14\" upper=\"3.14\" effort=\"-5\" velocity=\"10\"/>",
+        1,
+    );
+    let v = parse(&text).expect("loads");
+    assert!(
+        warning(&v, "limited to [-3.14, 3.14] rad").is_some(),
+        "{:?}",
+        v.warnings
+    );
+    assert!(warning(&v, "effort=\"-5\"").is_some(), "{:?}", v.warnings);
+}
