@@ -497,6 +497,17 @@ impl Validator {
         self.pred = vec![vec![Series::default(); HORIZONS_S.len()]; models];
     }
 
+    /// The names of every assumption this validator reports, in the report's order:
+    /// [`assumption_names`], then the extra planar models' predictions (level on a sloped
+    /// ground, local on a shaped one).
+    pub fn names(&self) -> Vec<String> {
+        let mut v = assumption_names();
+        for e in &self.extras {
+            v.extend(extra_names(e.name()));
+        }
+        v
+    }
+
     /// The report, once the run has finished.
     pub fn report(&self) -> Option<&ValidationReport> {
         self.report.as_ref()

@@ -488,7 +488,7 @@ fn run_matrix_into(
             .flat_map(|p| spec.controllers.iter().map(move |c| (p.name(), c.name())))
             .collect();
         let runs: Vec<(&str, &str)> = names.iter().map(|(p, c)| (*p, c.as_str())).collect();
-        r.send_layout(&runs, &skidlab_validate::assumption_names())
+        r.send_layout(&runs, &spec.make_validator().names())
             .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
     }
     for &plant_kind in &spec.plants {

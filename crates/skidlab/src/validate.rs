@@ -51,7 +51,7 @@ pub fn validate_recorded(
     if let Some(r) = recording {
         r.send_layout(
             &[(plant_kind.name(), name.as_str())],
-            &skidlab_validate::assumption_names(),
+            &setup.make_validator().names(),
         )
         .map_err(|e| Failure::Runtime(format!("error: cannot record: {e}")))?;
     }
@@ -118,7 +118,7 @@ impl std::fmt::Debug for StreamedValidator {
 impl StreamedValidator {
     /// A validator streaming into `logger` (none: not streamed).
     pub fn new(validator: Validator, logger: Option<ValidationLogger>) -> Self {
-        let names = skidlab_validate::assumption_names();
+        let names = validator.names();
         let shown = vec![(true, 0.0, None); names.len()];
         Self {
             validator,

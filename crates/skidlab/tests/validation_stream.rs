@@ -154,3 +154,27 @@ fn run_save_on_rapier_carries_the_validation_stream() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// On a sloped and shaped ground the validator also predicts with the level and the
+/// local-slope planar models: the recording carries those lanes too, as the JSON does (probe,
+/// 2026-12-23: the recording had only the 14 base assumptions of the 22 the JSON reported).
+#[test]
+fn the_level_and_local_predictions_are_recorded_on_sloped_shaped_ground() {
+    let dir = tmp("extras");
+    let text = std::fs::read_to_string(common::root().join("scenarios/slope-circle.toml"))
+        .expect("scenario");
+    let text = common::with_absolute_robot(&text).replace(
+        "[sim]",
+        "[terrain.ground]\nkind = \"step\"\nheight_m = 0.02\nedge_m = [30.0, 0.0]\n\n[sim]",
+    );
+    let sc = dir.join("sloped-step.toml");
+    std::fs::write(&sc, text).expect("write");
+    let rrd = dir.join("v.rrd");
+    common::validate_to(&sc, "3", "--save", &rrd);
+    let d = skidlab_viz::inspect::read_rrd(&rrd).expect("the recording decodes");
+    for model in ["planar_level", "planar_local"] {
+        let path = format!("/plots/validation/prediction_{model}_0.5s/rapier/robust/value");
+        assert!(!secs(&d.times, &path).is_empty(), "{path} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
