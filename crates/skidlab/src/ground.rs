@@ -311,6 +311,39 @@ pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground,
     })
 }
 
+/// A heightfield's border mean further from z = 0 than this draws a warning [m].
+const BORDER_WARN_M: f64 = 0.5;
+
+/// Warns when a heightfield's border stands far from the ground around it (z = 0), as the
+/// absolute elevations of a DEM do: the one-cell skirt is then a cliff, and far from z = 0
+/// rapier's f32 contacts are coarser (probe: a flat grid raised 10 m already changed the
+/// static-load verdict, at 100 m the control energy was 79 % higher).
+fn warn_far_border(file: &str, heights: &[f64], offset_m: f64, [nx, ny]: [usize; 2]) {
+    let at = |i: usize, j: usize| heights.get(j * nx + i).copied().unwrap_or(0.0);
+    let mut border = Vec::with_capacity(2 * (nx + ny));
+    for i in 0..nx {
+        border.push(at(i, 0));
+        border.push(at(i, ny - 1));
+    }
+    for j in 1..ny.saturating_sub(1) {
+        border.push(at(0, j));
+        border.push(at(nx - 1, j));
+    }
+    let mean = border.iter().sum::<f64>() / border.len().max(1) as f64;
+    let all = heights.iter().sum::<f64>() / heights.len().max(1) as f64;
+    if mean.abs() > BORDER_WARN_M {
+        crate::output::warn_once(&format!(
+            "terrain.ground.file = \"{file}\": the grid's border averages {} m, far from the \
+             ground around it (z = 0): its one-cell skirt is a cliff, and far from z = 0 \
+             rapier's contacts lose precision (f32). Heights relative to their surroundings \
+             behave as the ground they describe: for absolute elevations (a DEM) subtract \
+             their mean with `height_offset_m = {}`",
+            skidlab_core::num::rounded(mean, 4),
+            skidlab_core::num::rounded(offset_m - all, 4)
+        ));
+    }
+}
+
 /// `kind = "rough"`: the seeded rough grid (cell a quarter of the correlation length unless
 /// given), checked to lie on the physics ground.
 fn rough_ground(
@@ -391,6 +424,7 @@ fn heightfield_ground(
         origin,
         size,
     )?;
+    warn_far_border(file, &heights, height_offset_m, [data.columns, data.rows]);
     let grid = HeightGrid::new(origin, cell_m, data.columns, data.rows, heights)
         .map_err(|e| bad(e.to_string()))?;
     Ok(Ground::Grid {

@@ -552,6 +552,18 @@ pub fn print_err(text: &str) {
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
+/// Prints `warning: MESSAGE` on stderr once per process: a scenario resolved once per case (a
+/// sweep, a comparison) says it once.
+pub fn warn_once(message: &str) {
+    static SAID: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    if let Ok(mut said) = SAID.lock()
+        && !said.iter().any(|m| m == message)
+    {
+        said.push(message.to_owned());
+        print_err(&format!("warning: {message}\n"));
+    }
+}
+
 /// Flushes standard output at the end of a command. A closed pipe (`| head`) is not an error:
 /// the reader asked for no more. Any other failure (`>/dev/full`) is returned.
 pub fn finish_stdout() -> Result<(), std::io::Error> {

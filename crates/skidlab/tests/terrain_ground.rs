@@ -633,3 +633,34 @@ fn robust_runs_on_frictionless_ground() {
     assert_eq!(m["runs"][0]["completed"], true, "{m}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A heightfield whose border stands far from the ground around it (absolute elevations, as a
+/// DEM gives them) is warned about, with the offset that puts it around z = 0; one near z = 0
+/// is not. Probe: a flat grid raised 100 m passed `check` silently and changed the run.
+#[test]
+fn a_heightfield_far_from_z0_is_warned_with_the_offset_that_fixes_it() {
+    let dir = tmp("far-border");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let csv = dir.join("flat.csv");
+    std::fs::write(&csv, "0,0,0\n0,0,0\n0,0,0\n").expect("csv");
+    for (offset, warned) in [(100.0, true), (0.2, false)] {
+        let ground = format!(
+            "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\ncell_m = 0.5\nheight_offset_m = {offset}\norigin_m = [10.0, 10.0]\n",
+            csv.display().to_string()
+        );
+        let sc = variant(
+            "scenarios/paper-circle.toml",
+            &ground,
+            &format!("far-{offset}"),
+        );
+        let (code, text) = common::skidlab(&["check", sc.to_str().expect("utf-8")]);
+        assert_eq!(code, 0, "{text}");
+        assert_eq!(
+            text.contains("border averages") && text.contains("`height_offset_m = 0`"),
+            warned,
+            "offset {offset}: {text}"
+        );
+        let _ = std::fs::remove_file(&sc);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
