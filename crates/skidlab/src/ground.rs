@@ -59,9 +59,7 @@ pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
     if png {
         read_png(bytes)
     } else {
-        let text =
-            String::from_utf8(bytes).map_err(|e| format!("the file is not UTF-8 text: {e}"))?;
-        read_csv(&text)
+        read_csv(&csv_text(&bytes)?)
     }
 }
 
@@ -126,9 +124,60 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
     })
 }
 
+/// A CSV file's text: UTF-8 (a byte that is not, in a comment, is replaced and harms
+/// nothing; in a number it fails to parse, with its line), or UTF-16 with its byte-order mark.
+fn csv_text(bytes: &[u8]) -> Result<String, String> {
+    let utf16 = |be: bool, body: &[u8]| {
+        let units: Vec<u16> = body
+            .chunks_exact(2)
+            .map(|c| {
+                if be {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                }
+            })
+            .collect();
+        String::from_utf16(&units).map_err(|_| {
+            "the file starts with a UTF-16 byte-order mark but is not UTF-16 text".to_string()
+        })
+    };
+    match bytes {
+        [0xFF, 0xFE, body @ ..] => utf16(false, body),
+        [0xFE, 0xFF, body @ ..] => utf16(true, body),
+        _ => Ok(String::from_utf8_lossy(bytes).into_owned()),
+    }
+}
+
+/// The cells of one CSV line: separated by commas; in a line without a comma, by semicolons;
+/// in a line with neither, by tabs or spaces (numpy's `savetxt`). A trailing separator and
+/// quotes around a value are ignored.
+fn csv_cells(t: &str) -> Vec<&str> {
+    let mut cells: Vec<&str> = if t.contains(',') {
+        t.split(',').map(str::trim).collect()
+    } else if t.contains(';') {
+        t.split(';').map(str::trim).collect()
+    } else {
+        t.split_whitespace().collect()
+    };
+    if cells.len() > 1 && cells.last().is_some_and(|c| c.is_empty()) {
+        cells.pop();
+    }
+    cells
+        .into_iter()
+        .map(|c| {
+            c.strip_prefix('"')
+                .and_then(|c| c.strip_suffix('"'))
+                .unwrap_or(c)
+        })
+        .collect()
+}
+
 fn read_csv(text: &str) -> Result<DataGrid, String> {
     // Spreadsheets' "CSV UTF-8" starts with a byte-order mark: not part of the first value.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // Classic Mac OS and Excel for Mac end lines with a lone CR.
+    let text = text.replace("\r\n", "\n").replace('\r', "\n");
     let mut values = Vec::new();
     let mut columns = 0usize;
     let mut first_line = 0usize;
@@ -139,7 +188,7 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let cells: Vec<&str> = t.split(',').map(str::trim).collect();
+        let cells = csv_cells(t);
         if rows == 0 {
             columns = cells.len();
             first_line = line_no;
@@ -153,23 +202,25 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
             let v: f64 = cell.parse().map_err(|_| {
                 // Name the likely cause: another separator, or an empty cell.
                 let hint = if cell.is_empty() {
-                    " (an empty cell: a trailing or doubled comma?)"
-                } else if cell.contains([';', '\t']) || cell.split_whitespace().nth(1).is_some() {
-                    " (values are separated by commas only, not semicolons, tabs or spaces)"
+                    " (an empty cell: a doubled separator?)"
+                } else if rows == 0 && cell.chars().any(char::is_alphabetic) {
+                    " (a header row? start it with `#`, as a comment)"
+                } else if cell.split_whitespace().nth(1).is_some() {
+                    " (one separator per file: commas, semicolons, or tabs and spaces)"
                 } else {
                     ""
                 };
                 format!(
                     "line {line_no}, column {}: `{}` is not a number{hint}",
                     c + 1,
-                    cell.chars().take(40).collect::<String>()
+                    cell.chars().take(40).collect::<String>().escape_debug()
                 )
             })?;
             if !v.is_finite() {
                 return Err(format!(
-                    "line {line_no}, column {}: {} is not a finite number",
+                    "line {line_no}, column {}: `{}` is not a finite number",
                     c + 1,
-                    short(v)
+                    cell.chars().take(40).collect::<String>().escape_debug()
                 ));
             }
             values.push(v);
@@ -522,17 +573,45 @@ mod tests {
         // (input, what its error names)
         let refused = [
             ("1,2\n3\n", "line 2 has 1 values"),
-            ("1,nan\n", "line 1, column 2: NaN"),
+            ("1,nan\n", "line 1, column 2: `nan` is not a finite"),
             ("1,x\n", "`x` is not a number"),
-            // Other separators and empty cells are named as the likely cause.
-            ("1;2\n", "separated by commas only"),
-            ("1\t2\n", "separated by commas only"),
-            ("1,2,\n", "an empty cell"),
+            ("1,1e400\n", "`1e400` is not a finite number"),
+            // The likely cause is named: a header row, a doubled separator, two separators.
+            ("x,y\n1,2\n", "a header row? start it with `#`"),
+            ("1,,2\n", "an empty cell"),
+            ("1,2 3\n", "one separator per file"),
+            // A control character is shown escaped, not echoed.
+            ("1,\u{7}\n", "`\\u{7}` is not a number"),
         ];
         for (text, names) in refused {
             let e = read_csv(text).expect_err(text);
             assert!(e.contains(names), "{text:?}: {e}");
         }
+        // What exports write: semicolons, tabs, numpy's spaces, a trailing comma, quotes,
+        // lone-CR (classic Mac) and CRLF line ends all read as the plain file does.
+        for text in [
+            "1;2\n3;4\n",
+            "1\t2\n3\t4\n",
+            "1 2\n3 4\n",
+            "1,2,\n3,4,\n",
+            "\"1\",\"2\"\n\"3\",\"4\"\n",
+            "1,2\r3,4\r",
+            "1,2\r\n3,4\r\n",
+        ] {
+            let g = read_csv(text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            assert_eq!(
+                (g.columns, g.rows, &g.values[..]),
+                (2, 2, &[1.0, 2.0, 3.0, 4.0][..]),
+                "{text:?}"
+            );
+        }
+        // UTF-16 with its byte-order mark; a stray Latin-1 byte in a comment harms nothing.
+        let mut utf16 = vec![0xFF, 0xFE];
+        utf16.extend("1,2\n3,4\n".encode_utf16().flat_map(u16::to_le_bytes));
+        let g = read_csv(&csv_text(&utf16).expect("utf-16")).expect("grid");
+        assert_eq!(g.values, vec![1.0, 2.0, 3.0, 4.0]);
+        let g = read_csv(&csv_text(b"# caf\xe9\n1,2\n").expect("text")).expect("grid");
+        assert_eq!(g.values, vec![1.0, 2.0]);
         assert!(read_csv("\n# only a comment\n").is_err());
         // A spreadsheet's byte-order mark is dropped.
         let g = read_csv("\u{feff}1,2\n3,4\n").expect("BOM");
