@@ -749,7 +749,8 @@ pub const MAX_SCENARIO_BYTES: u64 = skidlab_core::io::MAX_INPUT_BYTES;
 
 /// serde loses the place of a wrong value inside an internally tagged table (`[terrain.ground]`
 /// with `kind = ...`): its error points at the table's header. Finds the one key of that table
-/// whose value is the one the message quotes (`invalid value: integer `-1`, expected u64`), as
+/// whose value is the one the message quotes (`invalid value: integer `-1`, expected u64`,
+/// `invalid type: string "10"`) or, for `invalid length N`, the one array of N elements, as
 /// its dotted name and the value's span; `None` when it is not exactly one.
 fn value_in_table(
     source: &str,
@@ -759,7 +760,25 @@ fn value_in_table(
     if !source.get(span.clone())?.starts_with('[') {
         return None;
     }
-    let quoted = message.split('`').nth(1)?;
+    // What identifies the value: the text serde quotes (`-1`), a string it names
+    // (`invalid type: string "10"`), or an array's length (`invalid length 3`).
+    let quoted = message.split('`').nth(1).map(str::to_owned).or_else(|| {
+        let rest = message.split("string \"").nth(1)?;
+        rest.rsplit_once('"').map(|(v, _)| format!("\"{v}\""))
+    });
+    let length: Option<usize> = message
+        .split("invalid length ")
+        .nth(1)
+        .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok());
+    if quoted.is_none() && length.is_none() {
+        return None;
+    }
+    let matches = |v: &toml_edit::Value, text: &str| match (&quoted, length) {
+        (Some(q), _) => text.trim() == q,
+        (None, Some(n)) => v.as_array().is_some_and(|a| a.len() == n),
+        (None, None) => false,
+    };
     let doc = toml_edit::Document::parse(source).ok()?;
     let mut found = Vec::new();
     let mut stack: Vec<(String, &toml_edit::Table)> = vec![(String::new(), doc.as_table())];
@@ -776,7 +795,7 @@ fn value_in_table(
             } else if at_header
                 && let Some(v) = item.as_value()
                 && let Some(s) = v.span()
-                && source.get(s.clone()).map(str::trim) == Some(quoted)
+                && source.get(s.clone()).is_some_and(|text| matches(v, text))
             {
                 found.push((dotted, s));
             }
@@ -807,10 +826,25 @@ impl Scenario {
                         message: format!("{key}: {message}"),
                         span: Some(span),
                     },
-                    None => Diagnostic {
-                        message,
-                        span: e.span(),
-                    },
+                    None => {
+                        // toml's own words name neither the key nor the rule.
+                        let key = e
+                            .span()
+                            .and_then(|s| source.get(s))
+                            .map(|k| k.trim().trim_matches(['[', ']']).trim().to_owned())
+                            .filter(|k| !k.is_empty() && !k.contains('\n'));
+                        let message = match key {
+                            Some(k) if message == "duplicate key" => format!(
+                                "duplicate key `{k}`: a key or table may appear once (merge the \
+                                 two)"
+                            ),
+                            _ => message,
+                        };
+                        Diagnostic {
+                            message,
+                            span: e.span(),
+                        }
+                    }
                 };
                 return Err(ScenarioError::new(&shown, &source, vec![d]));
             }

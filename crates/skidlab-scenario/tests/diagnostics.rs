@@ -55,3 +55,36 @@ fn a_wrong_value_in_the_ground_table_points_at_its_key() {
         "{s}"
     );
 }
+
+/// More of serde's and toml's messages inside `[terrain.ground]` name the key and point at its
+/// value (probe, 2026-12-23: they pointed at the table's header and named no field), and a
+/// duplicated table is named.
+#[test]
+fn type_and_length_errors_in_the_ground_table_and_duplicates_are_named() {
+    let base = "[vehicle]\nrobot = \"r.urdf\"\n[terrain.ground]\nkind = \"ramp\"\nheight_m = 0.2\n";
+    let s = Scenario::parse(Path::new("g.toml"), format!("{base}angle_deg = \"10\"\n"))
+        .expect_err("a string angle")
+        .to_string();
+    assert!(
+        s.contains("terrain.ground.angle_deg: invalid type: string \"10\"")
+            && s.contains("g.toml:6:13"),
+        "{s}"
+    );
+    let s = Scenario::parse(
+        Path::new("g.toml"),
+        format!("{base}angle_deg = 10.0\nedge_m = [1.0, 2.0, 3.0]\n"),
+    )
+    .expect_err("three coordinates")
+    .to_string();
+    assert!(
+        s.contains("terrain.ground.edge_m: invalid length 3") && s.contains("g.toml:7:10"),
+        "{s}"
+    );
+    let s = Scenario::parse(
+        Path::new("g.toml"),
+        format!("{base}angle_deg = 10.0\n[terrain.ground]\nkind = \"plane\"\n"),
+    )
+    .expect_err("two ground tables")
+    .to_string();
+    assert!(s.contains("duplicate key `ground`"), "{s}");
+}
