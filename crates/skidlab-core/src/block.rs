@@ -221,6 +221,24 @@ impl PlantError {
     }
 }
 
+/// Why `name` cannot be a trace channel's name, if it cannot: empty, or holding `;` or `=`
+/// (the separators of `timeseries.csv`'s `channels` column, `name=value;name=value`) or a
+/// control character (a newline would split the CSV record).
+pub fn channel_name_problem(name: &str) -> Option<String> {
+    if name.is_empty() {
+        return Some("a trace channel's name is empty".into());
+    }
+    let bad = name
+        .chars()
+        .find(|c| matches!(c, ';' | '=') || c.is_control())?;
+    Some(format!(
+        "trace channel `{}` holds {:?}: names may not hold `;`, `=` or control characters \
+         (they separate the channels column of timeseries.csv, `name=value;name=value`)",
+        name.escape_debug(),
+        bad
+    ))
+}
+
 /// A plant block: torques in, truth out. Implementations sub-step internally.
 pub trait Plant {
     /// Name used in outputs (`reduced`, `planar`, `rapier`).

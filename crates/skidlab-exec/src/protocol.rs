@@ -505,6 +505,9 @@ impl Ready {
                 for x in a {
                     match x {
                         Value::Str(s) if !s.is_empty() => {
+                            if let Some(why) = skidlab_core::block::channel_name_problem(s) {
+                                return Err(why);
+                            }
                             if trace.contains(s) {
                                 return Err(format!("trace channel `{s}` declared twice"));
                             }
@@ -837,5 +840,12 @@ mod tests {
         assert!(Ready::from_json("{\"type\":\"ready\",\"version\":2}").is_err());
         assert!(Ready::from_json("{\"tau_l_nm\":0,\"tau_r_nm\":0}").is_err());
         assert!(Ready::from_json("{\"type\":\"ready\",\"trace\":[\"a\",\"a\"]}").is_err());
+        // The separators of the channels column, and control characters, are refused (probe:
+        // `a;b`, `c=d` and a newline made timeseries.csv unreadable).
+        for bad in ["a;b", "c=d", "e\\nf"] {
+            let line = format!("{{\"type\":\"ready\",\"trace\":[\"{bad}\"]}}");
+            let e = Ready::from_json(&line).expect_err(bad);
+            assert!(e.contains("names may not hold"), "{bad}: {e}");
+        }
     }
 }

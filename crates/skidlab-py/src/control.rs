@@ -102,6 +102,13 @@ impl PyController {
             }
             _ => None,
         };
+        if let Some(why) = declared
+            .iter()
+            .flatten()
+            .find_map(|n| skidlab_core::block::channel_name_problem(n))
+        {
+            return Err(crate::errors::input(py, format!("error: {why}")));
+        }
         let channels = declared
             .iter()
             .flatten()
@@ -141,6 +148,9 @@ impl PyController {
                 let n: String = k.extract().map_err(|_| {
                     CallError::BadReply(format!("trace channel name {} is not a string", shown(&k)))
                 })?;
+                if let Some(why) = skidlab_core::block::channel_name_problem(&n) {
+                    return Err(CallError::BadReply(why));
+                }
                 names.push(n);
             }
             self.channels = names.iter().map(|n| (n.clone(), f64::NAN)).collect();
