@@ -458,32 +458,30 @@ mod tests {
     #[test]
     fn a_spun_up_vehicle_leaves_the_contact_speed_envelope() {
         use skidlab_core::{PlantKind, TerrainParams, WheelTorques};
-        for kind in [PlantKind::Planar] {
-            let mut p = crate::build_analytic(
-                kind,
-                crate::test_params(),
-                TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
-                0.05,
-                Integrator::Rk4 { h_s: 1e-3 },
-                [0.0; 3],
-            )
-            .expect("analytic");
-            let tau = WheelTorques::new(-20.0, 20.0);
-            let err = (0..100_000)
-                .find_map(|_| p.advance(&tau, 1e-3).err())
-                .unwrap_or_else(|| panic!("{kind:?}: still inside after 100 s: {:?}", p.truth()));
-            let m = err.to_string();
-            assert!(
-                m.contains("wheel contact speed") && m.contains("> 100 m/s"),
-                "{m}"
-            );
-            let t = p.truth();
-            let s = t.vx_m_s.abs() + 0.2 * t.omega_rad_s.abs();
-            assert!(
-                s > MAX_CONTACT_SPEED_M_S && s < 1.1 * MAX_CONTACT_SPEED_M_S,
-                "{s}"
-            );
-        }
+        let mut p = crate::build_analytic(
+            PlantKind::Planar,
+            crate::test_params(),
+            TerrainParams::new(0.8, 0.015, 1e-3).expect("valid"),
+            0.05,
+            Integrator::Rk4 { h_s: 1e-3 },
+            [0.0; 3],
+        )
+        .expect("analytic");
+        let tau = WheelTorques::new(-20.0, 20.0);
+        let err = (0..100_000)
+            .find_map(|_| p.advance(&tau, 1e-3).err())
+            .unwrap_or_else(|| panic!("still inside after 100 s: {:?}", p.truth()));
+        let m = err.to_string();
+        assert!(
+            m.contains("wheel contact speed") && m.contains("> 100 m/s"),
+            "{m}"
+        );
+        let t = p.truth();
+        let s = t.vx_m_s.abs() + 0.2 * t.omega_rad_s.abs();
+        assert!(
+            s > MAX_CONTACT_SPEED_M_S && s < 1.1 * MAX_CONTACT_SPEED_M_S,
+            "{s}"
+        );
     }
 
     /// x' = -x + sin t, x(0) = 1: x(t) = 1.5 e^{-t} + (sin t - cos t)/2.

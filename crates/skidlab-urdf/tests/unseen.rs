@@ -59,8 +59,10 @@ fn plain() -> String {
     robot(CHASSIS, CYLINDER, "", "")
 }
 
-fn parse(text: &str) -> Result<Vehicle, UrdfError> {
-    parse_vehicle_with(text, "probe.urdf", None, &quiet()).map(|(_, v)| v)
+fn parse(text: &str) -> Result<Vehicle, Box<UrdfError>> {
+    parse_vehicle_with(text, "probe.urdf", None, &quiet())
+        .map(|(_, v)| v)
+        .map_err(Box::new)
 }
 
 fn warning<'a>(v: &'a Vehicle, needle: &str) -> Option<&'a str> {
@@ -128,27 +130,21 @@ fn lengths_in_millimetres_are_refused_as_a_unit_mistake() {
         "radius=\"0.1\" length=\"0.06\"",
         "radius=\"100\" length=\"60\"",
     );
-    match parse(&robot(CHASSIS, &mm, "", "")) {
-        Err(e @ UrdfError::Implausible { .. }) => {
-            let m = e.to_string();
-            assert!(
-                m.contains("wheel radius 100 m") && m.contains("scale=\"0.001 0.001 0.001\""),
-                "{m}"
-            );
-        }
-        other => panic!("expected Implausible, got {other:?}"),
-    }
+    let e = parse(&robot(CHASSIS, &mm, "", "")).expect_err("millimetres");
+    assert!(matches!(*e, UrdfError::Implausible { .. }), "{e:?}");
+    let m = e.to_string();
+    assert!(
+        m.contains("wheel radius 100 m") && m.contains("scale=\"0.001 0.001 0.001\""),
+        "{m}"
+    );
 }
 
 #[test]
 fn masses_that_overflow_are_refused_and_grams_are_warned() {
     let huge = CHASSIS.replace("mass value=\"20\"", "mass value=\"1e308\"");
-    match parse(&robot(&huge, CYLINDER, "", "")) {
-        Err(e @ UrdfError::Implausible { .. }) => {
-            assert!(e.to_string().contains("1e308 kg"), "{e}")
-        }
-        other => panic!("expected Implausible, got {other:?}"),
-    }
+    let e = parse(&robot(&huge, CYLINDER, "", "")).expect_err("1e308 kg");
+    assert!(matches!(*e, UrdfError::Implausible { .. }), "{e:?}");
+    assert!(e.to_string().contains("1e308 kg"), "{e}");
     // 20 000 kg typed for 20 000 g on a 0.7 m x 0.56 m footprint: 51 000 kg/m^2.
     let grams = CHASSIS.replace("mass value=\"20\"", "mass value=\"20000\"");
     let v = parse(&robot(&grams, CYLINDER, "", "")).expect("loads");

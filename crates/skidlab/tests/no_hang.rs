@@ -124,21 +124,31 @@ fn sigterm_after_1_5_s(args: &[&str]) -> (f64, Option<i32>, String) {
         .status()
         .expect("test setup");
     assert!(st.success());
+    let (status, secs, err) = exit_after_signal(child, t0, args[0]);
+    eprintln!("{}: SIGTERM to exit {secs:.2} s; stderr: {err}", args[0]);
+    (secs, status.code(), err)
+}
+
+/// Waits for `child`, signalled at `t0`, to exit (killed and a panic naming `what` after 20 s):
+/// its status, the seconds from the signal, its stderr.
+fn exit_after_signal(
+    mut child: std::process::Child,
+    t0: Instant,
+    what: &str,
+) -> (std::process::ExitStatus, f64, String) {
     let status = loop {
         if let Some(s) = child.try_wait().expect("test setup") {
             break s;
         }
         if t0.elapsed() > Duration::from_secs(20) {
             let _ = child.kill();
-            panic!("still running 20 s after SIGTERM");
+            panic!("{what}: still running 20 s after SIGTERM");
         }
         std::thread::sleep(Duration::from_millis(20));
     };
     let secs = t0.elapsed().as_secs_f64();
     let o = child.wait_with_output().expect("test setup");
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    eprintln!("{}: SIGTERM to exit {secs:.2} s; stderr: {err}", args[0]);
-    (secs, status.code(), err)
+    (status, secs, String::from_utf8_lossy(&o.stderr).to_string())
 }
 
 /// `skidlab CMD SCENARIO EXTRA --out OUT` on a [`tiny_step_scenario`] in a fresh `tmp(tag)`,
@@ -246,7 +256,7 @@ fn a_signal_ends_the_wait_for_a_stuck_controller_and_stops_it() {
         let dir = tmp(tag);
         let (sc, pid) = stuck_controller_scenario(&dir, 200);
         let out = dir.join("out");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        let child = Command::new(env!("CARGO_BIN_EXE_skidlab"))
             .args([
                 "run",
                 sc.to_str().expect("path"),
@@ -268,19 +278,7 @@ fn a_signal_ends_the_wait_for_a_stuck_controller_and_stops_it() {
                 libc_kill(child.id() as i32, 15);
             }
         }
-        let status = loop {
-            if let Some(s) = child.try_wait().expect("test setup") {
-                break s;
-            }
-            if t0.elapsed() > Duration::from_secs(20) {
-                let _ = child.kill();
-                panic!("{tag}: still running 20 s after SIGTERM");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        let secs = t0.elapsed().as_secs_f64();
-        let o = child.wait_with_output().expect("test setup");
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        let (status, secs, err) = exit_after_signal(child, t0, tag);
         // Measured: 0.05-0.1 s; the bound leaves room for a loaded machine, far below the
         // 20 s safety net.
         assert!(secs < 5.0, "{tag}: {secs:.2} s after SIGTERM");

@@ -94,13 +94,25 @@ fn tmp(name: &str) -> PathBuf {
 /// `tag`, which must exit 0: its metrics.json, read back (O is removed).
 fn run_robust(scenario: &str, plant: &str, duration: &str, tag: &str) -> serde_json::Value {
     let out = tmp(tag);
-    let o = out.to_str().expect("utf-8");
-    let args = common::plant_args("run", scenario, plant, "robust", duration, &["--out", o]);
-    let (code, text) = common::skidlab(&args);
-    assert_eq!(code, 0, "{scenario}: {text}");
-    let m = common::read_json(&out.join("metrics.json"));
+    let m = run_robust_into(scenario, plant, duration, &out, &[]);
     let _ = std::fs::remove_dir_all(&out);
     m
+}
+
+/// [`run_robust`] into the folder `out` (kept), with `extra` flags.
+fn run_robust_into(
+    scenario: &str,
+    plant: &str,
+    duration: &str,
+    out: &Path,
+    extra: &[&str],
+) -> serde_json::Value {
+    let o = out.to_str().expect("utf-8");
+    let flags = [extra, &["--out", o]].concat();
+    let args = common::plant_args("run", scenario, plant, "robust", duration, &flags);
+    let (code, text) = common::skidlab(&args);
+    assert_eq!(code, 0, "{scenario}: {text}");
+    common::read_json(&out.join("metrics.json"))
 }
 
 /// `skidlab run SC --plant all --controller robust`: exit 0 and three completed runs.
@@ -494,16 +506,7 @@ fn a_vehicle_put_on_a_ramp_starts_at_rest_where_it_was_put() {
             &format!("start-{tag}"),
         );
         let out = tmp(&format!("start-{tag}-out"));
-        let args = common::plant_args(
-            "run",
-            sc.to_str().expect("utf-8"),
-            "rapier",
-            "robust",
-            "1",
-            &["--out", out.to_str().expect("utf-8")],
-        );
-        let (code, text) = common::skidlab(&args);
-        assert_eq!(code, 0, "{text}");
+        run_robust_into(sc.to_str().expect("utf-8"), "rapier", "1", &out, &[]);
         let [x, y, vx, vy] = first_rapier_row(&out);
         eprintln!("{tag}: start x {x} y {y} v ({vx}, {vy})");
         // The lane change starts at (0.06, 0) with the CoM at the initial pose (0, 0).
@@ -619,17 +622,13 @@ fn a_key_under_a_plane_ground_is_refused() {
 #[test]
 fn robust_runs_on_frictionless_ground() {
     let out = tmp("mu0");
-    let args = common::plant_args(
-        "run",
+    let m = run_robust_into(
         "scenarios/paper-circle.toml",
         "planar",
-        "robust",
         "1",
-        &["--mu", "0", "--out", out.to_str().expect("utf-8")],
+        &out,
+        &["--mu", "0"],
     );
-    let (code, text) = common::skidlab(&args);
-    assert_eq!(code, 0, "{text}");
-    let m = common::read_json(&out.join("metrics.json"));
     assert_eq!(m["runs"][0]["completed"], true, "{m}");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -79,17 +79,13 @@ fn a_signal_stops_a_slow_xacro_and_its_children() {
     let dir = common::fresh_dir("xacro-slow");
     let pidfile = dir.join("child.pid");
     let script = dir.join("slow-xacro");
-    std::fs::write(
+    common::write_executable(
         &script,
-        format!(
+        &format!(
             "#!/bin/sh\nsleep 300 &\necho $! > {}\nwait\n",
             pidfile.display()
         ),
-    )
-    .expect("script");
-    let mut perm = std::fs::metadata(&script).expect("meta").permissions();
-    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
-    std::fs::set_permissions(&script, perm).expect("chmod");
+    );
     let started = std::time::Instant::now();
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
         .args(["params", XACRO])
@@ -242,17 +238,13 @@ fn a_sweep_and_a_comparison_expand_a_xacro_robot_once() {
     let log = dir.join("calls.log");
     let script = dir.join("counting-xacro");
     let xacro = std::env::var("SKIDLAB_XACRO").unwrap_or_else(|_| "xacro".into());
-    std::fs::write(
+    common::write_executable(
         &script,
-        format!(
+        &format!(
             "#!/bin/sh\necho \"$*\" >> '{}'\nexec '{xacro}' \"$@\"\n",
             log.display()
         ),
-    )
-    .expect("script");
-    let mut perm = std::fs::metadata(&script).expect("meta").permissions();
-    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
-    std::fs::set_permissions(&script, perm).expect("chmod");
+    );
     let text = std::fs::read_to_string(root().join("scenarios/paper-circle.toml"))
         .expect("scenario")
         .replace(
@@ -298,24 +290,19 @@ fn a_sweep_and_a_comparison_expand_a_xacro_robot_once() {
     // 2 terrains x 1 plant x 1 controller, three runs a row; the scenario's own robot (checked
     // before the matrix) is the plain p3at.urdf.
     let md = dir.join("cmp.md").display().to_string();
-    run(&[
-        "compare",
-        "scenarios/paper-circle.toml",
-        "--robots",
-        XACRO,
-        "--terrains",
-        "asphalt,ice",
-        "--plants",
-        "reduced",
-        "--controllers",
-        "robust",
-        "--duration",
-        "1",
-        "--jobs",
-        "1",
-        "--out",
-        &md,
-    ]);
+    run(&common::with_flags(
+        &["compare", "scenarios/paper-circle.toml"],
+        &[
+            ("--robots", XACRO),
+            ("--terrains", "asphalt,ice"),
+            ("--plants", "reduced"),
+            ("--controllers", "robust"),
+            ("--duration", "1"),
+            ("--jobs", "1"),
+            ("--out", &md),
+        ],
+        &[],
+    ));
     let (n, t) = calls();
     assert_eq!(n, 1, "compare: {t}");
     let _ = std::fs::remove_dir_all(&dir);

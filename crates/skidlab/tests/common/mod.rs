@@ -79,7 +79,7 @@ pub fn plant_args<'a>(
 }
 
 /// `head`, then `FLAG VALUE` for each of `flags`, then `extra`.
-fn with_flags<'a>(
+pub fn with_flags<'a>(
     head: &[&'a str],
     flags: &[(&'a str, &'a str)],
     extra: &[&'a str],
@@ -122,6 +122,14 @@ pub fn compare_args<'a>(
         ],
         extra,
     )
+}
+
+/// Writes `text` to `path` as an executable script (mode 755).
+pub fn write_executable(path: &Path, text: &str) {
+    std::fs::write(path, text).expect("script");
+    let mut perm = std::fs::metadata(path).expect("meta").permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
+    std::fs::set_permissions(path, perm).expect("chmod");
 }
 
 /// `drive --robot robots/p3at.urdf --terrain asphalt` and then `extra`.
