@@ -142,6 +142,16 @@ def test_bad_replies():
         skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01, controller=lambda o: "x")
     with pytest.raises(TypeError):
         skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01, controller=3)
+    # Bools are not torques in any shape (probe, 2026-12-23: refused in a tuple, taken as
+    # 1.0 and 0.0 in a list or an array).
+    for reply in [(True, False), [True, False], np.array([True, False])]:
+        with pytest.raises(skidlab.ControllerError, match="expected \\(tau_l, tau_r\\)|not a number"):
+            skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01,
+                        controller=lambda o, r=reply: r)
+    # Two floats in an array are a reply.
+    r = skidlab.run(str(SCENARIO), plant="reduced", duration_s=0.01,
+                    controller=lambda o: np.array([0.1, 0.2]))
+    assert r.completed
 
 
 def cli_error(path):

@@ -55,7 +55,12 @@ enum CallError {
 }
 
 fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
-    if v.is_instance_of::<pyo3::types::PyBool>() {
+    // Python's bool and numpy's bool_ are not torques (an int subclass would read as 1.0).
+    let numpy_bool = v
+        .get_type()
+        .name()
+        .is_ok_and(|n| n.to_string() == "bool_" || n.to_string() == "bool");
+    if v.is_instance_of::<pyo3::types::PyBool>() || numpy_bool {
         return None;
     }
     v.extract::<f64>().ok()
@@ -207,14 +212,22 @@ impl PyController {
             } else {
                 None
             };
+            let paired = pair.is_some();
             let two = match pair {
                 Some((Ok(a), Ok(b))) => number(&a).zip(number(&b)),
                 _ => None,
             };
-            // Any other sequence of two numbers (a numpy array, ...).
-            let two = two.or_else(|| match out.extract::<Vec<f64>>() {
-                Ok(v) if v.len() == 2 => Some((v[0], v[1])),
-                _ => None,
+            // Any other sequence of two numbers (a numpy array, ...), read item by item so
+            // that the same values are refused as in a tuple (bools).
+            let two = two.or_else(|| {
+                if paired {
+                    return None;
+                }
+                let items: Vec<Bound<'_, PyAny>> = out.try_iter().ok()?.flatten().collect();
+                match items.as_slice() {
+                    [a, b] => number(a).zip(number(b)),
+                    _ => None,
+                }
             });
             let Some((l, r)) = two else {
                 return Err(CallError::BadReply(format!(
