@@ -59,7 +59,7 @@ fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
     let numpy_bool = v
         .get_type()
         .name()
-        .is_ok_and(|n| n.to_string() == "bool_" || n.to_string() == "bool");
+        .is_ok_and(|n| n.to_cow().is_ok_and(|c| c == "bool_" || c == "bool"));
     if v.is_instance_of::<pyo3::types::PyBool>() || numpy_bool {
         return None;
     }
