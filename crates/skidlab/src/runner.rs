@@ -493,7 +493,19 @@ fn run_matrix_into(
     }
     for &plant_kind in &spec.plants {
         for ctl in &spec.controllers {
-            let c = spec.make_controller(ctl)?;
+            // Name the run whose controller could not be built (every plant starts its own).
+            let c = spec.make_controller(ctl).map_err(|f| {
+                let on = format!(" (for the {} / {} run)", plant_kind.name(), ctl.name());
+                // After the first line: a diagnostic goes on with what was sent and stderr.
+                let name = |m: String| match m.split_once('\n') {
+                    Some((first, rest)) => format!("{first}{on}\n{rest}"),
+                    None => m + &on,
+                };
+                match f {
+                    Failure::Input(m) => Failure::Input(name(m)),
+                    Failure::Runtime(m) => Failure::Runtime(name(m)),
+                }
+            })?;
             runs.push(run_one(
                 spec,
                 plant_kind,
