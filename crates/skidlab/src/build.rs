@@ -30,10 +30,23 @@ impl RunSpec {
                         skidlab_physics::BuildError::Settle(p) => p.summary(),
                         _ => String::new(),
                     };
+                    // On level ground the vehicle itself is the suspect.
+                    let hint = if self.terrain_map.ground.is_plane()
+                        && self.terrain_map.slope.angle_rad == 0.0
+                    {
+                        "on level ground: check the robot's masses, inertias and collisions \
+                         (`skidlab params`)"
+                    } else {
+                        "the ground under its start is steeper, higher or lower than it can \
+                         stand on, or the robot's masses, inertias or collisions are off; check \
+                         vehicle.initial_pose against the ground's heights and border, and \
+                         `skidlab params`"
+                    };
                     Ok(Box::new(UnsettledPlant {
                         name: kind.name(),
                         message: e.to_string(),
                         summary,
+                        hint,
                     }))
                 }
                 Err(e) => Err(Failure::Input(format!("error: {e}"))),
@@ -187,6 +200,8 @@ struct UnsettledPlant {
     message: String,
     /// Its one-line reason (`height change 35 m beyond ±0.5 m`).
     summary: String,
+    /// Where to look: the ground under the start, or (on level ground) the robot.
+    hint: &'static str,
 }
 
 impl Plant for UnsettledPlant {
@@ -209,10 +224,8 @@ impl Plant for UnsettledPlant {
     fn start_failure(&self) -> Option<(String, String)> {
         Some((
             format!(
-                "{} (while the vehicle was placed on the ground before t = 0: the ground under \
-                 its start is steeper, higher or lower than it can stand on; check \
-                 vehicle.initial_pose against the ground's heights and border)",
-                self.message
+                "{} (while the vehicle was placed on the ground before t = 0: {})",
+                self.message, self.hint
             ),
             format!(
                 "the vehicle did not settle on its ground before t = 0: {}",

@@ -203,6 +203,10 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
                 // Name the likely cause: another separator, or an empty cell.
                 let hint = if cell.is_empty() {
                     " (an empty cell: a doubled separator?)"
+                } else if cell.contains('#') {
+                    " (a comment is a line of its own, starting with `#`)"
+                } else if cell.contains([';', ',']) {
+                    " (a decimal comma? numbers are written with a decimal point: 0.5, not 0,5)"
                 } else if rows == 0 && cell.chars().any(char::is_alphabetic) {
                     " (a header row? start it with `#`, as a comment)"
                 } else if cell.split_whitespace().nth(1).is_some() {
@@ -580,6 +584,8 @@ mod tests {
             ("x,y\n1,2\n", "a header row? start it with `#`"),
             ("1,,2\n", "an empty cell"),
             ("1,2 3\n", "one separator per file"),
+            ("0,5;1,5\n", "a decimal comma?"),
+            ("1,2 # row\n", "a comment is a line of its own"),
             // A control character is shown escaped, not echoed.
             ("1,\u{7}\n", "`\\u{7}` is not a number"),
         ];
