@@ -142,7 +142,11 @@ impl fmt::Display for ExecFailure {
             ExecFailure::Config(s) => write!(f, "bad configuration: {s}"),
             ExecFailure::Spawn(s) => write!(f, "cannot start it: {s}"),
             ExecFailure::Exited => write!(f, "it exited or closed its stdout"),
-            ExecFailure::Timeout(s) => write!(f, "no reply within {s} s (timeout)"),
+            ExecFailure::Timeout(s) => write!(
+                f,
+                "no reply within {s} s (timeout; a reply written but not flushed never arrives: \
+                 flush stdout after each line, e.g. Python's print(..., flush=True))"
+            ),
             ExecFailure::Protocol(s) => write!(f, "bad reply: {s}"),
             ExecFailure::Io(s) => write!(f, "pipe error: {s}"),
         }
@@ -1075,6 +1079,8 @@ impl ExecController {
         if failure == ExecFailure::Exited {
             self.wait_exit(Duration::from_millis(500));
         }
+        // Killed here: its status is skidlab's SIGKILL, not something it did.
+        let killed_here = self.exited.is_none();
         self.kill();
         self.stdin = None;
         // Let the stderr reader drain what the child wrote before it died.
@@ -1089,7 +1095,11 @@ impl ExecController {
             } else {
                 (!self.reply.is_empty()).then(|| quote(&self.reply))
             },
-            status: self.exited.map(skidlab_core::process::describe_status),
+            status: if killed_here {
+                Some("skidlab stopped it (SIGKILL)".into())
+            } else {
+                self.exited.map(skidlab_core::process::describe_status)
+            },
             stderr_tail: self.stderr_tail(),
         }));
         self.probe.set(e.to_string());

@@ -62,7 +62,7 @@ fn a_hang_times_out_within_the_timeout_and_a_margin() {
     assert_eq!(e.failure, ExecFailure::Timeout(timeout_s));
     assert!(msg.contains("no reply within 0.4 s"), "{msg}");
     assert!(msg.contains("about to hang"), "{msg}");
-    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+    assert_eq!(e.status.as_deref(), Some("skidlab stopped it (SIGKILL)"));
     // Samples 0..2 take milliseconds; the kill, the reap and the stderr drain (bounded at
     // 0.5 s, immediate once the child is dead) a few more. 1.5 s of margin covers a loaded
     // machine; a missing timeout would wait the 600 s sleep.
@@ -88,7 +88,7 @@ fn garbage_is_quoted() {
         msg.contains("it answered:  tau_l = 1.0, tau_r = 2.0"),
         "{msg}"
     );
-    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+    assert_eq!(e.status.as_deref(), Some("skidlab stopped it (SIGKILL)"));
 }
 
 #[test]
@@ -181,7 +181,7 @@ fn a_child_that_never_reads_times_out() {
     let t0 = Instant::now();
     let e = spawn(&cfg, &h).expect_err("blocked");
     assert_eq!(e.failure, ExecFailure::Timeout(0.3), "{e}");
-    assert_eq!(e.status.as_deref(), Some("killed by signal 9"));
+    assert_eq!(e.status.as_deref(), Some("skidlab stopped it (SIGKILL)"));
     // poll(2) wakes at the deadline; the kill and reap take milliseconds.
     assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
     assert!(

@@ -357,6 +357,29 @@ pub(crate) fn derive(
             cx.warn(Some(*p), m.clone());
         }
     }
+    // `${...}` or `$(...)` left in a name: a xacro file read without expanding it.
+    let names = robot
+        .links
+        .iter()
+        .map(|l| (&l.name, "link"))
+        .chain(robot.joints.iter().map(|j| (&j.name, "joint")));
+    if let Some((n, what)) = names
+        .into_iter()
+        .find(|(n, _)| n.contains("${") || n.contains("$("))
+    {
+        let at = if what == "link" {
+            cx.link_pos(n)
+        } else {
+            cx.joint_pos(n)
+        };
+        cx.warn(
+            at,
+            format!(
+                "{what} `{n}` holds a xacro expression: the file looks like xacro that was not \
+                 expanded (skidlab expands a `.xacro` file, or one with `<xacro:` elements)"
+            ),
+        );
+    }
     if let Some(r) = opts.wheel_radius_m
         && !(r.is_finite() && r > 0.0 && r <= MAX_WHEEL_RADIUS_M)
     {
@@ -625,6 +648,23 @@ pub(crate) fn link_shapes(
                         let (lo, hi) = bounds(&v);
                         let centre = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
                         let size = [0, 1, 2].map(|k| hi[k] - lo[k]);
+                        // A mesh with no extent in two directions (a truncated file, points
+                        // on a line) is no shape: said, and left out.
+                        if size.iter().filter(|&&d| d <= 0.0).count() >= 2 {
+                            let at = cx.link_pos(&link.name);
+                            cx.warn(
+                                at,
+                                format!(
+                                    "collision mesh `{filename}` of link `{}` was read, but its \
+                                     {} vertices span {} m: no shape (a truncated or degenerate \
+                                     mesh); the link gets no collision shape for it",
+                                    link.name,
+                                    v.len(),
+                                    skidlab_core::num::short_list(&size)
+                                ),
+                            );
+                            continue;
+                        }
                         out.push(Shape {
                             link: link.name.clone(),
                             kind: ShapeKind::MeshBounds {

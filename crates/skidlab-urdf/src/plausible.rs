@@ -94,11 +94,17 @@ pub(crate) fn check(
                 cx.pos_of_link(&link.name),
                 format!(
                     "link `{}`: {} kg with a moment of inertia of {} kg m^2 has a radius \
-                     of gyration of {k:.3} m, far beyond its size ({size:.3} m, from {from}); \
+                     of gyration of {} m, far beyond its size ({size:.3} m, from {from}); \
                      the value is used as written",
                     link.name,
                     skidlab_core::num::rounded(lump.m, 6),
-                    skidlab_core::num::rounded(i_max, 6)
+                    skidlab_core::num::rounded(i_max, 6),
+                    // Three decimals, as ever; an absurd value (1e100 m) in e notation.
+                    if k < 1e15 {
+                        format!("{k:.3}")
+                    } else {
+                        skidlab_core::num::short(k)
+                    }
                 ),
             ));
         }

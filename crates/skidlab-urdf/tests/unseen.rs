@@ -337,3 +337,36 @@ fn wheel_joint_limits_that_ros_would_apply_are_warned() {
     );
     assert!(warning(&v, "effort=\"-5\"").is_some(), "{:?}", v.warnings);
 }
+
+#[test]
+fn leftovers_and_absurd_values_are_said_plainly() {
+    // A `${...}` in a name: xacro that was not expanded.
+    let text = plain().replace("fl_wheel_link", "${prefix}fl_wheel_link");
+    let v = parse(&text).expect("loads");
+    assert!(
+        warning(&v, "holds a xacro expression").is_some_and(|w| w.contains("${prefix}")),
+        "{:?}",
+        v.warnings
+    );
+    // An absurd inertia's radius of gyration in e notation, not 100 digits.
+    let absurd = CHASSIS.replace("izz=\"0.63\"", "izz=\"1e200\"");
+    let v = parse(&robot(&absurd, CYLINDER, "", "")).expect("loads");
+    let w = warning(&v, "radius of gyration").expect("warned");
+    assert!(w.contains("e99 m") && w.len() < 400, "{w}");
+    // A chassis mesh whose vertices have no extent is no shape: said, and left out.
+    let dir = std::env::temp_dir().join(format!("skidlab-degenerate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(
+        dir.join("flat.stl"),
+        "solid d\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 0 0\nvertex 0 0 0\nendloop\nendfacet\nendsolid d\n",
+    )
+    .expect("stl");
+    let text = plain().replace(
+        "<collision><origin xyz=\"0 0 0.08\"/><geometry><box size=\"0.5 0.36 0.12\"/></geometry></collision>",
+        "<collision><geometry><mesh filename=\"flat.stl\"/></geometry></collision>",
+    );
+    let (_, v) = parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet()).expect("loads");
+    assert!(v.chassis.shapes.is_empty(), "{:?}", v.chassis.shapes);
+    assert!(warning(&v, "no shape (a truncated or degenerate mesh)").is_some());
+    let _ = std::fs::remove_dir_all(&dir);
+}
