@@ -122,15 +122,49 @@ pub fn read_input_text(path: &Path, limit: u64) -> Result<String, InputError> {
     String::from_utf8(read_input(path, limit)?).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();
-        // The valid prefix is UTF-8: count lines and characters in it.
-        let before = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let (line, column) = utf8_place(bytes, at);
         InputError::NotUtf8 {
             byte: bytes[at],
-            line: before.matches('\n').count() + 1,
-            column: before[line_start..].chars().count() + 1,
+            line,
+            column,
         }
     })
+}
+
+/// Line and column (1-based, in characters) of byte `at`, the first that is not UTF-8.
+pub fn utf8_place(bytes: &[u8], at: usize) -> (usize, usize) {
+    // The valid prefix is UTF-8: count lines and characters in it.
+    let before = std::str::from_utf8(&bytes[..at.min(bytes.len())]).unwrap_or_default();
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (
+        before.matches('\n').count() + 1,
+        before[line_start..].chars().count() + 1,
+    )
+}
+
+/// The text of bytes that start with a UTF-16 byte-order mark (Windows editors write it):
+/// `None` without one; with one, the text or why it is not UTF-16.
+pub fn utf16_with_bom(bytes: &[u8]) -> Option<Result<String, String>> {
+    let (be, body) = match bytes {
+        [0xFF, 0xFE, body @ ..] => (false, body),
+        [0xFE, 0xFF, body @ ..] => (true, body),
+        _ => return None,
+    };
+    let bad = || "the file starts with a UTF-16 byte-order mark but is not UTF-16 text".to_owned();
+    if body.len() % 2 != 0 {
+        return Some(Err(bad()));
+    }
+    let units: Vec<u16> = body
+        .chunks_exact(2)
+        .map(|c| {
+            if be {
+                u16::from_be_bytes([c[0], c[1]])
+            } else {
+                u16::from_le_bytes([c[0], c[1]])
+            }
+        })
+        .collect();
+    Some(String::from_utf16(&units).map_err(|_| bad()))
 }
 
 #[cfg(test)]

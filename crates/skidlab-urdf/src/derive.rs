@@ -769,7 +769,7 @@ fn finish(
         });
     }
     let chassis = drop_grounded_shapes(&mut cx, chassis, &wheels);
-    crate::plausible::check(&mut cx, &chassis, &wheels, radius);
+    crate::plausible::check(&mut cx, &wheels, radius, m);
     Ok(Vehicle {
         name: cx.robot.name.clone(),
         source: path,
@@ -811,13 +811,7 @@ fn check_units(path: &str, wheels: &[WheelInfo; 4], radius_m: f64) -> Result<(),
             ),
         });
     }
-    let span = |k: usize| {
-        let v: Vec<f64> = wheels.iter().map(|w| w.contact_in_base_m[k]).collect();
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        hi - lo
-    };
-    let (length, width) = (span(0), span(1));
+    let (length, width) = (contact_span_m(wheels, 0), contact_span_m(wheels, 1));
     if length.max(width) > MAX_VEHICLE_SIZE_M {
         return Err(UrdfError::Implausible {
             path: path.to_owned(),
@@ -830,6 +824,13 @@ fn check_units(path: &str, wheels: &[WheelInfo; 4], radius_m: f64) -> Result<(),
         });
     }
     Ok(())
+}
+
+/// How far the wheels' contact points spread along base axis `k` (0: x, the wheelbase; 1: y,
+/// the track) [m].
+pub(crate) fn contact_span_m(wheels: &[WheelInfo; 4], k: usize) -> f64 {
+    let v = wheels.iter().map(|w| w.contact_in_base_m[k]);
+    v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
 }
 
 /// How far above the wheels' contact plane a chassis shape must stay [m]: closer, it is taken

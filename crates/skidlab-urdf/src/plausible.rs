@@ -5,7 +5,7 @@ use urdf_rs::Geometry;
 
 use crate::derive::Context;
 use crate::frame::{apply, dot, norm};
-use crate::vehicle::{RigidPart, WheelInfo};
+use crate::vehicle::WheelInfo;
 
 /// A radius of gyration above this multiple of the link's size draws a warning.
 const GYRATION_FACTOR: f64 = 2.0;
@@ -41,12 +41,7 @@ fn link_size_m(link: &urdf_rs::Link) -> Option<f64> {
 }
 
 /// Adds the plausibility warnings to the context.
-pub(crate) fn check(
-    cx: &mut Context<'_>,
-    chassis: &RigidPart,
-    wheels: &[WheelInfo; 4],
-    radius_m: f64,
-) {
+pub(crate) fn check(cx: &mut Context<'_>, wheels: &[WheelInfo; 4], radius_m: f64, mass_kg: f64) {
     let mut out = Vec::new();
     // Vehicle size: the farthest wheel contact from the chassis origin, plus the radius.
     let vehicle_size = wheels
@@ -134,13 +129,9 @@ pub(crate) fn check(
             ));
         }
     }
-    let mass_kg = wheels.iter().map(|w| w.part.mass_kg).sum::<f64>() + chassis.mass_kg;
-    let extent = |k: usize| {
-        let v = wheels.iter().map(|w| w.contact_in_base_m[k]);
-        v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
-    };
+    let span = |k| crate::derive::contact_span_m(wheels, k);
     let width_m = wheels.iter().map(|w| w.width_m).fold(0.0, f64::max);
-    let area_m2 = (extent(0) + 2.0 * radius_m) * (extent(1) + width_m);
+    let area_m2 = (span(0) + 2.0 * radius_m) * (span(1) + width_m);
     if area_m2 > 0.0 && mass_kg / area_m2 > MAX_FOOTPRINT_LOAD_KG_M2 {
         out.push((
             None,

@@ -510,23 +510,8 @@ pub fn read_limited(path: &Path) -> Result<String, UrdfError> {
 /// (Windows editors write it); or the ISO-8859-1 / Windows-1252 that its XML declaration
 /// names. Anything else is refused with the line, column and byte, and how to convert it.
 fn decode_text(buf: Vec<u8>) -> Result<String, String> {
-    let utf16 = |be: bool, body: &[u8]| {
-        let units: Vec<u16> = body
-            .chunks(2)
-            .map(|c| match (c, be) {
-                ([a, b], true) => u16::from_be_bytes([*a, *b]),
-                ([a, b], false) => u16::from_le_bytes([*a, *b]),
-                _ => 0xFFFD,
-            })
-            .collect();
-        String::from_utf16(&units).map_err(|_| {
-            "the file starts with a UTF-16 byte-order mark but is not UTF-16 text".to_owned()
-        })
-    };
-    match buf.as_slice() {
-        [0xFF, 0xFE, body @ ..] => return utf16(false, body),
-        [0xFE, 0xFF, body @ ..] => return utf16(true, body),
-        _ => {}
+    if let Some(text) = skidlab_core::io::utf16_with_bom(&buf) {
+        return text;
     }
     let bad = match String::from_utf8(buf) {
         Ok(t) => return Ok(t),
@@ -551,13 +536,7 @@ fn decode_text(buf: Vec<u8>) -> Result<String, String> {
         }
         _ => {}
     }
-    let line = buf[..at].iter().filter(|&&b| b == b'\n').count() + 1;
-    let col = at
-        - buf[..at]
-            .iter()
-            .rposition(|&b| b == b'\n')
-            .map_or(0, |p| p + 1)
-        + 1;
+    let (line, col) = skidlab_core::io::utf8_place(&buf, at);
     let enc = declared.unwrap_or_else(|| "ISO-8859-1".into());
     Err(format!(
         "the file is not UTF-8 text (byte 0x{:02X} at line {line}, column {col}); if it is in \

@@ -25,11 +25,7 @@ impl RunSpec {
                 Ok(p) => Ok(Box::new(p)),
                 // A vehicle that does not settle on its ground is this run's result (reported
                 // with its diagnostic, the other runs go on), not the command's failure.
-                Err(e @ skidlab_physics::BuildError::Settle(_)) => {
-                    let summary = match &e {
-                        skidlab_physics::BuildError::Settle(p) => p.summary(),
-                        _ => String::new(),
-                    };
+                Err(skidlab_physics::BuildError::Settle(p)) => {
                     // On level ground the vehicle itself is the suspect.
                     let hint = if self.terrain_map.ground.is_plane()
                         && self.terrain_map.slope.angle_rad == 0.0
@@ -44,12 +40,12 @@ impl RunSpec {
                     };
                     Ok(Box::new(UnsettledPlant {
                         name: kind.name(),
-                        message: e.to_string(),
-                        summary,
+                        summary: p.summary(),
+                        message: skidlab_physics::BuildError::Settle(p).to_string(),
                         hint,
                     }))
                 }
-                Err(e) => Err(Failure::Input(format!("error: {e}"))),
+                Err(e) => Err(e.into()),
             },
         }
     }
@@ -79,10 +75,7 @@ impl RunSpec {
         &self,
         drive: skidlab_physics::DriveMode,
     ) -> Result<skidlab_physics::RapierPlant, Failure> {
-        self.build_rapier(drive).map_err(|e| match e {
-            skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
-            _ => Failure::Input(format!("error: {e}")),
-        })
+        self.build_rapier(drive).map_err(Failure::from)
     }
 
     /// [`Self::make_rapier`] with the plant's own error.

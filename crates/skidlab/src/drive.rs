@@ -315,10 +315,7 @@ pub fn drive_on_slope(
     // A vehicle that does not settle is a runtime failure (exit 1), as in `run`; a plant that
     // cannot be built from its options is bad input.
     let mut plant = RapierPlant::from_vehicle(vehicle, map, PlanarPose::new(0.0, 0.0, 0.0), opts)
-        .map_err(|e| match e {
-        skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
-        _ => Failure::Input(format!("error: {e}")),
-    })?;
+        .map_err(Failure::from)?;
     let p = plant.vehicle().params;
     let terrain = TerrainParams::new(material.mu, material.f_r, eps_sgn_m_s)
         .map_err(|e| Failure::Input(format!("error: {e}")))?;

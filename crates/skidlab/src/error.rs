@@ -38,6 +38,16 @@ impl From<skidlab_urdf::UrdfError> for Failure {
     }
 }
 
+impl From<skidlab_physics::BuildError> for Failure {
+    fn from(e: skidlab_physics::BuildError) -> Self {
+        match e {
+            // A vehicle that does not settle: found by simulating, exit 1 as a run's failure.
+            skidlab_physics::BuildError::Settle(_) => Failure::Runtime(format!("error: {e}")),
+            _ => Failure::Input(format!("error: {e}")),
+        }
+    }
+}
+
 /// A number as people read it in a message (`1e308`, not 309 digits): the one formatting of
 /// numbers in messages, [`skidlab_core::num::short`].
 pub use skidlab_core::num::short;

@@ -127,26 +127,8 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
 /// A CSV file's text: UTF-8 (a byte that is not, in a comment, is replaced and harms
 /// nothing; in a number it fails to parse, with its line), or UTF-16 with its byte-order mark.
 fn csv_text(bytes: &[u8]) -> Result<String, String> {
-    let utf16 = |be: bool, body: &[u8]| {
-        let units: Vec<u16> = body
-            .chunks_exact(2)
-            .map(|c| {
-                if be {
-                    u16::from_be_bytes([c[0], c[1]])
-                } else {
-                    u16::from_le_bytes([c[0], c[1]])
-                }
-            })
-            .collect();
-        String::from_utf16(&units).map_err(|_| {
-            "the file starts with a UTF-16 byte-order mark but is not UTF-16 text".to_string()
-        })
-    };
-    match bytes {
-        [0xFF, 0xFE, body @ ..] => utf16(false, body),
-        [0xFE, 0xFF, body @ ..] => utf16(true, body),
-        _ => Ok(String::from_utf8_lossy(bytes).into_owned()),
-    }
+    skidlab_core::io::utf16_with_bom(bytes)
+        .unwrap_or_else(|| Ok(String::from_utf8_lossy(bytes).into_owned()))
 }
 
 /// The cells of one CSV line: separated by commas; in a line without a comma, by semicolons;
