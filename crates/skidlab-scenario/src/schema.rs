@@ -997,38 +997,68 @@ impl Scenario {
         d
     }
 
+    /// A diagnostic at `key` unless `ok`: "`name` = v must be `what`", named after the key.
+    fn require(
+        &self,
+        d: &mut Vec<Diagnostic>,
+        key: &[&str],
+        name: &str,
+        v: f64,
+        ok: bool,
+        what: &str,
+    ) {
+        if !ok {
+            d.push(self.diag_at(key, format!("{name} = {} must be {what}", short(v))));
+        }
+    }
+
+    /// A list of kinds (plants, controllers) that must name at least one and none twice.
+    fn kind_list<T: PartialEq + std::fmt::Display>(
+        &self,
+        d: &mut Vec<Diagnostic>,
+        key: &[&str],
+        list: &[T],
+        valid: &[&str],
+        what: &str,
+    ) {
+        let name = key_name(key);
+        if list.is_empty() {
+            let valid = valid.join(", ");
+            let message = format!("{name} is empty: expected one or more of {valid}");
+            d.push(self.diag_at(key, message));
+        }
+        if let Some(k) = repeated(list) {
+            let message = format!("{name} lists `{k}` more than once: each {what} runs once");
+            d.push(self.diag_at(key, message));
+        }
+    }
+
     /// A value that must be a finite number > 0.
-    fn pos(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            d.push(self.diag_at(
-                key,
-                format!("{name} = {} must be a finite number > 0", short(v)),
-            ));
+    fn pos(&self, d: &mut Vec<Diagnostic>, key: &[&str], v: f64) {
+        let ok = v.is_finite() && v > 0.0;
+        self.require(d, key, &key_name(key), v, ok, "a finite number > 0");
+    }
+
+    /// Every entry of an array that must be finite and > 0 (named "`key` entry").
+    fn pos_each(&self, d: &mut Vec<Diagnostic>, key: &[&str], vs: &[f64]) {
+        let name = format!("{} entry", key_name(key));
+        for &v in vs {
+            let ok = v.is_finite() && v > 0.0;
+            self.require(d, key, &name, v, ok, "a finite number > 0");
         }
     }
 
     /// A value that must be a finite number >= 0.
-    fn nonneg(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            d.push(self.diag_at(
-                key,
-                format!("{name} = {} must be a finite number >= 0", short(v)),
-            ));
-        }
+    fn nonneg(&self, d: &mut Vec<Diagnostic>, key: &[&str], v: f64) {
+        let ok = v.is_finite() && v >= 0.0;
+        self.require(d, key, &key_name(key), v, ok, "a finite number >= 0");
     }
 
     /// A friction coefficient: finite, >= 0 and at most [`MAX_MU`].
-    fn mu(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, v: f64) {
-        if !(v.is_finite() && (0.0..=MAX_MU).contains(&v)) {
-            d.push(self.diag_at(
-                key,
-                format!(
-                    "{name} = {} must be a friction coefficient in [0, {}]",
-                    short(v),
-                    short(MAX_MU)
-                ),
-            ));
-        }
+    fn mu(&self, d: &mut Vec<Diagnostic>, key: &[&str], v: f64) {
+        let ok = v.is_finite() && (0.0..=MAX_MU).contains(&v);
+        let what = format!("a friction coefficient in [0, {}]", short(MAX_MU));
+        self.require(d, key, &key_name(key), v, ok, &what);
     }
 
     /// Fixed-size arrays must have exactly their size (serde reads the first N entries of a
@@ -1101,12 +1131,7 @@ impl Scenario {
             }
         }
         if let Some(r) = v.wheel_radius_m {
-            self.pos(
-                d,
-                &["vehicle", "wheel_radius_m"],
-                "vehicle.wheel_radius_m",
-                r,
-            );
+            self.pos(d, &["vehicle", "wheel_radius_m"], r);
             let max = skidlab_core::params::MAX_WHEEL_RADIUS_M;
             if r.is_finite() && r > max {
                 d.push(self.diag_at(
@@ -1149,17 +1174,12 @@ impl Scenario {
             ));
         }
         if let Some(mu) = t.mu {
-            self.mu(d, &["terrain", "mu"], "terrain.mu", mu);
+            self.mu(d, &["terrain", "mu"], mu);
         }
         if let Some(f) = t.f_r {
-            self.nonneg(d, &["terrain", "f_r"], "terrain.f_r", f);
+            self.nonneg(d, &["terrain", "f_r"], f);
         }
-        self.pos(
-            d,
-            &["terrain", "eps_sgn_m_s"],
-            "terrain.eps_sgn_m_s",
-            t.eps_sgn_m_s,
-        );
+        self.pos(d, &["terrain", "eps_sgn_m_s"], t.eps_sgn_m_s);
         if let Some(sl) = &t.slope {
             if !(sl.angle_deg.is_finite() && (0.0..=45.0).contains(&sl.angle_deg)) {
                 d.push(self.diag_at(
@@ -1451,12 +1471,10 @@ impl Scenario {
                 ));
             }
             if let Some(mu) = r.mu {
-                let name = format!("terrain.regions[{i}].mu");
-                self.mu(d, &keyref(&key("mu")), &name, mu);
+                self.mu(d, &keyref(&key("mu")), mu);
             }
             if let Some(f) = r.f_r {
-                let name = format!("terrain.regions[{i}].f_r");
-                self.nonneg(d, &keyref(&key("f_r")), &name, f);
+                self.nonneg(d, &keyref(&key("f_r")), f);
             }
             let rect = [r.x_min_m, r.x_max_m, r.y_min_m, r.y_max_m];
             match (&r.polygon_m, rect.iter().all(|v| v.is_some()), rect.iter().any(|v| v.is_some())) {
@@ -1477,7 +1495,8 @@ impl Scenario {
     }
 
     /// `n = T_s / step` sub-steps per sample: a whole number in 1..=MAX_SUBSTEPS_PER_SAMPLE.
-    fn check_substeps(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, step: f64) {
+    fn check_substeps(&self, d: &mut Vec<Diagnostic>, key: &[&str], step: f64) {
+        let name = key_name(key);
         let ts = self.spec.sim.sample_period_s;
         if !(step > 0.0 && step.is_finite() && ts > 0.0 && ts.is_finite()) {
             return;
@@ -1508,31 +1527,11 @@ impl Scenario {
 
     fn check_sim(&self, d: &mut Vec<Diagnostic>) {
         let m = &self.spec.sim;
-        self.pos(d, &["sim", "duration_s"], "sim.duration_s", m.duration_s);
-        self.pos(
-            d,
-            &["sim", "sample_period_s"],
-            "sim.sample_period_s",
-            m.sample_period_s,
-        );
-        self.pos(
-            d,
-            &["sim", "plant_step_s"],
-            "sim.plant_step_s",
-            m.plant_step_s,
-        );
-        self.pos(
-            d,
-            &["sim", "max_speed_m_s"],
-            "sim.max_speed_m_s",
-            m.max_speed_m_s,
-        );
-        self.check_substeps(
-            d,
-            &["sim", "plant_step_s"],
-            "sim.plant_step_s",
-            m.plant_step_s,
-        );
+        self.pos(d, &["sim", "duration_s"], m.duration_s);
+        self.pos(d, &["sim", "sample_period_s"], m.sample_period_s);
+        self.pos(d, &["sim", "plant_step_s"], m.plant_step_s);
+        self.pos(d, &["sim", "max_speed_m_s"], m.max_speed_m_s);
+        self.check_substeps(d, &["sim", "plant_step_s"], m.plant_step_s);
         let (dur, ts) = (m.duration_s, m.sample_period_s);
         if dur.is_finite() && dur > 0.0 && ts.is_finite() && ts > 0.0 {
             if dur / ts + 1e-9 < 1.0 {
@@ -1562,27 +1561,13 @@ impl Scenario {
             ));
         }
         if m.integrator == IntegratorKind::Dopri5 {
-            self.pos(d, &["sim", "rtol"], "sim.rtol", m.rtol);
-            self.pos(d, &["sim", "atol"], "sim.atol", m.atol);
+            self.pos(d, &["sim", "rtol"], m.rtol);
+            self.pos(d, &["sim", "atol"], m.atol);
         }
         if let Some(l) = m.torque_limit_nm {
-            self.pos(d, &["sim", "torque_limit_nm"], "sim.torque_limit_nm", l);
+            self.pos(d, &["sim", "torque_limit_nm"], l);
         }
-        if m.plants.is_empty() {
-            d.push(self.diag_at(
-                &["sim", "plants"],
-                format!(
-                    "sim.plants is empty: expected one or more of {}",
-                    PlantKind::NAMES.join(", ")
-                ),
-            ));
-        }
-        if let Some(p) = repeated(&m.plants) {
-            d.push(self.diag_at(
-                &["sim", "plants"],
-                format!("sim.plants lists `{p}` more than once: each plant runs once"),
-            ));
-        }
+        self.kind_list(d, &["sim", "plants"], &m.plants, PlantKind::NAMES, "plant");
     }
 
     fn check_trajectory(&self, d: &mut Vec<Diagnostic>) {
@@ -1593,12 +1578,7 @@ impl Scenario {
                 omega_rad_s,
                 phase_rad,
             } => {
-                self.pos(
-                    d,
-                    &["trajectory", "radius_m"],
-                    "trajectory.radius_m",
-                    *radius_m,
-                );
+                self.pos(d, &["trajectory", "radius_m"], *radius_m);
                 if !omega_rad_s.is_finite() || *omega_rad_s == 0.0 {
                     d.push(self.diag_at(
                         &["trajectory", "omega_rad_s"],
@@ -1625,18 +1605,8 @@ impl Scenario {
                 half_width_m,
                 omega_rad_s,
             } => {
-                self.pos(
-                    d,
-                    &["trajectory", "half_width_m"],
-                    "trajectory.half_width_m",
-                    *half_width_m,
-                );
-                self.pos(
-                    d,
-                    &["trajectory", "omega_rad_s"],
-                    "trajectory.omega_rad_s",
-                    *omega_rad_s,
-                );
+                self.pos(d, &["trajectory", "half_width_m"], *half_width_m);
+                self.pos(d, &["trajectory", "omega_rad_s"], *omega_rad_s);
                 if centre_m.iter().any(|v| !v.is_finite()) {
                     d.push(self.diag_at(
                         &["trajectory", "centre_m"],
@@ -1651,18 +1621,8 @@ impl Scenario {
                 t_start_s,
                 duration_s,
             } => {
-                self.pos(
-                    d,
-                    &["trajectory", "speed_m_s"],
-                    "trajectory.speed_m_s",
-                    *speed_m_s,
-                );
-                self.pos(
-                    d,
-                    &["trajectory", "duration_s"],
-                    "trajectory.duration_s",
-                    *duration_s,
-                );
+                self.pos(d, &["trajectory", "speed_m_s"], *speed_m_s);
+                self.pos(d, &["trajectory", "duration_s"], *duration_s);
                 if start_m
                     .iter()
                     .chain([offset_m, t_start_s])
@@ -1679,23 +1639,10 @@ impl Scenario {
 
     fn check_controller(&self, d: &mut Vec<Diagnostic>) {
         let c = &self.spec.controller;
-        if c.names.is_empty() {
-            d.push(self.diag_at(
-                &["controller", "names"],
-                format!(
-                    "controller.names is empty: expected one or more of {}",
-                    ControllerKind::NAMES.join(", ")
-                ),
-            ));
-        }
-        if let Some(n) = repeated(&c.names) {
-            d.push(self.diag_at(
-                &["controller", "names"],
-                format!("controller.names lists `{n}` more than once: each controller runs once"),
-            ));
-        }
+        let names = ControllerKind::NAMES;
+        self.kind_list(d, &["controller", "names"], &c.names, names, "controller");
         if let Some(d0) = c.d0_m {
-            self.pos(d, &["controller", "d0_m"], "controller.d0_m", d0);
+            self.pos(d, &["controller", "d0_m"], d0);
         }
         for (key, v) in [
             ("startup_timeout_s", c.exec.startup_timeout_s),
@@ -1712,12 +1659,7 @@ impl Scenario {
             }
         }
         if let Some(e) = c.eta1_min_m_s {
-            self.pos(
-                d,
-                &["controller", "eta1_min_m_s"],
-                "controller.eta1_min_m_s",
-                e,
-            );
+            self.pos(d, &["controller", "eta1_min_m_s"], e);
         }
         if c.k0.iter().any(|v| !v.is_finite()) {
             d.push(self.diag_at(
@@ -1730,69 +1672,34 @@ impl Scenario {
             ("f_r_belief_scale", c.f_r_belief_scale),
             ("heading_lipschitz", c.heading_lipschitz),
         ] {
-            self.pos(d, &["controller", k], &format!("controller.{k}"), v);
+            self.pos(d, &["controller", k], v);
         }
         // 0 disables the limit; NaN or a negative factor must not silently do the same.
         self.nonneg(
             d,
             &["controller", "traction_limit_factor"],
-            "controller.traction_limit_factor",
             c.traction_limit_factor,
         );
         let a = &c.adaptive;
         let key = |k| ["controller", "adaptive", k];
-        self.pos(d, &key("gamma"), "controller.adaptive.gamma", a.gamma);
-        self.nonneg(d, &key("sigma"), "controller.adaptive.sigma", a.sigma);
-        for q in a.q_diag {
-            self.pos(d, &key("q_diag"), "controller.adaptive.q_diag entry", q);
-        }
+        self.pos(d, &key("gamma"), a.gamma);
+        self.nonneg(d, &key("sigma"), a.sigma);
+        self.pos_each(d, &key("q_diag"), &a.q_diag);
     }
 
     fn check_estimator(&self, d: &mut Vec<Diagnostic>) {
         let e = &self.spec.estimator;
-        for v in e.k {
-            self.pos(d, &["estimator", "k"], "estimator.k entry", v);
-        }
-        for v in e.lipschitz {
-            self.pos(
-                d,
-                &["estimator", "lipschitz"],
-                "estimator.lipschitz entry",
-                v,
-            );
-        }
-        self.nonneg(
-            d,
-            &["estimator", "t2_star_s"],
-            "estimator.t2_star_s",
-            e.t2_star_s,
-        );
-        for v in e.levant_lambda {
-            let key = ["estimator", "levant_lambda"];
-            self.pos(d, &key, "estimator.levant_lambda entry", v);
-        }
-        self.pos(
-            d,
-            &["estimator", "levant_lipschitz"],
-            "estimator.levant_lipschitz",
-            e.levant_lipschitz,
-        );
+        self.pos_each(d, &["estimator", "k"], &e.k);
+        self.pos_each(d, &["estimator", "lipschitz"], &e.lipschitz);
+        self.nonneg(d, &["estimator", "t2_star_s"], e.t2_star_s);
+        self.pos_each(d, &["estimator", "levant_lambda"], &e.levant_lambda);
+        self.pos(d, &["estimator", "levant_lipschitz"], e.levant_lipschitz);
     }
 
     fn check_sensor(&self, d: &mut Vec<Diagnostic>) {
         let s = &self.spec.sensor;
-        self.nonneg(
-            d,
-            &["sensor", "sigma_pos_m"],
-            "sensor.sigma_pos_m",
-            s.sigma_pos_m,
-        );
-        self.nonneg(
-            d,
-            &["sensor", "sigma_theta_rad"],
-            "sensor.sigma_theta_rad",
-            s.sigma_theta_rad,
-        );
+        self.nonneg(d, &["sensor", "sigma_pos_m"], s.sigma_pos_m);
+        self.nonneg(d, &["sensor", "sigma_theta_rad"], s.sigma_theta_rad);
         if s.delay_samples > 100_000 {
             d.push(self.diag_at(
                 &["sensor", "delay_samples"],
@@ -1804,8 +1711,8 @@ impl Scenario {
     fn check_physics(&self, d: &mut Vec<Diagnostic>) {
         let p = &self.spec.physics;
         if let Some(dt) = p.dt_s {
-            self.pos(d, &["physics", "dt_s"], "physics.dt_s", dt);
-            self.check_substeps(d, &["physics", "dt_s"], "physics.dt_s", dt);
+            self.pos(d, &["physics", "dt_s"], dt);
+            self.check_substeps(d, &["physics", "dt_s"], dt);
         }
         if let Some(n) = p.solver_iterations
             && !(1..=1000).contains(&n)
@@ -1828,7 +1735,7 @@ impl Scenario {
             ("flat_ground_deg", v.flat_ground_deg),
         ] {
             if let Some(x) = val {
-                self.pos(d, &["validation", k], &format!("validation.{k}"), x);
+                self.pos(d, &["validation", k], x);
             }
         }
         if self.spec.outputs.timeseries_every == 0 {
@@ -1846,6 +1753,23 @@ fn repeated<T: PartialEq>(v: &[T]) -> Option<&T> {
         .enumerate()
         .find(|(i, x)| v[..*i].contains(x))
         .map(|(_, x)| x)
+}
+
+/// A key path as the messages write it: `terrain.regions[0].mu` for
+/// `["terrain", "regions", "0", "mu"]`.
+fn key_name(key: &[&str]) -> String {
+    let mut out = String::new();
+    for k in key {
+        if k.parse::<usize>().is_ok() {
+            out.push_str(&format!("[{k}]"));
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(k);
+        }
+    }
+    out
 }
 
 fn keyref(v: &[String]) -> Vec<&str> {
