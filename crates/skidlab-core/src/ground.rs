@@ -577,7 +577,8 @@ pub struct FrictionRaster {
 }
 
 impl FrictionRaster {
-    /// A raster; μ in [0, [`MAX_RASTER_MU`]], f_r finite and >= 0, same size for both.
+    /// A raster; μ in [0, [`MAX_RASTER_MU`]], f_r in [0, [`crate::terrain::MAX_F_R`]], same size
+    /// for both.
     pub fn new(
         origin_m: [f64; 2],
         cell_m: f64,
@@ -617,6 +618,16 @@ impl FrictionRaster {
                 return err(format!(
                     "f_r = {} at cell ({i}, {j}) must be a finite number >= 0",
                     crate::num::short(v)
+                ));
+            }
+            let f_max = crate::terrain::MAX_F_R;
+            if let Some((v, i, j)) = first_refused(f, nx, |v| v <= f_max) {
+                return err(format!(
+                    "f_r = {} at cell ({i}, {j}) is above {}: a rolling resistance larger than \
+                     the wheel's load (real grounds are below about 0.3; is it a percentage? \
+                     `f_r_scale = 0.01` reads it as one)",
+                    crate::num::short(v),
+                    crate::num::short(f_max)
                 ));
             }
         }

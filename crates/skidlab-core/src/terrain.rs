@@ -14,6 +14,11 @@ pub struct Material {
     pub f_r: f64,
 }
 
+/// Largest rolling-resistance coefficient f_r of a terrain, region or raster cell: a
+/// resistance as large as the wheel's load. Real grounds are below about 0.3 (Wong's tables:
+/// loose sand); a larger value is most likely a percentage or a μ.
+pub const MAX_F_R: f64 = 1.0;
+
 /// Terrain presets. μ is the Coulomb coefficient of a rubber wheel sliding sideways, f_r the
 /// rolling-resistance coefficient of a small pneumatic/solid robot wheel. Representative values
 /// inside the ranges tabulated by J. Y. Wong, *Theory of Ground Vehicles* (4th ed., Wiley 2008,

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use skidlab_core::num::{short, short_list};
+use skidlab_core::terrain::MAX_F_R;
 use skidlab_core::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
     IntegratorKind, Material, PlantKind, Trajectory, WheelContact,
@@ -1054,6 +1055,19 @@ impl Scenario {
         self.require(d, key, &key_name(key), v, ok, "a finite number >= 0");
     }
 
+    /// A rolling-resistance coefficient: finite, >= 0 and at most [`MAX_F_R`].
+    fn f_r(&self, d: &mut Vec<Diagnostic>, key: &[&str], v: f64) {
+        self.nonneg(d, key, v);
+        if v.is_finite() && v > MAX_F_R {
+            let what = format!(
+                "at most {} (a resistance as large as the wheel's load; real grounds are below \
+                 about 0.3: is it a percentage?)",
+                short(MAX_F_R)
+            );
+            self.require(d, key, &key_name(key), v, false, &what);
+        }
+    }
+
     /// A friction coefficient: finite, >= 0 and at most [`MAX_MU`].
     fn mu(&self, d: &mut Vec<Diagnostic>, key: &[&str], v: f64) {
         let ok = v.is_finite() && (0.0..=MAX_MU).contains(&v);
@@ -1177,7 +1191,7 @@ impl Scenario {
             self.mu(d, &["terrain", "mu"], mu);
         }
         if let Some(f) = t.f_r {
-            self.nonneg(d, &["terrain", "f_r"], f);
+            self.f_r(d, &["terrain", "f_r"], f);
         }
         self.pos(d, &["terrain", "eps_sgn_m_s"], t.eps_sgn_m_s);
         if let Some(sl) = &t.slope {
@@ -1474,7 +1488,7 @@ impl Scenario {
                 self.mu(d, &keyref(&key("mu")), mu);
             }
             if let Some(f) = r.f_r {
-                self.nonneg(d, &keyref(&key("f_r")), f);
+                self.f_r(d, &keyref(&key("f_r")), f);
             }
             let rect = [r.x_min_m, r.x_max_m, r.y_min_m, r.y_max_m];
             match (&r.polygon_m, rect.iter().all(|v| v.is_some()), rect.iter().any(|v| v.is_some())) {

@@ -1,7 +1,8 @@
 //! `[terrain.ground]` and `[terrain.friction_map]` → [`Ground`] and [`FrictionRaster`]
-//! (issue 17): the rough surface generated, heightfield and raster files read (a grayscale PNG
-//! of 8 or 16 bits, or a CSV grid). Every problem is an input error pointing at the key, with
-//! the file, the field and the value; nothing here panics on a bad file.
+//! (issue 17): the rough surface generated, heightfield and raster files read (a grayscale
+//! PNG in any of the forms image tools save one in, or a CSV grid). Every problem is an input
+//! error pointing at the key, with the file, the field and the value; nothing here panics on a
+//! bad file.
 
 use std::path::Path;
 
@@ -30,6 +31,9 @@ pub struct DataGrid {
     pub rows: usize,
     /// Values, row after row from the north (index r × columns + c).
     pub values: Vec<f64>,
+    /// What the reader assumed about the file that the user should know (printed as a
+    /// warning naming the file).
+    pub warning: Option<String>,
 }
 
 impl DataGrid {
@@ -63,36 +67,43 @@ pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
     }
 }
 
+/// Reads a PNG heightfield or raster: grayscale of 1 to 16 bits, and the forms image tools
+/// save a grayscale picture in: with an alpha channel (every pixel opaque), as a palette, or as
+/// RGB with R = G = B. Values are divided by the largest value of their bit depth, except
+/// where an `sBIT` chunk says fewer bits are significant and no value uses the bits above
+/// them: a DEM written unshifted (a 12-bit value 0..4095 in a 16-bit sample), read as
+/// value / (2ⁿ − 1) with a warning.
 fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
+    use png::ColorType;
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-    decoder.set_transformations(png::Transformations::IDENTITY);
+    // EXPAND: palette to RGB(A), 1-, 2- and 4-bit grayscale to 8 bits (scaled), tRNS to alpha.
+    decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder
         .read_info()
         .map_err(|e| format!("not a readable PNG: {e}"))?;
     let info = reader.info();
     let (w, h) = (info.width as usize, info.height as usize);
-    let (color, depth) = (info.color_type, info.bit_depth);
-    if color != png::ColorType::Grayscale
-        || !matches!(depth, png::BitDepth::Eight | png::BitDepth::Sixteen)
-    {
-        let kind = match color {
-            png::ColorType::Grayscale => "grayscale",
-            png::ColorType::Rgb => "RGB",
-            png::ColorType::Indexed => "palette (indexed-colour)",
-            png::ColorType::GrayscaleAlpha => "grayscale with alpha",
-            png::ColorType::Rgba => "RGBA",
-        };
-        let bits = depth as u8;
-        let plural = if bits == 1 { "" } else { "s" };
-        return Err(format!(
-            "a {kind} PNG with {bits} bit{plural} per sample; expected 8- or 16-bit grayscale (save it as a grayscale PNG)"
-        ));
-    }
+    let (color, bits) = (info.color_type, info.bit_depth as u8);
+    // An alpha channel of the file (or a palette's transparency) may mark missing data; the
+    // tRNS colour of a grayscale or RGB file was ignored before EXPAND and still is.
+    let alpha_matters = matches!(
+        color,
+        ColorType::GrayscaleAlpha | ColorType::Rgba | ColorType::Indexed
+    );
+    let significant = match color {
+        ColorType::Grayscale | ColorType::GrayscaleAlpha => {
+            info.sbit.as_deref().and_then(|b| b.first().copied())
+        }
+        _ => None,
+    };
     if w.saturating_mul(h) > MAX_GRID_NODES {
         return Err(format!(
             "{w} × {h} pixels is above the limit of {MAX_GRID_NODES} pixels"
         ));
     }
+    let (out_color, out_depth) = reader.output_color_type();
+    let channels = out_color.samples();
+    let sixteen = out_depth == png::BitDepth::Sixteen;
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| format!("{w} × {h} pixels is too large to decode"))?;
@@ -102,25 +113,64 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
         .map_err(|e| format!("not a readable PNG: {e}"))?;
     let data = &buf[..frame.buffer_size()];
     let line = frame.line_size;
-    let sixteen = depth == png::BitDepth::Sixteen;
-    let mut values = Vec::with_capacity(w * h);
+    let full: u32 = if sixteen { 65535 } else { 255 };
+    let mut raw = Vec::with_capacity(w * h);
     for r in 0..h {
         let row = data
             .get(r * line..r * line + line)
             .ok_or_else(|| "the PNG's image data is shorter than its size".to_string())?;
-        for c in 0..w {
-            let v = if sixteen {
-                u16::from_be_bytes([row[2 * c], row[2 * c + 1]]) as f64 / 65535.0
+        let sample = |k: usize| -> u32 {
+            if sixteen {
+                u16::from_be_bytes([row[2 * k], row[2 * k + 1]]) as u32
             } else {
-                row[c] as f64 / 255.0
-            };
-            values.push(v);
+                row[k] as u32
+            }
+        };
+        for c in 0..w {
+            let s: Vec<u32> = (0..channels).map(|k| sample(c * channels + k)).collect();
+            if channels >= 3 && (s[1] != s[0] || s[2] != s[0]) {
+                return Err(format!(
+                    "a colour PNG: pixel (column {}, row {}) has R, G, B = {}, {}, {}; \
+                     expected grayscale (R = G = B; save it as a grayscale PNG)",
+                    c + 1,
+                    r + 1,
+                    s[0],
+                    s[1],
+                    s[2]
+                ));
+            }
+            if alpha_matters && channels % 2 == 0 && s[channels - 1] != full {
+                return Err(format!(
+                    "pixel (column {}, row {}) is not opaque (alpha {} of {full}): a \
+                     heightfield or raster has no missing values; fill the transparent pixels \
+                     (or save without alpha)",
+                    c + 1,
+                    r + 1,
+                    s[channels - 1]
+                ));
+            }
+            raw.push(s[0]);
+        }
+    }
+    let mut scale = full as f64;
+    let mut warning = None;
+    if let Some(n) = significant.filter(|&n| n >= 1 && n < bits) {
+        let top = (1u32 << n) - 1;
+        if raw.iter().all(|&v| v <= top) {
+            scale = top as f64;
+            warning = Some(format!(
+                "its sBIT chunk says {n} of its {bits} bits are significant and no value \
+                 exceeds {top}: read as {n}-bit values written unshifted (value / {top}), not \
+                 as {bits}-bit ones (value / {full}, {}× lower)",
+                skidlab_core::num::rounded(full as f64 / top as f64, 3)
+            ));
         }
     }
     Ok(DataGrid {
         columns: w,
         rows: h,
-        values,
+        values: raw.iter().map(|&v| v as f64 / scale).collect(),
+        warning,
     })
 }
 
@@ -209,6 +259,14 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
                     cell.chars().take(40).collect::<String>().escape_debug()
                 ));
             }
+            if NODATA_MARKERS.contains(&v) {
+                return Err(format!(
+                    "line {line_no}, column {}: `{cell}` is a nodata marker (as GIS exports \
+                     write a missing cell): a heightfield or raster has no missing values; \
+                     fill those cells (e.g. with their neighbours' mean) or crop them away",
+                    c + 1
+                ));
+            }
             values.push(v);
         }
         rows += 1;
@@ -221,10 +279,58 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
     if rows == 0 {
         return Err("no values (an empty grid)".into());
     }
+    if let Some(message) = point_list(columns, rows, &values) {
+        return Err(message);
+    }
     Ok(DataGrid {
         columns,
         rows,
         values,
+        warning: None,
+    })
+}
+
+/// Values GIS tools write for a missing cell: ESRI's and GDAL's −9999, the 16-bit
+/// −32768 / −32767, and the most negative f32.
+const NODATA_MARKERS: [f64; 4] = [-9999.0, -32768.0, -32767.0, -3.402_823_466_385_288_6e38];
+
+/// The message for an x, y, z point list (three values per row whose first two form a
+/// lattice, each point once, in rows or columns), which would otherwise read as a grid three
+/// nodes wide.
+fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
+    if columns != 3 || rows < 4 {
+        return None;
+    }
+    let distinct = |k: usize| {
+        let mut v: Vec<f64> = values.iter().skip(k).step_by(3).copied().collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.len()
+    };
+    let (nx, ny) = (distinct(0), distinct(1));
+    let mut xy: Vec<(u64, u64)> = values
+        .chunks_exact(3)
+        .map(|p| (p[0].to_bits(), p[1].to_bits()))
+        .collect();
+    xy.sort_unstable();
+    xy.dedup();
+    // In the order exports write them: one coordinate constant over runs of the other's count.
+    let runs = |k: usize, n: usize| {
+        let col: Vec<f64> = values.iter().skip(k).step_by(3).copied().collect();
+        col.chunks(n).all(|run| run.iter().all(|&v| v == run[0]))
+    };
+    let lattice = nx >= 2 && ny >= 2 && nx * ny == rows && xy.len() == rows;
+    (lattice && (runs(1, nx) || runs(0, ny))).then(|| {
+        format!(
+            "{rows} rows of 3 values whose first two form a {nx} × {ny} lattice: an x, y, z \
+             point list? A heightfield CSV is the grid itself, one row per y (north first), \
+             one value per x. Convert it with numpy: \
+             `python3 -c \"import numpy as n,sys; d=n.loadtxt(sys.argv[1],delimiter=','); \
+             x,y=n.unique(d[:,0]),n.unique(d[:,1]); g=n.zeros((len(y),len(x))); \
+             g[n.searchsorted(y,d[:,1]),n.searchsorted(x,d[:,0])]=d[:,2]; \
+             n.savetxt(sys.argv[2],g[::-1],delimiter=',')\" IN.csv OUT.csv` \
+             and set cell_m to the spacing of x"
+        )
     })
 }
 
@@ -438,6 +544,9 @@ fn heightfield_ground(
         .into()
     };
     let data = read_data_grid(&path).map_err(bad)?;
+    if let Some(w) = &data.warning {
+        crate::output::warn_once(&format!("terrain.ground.file = \"{file}\": {w}"));
+    }
     if data.columns < 2 || data.rows < 2 {
         return Err(bad(format!(
             "{} × {} values: a heightfield needs at least 2 × 2",
@@ -489,6 +598,10 @@ pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Fai
                 ),
             ))
         })?;
+        if let Some(w) = &g.warning {
+            let message = format!("terrain.friction_map.{field} = \"{file}\": {w}");
+            crate::output::warn_once(&message);
+        }
         for v in &mut g.values {
             *v *= scale;
         }
@@ -528,9 +641,14 @@ pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Fai
     )
     .map(Some)
     .map_err(|e| {
+        // The raster's messages start with the layer they are about.
+        let (field, file) = match &fm.f_r_file {
+            Some(f) if e.to_string().starts_with("f_r") => ("f_r_file", f),
+            _ => ("mu_file", &fm.mu_file),
+        };
         sc.error_at(
-            &key,
-            format!("terrain.friction_map.mu_file = \"{}\": {e}", fm.mu_file),
+            &["terrain", "friction_map", field],
+            format!("terrain.friction_map.{field} = \"{file}\": {e}"),
         )
         .into()
     })
@@ -604,6 +722,137 @@ mod tests {
         // A spreadsheet's byte-order mark is dropped.
         let g = read_csv("\u{feff}1,2\n3,4\n").expect("BOM");
         assert_eq!(g.values, vec![1.0, 2.0, 3.0, 4.0]);
+    }
+
+    /// A w × h PNG of `color` and `depth` with raw sample bytes `data`, an optional palette
+    /// and an optional sBIT chunk.
+    fn png_bytes(
+        (w, h): (u32, u32),
+        color: png::ColorType,
+        depth: png::BitDepth,
+        data: &[u8],
+        palette: Option<Vec<u8>>,
+        sbit: Option<&[u8]>,
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut e = png::Encoder::new(&mut out, w, h);
+            e.set_color(color);
+            e.set_depth(depth);
+            if let Some(p) = palette {
+                e.set_palette(p);
+            }
+            let mut wr = e.write_header().expect("header");
+            if let Some(b) = sbit {
+                wr.write_chunk(png::chunk::sBIT, b).expect("sBIT");
+            }
+            wr.write_image_data(data).expect("data");
+        }
+        out
+    }
+
+    #[test]
+    fn png_forms_of_a_grayscale_picture() {
+        use png::{BitDepth as D, ColorType as C};
+        let gray = [0u8, 51, 204, 255];
+        let want: Vec<f64> = gray.iter().map(|&v| v as f64 / 255.0).collect();
+        let read = |b: Vec<u8>| read_png(b).map(|g| (g.values, g.warning));
+        let plain = read(png_bytes((2, 2), C::Grayscale, D::Eight, &gray, None, None));
+        assert_eq!(plain, Ok((want.clone(), None)));
+        // Gray + alpha, every pixel opaque (GIMP's default export): the same values.
+        let ga: Vec<u8> = gray.iter().flat_map(|&v| [v, 255]).collect();
+        let b = png_bytes((2, 2), C::GrayscaleAlpha, D::Eight, &ga, None, None);
+        assert_eq!(read(b), Ok((want.clone(), None)));
+        // RGB with R = G = B, and a gray palette: the same values.
+        let rgb: Vec<u8> = gray.iter().flat_map(|&v| [v, v, v]).collect();
+        let b = png_bytes((2, 2), C::Rgb, D::Eight, &rgb, None, None);
+        assert_eq!(read(b), Ok((want.clone(), None)));
+        let pal: Vec<u8> = (0..=255u8).flat_map(|k| [k, k, k]).collect();
+        let b = png_bytes((2, 2), C::Indexed, D::Eight, &gray, Some(pal), None);
+        assert_eq!(read(b), Ok((want.clone(), None)));
+        // 4-bit grayscale: 0, 5, 10, 15 of 15 (two pixels per byte).
+        let b = png_bytes((2, 2), C::Grayscale, D::Four, &[0x05, 0xAF], None, None);
+        let v4: Vec<f64> = [0.0, 5.0, 10.0, 15.0].iter().map(|v| v / 15.0).collect();
+        assert_eq!(read(b), Ok((v4, None)));
+        // A transparent pixel, and a colour one, are refused with their place.
+        let mut ga_t = ga.clone();
+        ga_t[5] = 0;
+        let b = png_bytes((2, 2), C::GrayscaleAlpha, D::Eight, &ga_t, None, None);
+        let e = read(b).expect_err("transparent");
+        assert!(e.contains("pixel (column 1, row 2) is not opaque"), "{e}");
+        let mut rgb_c = rgb.clone();
+        rgb_c[10] = 7;
+        let e = read(png_bytes((2, 2), C::Rgb, D::Eight, &rgb_c, None, None)).expect_err("colour");
+        assert!(
+            e.contains("pixel (column 2, row 2) has R, G, B = 255, 7, 255"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn png_sbit_of_an_unshifted_dem() {
+        use png::{BitDepth as D, ColorType as C};
+        let be = |v: &[u16]| -> Vec<u8> { v.iter().flat_map(|x| x.to_be_bytes()).collect() };
+        // 12-bit values 0..4095 written as they are in 16-bit samples, sBIT 12: value / 4095.
+        let raw = [0u16, 1000, 2000, 4095];
+        let b = png_bytes(
+            (2, 2),
+            C::Grayscale,
+            D::Sixteen,
+            &be(&raw),
+            None,
+            Some(&[12]),
+        );
+        let g = read_png(b).expect("12-bit");
+        let want: Vec<f64> = raw.iter().map(|&v| v as f64 / 4095.0).collect();
+        assert_eq!(g.values, want);
+        let w = g.warning.expect("said");
+        assert!(
+            w.contains("12 of its 16 bits") && w.contains("value / 4095"),
+            "{w}"
+        );
+        // Shifted as the PNG standard says (values use the top bits): value / 65535, silently.
+        let shifted = [0u16, 16000, 32000, 65535];
+        let b = png_bytes(
+            (2, 2),
+            C::Grayscale,
+            D::Sixteen,
+            &be(&shifted),
+            None,
+            Some(&[12]),
+        );
+        let g = read_png(b).expect("shifted");
+        let want: Vec<f64> = shifted.iter().map(|&v| v as f64 / 65535.0).collect();
+        assert_eq!((g.values, g.warning), (want, None));
+    }
+
+    #[test]
+    fn csv_point_lists_and_nodata_are_named() {
+        // x varies fastest within rows of constant y, as exports write it.
+        let mut xyz = String::new();
+        for j in 0..3 {
+            for i in 0..4 {
+                xyz.push_str(&format!(
+                    "{},{},{}\n",
+                    0.5 * i as f64,
+                    0.5 * j as f64,
+                    0.1 * i as f64
+                ));
+            }
+        }
+        let e = read_csv(&xyz).expect_err("point list");
+        assert!(
+            e.contains("12 rows of 3 values") && e.contains("4 × 3 lattice"),
+            "{e}"
+        );
+        // A real 3-wide grid whose first two columns repeat is still a grid.
+        let g = read_csv("0,0,1\n0,1,2\n1,0,3\n1,1,4\n0,0,5\n").expect("grid");
+        assert_eq!((g.columns, g.rows), (3, 5));
+        let e = read_csv("1,2\n3,-9999\n").expect_err("nodata");
+        assert!(
+            e.starts_with("line 2, column 2: `-9999` is a nodata marker"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -478,10 +478,12 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
         }
     };
     if let Some(f) = a.f_r {
-        if !(f.is_finite() && f >= 0.0) {
+        let f_max = skidlab_core::terrain::MAX_F_R;
+        if !(f.is_finite() && (0.0..=f_max).contains(&f)) {
             return Err(Failure::Input(format!(
-                "error: invalid value `{}` for `--f-r`: expected a finite number >= 0",
-                short(f)
+                "error: invalid value `{}` for `--f-r`: expected a rolling-resistance coefficient in [0, {}] (real grounds are below about 0.3)",
+                short(f),
+                short(f_max)
             )));
         }
         m.f_r = f;
