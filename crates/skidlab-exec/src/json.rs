@@ -155,12 +155,27 @@ impl Parser<'_> {
         }
     }
 
+    /// An object; a key given twice is refused (readers disagree on which value counts:
+    /// Python's `json` keeps the last, others the first).
     fn object(&mut self, depth: usize) -> Result<Value, JsonError> {
+        let mut keys: Vec<String> = Vec::new();
         let members = self.sequence(b'}', |p| {
             if p.s.get(p.i) != Some(&b'"') {
                 return Err(p.err("a string key"));
             }
+            let col = p.i + 1;
             let k = p.string()?;
+            if keys.contains(&k) {
+                return Err(JsonError {
+                    what: format!(
+                        "each key once, found `{}` a second time (readers disagree on which \
+                         value counts)",
+                        k.escape_debug()
+                    ),
+                    col,
+                });
+            }
+            keys.push(k.clone());
             p.ws();
             if !p.eat(":") {
                 return Err(p.err("`:`"));
@@ -379,6 +394,15 @@ pub fn push_str(out: &mut String, s: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_key_given_twice_is_refused_at_its_column() {
+        let e = parse(r#"{"tau_l_nm": 1, "tau_r_nm": 2, "tau_l_nm": 3}"#).expect_err("twice");
+        assert_eq!(e.col, 32, "{e}");
+        assert!(e.what.contains("`tau_l_nm` a second time"), "{e}");
+        // The same key in two different objects is fine.
+        assert!(parse(r#"{"a": {"k": 1}, "b": {"k": 2}}"#).is_ok());
+    }
 
     #[test]
     fn parses_nested_values_in_order() {
