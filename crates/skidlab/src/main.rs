@@ -700,8 +700,17 @@ fn print_summary(r: &RunReport) {
 }
 
 fn print_table(r: &RunReport) {
+    // Columns as wide as the longest name (an external controller's command can be long).
+    let width = |min: usize, name: fn(&skidlab::runner::RunRecord) -> &str| {
+        r.runs
+            .iter()
+            .map(|x| name(x).chars().count())
+            .fold(min, usize::max)
+    };
+    let wp = width(9, |x| x.plant.as_str());
+    let wc = width(15, |x| x.controller.as_str());
     skidlab::outln!(
-        "{:<9} {:<15} {:>11} {:>12} {:>11} {:>10} {:>11} {:>9}",
+        "{:<wp$} {:<wc$} {:>11} {:>12} {:>11} {:>10} {:>11} {:>9}",
         "plant",
         "controller",
         "rms_err_m",
@@ -715,7 +724,7 @@ fn print_table(r: &RunReport) {
         let m = &run.metrics;
         let opt = |v: Option<f64>| v.map(|x| fixed(x, 4)).unwrap_or_else(|| "-".into());
         skidlab::outln!(
-            "{:<9} {:<15} {:>11} {:>12.3e} {:>11} {:>10} {:>11} {:>9}",
+            "{:<wp$} {:<wc$} {:>11} {:>12.3e} {:>11} {:>10} {:>11} {:>9}",
             run.plant,
             run.controller,
             fixed(m.rms_error_m, 5),

@@ -57,6 +57,17 @@ fn pd_law_in_rust_and_over_the_pipe_gives_the_same_metrics() {
             &["--out", dir_b.to_str().expect("utf-8")],
         ));
         assert_eq!(code, 0, "{out}");
+        // The summary's columns widen to the command's name: header and row end together
+        // (they did not: a name past 15 characters pushed its row's numbers right).
+        let mut table = out
+            .lines()
+            .filter(|l| l.starts_with(plant.name()) || l.starts_with("plant "));
+        let (head, row) = (table.next().expect("header"), table.next().expect("row"));
+        assert!(
+            row.contains("exec:python3 examples/controllers/pd_d.py"),
+            "{out}"
+        );
+        assert_eq!(head.chars().count(), row.chars().count(), "{head}\n{row}");
         let a = metrics_of(&dir_a.join("metrics.json"));
         let b = metrics_of(&dir_b.join("metrics.json"));
         assert_eq!(a, b, "{plant}: library and pipe differ");
