@@ -1033,9 +1033,21 @@ impl ExecController {
             ExecFailure::Timeout(_) => ExecFailure::Timeout(timeout.as_secs_f64()),
             other => other,
         })?;
-        self.stdout
-            .read_exact_by(n, &mut self.reply_raw, deadline)
-            .map_err(read_failure)?;
+        match self.stdout.read_exact_by(n, &mut self.reply_raw, deadline) {
+            Ok(()) => {}
+            // Part of a record: say how much, and how long a record is.
+            Err(ReadFailure::Timeout) if !self.reply_raw.is_empty() => {
+                return Err(ExecFailure::Protocol(format!(
+                    "{} of the reply's {n} bytes arrived within {} s: a binary reply is k \
+                     (u64), τ_L, τ_R and one f64 per declared trace channel ({} declared), \
+                     written whole and flushed",
+                    self.reply_raw.len(),
+                    timeout.as_secs_f64(),
+                    (n - 24) / 8
+                )));
+            }
+            Err(f) => return Err(read_failure(f)),
+        }
         if let Some(t) = self.transcript.as_mut() {
             let _ = writeln!(t, "< {}", hex(&self.reply_raw));
         }

@@ -303,6 +303,17 @@ fn binary_framing_failures_are_diagnosed() {
             .is_some_and(|r| r.starts_with("32 bytes 0300000000000000")),
         "{msg}"
     );
+    // Part of a record and then nothing: how much came and how long a record is (was: a bare
+    // timeout).
+    let (e, msg, _) = failing_run("binary-partial", 0.3);
+    let ExecFailure::Protocol(p) = &e.failure else {
+        panic!("expected a protocol failure: {msg}");
+    };
+    assert!(
+        p.starts_with("10 of the reply's 32 bytes arrived within 0.3 s")
+            && p.contains("(1 declared)"),
+        "{msg}"
+    );
     let (e, msg, _) = failing_run("binary-short", 5.0);
     assert_eq!(e.failure, ExecFailure::Exited, "{msg}");
     assert_eq!(e.status.as_deref(), Some("exit status 4"));
