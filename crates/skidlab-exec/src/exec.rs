@@ -129,6 +129,9 @@ pub enum ExecFailure {
     Exited,
     /// No reply within the timeout [s].
     Timeout(f64),
+    /// No reply within the timeout [s], and the controller had exited: a process it started
+    /// (a background job, a forked child) still holds its stdout open, so no end of file came.
+    PipeHeldOpen(f64),
     /// The reply is not what the protocol asks for (not JSON, missing keys, non-finite
     /// torques, undeclared trace channels, unsolicited lines).
     Protocol(String),
@@ -146,6 +149,12 @@ impl fmt::Display for ExecFailure {
                 f,
                 "no reply within {s} s (timeout; a reply written but not flushed never arrives: \
                  flush stdout after each line, e.g. Python's print(..., flush=True))"
+            ),
+            ExecFailure::PipeHeldOpen(s) => write!(
+                f,
+                "no reply within {s} s, and it had exited: a process it started (a background \
+                 job, a forked child) still holds its stdout open; end it with the controller, \
+                 or send its output elsewhere (`cmd >/dev/null &`)"
             ),
             ExecFailure::Protocol(s) => write!(f, "bad reply: {s}"),
             ExecFailure::Io(s) => write!(f, "pipe error: {s}"),
@@ -1085,11 +1094,20 @@ impl ExecController {
     }
 
     /// Records a failure: stops the child, collects its status and stderr tail.
-    fn fail(&mut self, at: Option<(u64, f64)>, failure: ExecFailure) -> ExecError {
+    fn fail(&mut self, at: Option<(u64, f64)>, mut failure: ExecFailure) -> ExecError {
         // A child that exited is given a moment to be reaped, so that its status is known;
         // any other failure kills it.
         if failure == ExecFailure::Exited {
             self.wait_exit(Duration::from_millis(500));
+        }
+        // No reply, no end of file, and yet the controller has exited: something it started
+        // holds its stdout open.
+        if let ExecFailure::Timeout(s) = failure
+            && self.wait_exit(Duration::ZERO).is_some()
+        {
+            failure = ExecFailure::PipeHeldOpen(s);
+            // What holds the pipe is in its process group: end it too.
+            skidlab_core::process::kill_group(self.pid);
         }
         // Killed here: its status is skidlab's SIGKILL, not something it did.
         let killed_here = self.exited.is_none();

@@ -324,6 +324,35 @@ fn binary_framing_failures_are_diagnosed() {
     );
 }
 
+/// A controller that exits while a child it started holds its stdout open: no end of file
+/// arrives, so the wait ends by the timeout, but the diagnostic says why (was: "no reply
+/// within 0.3 s (timeout ...)", exit status 0, as if it had hung), and the child is ended.
+#[test]
+fn an_exited_controller_whose_child_holds_the_pipe_is_named() {
+    let (e, msg, _) = failing_run("fork-hold", 0.3);
+    assert_eq!(e.failure, ExecFailure::PipeHeldOpen(0.3), "{msg}");
+    assert!(msg.contains("still holds its stdout open"), "{msg}");
+    assert_eq!(e.status.as_deref(), Some("exit status 0"), "{msg}");
+    let pid: u32 = e
+        .stderr_tail
+        .iter()
+        .find_map(|l| l.split("child ").nth(1)?.trim().parse().ok())
+        .unwrap_or_else(|| panic!("the child's pid on stderr: {msg} {:?}", e.stderr_tail));
+    // Killed with the controller's process group: gone (or a zombie awaiting init) at once.
+    let t0 = Instant::now();
+    let alive = || {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
+            s.rsplit(')')
+                .next()
+                .is_some_and(|r| !r.trim_start().starts_with('Z'))
+        })
+    };
+    while alive() && t0.elapsed() < Duration::from_secs(2) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!alive(), "the child {pid} still runs");
+}
+
 /// The non-blocking write waits for a slow reader: a 200 kB handshake (three pipe buffers) to
 /// a child that starts reading after 0.3 s gets through within the startup timeout.
 #[test]
