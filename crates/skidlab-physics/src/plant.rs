@@ -660,7 +660,18 @@ fn wheel_collider_builder(b: ColliderBuilder) -> ColliderBuilder {
         .friction(1.0)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0)
+        .collision_groups(VEHICLE_GROUPS)
 }
+
+/// The vehicle's colliders (chassis and wheels) touch the ground but not each other, as in
+/// Gazebo (`self_collide` false): a chassis–wheel pair is also joined by a joint without
+/// contacts, but two wheels are not, and wheels drawn overlapping (the Seekur Jr's front and
+/// rear tyres overlap by 13 cm at zero joint angles) jammed each other.
+const VEHICLE_GROUPS: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_2,
+    Group::GROUP_2.complement(),
+    InteractionTestMode::And,
+);
 
 fn validate(o: &RapierOptions, pose: &PlanarPose) -> Result<(), BuildError> {
     let bad = |m: String| Err(BuildError::Option(m));

@@ -150,3 +150,49 @@ fn reaching_the_edge_of_the_ground_is_named() {
     let t = p.truth();
     assert!(t.x_m > 4.9 && t.x_m < 5.2, "stopped at x = {} m", t.x_m);
 }
+
+/// Wheels drawn overlapping do not touch each other: the vehicle's colliders collide with the
+/// ground only, as in Gazebo. The P3-AT with its axles 0.16 m apart (tyres 0.22 m across, so
+/// front and rear overlap by 6 cm, as the Seekur Jr's do by 13 cm in its upstream URDF) drives
+/// like the P3-AT. Before the vehicle's collision groups, its wheels jammed: v = 0 under any
+/// torque.
+#[test]
+fn overlapping_wheels_do_not_jam_each_other() {
+    let text = std::fs::read_to_string(robot("p3at")).expect("p3at");
+    let close = text
+        .replace("xyz=\"0.13 ", "xyz=\"0.08 ")
+        .replace("xyz=\"-0.13 ", "xyz=\"-0.08 ");
+    assert_eq!(
+        close.matches("xyz=\"0.08 ").count(),
+        2,
+        "two front wheel joints moved"
+    );
+    let path = std::env::temp_dir().join(format!("skidlab-overlap-{}.urdf", std::process::id()));
+    std::fs::write(&path, close).expect("write");
+    let pose = skidlab_physics::PlanarPose::new(0.0, 0.0, 0.0);
+    let build = |p: &std::path::Path| {
+        skidlab_physics::RapierPlant::from_urdf_path(
+            p,
+            uniform(0.8, 0.015),
+            pose,
+            RapierOptions::default(),
+        )
+        .expect("plant builds")
+    };
+    let mut near = build(&path);
+    let mut nominal = build(&robot("p3at"));
+    let _ = std::fs::remove_file(&path);
+    let m = nominal.vehicle().params.m();
+    let r = nominal.vehicle().params.r();
+    let tau_side = 0.15 * m * GRAVITY_M_S2 * r / 2.0;
+    let tau = WheelTorques::new(tau_side, tau_side);
+    let a = run(&mut near, tau, 0.5, 0.1);
+    let b = run(&mut nominal, tau, 0.5, 0.1);
+    println!(
+        "overlapping wheels: vx {:.5} m/s, nominal {:.5} m/s",
+        a.vx, b.vx
+    );
+    // Straight acceleration does not depend on the wheelbase (only the loads' split does):
+    // measured 0.53600 against 0.53605 m/s (0.01 %, 0.5 s at 0.15 g); jammed, vx was 0.
+    assert!((a.vx / b.vx - 1.0).abs() < 0.01, "vx {} vs {}", a.vx, b.vx);
+}
