@@ -70,7 +70,28 @@ def get_package_share_directory(package_name, print_warning=True):
 /// `xacro:` element. (A declared xacro namespace alone is not enough: plain URDFs, such as the
 /// Pioneer 3-AT's, often keep `xmlns:xacro` on their `<robot>`.)
 pub fn is_xacro(path: &Path, text: &str) -> bool {
-    path.extension().is_some_and(|e| e == "xacro") || text.contains("<xacro:")
+    path.extension().is_some_and(|e| e == "xacro") || has_xacro_element(text)
+}
+
+/// True if `text` has a `xacro:` element: an element, not a comment or text (xacro keeps
+/// comments, so a URDF it expanded may still show `<!-- <xacro:property .../> -->`). A
+/// document that is not well-formed XML counts by the bare text, as before.
+fn has_xacro_element(text: &str) -> bool {
+    use quick_xml::events::Event;
+    if !text.contains("<xacro:") {
+        return false;
+    }
+    let mut reader = quick_xml::Reader::from_str(text);
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e) | Event::Empty(e)) if e.name().as_ref().starts_with(b"xacro:") => {
+                return true;
+            }
+            Ok(Event::Eof) => return false,
+            Ok(_) => {}
+            Err(_) => return true,
+        }
+    }
 }
 
 /// The xacro program skidlab runs: [`XACRO_ENV`] if set, else `xacro` on `PATH`; `None` if
@@ -190,8 +211,16 @@ pub(crate) fn expand_with(
                  --package-path (or the scenario's vehicle.package_paths)"
             )));
         }
+        // xacro names an argument the file uses and nobody gave: say how to give it.
+        let err = String::from_utf8_lossy(&stderr);
+        let hint = err
+            .split("Undefined substitution argument ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .map(|a| format!("; give it with --xacro-arg {a}:=VALUE (or vehicle.xacro_args)"))
+            .unwrap_or_default();
         return Err(fail(format!(
-            "xacro `{}` failed ({}){}",
+            "xacro `{}` failed ({}){}{hint}",
             program.display(),
             skidlab_core::process::describe_status(status),
             said(&stderr)
@@ -230,10 +259,15 @@ pub(crate) fn expand_with(
                 } else {
                     ""
                 };
-                said.push(format!(
-                    "argument `{k}` is not declared (<xacro:arg name=\"{k}\">) by {label} or \
-                     the files it includes, so xacro ignores it; declared: {}{more}",
+                let list = if shown.is_empty() {
+                    "none".to_owned()
+                } else {
                     shown.join(", ")
+                };
+                said.push(format!(
+                    "argument `{k}` is neither declared (<xacro:arg name=\"{k}\">) nor used \
+                     (`$(arg {k})`) by {label} or the files it includes, so xacro ignores it; \
+                     declared or used: {list}{more}"
                 ));
             }
         }
@@ -300,16 +334,27 @@ fn run(
     Ok((status, stdout, stderr))
 }
 
-/// The argument names declared (`<xacro:arg name="...">`) by the file and the files
-/// `xacro --deps` listed (space-separated); `None` when a listed file cannot be read or parsed
-/// (a path with a space splits): then nothing is claimed.
+/// The argument names declared (`<xacro:arg name="...">`) or used (`$(arg NAME)`: xacro takes
+/// a command-line argument there even undeclared) by the file and the files `xacro --deps`
+/// listed (space-separated); `None` when a listed file cannot be read or parsed (a path with a
+/// space splits): then nothing is claimed.
 fn declared_args(path: &Path, deps: &str) -> Option<Vec<String>> {
     use quick_xml::events::Event;
-    let mut names = Vec::new();
+    let mut names: Vec<String> = Vec::new();
     let files =
         std::iter::once(path.to_path_buf()).chain(deps.split_whitespace().map(PathBuf::from));
     for f in files {
         let text = std::fs::read_to_string(&f).ok()?;
+        for used in text.split("$(arg ").skip(1) {
+            let name: String = used
+                .trim_start()
+                .chars()
+                .take_while(|c| *c != ')' && !c.is_whitespace())
+                .collect();
+            if !name.is_empty() && !names.contains(&name) {
+                names.push(name);
+            }
+        }
         let mut reader = quick_xml::Reader::from_str(&text);
         loop {
             match reader.read_event().ok()? {

@@ -270,6 +270,8 @@ struct Scanner<'a> {
     current_link: Option<String>,
     /// The link or joint being read: (kind, name).
     current_top: Option<(&'static str, String)>,
+    /// The `type` of the joint being read.
+    joint_type: Option<String>,
     saw_robot: bool,
 }
 
@@ -337,6 +339,14 @@ impl Scanner<'_> {
                 if is_empty {
                     self.blank.push(range);
                 }
+            } else if let Some(msg) = self.unread_axis(e, &name, &parent_name) {
+                // ROS reads no <axis> on a fixed or floating joint: one it could not read
+                // (no or a malformed `xyz`, as the Pioneer 3-DX's `<axis xzy=...>`) is dropped.
+                dropped = true;
+                self.out.ignored_text.push((pos, msg));
+                if is_empty {
+                    self.blank.push(range);
+                }
             } else {
                 if let Some(p) = self.stack.last_mut() {
                     p.children.push((key, name.clone(), pos));
@@ -349,7 +359,10 @@ impl Scanner<'_> {
                     &mut self.out,
                     &mut self.current_link,
                 )
-                .map_err(|m| self.err(pos, &name, m))?;
+                .map_err(|m| self.err(pos, &name, self.owned(&name, m)))?;
+                if parent_name == "robot" && name == "joint" {
+                    self.joint_type = attr(e, "type").ok().flatten();
+                }
                 if parent_name == "robot" && (name == "link" || name == "joint") {
                     let kind = if name == "link" { "link" } else { "joint" };
                     let n = attr(e, "name").ok().flatten().unwrap_or_default();
@@ -379,6 +392,49 @@ impl Scanner<'_> {
             self.current_link = None;
         }
         Ok(())
+    }
+
+    /// `message` about `<name>`, with the link or joint it belongs to after the element's
+    /// name (`<axis> of joint `j` has no ...`).
+    fn owned(&self, name: &str, message: String) -> String {
+        let tag = format!("<{name}>");
+        match &self.current_top {
+            Some((kind, n)) if name != *kind && message.starts_with(&tag) => {
+                format!("{tag} of {kind} `{n}`{}", &message[tag.len()..])
+            }
+            _ => message,
+        }
+    }
+
+    /// The warning for an `<axis>` of a fixed or floating joint whose `xyz` is missing or not
+    /// three numbers (ROS never reads it; urdf-rs would refuse it); `None` for any other
+    /// element.
+    fn unread_axis(&self, e: &BytesStart<'_>, name: &str, parent: &str) -> Option<String> {
+        let kind = self.joint_type.as_deref()?;
+        if name != "axis" || parent != "joint" || !matches!(kind, "fixed" | "floating") {
+            return None;
+        }
+        let xyz = attr(e, "xyz").ok()?;
+        let readable = xyz.as_deref().is_some_and(|v| {
+            let parts: Vec<&str> = v.split_whitespace().collect();
+            parts.len() == 3 && parts.iter().all(|p| p.parse::<f64>().is_ok())
+        });
+        if readable {
+            return None;
+        }
+        let joint = self
+            .current_top
+            .as_ref()
+            .map(|t| t.1.as_str())
+            .unwrap_or("");
+        let what = match xyz {
+            Some(v) => format!("xyz=\"{v}\" is not three numbers"),
+            None => "no `xyz`".to_owned(),
+        };
+        Some(format!(
+            "<axis> of {kind} joint `{joint}` has {what}: ignored, as ROS reads no axis on a \
+             {kind} joint"
+        ))
     }
 
     /// The warning for a repeated `<name>` in `<parent>` whose first is `<first>` at `at`.
@@ -471,8 +527,12 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
         blank: Vec::new(),
         current_link: None,
         current_top: None,
+        joint_type: None,
         saw_robot: false,
     };
+    // Text inside a URDF element, as one run: quick-xml splits `--&gt;` into a text, an entity
+    // reference and a text event (byte range in `text`, and the element it is in).
+    let mut pending: Option<(u64, u64, String)> = None;
     loop {
         let start = reader.buffer_position();
         let event = match reader.read_event() {
@@ -489,20 +549,32 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
         };
         let pos = lines.pos(start);
         let range = (offset(start), offset(reader.buffer_position()));
+        let is_text = matches!(
+            event,
+            Event::Text(_) | Event::GeneralRef(_) | Event::CData(_)
+        );
+        if is_text {
+            if let Some(top) = sc.stack.last()
+                && top.urdf
+                && !top.dropped
+            {
+                let end = reader.buffer_position();
+                match &mut pending {
+                    Some((_, e, _)) => *e = end,
+                    None => pending = Some((start, end, top.name.clone())),
+                }
+            }
+            continue;
+        }
+        if let Some((b, e, element)) = pending.take() {
+            let raw = text.get(offset(b)..offset(e)).unwrap_or_default();
+            let (blank, out) = (&mut sc.blank, &mut sc.out);
+            ignore_text(raw.as_bytes(), &element, (b, e), &lines, blank, out);
+        }
         match event {
             Event::Start(e) => sc.open(&e, false, pos, range)?,
             Event::Empty(e) => sc.open(&e, true, pos, range)?,
             Event::End(e) => sc.close(&e, range.1)?,
-            Event::Text(t) => {
-                if let Some(top) = sc.stack.last()
-                    && top.urdf
-                    && !top.dropped
-                {
-                    let end = reader.buffer_position();
-                    let (blank, out) = (&mut sc.blank, &mut sc.out);
-                    ignore_text(&t, &top.name, (start, end), &lines, blank, out);
-                }
-            }
             Event::Eof => {
                 if let Some(open) = sc.stack.last() {
                     return Err(sc.err(
@@ -702,6 +774,69 @@ mod tests {
         );
         assert!(!s.cleaned.contains(">0"));
         assert_eq!(s.links["a"].pos, Some(Pos { line: 2, column: 2 }));
+    }
+
+    /// Text with entity or character references, or CDATA, is one piece of text: blanked
+    /// whole and warned about once (a stray `-->` that xacro wrote as `--&gt;` in the AgileX
+    /// Tracer reached urdf-rs as `>`: "unknown variant `>`").
+    #[test]
+    fn stray_text_with_references_is_one_piece() {
+        for piece in ["--&gt;", "a &amp; b", "&#62;x", "<![CDATA[y]]>", "&lt;&lt;"] {
+            let text = format!(
+                "<robot name=\"r\">\n <link name=\"a\"><collision><geometry>{piece}\n<box size=\"1 1 1\"/></geometry></collision></link></robot>"
+            );
+            let s = scan(&text, "t").expect("scan");
+            assert_eq!(s.ignored_text.len(), 1, "{piece}: {:?}", s.ignored_text);
+            assert_eq!(
+                s.ignored_text[0].0,
+                Pos {
+                    line: 2,
+                    column: 38
+                },
+                "{piece}"
+            );
+            assert!(
+                s.ignored_text[0].1.contains(&format!("`{piece}`")),
+                "{:?}",
+                s.ignored_text
+            );
+            assert!(!s.cleaned.contains(piece), "{piece}: {}", s.cleaned);
+            assert_eq!(s.cleaned.len(), text.len());
+        }
+    }
+
+    /// An `<axis>` ROS never reads (on a fixed or floating joint) may be malformed: dropped
+    /// with a warning naming the joint (the Pioneer 3-DX's `<axis xzy="0 0 1"/>` on its fixed
+    /// `base_top_joint` was refused). On a movable joint it is an error naming the joint.
+    #[test]
+    fn an_axis_ros_never_reads_is_dropped() {
+        let joint = |kind: &str, axis: &str| {
+            format!(
+                "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/>\n<joint name=\"j\" type=\"{kind}\"><parent link=\"a\"/><child link=\"b\"/>{axis}</joint></robot>"
+            )
+        };
+        for axis in [
+            "<axis xzy=\"0 0 1\"/>",
+            "<axis xyz=\"0 1\"/>",
+            "<axis></axis>",
+        ] {
+            let text = joint("fixed", axis);
+            let s = scan(&text, "t").expect("fixed joint");
+            assert_eq!(s.ignored_text.len(), 1, "{axis}");
+            let (pos, m) = &s.ignored_text[0];
+            assert_eq!(pos.line, 2, "{m}");
+            assert!(m.starts_with("<axis> of fixed joint `j` has "), "{m}");
+            assert!(!s.cleaned.contains("axis"), "{}", s.cleaned);
+        }
+        // A readable axis stays, whatever the joint.
+        let s = scan(&joint("fixed", "<axis xyz=\"0 0 1\"/>"), "t").expect("fine");
+        assert!(s.ignored_text.is_empty() && s.cleaned.contains("<axis"));
+        let e = scan(&joint("continuous", "<axis xzy=\"0 1 0\"/>"), "t").expect_err("movable");
+        assert!(
+            e.to_string()
+                .contains("<axis> of joint `j` has no `xyz` attribute"),
+            "{e}"
+        );
     }
 
     #[test]

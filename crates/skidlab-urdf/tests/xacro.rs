@@ -99,10 +99,10 @@ fn xacro_arguments_reach_the_expansion() {
     let v = load_or_panic(&xacro_file(), &opts, "wheel_mas:=1.5");
     assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
     assert!(
-        v.warnings.iter().any(
-            |w| w.message.contains("argument `wheel_mas` is not declared")
-                && w.message.contains("declared: wheel_mass")
-        ),
+        v.warnings.iter().any(|w| w
+            .message
+            .contains("argument `wheel_mas` is neither declared")
+            && w.message.contains("declared or used: wheel_mass")),
         "{:?}",
         v.warnings
     );
@@ -209,6 +209,72 @@ fn a_xacro_error_is_xacros_own_message_with_the_file() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+/// An argument used as `$(arg NAME)` without a `<xacro:arg>` is one xacro takes (the AgileX
+/// LIMO's `robot_namespace`): given, no warning (it was "not declared ... so xacro ignores
+/// it; declared: " with an empty list); not given, xacro's error gets the flag that gives it.
+#[test]
+fn an_argument_used_but_not_declared_is_one_xacro_takes() {
+    if !xacro_here() {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("ns.urdf.xacro");
+    let text = std::fs::read_to_string(p3at_urdf())
+        .expect("p3at")
+        .replacen(
+            "<robot name=\"",
+            "<robot xmlns:xacro=\"http://www.ros.org/wiki/xacro\" name=\"$(arg ns)",
+            1,
+        );
+    std::fs::write(&file, text).expect("write");
+    let opts = LoadOptions {
+        xacro_args: vec![("ns".into(), "p3at_".into())],
+        ..quiet()
+    };
+    let v = load_or_panic(&file, &opts, "ns:=p3at_");
+    assert!(v.name.starts_with("p3at_"), "{}", v.name);
+    assert!(
+        !v.warnings
+            .iter()
+            .any(|w| w.message.contains("argument `ns`")),
+        "{:?}",
+        v.warnings
+    );
+    match load_vehicle_with(&file, &quiet()) {
+        Err(e @ UrdfError::Xacro { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("give it with --xacro-arg ns:=VALUE"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A plain URDF that xacro wrote keeps its comments, some holding `<xacro:...>`: it is still
+/// plain (it was taken for xacro, refused without the program, and its line numbers pointed
+/// into xacro's output).
+#[test]
+fn a_xacro_element_in_a_comment_is_not_xacro() {
+    let text = std::fs::read_to_string(p3at_urdf()).expect("p3at");
+    let commented = text.replacen(
+        "<link ",
+        "<!-- old: <xacro:property name=\"track\" value=\"0.475\"/> -->\n  <link ",
+        1,
+    );
+    assert!(!skidlab_urdf::xacro::is_xacro(
+        std::path::Path::new("r.urdf"),
+        &commented
+    ));
+    let real = text.replacen(
+        "<link ",
+        "<xacro:property name=\"t\" value=\"1\"/>\n  <link ",
+        1,
+    );
+    assert!(skidlab_urdf::xacro::is_xacro(
+        std::path::Path::new("r.urdf"),
+        &real
+    ));
 }
 
 #[test]
