@@ -16,8 +16,8 @@ pub(crate) struct TerrainHook {
     /// Per wheel: the creep velocity (world, f32 bits) the wheel's contact point is asked to
     /// have relative to the ground, −v_creep F / (μ N) from the previous step's friction F.
     pub creep: [[AtomicU32; 3]; 4],
-    /// The ground's colliders (one for the plane, a ramp or a step; a grid's mesh and the
-    /// plane's cuboids around it).
+    /// The ground's colliders (one: the plane's cuboid, a ramp's or a step's compound, or a
+    /// grid's mesh, which reaches the ground's edge).
     pub ground: Vec<ColliderHandle>,
     pub wheels: [ColliderHandle; 4],
     pub collapse_wheel_contacts: bool,

@@ -392,7 +392,7 @@ impl RapierPlant {
             let mut n_sum = 0.0f64;
             let mut f = [0.0f64; 3];
             let mut p = [0.0f64; 3];
-            // A wheel on a grid's border can touch two ground colliders at once: sum them.
+            // Summed over the ground's colliders (there is one for every ground).
             for pair in ground
                 .iter()
                 .filter_map(|&g| self.world.narrow_phase.contact_pair(col, g))

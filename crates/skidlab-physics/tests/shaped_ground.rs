@@ -163,3 +163,56 @@ fn a_flat_ramp_is_refused() {
     });
     assert!(e.contains("ramp angle 0 rad"), "{e}");
 }
+
+/// Largest normal load of each wheel over its static load, and the largest friction force
+/// [N], of the P3-AT driven straight along +x from the origin on `ground`: wheel speeds for
+/// 1 m/s, ramped up over 0.5 s (so the start does not jolt the loads), then held, 2 s in all
+/// (the vehicle ends near x = 1.75 m).
+fn peaks_driving_straight(ground: Ground) -> (f64, f64) {
+    let mut p = on(ground, PlanarPose::new(0.0, 0.0, 0.0));
+    let statics = p.static_loads_measured();
+    let r = p.vehicle().params.r();
+    let (mut load, mut friction) = (0.0f64, 0.0f64);
+    for k in 1..=2000 {
+        let v = (k as f64 * 1e-3 / 0.5).min(1.0);
+        p.set_wheel_speeds([v / r; 4]);
+        p.advance(&WheelTorques::default(), 1e-3).expect("advance");
+        for (c, s) in p.wheel_contacts().iter().zip(statics) {
+            load = load.max(c.normal_load_n / s);
+            let f = c.friction_world_n;
+            friction = friction.max(f[0].hypot(f[1]));
+        }
+    }
+    (load, friction)
+}
+
+/// Flat ground is flat across a grid's border: a 2 × 2 grid of zeros (0.1 m cells) at
+/// (1.0, 0.15) m, whose skirt (x 0.9 to 1.2 m) the left wheels cross and the right wheels pass
+/// beside, gives the plane's peak wheel loads and friction.
+///
+/// Measured (peak load / static load, over the four wheels; peak friction force): plane 1.3387,
+/// 12.84 N (the ramp-up's pitch); the grid as one mesh out to the ground's edge 1.3378,
+/// 12.85 N (−0.07 %, +0.09 %). With the plane as four cuboids around the mesh (before the fix):
+/// 11.05, 84.1 N, a ball over one collider touching the next one's top edge at a normal tilted
+/// 4-5° and stopped by it at each seam. The bound, 5 % above the plane's, is fifty times the
+/// difference measured; the cuboids exceed it 6 to 8 times.
+#[test]
+fn a_flat_grid_drives_like_the_plane_across_its_border() {
+    let grid = HeightGrid::new([1.0, 0.15], 0.1, 2, 2, vec![0.0; 4]).expect("grid");
+    let g = Ground::Grid {
+        grid,
+        source: skidlab_core::GridSource::File {
+            path: "test".into(),
+        },
+    };
+    let (load0, f0) = peaks_driving_straight(Ground::Plane);
+    let (load, f) = peaks_driving_straight(g);
+    eprintln!(
+        "peak load / static: plane {load0:.4}, flat grid {load:.4}; peak friction: plane {f0:.3} N, flat grid {f:.3} N"
+    );
+    assert!(
+        load < 1.05 * load0,
+        "peak load ratio {load} vs the plane's {load0}"
+    );
+    assert!(f < 1.05 * f0, "peak friction {f} N vs the plane's {f0} N");
+}

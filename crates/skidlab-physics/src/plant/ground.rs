@@ -5,10 +5,15 @@
 //! - Ramp and step: a compound of cuboids (ball–cuboid contacts are analytic, also far from
 //!   the origin in f32): the plane's cuboid, the step's block (or the ramp's inclined slab
 //!   and its plateau block).
-//! - Grid: a triangle mesh of the grid's cells (two triangles per cell, split as
-//!   [`skidlab_core::HeightGrid::height_at`] does) with a skirt one cell wide down to z = 0,
-//!   with rapier's internal-edge fix; around it the plane as four cuboids. These are the
-//!   ground's colliders, all with the contact hook.
+//! - Grid: one triangle mesh with rapier's internal-edge fix: the grid's cells (two triangles
+//!   per cell, split as [`skidlab_core::HeightGrid::height_at`] does), a skirt one cell wide
+//!   down to z = 0, and around it the plane z = 0 out to the ground's edge as rings of flat
+//!   triangles, each ring twice as far from the skirt as the one before ([`ring_rects`]).
+//!   One collider, so that nothing changes where a wheel leaves the grid: with the plane as
+//!   four cuboids around the mesh, a wheel crossing from one collider to the next touched the
+//!   next one's top edge at a normal tilted 4-5° and was kicked (probe, a flat grid
+//!   left at 1 m/s: the validator's largest load deviation 12.5 against the plane's 0.315;
+//!   one mesh: 0.315).
 
 use rapier3d::prelude::*;
 use skidlab_core::{Ground, HeightGrid, TerrainMap};
@@ -20,6 +25,15 @@ use crate::options::RapierOptions;
 /// Thickness of a ramp's inclined slab [m] (its lower part is hidden in the plane's cuboid
 /// and under the plateau).
 const RAMP_SLAB_M: Real = 0.5;
+
+/// Ratio of the distances of two successive flat rings of a grid's mesh from the skirt
+/// ([`ring_rects`]). One ring of long thin triangles out to the ground's edge (ratio ∞) leaves
+/// contact normals tilted by up to 6e-4 rad there (the f32 projection onto triangles hundreds
+/// of metres long, inside the cone rapier's internal-edge fix lets through): the validator's
+/// peak ‖f̂‖² was 14 times the plane's (probe, a 2 × 2 zero grid left at 1 m/s). Doubling keeps
+/// the triangles near a wheel about as large as its distance from the grid: 0.99 times the
+/// plane's; ratio 1.5 gave 1.15 times.
+const RING_GROWTH: f64 = 2.0;
 
 /// A ground collider of `shape`: the base material's μ (combined by multiplying), no
 /// restitution, and the terrain contact hook (the plane's settings, for every ground shape).
@@ -46,8 +60,8 @@ fn from_edge(edge_m: &[f64; 2], direction_rad: f64, d: f64, z: Real) -> [Real; 3
     [(edge_m[0] + d * c) as Real, (edge_m[1] + d * s) as Real, z]
 }
 
-/// Inserts the ground colliders of a shaped ground (not the plane): one for a ramp or a step;
-/// for a grid its skirted mesh and the plane's cuboids around it.
+/// Inserts the ground collider of a shaped ground (not the plane): a compound for a ramp or a
+/// step, a triangle mesh for a grid (one element, like the plane's).
 pub(super) fn insert_shaped_ground(
     world: &mut PhysicsWorld,
     terrain: &TerrainMap,
@@ -114,9 +128,10 @@ pub(super) fn insert_shaped_ground(
     )])
 }
 
-/// A grid's ground: the skirted mesh ([`grid_mesh`]) and, around its outer border, the plane
-/// z = 0 as up to four cuboids (exact, as on the plane, wherever the vehicle leaves the grid;
-/// no long thin triangles out to the ground's edge).
+/// A grid's ground: one triangle mesh ([`grid_mesh`]), the skirted grid and the plane z = 0
+/// around it out to the ground's edge, with rapier's internal-edge fix across all of it. (The
+/// plane as separate cuboids around the mesh kicked the wheels at every seam: a ball over one
+/// collider touches the next one's top edge, at a normal tilted 4-5° (probe).)
 fn insert_grid_ground(
     world: &mut PhysicsWorld,
     terrain: &TerrainMap,
@@ -124,30 +139,12 @@ fn insert_grid_ground(
     half: Real,
 ) -> Result<Vec<ColliderHandle>, BuildError> {
     let mesh = grid_mesh(grid, half)?;
-    let [xa, ya, xb, yb] = skirt_rect(grid).map(|v| v as Real);
-    // West and east strips over the full y range, south and north between them.
-    let strips = [
-        [-half, -half, xa, half],
-        [xb, -half, half, half],
-        [xa, -half, xb, ya],
-        [xa, yb, xb, half],
-    ];
     let body = world.bodies.insert(RigidBodyBuilder::fixed());
-    let mut out = vec![world.colliders.insert_with_parent(
+    Ok(vec![world.colliders.insert_with_parent(
         ground_collider(mesh, terrain),
         body,
         &mut world.bodies,
-    )];
-    for [x0, y0, x1, y1] in strips {
-        let box_ = ColliderBuilder::cuboid(0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5)
-            .translation(Vector::new(0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5));
-        out.push(world.colliders.insert_with_parent(
-            ground_collider(box_, terrain),
-            body,
-            &mut world.bodies,
-        ));
-    }
-    Ok(out)
+    )])
 }
 
 /// The skirted grid's outer border [x0, y0, x1, y1] [m]: the grid grown by one cell.
@@ -158,9 +155,11 @@ fn skirt_rect(g: &HeightGrid) -> [f64; 4] {
     [x0 - c, y0 - c, x0 + w + c, y0 + h + c]
 }
 
-/// The skirted grid's triangles ([`HeightGrid::skirted_node_m`]: the grid and a ring of nodes
-/// at z = 0 one cell outside it), all counter-clockwise seen from above so every normal points
-/// up, split as [`HeightGrid::height_at`] does.
+/// The ground of a grid as one mesh: the skirted grid's triangles
+/// ([`HeightGrid::skirted_node_m`]: the grid and a ring of nodes at z = 0 one cell outside it),
+/// split as [`HeightGrid::height_at`] does, and rings of flat triangles at z = 0 from the
+/// skirt's border out to the ground's edge ±`half` ([`ring_rects`]); all counter-clockwise
+/// seen from above so every normal points up.
 fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> {
     let [xa, ya, xb, yb] = skirt_rect(g);
     let f = half as f64 - 1.0;
@@ -190,8 +189,69 @@ fn grid_mesh(g: &HeightGrid, half: Real) -> Result<ColliderBuilder, BuildError> 
             t.push([b, d, c]);
         }
     }
+    // The skirt's border, counter-clockwise from its south-west corner: node (i, j) of it sits
+    // at the fractions (i / (sx − 1), j / (sy − 1)) of the rectangle, and so does its copy on
+    // every ring's rectangle.
+    let border: Vec<(usize, usize)> = (0..sx - 1)
+        .map(|i| (i, 0))
+        .chain((0..sy - 1).map(|j| (sx - 1, j)))
+        .chain((1..sx).rev().map(|i| (i, sy - 1)))
+        .chain((1..sy).rev().map(|j| (0, j)))
+        .collect();
+    let n = border.len();
+    let mut inner: Vec<u32> = border.iter().map(|&(i, j)| id(i, j)).collect();
+    for [rx0, ry0, rx1, ry1] in ring_rects([xa, ya, xb, yb], half as f64, g.cell_m) {
+        let outer: Vec<u32> = border
+            .iter()
+            .map(|&(i, j)| {
+                let u = i as f64 / (sx - 1) as f64;
+                let w = j as f64 / (sy - 1) as f64;
+                v.push(Vector::new(
+                    (rx0 + u * (rx1 - rx0)) as Real,
+                    (ry0 + w * (ry1 - ry0)) as Real,
+                    0.0,
+                ));
+                (v.len() - 1) as u32
+            })
+            .collect();
+        for k in 0..n {
+            let (a, b) = (inner[k], inner[(k + 1) % n]);
+            let (c, d) = (outer[k], outer[(k + 1) % n]);
+            // The trapezoid a, c, d, b (counter-clockwise), cut along its shorter diagonal.
+            let len = |p: u32, q: u32| (v[p as usize] - v[q as usize]).length();
+            if len(a, d) <= len(c, b) {
+                t.push([a, c, d]);
+                t.push([a, d, b]);
+            } else {
+                t.push([a, c, b]);
+                t.push([c, d, b]);
+            }
+        }
+        inner = outer;
+    }
     ColliderBuilder::trimesh_with_flags(v, t, TriMeshFlags::FIX_INTERNAL_EDGES)
         .map_err(|e| BuildError::Option(format!("the height grid's triangle mesh: {e}")))
+}
+
+/// The rectangles [x0, y0, x1, y1] [m] of the flat rings around the skirt's border `r`, the
+/// last one the ground's edge ±`half`: each is `r` moved towards the edge by a fraction of the
+/// way, the first `cell_m` on the side nearest the edge, each next one [`RING_GROWTH`] times
+/// as far (the triangles near the skirt are about a cell in size, growing with the distance
+/// from it).
+fn ring_rects(r: [f64; 4], half: f64, cell_m: f64) -> Vec<[f64; 4]> {
+    let edge = [-half, -half, half, half];
+    let reach = (0..4)
+        .map(|k| (edge[k] - r[k]).abs())
+        .fold(f64::INFINITY, f64::min);
+    let mut out = Vec::new();
+    let mut d = cell_m;
+    while d < 0.75 * reach {
+        let s = d / reach;
+        out.push(std::array::from_fn(|k| r[k] + s * (edge[k] - r[k])));
+        d *= RING_GROWTH;
+    }
+    out.push(edge);
+    out
 }
 
 /// Surface heights within a wheel radius of each wheel centre (the centre and 16 points on
