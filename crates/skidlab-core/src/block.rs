@@ -195,7 +195,7 @@ pub enum PlantError {
 
 impl PlantError {
     /// The message for people: plant, time and [`PlantError::summary`], without the state dump
-    /// of the full message (`plant `rapier` stopped at t = 2.435 s: wheel rim speed 100.0 m/s >
+    /// of the full message (`plant `rapier` stopped at t = 2.435 s: wheel rim speed 100.04 m/s >
     /// 100 m/s`).
     pub fn headline(&self) -> String {
         let (PlantError::NonFinite { plant, t_s, .. }

@@ -561,11 +561,17 @@ impl RapierPlant {
             )));
         }
         if let Some(w) = self.truth.wheel_speed_rad_s {
-            let rim = w.iter().fold(0.0f64, |m, v| m.max(v.abs())) * self.vehicle.params.r();
+            let (k, fastest) = w.iter().enumerate().fold((0, 0.0f64), |(k, m), (i, v)| {
+                if v.abs() > m { (i, v.abs()) } else { (k, m) }
+            });
+            let rim = fastest * self.vehicle.params.r();
             if rim > env.max_rim_speed_m_s {
+                // Two decimals: just past the limit read "100.0 m/s > 100 m/s".
                 return Err(envelope(format!(
-                    "wheel rim speed {rim:.1} m/s > {} m/s",
-                    env.max_rim_speed_m_s
+                    "wheel rim speed {rim:.2} m/s > {} m/s ({} wheel spinning free: its torque \
+                     is more than its ground contact passes on, μ N R)",
+                    env.max_rim_speed_m_s,
+                    skidlab_core::WheelId::ALL[k].label().to_uppercase()
                 )));
             }
         }

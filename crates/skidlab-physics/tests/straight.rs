@@ -47,13 +47,20 @@ fn equal_torques_accelerate_as_traction_minus_rolling_resistance() {
         let mut p = plant(robot, uniform(0.8, f_r), RapierOptions::default());
         let params = p.vehicle().params;
         let (m, r) = (params.m(), params.r());
-        // Wheel spin inertia from the URDF (solid cylinders: m_w R² / 2).
+        // Wheel spin inertia from the URDF (solid cylinders: m_w R² / 2), as `params` reports
+        // it: the mass the analytic models leave out.
         let i_w: f64 = p
             .vehicle()
             .wheels
             .iter()
             .map(|w| 0.5 * w.mass_kg * w.radius_m * w.radius_m)
             .sum();
+        let reported = p.vehicle().report().wheel_spin_mass_ratio;
+        assert!(
+            (reported - i_w / (r * r) / m).abs() < 1e-9 * reported,
+            "{robot}: reported {reported}, solid cylinders {}",
+            i_w / (r * r) / m
+        );
         // Per side torque giving a drive force of 0.15 m g.
         let tau_side = 0.15 * m * GRAVITY_M_S2 * r / 2.0;
         let tau = WheelTorques::new(tau_side, tau_side);

@@ -353,7 +353,7 @@ pub(crate) fn derive(
         lumps: Vec::new(),
     };
     if let Some(s) = scan {
-        for (p, m) in &s.ignored_text {
+        for (p, m) in s.ignored_text.iter().chain(&s.notes) {
             cx.warn(Some(*p), m.clone());
         }
     }

@@ -285,7 +285,7 @@ pub enum UrdfError {
         radii_m: [f64; 4],
     },
     /// The wheels do not make a four-wheel skid-steer vehicle around the CoM.
-    #[error("{path}: not a skid-steer vehicle: {reason}")]
+    #[error("{path}: not a four-wheel skid-steer vehicle: {reason}")]
     NotSkidSteer {
         /// File or source label.
         path: String,

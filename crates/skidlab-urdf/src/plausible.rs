@@ -4,7 +4,7 @@
 use urdf_rs::Geometry;
 
 use crate::derive::Context;
-use crate::frame::{apply, dot, norm};
+use crate::frame::norm;
 use crate::vehicle::WheelInfo;
 
 /// A radius of gyration above this multiple of the link's size draws a warning.
@@ -51,12 +51,7 @@ pub(crate) fn check(cx: &mut Context<'_>, wheels: &[WheelInfo; 4], radius_m: f64
         + radius_m;
     for w in wheels {
         let p = &w.part;
-        let a = w.forward_axis_in_wheel;
-        let i_com = dot(a, apply(&p.inertia_kgm2, a));
-        let c = p.com_m;
-        let along = dot(c, a);
-        let off = norm([0, 1, 2].map(|k| c[k] - along * a[k]));
-        let spin = i_com + p.mass_kg * off * off;
+        let spin = w.spin_inertia_kgm2();
         let ring = p.mass_kg * w.radius_m * w.radius_m;
         if spin > ring * (1.0 + 1e-9) {
             out.push((

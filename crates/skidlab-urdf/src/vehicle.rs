@@ -159,6 +159,21 @@ pub struct WheelInfo {
     pub part: RigidPart,
 }
 
+impl WheelInfo {
+    /// The wheel's inertia about its axle [kg m²]: the URDF tensor about its CoM along the
+    /// axle, plus m d² for a CoM d off the axle.
+    pub fn spin_inertia_kgm2(&self) -> f64 {
+        let p = &self.part;
+        let a = self.forward_axis_in_wheel;
+        let ia: [f64; 3] =
+            std::array::from_fn(|r| (0..3).map(|k| p.inertia_kgm2[r][k] * a[k]).sum());
+        let i_com: f64 = (0..3).map(|k| a[k] * ia[k]).sum();
+        let along: f64 = (0..3).map(|k| p.com_m[k] * a[k]).sum();
+        let off2: f64 = (0..3).map(|k| (p.com_m[k] - along * a[k]).powi(2)).sum();
+        i_com + p.mass_kg * off2
+    }
+}
+
 /// A movable joint held at zero.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LockedJoint {
@@ -295,6 +310,12 @@ pub struct ParamsReport {
     pub wheel_mass_kg: PerWheel,
     /// Torque limit per side and where it comes from.
     pub torque_limit: TorqueLimit,
+    /// Each wheel's spin inertia about its axle [kg m²] (from its URDF inertia).
+    pub wheel_spin_inertia_kgm2: PerWheel,
+    /// Σ I_w / R² over m: the mass the wheels' spin adds to a straight-line acceleration,
+    /// relative to m. The analytic models (M = diag(m, m, I)) leave it out, so their
+    /// straight-line acceleration is 1 + this times rapier's.
+    pub wheel_spin_mass_ratio: f64,
 }
 
 impl Vehicle {
@@ -328,6 +349,8 @@ impl Vehicle {
     /// The derived parameters as a serialisable report.
     pub fn report(&self) -> ParamsReport {
         let p = &self.params;
+        let spin = self.wheels.clone().map(|w| w.spin_inertia_kgm2());
+        let spin_mass: f64 = spin.iter().map(|i| i / (p.r() * p.r())).sum();
         ParamsReport {
             robot: self.name.clone(),
             mass_kg: p.m(),
@@ -345,6 +368,8 @@ impl Vehicle {
             chassis_mass_kg: self.chassis_mass_kg,
             wheel_mass_kg: PerWheel::from_array(self.wheels.clone().map(|w| w.mass_kg)),
             torque_limit: self.torque_limit.clone(),
+            wheel_spin_inertia_kgm2: PerWheel::from_array(spin),
+            wheel_spin_mass_ratio: spin_mass / p.m(),
         }
     }
 }

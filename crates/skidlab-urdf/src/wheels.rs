@@ -113,6 +113,11 @@ pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize;
         let c = tree.ends.get(j).map(|e| e.1).unwrap_or(0);
         base_inv.compose(&tree.pose_in_root(c)).trans
     };
+    let mut candidates = wheels.clone();
+    candidates.extend(continuous.iter().filter(|j| !wheels.contains(j)));
+    if let Some(e) = casters_or_steering(v, &base_inv, &candidates) {
+        return Err(e);
+    }
     let describe = |list: &[usize]| -> String {
         list.iter()
             .map(|&j| {
@@ -131,10 +136,10 @@ pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize;
         return Err(UrdfError::NotSkidSteer {
             path: v.path.to_owned(),
             reason: format!(
-                "{} continuous joints carry a collision and could be wheels: {}; lock the \
-                 ones that are not with --lock-joint NAME (scenario key [vehicle] lock_joints)",
+                "{} continuous joints carry a collision and could be wheels: {}; {}",
                 wheels.len(),
-                describe(&wheels)
+                describe(&wheels),
+                many_wheels(v, &wheels, &pos)
             ),
         });
     }
@@ -220,6 +225,110 @@ fn too_few(
         },
         found_joints: joints.iter().map(|j| j.name.clone()).collect(),
     }
+}
+
+/// The way out for more than four wheel candidates. With three or more in a row on a side
+/// the vehicle runs on more axles (keep the front and rear one a side, and the exact locks are
+/// named) or, with five or more, on tracks' road wheels; otherwise some are not wheels.
+fn many_wheels(v: &View<'_, '_>, wheels: &[usize], pos: &dyn Fn(usize) -> Vec3) -> String {
+    let name = |j: usize| v.robot.joints.get(j).map(|k| k.name.as_str()).unwrap_or("");
+    let mut sides: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+    for &j in wheels {
+        sides[usize::from(pos(j)[1] < 0.0)].push(j);
+    }
+    let most = sides.iter().map(Vec::len).max().unwrap_or(0);
+    let lock_generic = "lock the ones that are not with --lock-joint NAME (scenario key [vehicle] \
+                        lock_joints)";
+    if most >= 5 || (most >= 3 && tracked(v).is_some()) {
+        return format!(
+            "{} and {} wheels a side look like a tracked vehicle's road wheels: skidlab models \
+             a vehicle on four wheels, not on tracks",
+            sides[0].len(),
+            sides[1].len()
+        );
+    }
+    if most >= 3 && sides.iter().all(|s| s.len() >= 2) {
+        // A skid-steer on more axles: keep the front and the rear wheel of each side.
+        let mut middle = Vec::new();
+        for side in &mut sides {
+            side.sort_by(|&a, &b| pos(a)[0].total_cmp(&pos(b)[0]));
+            middle.extend(side[1..side.len() - 1].iter().map(|&j| name(j)));
+        }
+        let locks: Vec<String> = middle.iter().map(|n| format!("--lock-joint {n}")).collect();
+        return format!(
+            "a skid-steer vehicle on {most} axles; skidlab models four wheels: keep the front and \
+             the rear one of each side and lock the middle ones ({}; scenario key [vehicle] \
+             lock_joints), or {lock_generic}",
+            locks.join(" ")
+        );
+    }
+    lock_generic.to_owned()
+}
+
+/// An error if wheel candidates hang below a joint that turns about a vertical axis, or below
+/// a continuous joint (a caster's swivel, or a steering joint): the vehicle is a differential
+/// drive with casters or a steered one, not a skid-steer. (Without this the swivel, which has no collision, was
+/// named a wheel link missing its `<collision>`.) A locked swivel is not one.
+fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> Option<UrdfError> {
+    let tree = v.tree;
+    let joints = &v.robot.joints;
+    let vertical = |j: usize| -> bool {
+        let Some(joint) = joints.get(j) else {
+            return false;
+        };
+        let movable = matches!(
+            joint.joint_type,
+            JointType::Continuous | JointType::Revolute
+        );
+        let Some(&(_, child)) = tree.ends.get(j) else {
+            return false;
+        };
+        let rot = base_inv.compose(&tree.pose_in_root(child)).rot;
+        // A continuous joint above a wheel is a swivel whatever its axis says (the Pioneer
+        // 3-DX's swivel has no <axis>, so URDF's default x).
+        movable
+            && !v.lock.contains(&joint.name)
+            && (joint.joint_type == JointType::Continuous
+                || unit_axis(joint).is_some_and(|a| apply(&rot, a)[2].abs() > 0.98))
+    };
+    // Each wheel candidate's first vertical-axis joint between it and the base, if any.
+    let mut found: Vec<(usize, usize)> = Vec::new();
+    for &w in wheels {
+        let mut link = tree.ends.get(w).map(|e| e.0);
+        while let Some(l) = link {
+            let Some(j) = tree.parent_joint.get(l).copied().flatten() else {
+                break;
+            };
+            if vertical(j) {
+                found.push((w, j));
+                break;
+            }
+            link = tree.ends.get(j).map(|e| e.0);
+        }
+    }
+    if found.is_empty() {
+        return None;
+    }
+    let name = |j: usize| joints.get(j).map(|k| k.name.as_str()).unwrap_or("");
+    let pairs: Vec<String> = found
+        .iter()
+        .map(|&(w, j)| format!("`{}` below `{}`", name(w), name(j)))
+        .collect();
+    let swivels: Vec<String> = found
+        .iter()
+        .map(|&(_, j)| format!("--lock-joint {}", name(j)))
+        .collect();
+    Some(UrdfError::NotSkidSteer {
+        path: v.path.to_owned(),
+        reason: format!(
+            "wheels hang below joints that turn about a vertical axis or freely ({}): casters or steered \
+             wheels, so the vehicle is a differential drive with casters or a steered vehicle, \
+             not the four-wheel skid-steer vehicle skidlab models (if those joints do not turn \
+             on the real robot: {})",
+            pairs.join(", "),
+            swivels.join(" ")
+        ),
+    })
 }
 
 /// A link or joint whose name says the vehicle runs on tracks (`left_track`), if any.

@@ -72,7 +72,20 @@ pub(crate) struct Scan {
     pub robot_tag: (usize, usize),
     /// Every link and joint under `<robot>`, in document order.
     pub top: Vec<TopElement>,
+    /// (position, message) of what the file says about itself outside URDF's elements that
+    /// bears on the model: a Gazebo plugin that drives the base as mecanum or omnidirectional.
+    pub notes: Vec<(Pos, String)>,
 }
+
+/// Words in a Gazebo `<plugin>`'s `filename` or `name` that say the base is not driven
+/// through wheel friction as a skid-steer's is.
+const HOLONOMIC_PLUGIN_WORDS: &[&str] = &[
+    "mecanum",
+    "omni",
+    "planar_move",
+    "force_based_move",
+    "holonomic",
+];
 
 /// Maps byte offsets to line:column.
 struct Lines<'a> {
@@ -304,6 +317,26 @@ impl Scanner<'_> {
                 &name,
                 format!("elements nested deeper than {MAX_DEPTH} levels"),
             ));
+        }
+        if name == "plugin" {
+            let said = ["filename", "name"]
+                .iter()
+                .filter_map(|k| attr(e, k).ok().flatten())
+                .find(|v| {
+                    let v = v.to_ascii_lowercase();
+                    HOLONOMIC_PLUGIN_WORDS.iter().any(|w| v.contains(w))
+                });
+            if let Some(v) = said {
+                self.out.notes.push((
+                    pos,
+                    format!(
+                        "Gazebo plugin `{v}` drives this base as a mecanum or omnidirectional one; \
+                         skidlab simulates its wheels as plain skid-steer wheels (Coulomb \
+                         friction in every direction), so its results are those of a skid-steer \
+                         vehicle of this geometry, not of this robot"
+                    ),
+                ));
+            }
         }
         let parent = self.stack.last();
         let parent_name = parent.map(|f| f.name.clone()).unwrap_or_default();

@@ -370,3 +370,112 @@ fn leftovers_and_absurd_values_are_said_plainly() {
     assert!(warning(&v, "no shape (a truncated or degenerate mesh)").is_some());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A wheel link and its continuous joint under `parent` at (x, y, z), axis y.
+fn extra_wheel(name: &str, parent: &str, [x, y, z]: [f64; 3]) -> String {
+    wheel(&format!("{name}_link"), CYLINDER, "")
+        + &format!(
+            "  <joint name=\"{name}\" type=\"continuous\">\n    <parent link=\"{parent}\"/>\n    <child link=\"{name}_link\"/>\n    <origin xyz=\"{x} {y} {z}\"/>\n    <axis xyz=\"0 1 0\"/>\n  </joint>\n"
+        )
+}
+
+/// Second probe (12 new robots, 2026-12-24): what the file is, when it is not a four-wheel
+/// skid-steer, is said with the way out that works.
+#[test]
+fn casters_axles_and_road_wheels_are_named() {
+    // Two driven wheels and a caster whose swivel (no collision, and no <axis>, so URDF's x,
+    // as the Pioneer 3-DX's) carries a wheel: was "wheel link `swivel_link` has no
+    // <collision>" (add one), now a differential drive with casters.
+    let front: String = plain()
+        .split("  <link name=\"r")
+        .next()
+        .expect("front half")
+        .to_owned();
+    let swivel = "  <link name=\"swivel_link\"><inertial><mass value=\"0.1\"/><inertia ixx=\"1e-4\" ixy=\"0\" ixz=\"0\" iyy=\"1e-4\" iyz=\"0\" izz=\"1e-4\"/></inertial></link>\n  <joint name=\"swivel\" type=\"continuous\"><parent link=\"base_link\"/><child link=\"swivel_link\"/><origin xyz=\"-0.2 0 0.05\"/></joint>\n";
+    let caster = format!(
+        "{front}{swivel}{}</robot>\n",
+        extra_wheel("caster_wheel", "swivel_link", [-0.03, 0.0, -0.05])
+    );
+    let m = parse(&caster).expect_err("caster").to_string();
+    assert!(
+        m.contains("not a four-wheel skid-steer vehicle")
+            && m.contains("`caster_wheel` below `swivel`")
+            && m.contains("differential drive with casters")
+            && m.contains("--lock-joint swivel"),
+        "{m}"
+    );
+    // Six wheels in two rows of three: a skid-steer on three axles; the locks that keep the
+    // front and rear wheel of each side are named, and following them loads the robot.
+    let six = robot(
+        CHASSIS,
+        CYLINDER,
+        "",
+        &(extra_wheel("ml_wheel_joint", "base_link", [0.0, 0.25, 0.0])
+            + &extra_wheel("mr_wheel_joint", "base_link", [0.0, -0.25, 0.0])),
+    );
+    let m = parse(&six).expect_err("six").to_string();
+    assert!(
+        m.contains("a skid-steer vehicle on 3 axles")
+            && m.contains("--lock-joint ml_wheel_joint --lock-joint mr_wheel_joint"),
+        "{m}"
+    );
+    let opts = skidlab_urdf::LoadOptions {
+        lock_joints: vec!["ml_wheel_joint".into(), "mr_wheel_joint".into()],
+        ..quiet()
+    };
+    let (_, v) = parse_vehicle_with(&six, "six.urdf", None, &opts).expect("locked");
+    // The locked wheels stay on, merged into the chassis: 20 + 6 × 1 kg.
+    assert!((v.params.m() - 26.0).abs() < 1e-9, "{}", v.params.m());
+    // Road wheels: five or more in a row on a side (the AgileX Bunker has 8) are a track's.
+    let road: String = (0..4)
+        .flat_map(|k| {
+            let x = -0.1 + 0.066 * k as f64;
+            [
+                extra_wheel(&format!("l{k}"), "base_link", [x, 0.25, 0.0]),
+                extra_wheel(&format!("r{k}"), "base_link", [x, -0.25, 0.0]),
+            ]
+        })
+        .collect();
+    let m = parse(&robot(CHASSIS, CYLINDER, "", &road))
+        .expect_err("tracked")
+        .to_string();
+    assert!(
+        m.contains("6 and 6 wheels a side look like a tracked vehicle's road wheels"),
+        "{m}"
+    );
+}
+
+/// The wheels' spin inertia, which the analytic models leave out, is reported: each wheel's
+/// tensor along its axle (iyy = 0.005 kg m² here), and Σ I_w / R² / m = 4 × 0.005 / 0.01 / 24.
+#[test]
+fn the_wheels_spin_inertia_is_reported() {
+    let r = parse(&plain()).expect("loads").report();
+    assert_eq!(r.wheel_spin_inertia_kgm2.front_left, 0.005);
+    assert_eq!(r.wheel_spin_inertia_kgm2.rear_right, 0.005);
+    assert!(
+        (r.wheel_spin_mass_ratio - 2.0 / 24.0).abs() < 1e-12,
+        "{}",
+        r.wheel_spin_mass_ratio
+    );
+}
+
+/// A base that Gazebo drives with a mecanum or planar-move plugin (the Clearpath Ridgeback)
+/// loads, warned: its geometry is a skid-steer's, its drive is not.
+#[test]
+fn a_holonomic_gazebo_plugin_is_warned() {
+    let plugin = "  <gazebo><plugin filename=\"libridgeback_ros_force_based_move.so\" name=\"move\"/></gazebo>\n";
+    let v = parse(&robot(CHASSIS, CYLINDER, "", plugin)).expect("loads");
+    assert!(
+        warning(
+            &v,
+            "Gazebo plugin `libridgeback_ros_force_based_move.so` drives this base"
+        )
+        .is_some(),
+        "{:?}",
+        v.warnings
+    );
+    // A skid-steer plugin says nothing.
+    let skid = "  <gazebo><plugin filename=\"libgazebo_ros_skid_steer_drive.so\" name=\"drive\"/></gazebo>\n";
+    let v = parse(&robot(CHASSIS, CYLINDER, "", skid)).expect("loads");
+    assert!(warning(&v, "Gazebo plugin").is_none(), "{:?}", v.warnings);
+}

@@ -227,6 +227,17 @@ pub fn params_table(o: &ParamsOutput) -> String {
         "torque_limit_nm    {:.3} per side ({})",
         r.torque_limit.side_nm, r.torque_limit.source
     ));
+    line(format!(
+        "wheel_spin         I_w FL {:.5}  FR {:.5}  RL {:.5}  RR {:.5} kg m^2; sum I_w/R^2 = {:.1} % of m \
+         (the analytic models leave the wheels' spin out: their straight-line acceleration is \
+         {:.3} times rapier's)",
+        r.wheel_spin_inertia_kgm2.front_left,
+        r.wheel_spin_inertia_kgm2.front_right,
+        r.wheel_spin_inertia_kgm2.rear_left,
+        r.wheel_spin_inertia_kgm2.rear_right,
+        100.0 * r.wheel_spin_mass_ratio,
+        1.0 + r.wheel_spin_mass_ratio
+    ));
     line("merged tree:".into());
     for p in &o.tree {
         line(format!(

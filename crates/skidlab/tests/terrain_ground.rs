@@ -517,8 +517,8 @@ fn a_vehicle_put_on_a_ramp_starts_at_rest_where_it_was_put() {
     }
 }
 
-/// A vehicle that cannot settle on its ground (a grid whose nodata value, -9999 × 0.05, digs
-/// a 500 m pit under its start) is that run's result, not the command's end: it is in
+/// A vehicle that cannot settle on its ground (a grid with a node of -9990 × 0.05, a 500 m
+/// pit under its start, as a GIS nodata value would dig were it not refused) is that run's result, not the command's end: it is in
 /// metrics.json with `completed: false`, no measured error and the settling diagnostic, the
 /// other plants' runs are kept, a sweep writes its rows, and the exit is 1 (the runtime rule).
 /// Probe: the rapier run was missing from metrics.json (an older file stayed in place),
@@ -531,7 +531,7 @@ fn a_vehicle_that_does_not_settle_is_a_recorded_run() {
     let mut rows = Vec::new();
     for j in 0..9 {
         let row: Vec<&str> = (0..9)
-            .map(|i| if (i, j) == (4, 4) { "-9999" } else { "0" })
+            .map(|i| if (i, j) == (4, 4) { "-9990" } else { "0" })
             .collect();
         rows.push(row.join(","));
     }
