@@ -56,6 +56,17 @@ fn first_refused(
     Some((values[k], k % nx, k / nx))
 }
 
+/// Where node or cell (i, j), counted from 0 at the south-west corner, stands in a file
+/// written as a map (first row north): `(i, j), value c of row r from the north`.
+pub fn grid_place(i: usize, j: usize, ny: usize) -> String {
+    format!(
+        "({i}, {j}) (from 0 at the south-west corner: value {} of row {} from the north, \
+         as the file lists them)",
+        i + 1,
+        ny - j
+    )
+}
+
 /// Checks a ramp's or a step's height (in (0, 10] m) and its edge and direction (finite);
 /// `kind` names it in the message.
 fn check_rise(
@@ -141,8 +152,9 @@ impl HeightGrid {
             h.is_finite() && h.abs() <= MAX_GRID_HEIGHT_M
         }) {
             return err(format!(
-                "height {} m at node ({i}, {j}) must be finite and within ±{} m",
+                "height {} m at node {} must be finite and within ±{} m",
                 crate::num::short(h),
+                grid_place(i, j, ny),
                 crate::num::short(MAX_GRID_HEIGHT_M)
             ));
         }
@@ -602,8 +614,9 @@ impl FrictionRaster {
             first_refused(&mu, nx, |m| m.is_finite() && (0.0..=mu_max).contains(&m))
         {
             return err(format!(
-                "mu = {} at cell ({i}, {j}) must be a friction coefficient in [0, {}]",
+                "mu = {} at cell {} must be a friction coefficient in [0, {}]",
                 crate::num::short(m),
+                grid_place(i, j, ny),
                 crate::num::short(mu_max)
             ));
         }
@@ -616,17 +629,19 @@ impl FrictionRaster {
             }
             if let Some((v, i, j)) = first_refused(f, nx, |v| v.is_finite() && v >= 0.0) {
                 return err(format!(
-                    "f_r = {} at cell ({i}, {j}) must be a finite number >= 0",
-                    crate::num::short(v)
+                    "f_r = {} at cell {} must be a finite number >= 0",
+                    crate::num::short(v),
+                    grid_place(i, j, ny)
                 ));
             }
             let f_max = crate::terrain::MAX_F_R;
             if let Some((v, i, j)) = first_refused(f, nx, |v| v <= f_max) {
                 return err(format!(
-                    "f_r = {} at cell ({i}, {j}) is above {}: a rolling resistance larger than \
+                    "f_r = {} at cell {} is above {}: a rolling resistance larger than \
                      the wheel's load (real grounds are below about 0.3; is it a percentage? \
                      `f_r_scale = 0.01` reads it as one)",
                     crate::num::short(v),
+                    grid_place(i, j, ny),
                     crate::num::short(f_max)
                 ));
             }

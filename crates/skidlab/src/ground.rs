@@ -571,6 +571,35 @@ fn heightfield_ground(
         size,
     )?;
     warn_far_border(file, &heights, height_offset_m, [data.columns, data.rows]);
+    // A height beyond the limit that the scale or the offset made so is theirs to answer for.
+    let limit = skidlab_core::ground::MAX_GRID_HEIGHT_M;
+    let raw = data.south_west_values();
+    if let Some(k) = heights.iter().position(|h| !(h.abs() <= limit))
+        && raw[k].abs() <= limit
+        && (height_scale_m != 1.0 || height_offset_m != 0.0)
+    {
+        let (i, j) = (k % data.columns, k / data.columns);
+        let field = if height_scale_m != 1.0 {
+            "height_scale_m"
+        } else {
+            "height_offset_m"
+        };
+        return Err(sc
+            .error_at(
+                &["terrain", "ground", field],
+                format!(
+                    "terrain.ground.{field}: the value {} of \"{file}\" at node {} becomes a height \
+                     of {} m (× height_scale_m = {} + height_offset_m = {}), beyond ±{} m",
+                    short(data.values[(data.rows - 1 - j) * data.columns + i]),
+                    skidlab_core::ground::grid_place(i, j, data.rows),
+                    short(heights[k]),
+                    short(height_scale_m),
+                    short(height_offset_m),
+                    short(limit)
+                ),
+            )
+            .into());
+    }
     let grid = HeightGrid::new(origin, cell_m, data.columns, data.rows, heights)
         .map_err(|e| bad(e.to_string()))?;
     Ok(Ground::Grid {
