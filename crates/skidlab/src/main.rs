@@ -662,8 +662,8 @@ struct RunArgs {
     /// --robot, --mu, --duration, --slope.
     #[command(flatten)]
     over: ScenarioOverrides,
-    /// Override the seed.
-    #[arg(long, allow_negative_numbers = true)]
+    /// Override the seed (a whole number from 0 to 2^64 − 1).
+    #[arg(long, allow_negative_numbers = true, value_parser = seed_arg)]
     seed: Option<u64>,
     /// Controller's μ belief as a factor of the terrain's μ (e.g. 1.2 = 20 % high).
     #[arg(long, allow_negative_numbers = true)]
@@ -685,6 +685,14 @@ struct RunArgs {
     /// URDF reading flags.
     #[command(flatten)]
     urdf_args: skidlab::params::UrdfArgs,
+}
+
+/// `--seed`: a u64, with the range said when it is not one (clap's own "invalid digit found
+/// in string" for `-1`).
+fn seed_arg(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("a seed is a whole number from 0 to {}", u64::MAX))
 }
 
 fn print_summary(r: &RunReport) {
