@@ -670,6 +670,19 @@ fn warn_wheel_joint(cx: &mut Context<'_>, joint: &urdf_rs::Joint) {
             ),
         );
     }
+    if let Some(d) = &joint.dynamics
+        && (d.damping != 0.0 || d.friction != 0.0)
+    {
+        cx.push_warning(
+            at,
+            format!(
+                "wheel joint `{}` has <dynamics damping=\"{}\" friction=\"{}\">: ignored, \
+                 skidlab's wheels turn without joint damping or friction (Gazebo applies them, \
+                 so there a torque loses {} N m s/rad × ω and {} N m to the joint)",
+                joint.name, d.damping, d.friction, d.damping, d.friction
+            ),
+        );
+    }
     let l = &joint.limit;
     if !(l.effort.is_finite() && l.effort >= 0.0) {
         cx.push_warning(

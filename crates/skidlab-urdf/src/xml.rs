@@ -353,8 +353,22 @@ impl Scanner<'_> {
                     format!("the root element is <{name}>; a URDF's root is <robot>"),
                 ));
             }
+            if self.saw_robot {
+                // ROS's parser reads the first <robot> of the document, and so does urdf-rs.
+                dropped = true;
+                self.out.ignored_text.push((
+                    pos,
+                    "a second <robot> element: ignored with all it holds, as ROS reads the \
+                     first"
+                        .into(),
+                ));
+                if is_empty {
+                    self.blank.push(range);
+                }
+            } else {
+                self.out.robot_tag = range;
+            }
             self.saw_robot = true;
-            self.out.robot_tag = range;
         }
         if urdf && !dropped {
             let key = child_key(&parent_name, &name).to_owned();
@@ -807,6 +821,18 @@ mod tests {
         );
         assert!(!s.cleaned.contains(">0"));
         assert_eq!(s.links["a"].pos, Some(Pos { line: 2, column: 2 }));
+    }
+
+    /// A second root element <robot> is said and left out (urdf-rs and ROS read the first).
+    #[test]
+    fn a_second_robot_is_left_out() {
+        let text = "<robot name=\"a\"><link name=\"x\"/></robot>\n<robot name=\"b\"><link name=\"y\"/></robot>";
+        let s = scan(text, "t").expect("scan");
+        assert_eq!(s.ignored_text.len(), 1);
+        assert_eq!(s.ignored_text[0].0, Pos { line: 2, column: 1 });
+        assert!(s.ignored_text[0].1.contains("a second <robot>"));
+        assert!(!s.cleaned.contains("\"b\"") && s.cleaned.len() == text.len());
+        assert!(!s.links.contains_key("y"), "{:?}", s.links.keys());
     }
 
     /// Text with entity or character references, or CDATA, is one piece of text: blanked

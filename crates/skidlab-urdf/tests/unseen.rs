@@ -445,6 +445,42 @@ fn casters_axles_and_road_wheels_are_named() {
     );
 }
 
+/// What ROS or Gazebo would apply and skidlab does not is said: a wheel joint's <dynamics>
+/// (the friction and damping Gazebo puts on it), a second <robot> (ROS reads the first).
+#[test]
+fn joint_dynamics_and_a_second_robot_are_warned() {
+    let damped = plain().replacen(
+        "<axis xyz=\"0 1 0\"/>",
+        "<axis xyz=\"0 1 0\"/><dynamics damping=\"0.5\" friction=\"0.2\"/>",
+        1,
+    );
+    let v = parse(&damped).expect("loads");
+    assert!(
+        warning(
+            &v,
+            "wheel joint `fl_wheel_joint` has <dynamics damping=\"0.5\" friction=\"0.2\">: ignored"
+        )
+        .is_some(),
+        "{:?}",
+        v.warnings
+    );
+    // <dynamics damping="0" friction="0"> (xacro defaults) says nothing.
+    let zero = plain().replacen(
+        "<axis xyz=\"0 1 0\"/>",
+        "<axis xyz=\"0 1 0\"/><dynamics damping=\"0\"/>",
+        1,
+    );
+    assert!(warning(&parse(&zero).expect("loads"), "<dynamics").is_none());
+    let two = plain() + "<robot name=\"other\"><link name=\"x\"/></robot>\n";
+    let v = parse(&two).expect("loads the first");
+    assert!(
+        warning(&v, "a second <robot> element").is_some(),
+        "{:?}",
+        v.warnings
+    );
+    same_params(&v, &parse(&plain()).expect("plain"));
+}
+
 /// The wheels' spin inertia, which the analytic models leave out, is reported: each wheel's
 /// tensor along its axle (iyy = 0.005 kg m² here), and Σ I_w / R² / m = 4 × 0.005 / 0.01 / 24.
 #[test]
