@@ -574,7 +574,7 @@ fn heightfield_ground(
     // A height beyond the limit that the scale or the offset made so is theirs to answer for.
     let limit = skidlab_core::ground::MAX_GRID_HEIGHT_M;
     let raw = data.south_west_values();
-    if let Some(k) = heights.iter().position(|h| !(h.abs() <= limit))
+    if let Some(k) = heights.iter().position(|h| h.is_nan() || h.abs() > limit)
         && raw[k].abs() <= limit
         && (height_scale_m != 1.0 || height_offset_m != 0.0)
     {
