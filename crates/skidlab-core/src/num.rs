@@ -13,6 +13,18 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// Formats a value for a CSV cell: as `{}` prints it (shortest round-trip digits, plain
+/// decimal), except from 1e21 and below 1e-21 in magnitude, where that would be hundreds of
+/// digits (a diverging run's 1e300), scientific (`{:e}`). Both read back to the same value.
+pub fn csv(v: f64) -> String {
+    let a = v.abs();
+    if a.is_finite() && a != 0.0 && !(1e-21..1e21).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// [`short`] for each element, in brackets: `[1, 2e20]`.
 pub fn short_list(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|x| short(*x)).collect();
@@ -69,6 +81,37 @@ fn trim_zeros(s: &str) -> &str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_cells_are_short_and_exact() {
+        // As `{}` prints them in the usual range (timeseries.csv stays byte for byte)...
+        for v in [
+            0.0,
+            -0.0,
+            1.5,
+            1e-7,
+            123456.789,
+            1e20,
+            1e-20,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            assert_eq!(csv(v), format!("{v}"));
+        }
+        // ...and scientific where that would be hundreds of digits.
+        assert_eq!(csv(1e300), "1e300");
+        assert_eq!(csv(-2.5e-300), "-2.5e-300");
+        for v in [
+            1e300,
+            -2.5e-300,
+            1e21,
+            9.99e-22,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ] {
+            assert_eq!(csv(v).parse::<f64>(), Ok(v));
+        }
+    }
 
     #[test]
     fn fixed_keeps_table_widths() {

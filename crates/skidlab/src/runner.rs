@@ -268,17 +268,14 @@ impl<W: Write> Observer for CsvObserver<W> {
             return Flow::Continue;
         }
         let nums = timeseries_numbers(rec, self.d0_m);
-        let mut row = vec![
-            format!("{}", rec.t_s),
-            self.plant.clone(),
-            self.controller.clone(),
-        ];
-        row.extend(nums.iter().map(|v| format!("{v}")));
+        let csv = skidlab_core::num::csv;
+        let mut row = vec![csv(rec.t_s), self.plant.clone(), self.controller.clone()];
+        row.extend(nums.iter().map(|&v| csv(v)));
         // The controller's named channels, `name=value` joined by `;` (empty if none).
         row.push(
             rec.channels
                 .iter()
-                .map(|(n, v)| format!("{n}={v}"))
+                .map(|(n, v)| format!("{n}={}", csv(*v)))
                 .collect::<Vec<_>>()
                 .join(";"),
         );
