@@ -121,6 +121,19 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
         };
         vehicles.push((r.as_path(), load_vehicle(&scenario, &ov)?));
     }
+    // Checked once before the matrix starts (the scenario and the duration, with the first
+    // robot compared: not the scenario's own `vehicle.robot`, which compare does not use).
+    if let Some((r, v)) = vehicles.first() {
+        resolve(
+            &scenario,
+            &Overrides {
+                robot: Some(r.to_path_buf()),
+                duration_s: plan.duration_s,
+                vehicle: Some(v.clone()),
+                ..Default::default()
+            },
+        )?;
+    }
     let mut combos = Vec::new();
     for (r, v) in &vehicles {
         for t in &plan.terrains {

@@ -292,14 +292,6 @@ struct CompareArgs {
 
 fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
     use skidlab::compare::{ComparePlan, compare, markdown};
-    // Checked once before the matrix starts (scenario, URDF, duration).
-    RunSpec::load(
-        &a.scenario,
-        &Overrides {
-            duration_s: a.duration,
-            ..Default::default()
-        },
-    )?;
     let list = |s: &str| {
         s.split(',')
             .map(|x| x.trim().to_string())

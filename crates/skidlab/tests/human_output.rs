@@ -162,3 +162,40 @@ fn bench_check_exits_1_when_a_target_fails() {
     let _ = root();
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `compare --robots` does not read the scenario's own `vehicle.robot` (it compares the robots
+/// given): a scenario copied away from its robot still compares (was: refused by a pre-check
+/// that loaded the scenario's robot).
+#[test]
+fn compare_with_its_robots_needs_not_the_scenarios_own() {
+    let root = common::root();
+    let text = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
+    let moved = text.replace(
+        "robot = \"../robots/p3at.urdf\"",
+        "robot = \"nowhere.urdf\"",
+    );
+    assert_ne!(moved, text, "the robot line was replaced");
+    let dir = common::fresh_dir("compare-own-robot");
+    let sc = dir.join("moved.toml");
+    std::fs::write(&sc, moved).expect("write");
+    let md = dir.join("cmp.md");
+    let (code, out) = common::skidlab(&common::with_flags(
+        &["compare", sc.to_str().expect("utf-8")],
+        &[
+            ("--robots", "robots/p3at.urdf"),
+            ("--terrains", "asphalt"),
+            ("--plants", "reduced"),
+            ("--controllers", "robust"),
+            ("--duration", "1"),
+            ("--out", md.to_str().expect("utf-8")),
+        ],
+        &[],
+    ));
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        std::fs::read_to_string(&md)
+            .expect("table")
+            .contains("robust")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -287,8 +287,8 @@ fn a_sweep_and_a_comparison_expand_a_xacro_robot_once() {
     ]);
     let (n, t) = calls();
     assert_eq!(n, 1, "sweep: {t}");
-    // 2 terrains x 1 plant x 1 controller, three runs a row; the scenario's own robot (checked
-    // before the matrix) is the plain p3at.urdf.
+    // 2 terrains x 1 plant x 1 controller, three runs a row; the check before the matrix uses
+    // the robot compared, read once for it and every row.
     let md = dir.join("cmp.md").display().to_string();
     run(&common::with_flags(
         &["compare", "scenarios/paper-circle.toml"],
