@@ -603,7 +603,8 @@ pub(crate) fn wheel_info(
             ),
         });
     }
-    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, a_base);
+    let inexact = inexact_angles(cx.tree(), j);
+    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, a_base, &inexact);
     let rolling = rolling_of(cx, &part, child, &a_link, &link_name, &joint.name)?;
     let Rolling {
         radius_m,
@@ -729,25 +730,64 @@ fn axis_sign_and_misalignment(
     cx: &mut Context<'_>,
     joint: &urdf_rs::Joint,
     a_base: Vec3,
+    inexact: &[String],
 ) -> (f64, f64) {
     let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
     let misalignment = a_base[1].abs().min(1.0).acos();
     if misalignment > MISALIGNMENT_WARN_RAD {
         let at = cx.pos_of_joint(&joint.name);
+        // Name the joints whose angles are near but not at a multiple of π/2; the wheel
+        // joint's own are exact when the cause is up the chain.
+        let cause = if inexact.is_empty() {
+            format!(
+                "origin rpy {:?}, axis {:?}: near-π/2 or near-π angles are not exact",
+                joint.origin.rpy.0, joint.axis.xyz.0
+            )
+        } else {
+            format!(
+                "near-π/2 or near-π angles that are not exact: {}",
+                inexact.join(", ")
+            )
+        };
         cx.push_warning(
             at,
             format!(
-                "axle of wheel joint `{}` is {:.3} mrad off the chassis y axis (origin rpy {:?}, \
-                 axis {:?}: near-π/2 or near-π angles are not exact); the wheel is simulated \
-                 with it",
+                "axle of wheel joint `{}` is {:.3} mrad off the chassis y axis ({cause}); the \
+                 wheel is simulated with it",
                 joint.name,
                 1e3 * misalignment,
-                joint.origin.rpy.0,
-                joint.axis.xyz.0
             ),
         );
     }
     (axis_sign, misalignment)
+}
+
+/// The joints from the root to wheel joint `j` (itself included) whose origin rpy has an
+/// angle within 0.01 rad of a multiple of π/2 but not on it (`rpy="-1.57 0 0"`), as
+/// "`name` rpy [..]", root first.
+fn inexact_angles(tree: &Tree<'_>, j: usize) -> Vec<String> {
+    let near = |a: f64| {
+        let q = a / std::f64::consts::FRAC_PI_2;
+        let off = (q - q.round()).abs() * std::f64::consts::FRAC_PI_2;
+        off > 1e-9 && off < 0.01
+    };
+    let mut out = Vec::new();
+    let mut joint = Some(j);
+    while let Some(k) = joint {
+        let Some(jt) = tree.robot.joints.get(k) else {
+            break;
+        };
+        let rpy = jt.origin.rpy.0;
+        if rpy.iter().any(|&a| near(a)) {
+            out.push(format!("`{}` rpy {:?}", jt.name, rpy));
+        }
+        joint = tree
+            .ends
+            .get(k)
+            .and_then(|&(parent, _)| tree.parent_joint.get(parent).copied().flatten());
+    }
+    out.reverse();
+    out
 }
 
 /// The rolling radius, width and centre of one wheel (wheel frame).
