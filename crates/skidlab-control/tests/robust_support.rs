@@ -151,7 +151,7 @@ pub fn run_case(
         torque_limit_nm,
         max_speed_m_s: 5.0,
     };
-    let mut metrics = MetricsObserver::new(robot.d0_m(), TS, duration_s, circle().circle());
+    let mut metrics = MetricsObserver::new(robot.d0_m(), TS, circle().circle());
     let mut obs: Vec<&mut dyn Observer> = vec![&mut metrics];
     for o in extra.iter_mut() {
         obs.push(&mut **o);

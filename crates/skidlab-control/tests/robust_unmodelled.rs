@@ -78,7 +78,7 @@ fn run_on(
         torque_limit_nm: None,
         max_speed_m_s: 5.0,
     };
-    let mut metrics = MetricsObserver::new(robot.d0_m(), TS, duration_s, tr.circle());
+    let mut metrics = MetricsObserver::new(robot.d0_m(), TS, tr.circle());
     let out = run(&mut p, &mut sensor, &mut c, tr, &cfg, &mut [&mut metrics]);
     let m = metrics.metrics().expect("finished").clone();
     eprintln!(

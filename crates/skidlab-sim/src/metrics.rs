@@ -48,15 +48,16 @@ pub const X_ICR_OMEGA_MIN_RAD_S: f64 = 0.05;
 pub struct MetricsObserver {
     d0_m: f64,
     sample_period_s: f64,
-    duration_s: f64,
     circle: Option<([f64; 2], f64)>,
     /// Errors of the last 10 s (constant memory on long runs).
-    tail: std::collections::VecDeque<(f64, f64)>,
+    tail: std::collections::VecDeque<(f64, f64, f64)>,
     /// Time of the last sample with an error of 5 cm or more, and the sample after it.
     last_bad_s: Option<f64>,
     first_good_after_bad_s: Option<f64>,
     sum_sq: f64,
     n: u64,
+    /// Whether D started outside the circle (set at the first sample).
+    started_outside: Option<bool>,
     reached: bool,
     overshoot: f64,
     energy: f64,
@@ -65,30 +66,23 @@ pub struct MetricsObserver {
     est_d1_sq: f64,
     n_d1: u64,
     n_sat: u64,
-    icr_sum: f64,
-    icr_n: u64,
     result: Option<Metrics>,
 }
 
 impl MetricsObserver {
-    /// A metrics observer for output offset d0, sample period, planned duration and, for a
-    /// circle, its centre and radius.
-    pub fn new(
-        d0_m: f64,
-        sample_period_s: f64,
-        duration_s: f64,
-        circle: Option<([f64; 2], f64)>,
-    ) -> Self {
+    /// A metrics observer for output offset d0, sample period and, for a circle, its centre
+    /// and radius. (The windows of the final error and x_ICR end where the run ends.)
+    pub fn new(d0_m: f64, sample_period_s: f64, circle: Option<([f64; 2], f64)>) -> Self {
         Self {
             d0_m,
             sample_period_s,
-            duration_s,
             circle,
             tail: std::collections::VecDeque::new(),
             last_bad_s: None,
             first_good_after_bad_s: None,
             sum_sq: 0.0,
             n: 0,
+            started_outside: None,
             reached: false,
             overshoot: 0.0,
             energy: 0.0,
@@ -97,8 +91,6 @@ impl MetricsObserver {
             est_d1_sq: 0.0,
             n_d1: 0,
             n_sat: 0,
-            icr_sum: 0.0,
-            icr_n: 0,
             result: None,
         }
     }
@@ -115,11 +107,14 @@ impl Observer for MetricsObserver {
         let d = t.output_point(self.d0_m);
         let zr = rec.reference.p_m;
         let err = (d[0] - zr[0]).hypot(d[1] - zr[1]);
-        self.tail.push_back((rec.t_s, err));
+        // x_ICR where it is defined (NaN where ω is too small), for its mean over the run's
+        // last 10 s.
+        let x_icr = t.x_icr_m(X_ICR_OMEGA_MIN_RAD_S).unwrap_or(f64::NAN);
+        self.tail.push_back((rec.t_s, err, x_icr));
         while self
             .tail
             .front()
-            .is_some_and(|(t, _)| *t < rec.t_s - FINAL_WINDOW_S - 1e-9)
+            .is_some_and(|(t, _, _)| *t < rec.t_s - FINAL_WINDOW_S - 1e-9)
         {
             self.tail.pop_front();
         }
@@ -133,7 +128,11 @@ impl Observer for MetricsObserver {
         self.n += 1;
         if let Some((centre, rho)) = self.circle {
             let rad = (d[0] - centre[0]).hypot(d[1] - centre[1]);
-            if rad >= rho {
+            // D reaches the circle when it first gets to it from the side it started on
+            // (from inside, as the paper's start at the centre; from outside, inwards: the
+            // start's own distance is no overshoot).
+            let outside = *self.started_outside.get_or_insert(rad > rho);
+            if (outside && rad <= rho) || (!outside && rad >= rho) {
                 self.reached = true;
             }
             if self.reached {
@@ -156,23 +155,20 @@ impl Observer for MetricsObserver {
         if rec.saturated {
             self.n_sat += 1;
         }
-        if rec.t_s >= self.duration_s - FINAL_WINDOW_S
-            && let Some(x) = t.x_icr_m(X_ICR_OMEGA_MIN_RAD_S)
-        {
-            self.icr_sum += x;
-            self.icr_n += 1;
-        }
         Flow::Continue
     }
 
     fn on_finish(&mut self, outcome: &RunOutcome) {
         let t_end = outcome.t_end_s;
-        let tail: Vec<f64> = self
+        let last: Vec<&(f64, f64, f64)> = self
             .tail
             .iter()
-            .filter(|(t, _)| *t >= t_end - FINAL_WINDOW_S)
-            .map(|e| e.1)
+            .filter(|(t, _, _)| *t >= t_end - FINAL_WINDOW_S)
             .collect();
+        let tail: Vec<f64> = last.iter().map(|e| e.1).collect();
+        // Over the run's last 10 s, as the final error (was: the planned duration's, so a run
+        // that stopped early had x_ICR from no sample or from a few).
+        let icr: Vec<f64> = last.iter().map(|e| e.2).filter(|x| x.is_finite()).collect();
         let final_error_m = tail.iter().copied().fold(0.0, f64::max);
         let final_mean_error_m = if tail.is_empty() {
             f64::NAN
@@ -201,7 +197,7 @@ impl Observer for MetricsObserver {
             estimator_rms_m: measured((self.est_sq / n).sqrt()),
             estimator_rms_d1_m_s: (self.est_d1_sq / self.n_d1.max(1) as f64).sqrt(),
             saturated_fraction: measured(self.n_sat as f64 / n),
-            x_icr_final_m: (self.icr_n > 0).then(|| self.icr_sum / self.icr_n as f64),
+            x_icr_final_m: (!icr.is_empty()).then(|| icr.iter().sum::<f64>() / icr.len() as f64),
             t_end_s: t_end,
             completed: outcome.error.is_none() && outcome.stopped.is_none(),
         });

@@ -313,7 +313,6 @@ pub fn run_with(
     let mut metrics = MetricsObserver::new(
         spec.d0_m,
         spec.sim.sample_period_s,
-        spec.sim.duration_s,
         spec.trajectory.circle(),
     );
     let mut stop = InterruptObserver;
