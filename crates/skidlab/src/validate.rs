@@ -220,14 +220,15 @@ pub fn table(v: &ValidatedRun) -> String {
         String::new()
     };
     let mut s = format!(
-        "validation of {} on {} ({} / {}), terrain {}, final tracking error {:.4} m{includes_start}\n",
+        "validation of {} on {} ({} / {}), terrain {}, final tracking error {} m{includes_start}\n",
         v.scenario,
         v.run.plant,
         v.run.controller,
         v.run.estimator,
         v.terrain,
-        v.run.metrics.final_error_m
+        skidlab_core::num::rounded(v.run.metrics.final_error_m, 4)
     );
+    let th = &v.validation.thresholds;
     s.push_str(&format!(
         "{:<28} {:<26} {:>11} {:>11} {:>11} {:>11}  {:<13} {}\n",
         "assumption",
@@ -244,7 +245,16 @@ pub fn table(v: &ValidatedRun) -> String {
             .violated_intervals_s
             .iter()
             .take(4)
-            .map(|[t0, t1]| format!("{t0:.2}-{t1:.2}"))
+            .map(|[t0, t1]| {
+                // An instant (one sample, or a few within 5 ms) is one time, to the ms.
+                if t1 - t0 < 0.005 {
+                    format!("{t0:.3}")
+                } else if t1 - t0 < 0.1 {
+                    format!("{t0:.3}-{t1:.3}")
+                } else {
+                    format!("{t0:.2}-{t1:.2}")
+                }
+            })
             .collect();
         let more = if a.violated_intervals_s.len() > 4 {
             format!(" (+{} more)", a.violated_intervals_s.len() - 4)
@@ -271,7 +281,17 @@ pub fn table(v: &ValidatedRun) -> String {
             e(a.mean),
             e(a.p95),
             e(a.max),
-            e(a.threshold),
+            // A prediction is judged against abs + rel × the distance driven (d) over its
+            // horizon, not against abs alone: the column says so.
+            if a.threshold_rule.is_some() {
+                format!(
+                    "{}+{}%d",
+                    skidlab_core::num::short(a.threshold),
+                    skidlab_core::num::rounded(100.0 * th.prediction_rel, 3)
+                )
+            } else {
+                e(a.threshold)
+            },
             a.verdict.as_str(),
             iv.join(", "),
             more,
@@ -282,5 +302,15 @@ pub fn table(v: &ValidatedRun) -> String {
         "f+ measured (max |f_hat|^2): {:.4e}\n",
         v.validation.f_plus_measured_n2
     ));
+    if v.validation
+        .assumptions
+        .iter()
+        .any(|a| a.threshold_rule.is_some())
+    {
+        s.push_str(
+            "predictions: a sample violates when its error exceeds the threshold's metres plus \
+             its percentage of the distance d driven over the horizon\n",
+        );
+    }
     s
 }

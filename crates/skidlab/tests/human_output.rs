@@ -199,3 +199,24 @@ fn compare_with_its_robots_needs_not_the_scenarios_own() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// validate's table shows a prediction's threshold as it judges it, abs + rel × distance
+/// driven (it showed the absolute 1.0000e-2 alone, so rows with mean and p95 above it read
+/// "holds"), and the final error to significant digits (4.7e-6 m printed 0.0000 m).
+#[test]
+fn validate_table_shows_the_prediction_rule() {
+    let (code, out) =
+        common::skidlab(&["validate", "scenarios/paper-circle.toml", "--duration", "4"]);
+    assert_eq!(code, 0, "{out}");
+    let row = out
+        .lines()
+        .find(|l| l.starts_with("prediction_planar_1s"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(row.contains("0.01+5%d"), "{row}");
+    assert!(
+        out.contains("the distance d driven over the horizon"),
+        "{out}"
+    );
+    let head = out.lines().next().expect("head");
+    assert!(!head.contains("error 0.0000 m"), "{head}");
+}
