@@ -53,6 +53,8 @@ pub struct ComparePlan {
     pub scenario: PathBuf,
     /// Robot URDFs.
     pub robots: Vec<PathBuf>,
+    /// URDF reading flags applied to every robot.
+    pub urdf: crate::params::UrdfArgs,
     /// Terrain presets.
     pub terrains: Vec<String>,
     /// Plants.
@@ -114,12 +116,20 @@ fn one(
 pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
     let scenario = Scenario::load(&plan.scenario)?;
     let mut vehicles = Vec::new();
-    for r in &plan.robots {
+    let labels = robot_labels(&plan.robots);
+    for (r, label) in plan.robots.iter().zip(&labels) {
         let ov = Overrides {
             robot: Some(r.clone()),
+            urdf: plan.urdf.clone(),
             ..Default::default()
         };
-        vehicles.push((r.as_path(), load_vehicle(&scenario, &ov)?));
+        let v = load_vehicle(&scenario, &ov)?;
+        // As `run` does: what the reader assumed about each robot (a wheel radius the
+        // scenario gives every robot, against the one its geometry says).
+        for w in &v.vehicle.warnings {
+            eprintln!("warning: {label}: {w}");
+        }
+        vehicles.push((r.as_path(), v));
     }
     // Checked once before the matrix starts (the scenario and the duration, with the first
     // robot compared: not the scenario's own `vehicle.robot`, which compare does not use).
@@ -164,12 +174,9 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
                     .into_iter()
                     .flatten()
                     .collect();
+                let k = plan.robots.iter().position(|r| r == rv.0).unwrap_or(0);
                 Ok(CompareRow {
-                    robot: rv
-                        .0
-                        .file_name()
-                        .map(|f| f.to_string_lossy().to_string())
-                        .unwrap_or_default(),
+                    robot: labels.get(k).cloned().unwrap_or_default(),
                     terrain: t.clone(),
                     plant: p.name().to_string(),
                     controller: c.name(),
@@ -188,6 +195,27 @@ pub fn compare(plan: &ComparePlan) -> Result<Vec<CompareRow>, Failure> {
     });
     bar.finish();
     rows.into_iter().collect()
+}
+
+/// The rows' robot names: each file's name, or the path as given where two robots share a
+/// file name (`robots/husky.urdf` and `real/husky.urdf` were both "husky.urdf").
+fn robot_labels(robots: &[PathBuf]) -> Vec<String> {
+    let name = |r: &PathBuf| {
+        r.file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| r.display().to_string())
+    };
+    robots
+        .iter()
+        .map(|r| {
+            let n = name(r);
+            if robots.iter().filter(|o| name(o) == n).count() > 1 {
+                r.display().to_string()
+            } else {
+                n
+            }
+        })
+        .collect()
 }
 
 fn f(v: f64) -> String {

@@ -288,6 +288,10 @@ struct CompareArgs {
     /// Also write the rows as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// URDF reading flags, for every robot compared (a `--wheel-radius` gives every robot that
+    /// radius: compare robots that need different ones in separate runs).
+    #[command(flatten)]
+    urdf_args: skidlab::params::UrdfArgs,
 }
 
 fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
@@ -352,6 +356,7 @@ fn cmd_compare(a: &CompareArgs) -> Result<(), Failure> {
     let plan = ComparePlan {
         scenario: a.scenario.clone(),
         robots,
+        urdf: a.urdf_args.clone(),
         terrains,
         plants: a.plants.0.clone(),
         controllers: a.controllers.0.clone(),

@@ -220,3 +220,49 @@ fn validate_table_shows_the_prediction_rule() {
     let head = out.lines().next().expect("head");
     assert!(!head.contains("error 0.0000 m"), "{head}");
 }
+
+/// compare names two robots of the same file name by their paths (both rows read
+/// "husky.urdf" before), takes the URDF flags `run` takes, and prints each robot's URDF
+/// warnings as `run` does (it printed none: a scenario's wheel radius given to every robot
+/// went unsaid).
+#[test]
+fn compare_tells_robots_of_one_file_name_apart() {
+    let root = common::root();
+    let dir = common::fresh_dir("compare-same-name");
+    let copy = dir.join("husky.urdf");
+    std::fs::copy(root.join("robots/husky.urdf"), &copy).expect("copy");
+    let copy_s = copy.to_str().expect("utf-8");
+    let robots = format!("robots/husky.urdf,{copy_s}");
+    let json = dir.join("rows.json");
+    let (code, out) = common::skidlab(&common::with_flags(
+        &["compare", "scenarios/paper-circle.toml"],
+        &[
+            ("--robots", &robots),
+            ("--terrains", "asphalt"),
+            ("--plants", "reduced"),
+            ("--controllers", "robust"),
+            ("--duration", "1"),
+            ("--wheel-radius", "0.17"),
+            ("--out", dir.join("cmp.md").to_str().expect("utf-8")),
+            ("--json", json.to_str().expect("utf-8")),
+        ],
+        &[],
+    ));
+    assert_eq!(code, 0, "{out}");
+    let rows = common::read_json(&json);
+    let names: Vec<&str> = rows
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| r["robot"].as_str().expect("robot"))
+        .collect();
+    assert_eq!(names, ["robots/husky.urdf", copy_s], "{out}");
+    // The radius given differs from the Husky's cylinder (0.1651 m): said for each wheel of
+    // each robot.
+    let said = out
+        .lines()
+        .filter(|l| l.starts_with("warning: ") && l.contains("radius 0.17 m given"))
+        .count();
+    assert_eq!(said, 8, "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
