@@ -109,6 +109,10 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Folder of the benchmark robots `p3at.urdf` and `husky.urdf` [default: the project's
+    /// robots/, from the working directory or the checkout skidlab was built from].
+    #[arg(long, value_name = "DIR")]
+    robots_dir: Option<PathBuf>,
     /// Only the physics step.
     #[arg(long)]
     physics_only: bool,
@@ -153,6 +157,13 @@ fn cmd_bench(a: &BenchArgs) -> Result<(), Failure> {
         scenario: match &a.scenario {
             Some(p) => p.clone(),
             None => skidlab::project::project_file("scenarios/paper-circle.toml", "--scenario")?,
+        },
+        robots_dir: match &a.robots_dir {
+            Some(d) => d.clone(),
+            None => skidlab::project::project_file("robots/p3at.urdf", "--robots-dir")?
+                .parent()
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("robots")),
         },
         record: !a.no_record,
         mujoco_json: a.mujoco_json.clone(),

@@ -266,3 +266,27 @@ fn compare_tells_robots_of_one_file_name_apart() {
     assert_eq!(said, 8, "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `bench` finds its robots from any working directory, as its help says of its scenario
+/// (it opened `robots/p3at.urdf` relative to the working directory: exit 2 elsewhere).
+#[test]
+fn bench_runs_from_another_working_directory() {
+    let dir = common::fresh_dir("bench-elsewhere");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_skidlab"))
+        .args(["bench", "--physics-only", "--json"])
+        .current_dir(&dir)
+        .output()
+        .expect("runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert!(
+        v["physics_step_us_p3at"].as_f64().is_some_and(|s| s > 0.0),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
