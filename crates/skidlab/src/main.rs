@@ -781,6 +781,9 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
     skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
+    for w in spec.advisories() {
+        skidlab::output::warn_once(&w);
+    }
     let mut files = a
         .out
         .as_deref()
@@ -947,6 +950,9 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
+    for w in spec.advisories() {
+        skidlab::output::warn_once(&w);
+    }
     let ctl = a
         .controller
         .clone()
@@ -1118,6 +1124,9 @@ fn main() -> ExitCode {
             urdf_args,
         } => skidlab::params::params_command(urdf, *json, urdf_args, write_urdf.as_deref()),
         Cmd::Check { scenario } => RunSpec::load(scenario, &Overrides::default()).map(|s| {
+            for w in s.advisories() {
+                skidlab::output::warn_once(&w);
+            }
             skidlab::outln!(
                 "ok: {} ({} with m = {:.3} kg, d0 = {:.4} m, eta1_min = {:.3} m/s)",
                 scenario.display(),

@@ -651,6 +651,60 @@ impl RunSpec {
         })
     }
 
+    /// What the user should know about this run before it starts, beyond the vehicle's own
+    /// warnings: a reference slower than the η1 floor of the controllers that clamp η1 in
+    /// α⁻¹ (the paper's and the DFL remedies) for much of the run (probe: at 0.1 m/s on a
+    /// 0.194 m/s floor, adaptive diverged and state-feedback cycled up to 0.88 m on the exact
+    /// reduced plant).
+    pub fn advisories(&self) -> Vec<String> {
+        use skidlab_core::kinds::{ControllerChoice as C, ControllerKind as K};
+        let clamped: Vec<String> = self
+            .controllers
+            .iter()
+            .filter(|c| {
+                matches!(
+                    c,
+                    C::Builtin(
+                        K::Adaptive | K::StateFeedback | K::Dob | K::Integral | K::IcrAdaptive
+                    )
+                )
+            })
+            .map(C::name)
+            .collect();
+        if clamped.is_empty() {
+            return Vec::new();
+        }
+        let n = 2000;
+        let speeds: Vec<f64> = (0..=n)
+            .map(|i| {
+                let d = self
+                    .trajectory
+                    .eval(self.sim.duration_s * i as f64 / n as f64)
+                    .d1_m_s;
+                d[0].hypot(d[1])
+            })
+            .collect();
+        let slow =
+            speeds.iter().filter(|&&v| v < self.eta1_min_m_s).count() as f64 / speeds.len() as f64;
+        if slow < 0.1 {
+            return Vec::new();
+        }
+        let (lo, hi) = speeds
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        vec![format!(
+            "the reference moves slower than the η1 floor eta1_min = {} m/s for {} % of the run \
+             (its speed {} to {} m/s): {} hold η1 at that floor in α⁻¹, so they cannot follow it \
+             as the paper's analysis assumes; give a faster reference, or a lower \
+             controller.eta1_min_m_s (the default is 1.2 × the stability bound 2.4142 d0 (1 + m d0² / I) of spec sec. 9 item 2: below the bound the loop through ζ'' is unstable)",
+            skidlab_core::num::rounded(self.eta1_min_m_s, 3),
+            skidlab_core::num::rounded(100.0 * slow, 3),
+            skidlab_core::num::rounded(lo, 3),
+            skidlab_core::num::rounded(hi, 3),
+            clamped.join(", ")
+        )]
+    }
+
     /// Reads and checks a scenario file, then resolves it with the overrides.
     pub fn load(path: &std::path::Path, ov: &Overrides) -> Result<Self, Failure> {
         resolve(&Scenario::load(path)?, ov)

@@ -290,3 +290,38 @@ fn bench_runs_from_another_working_directory() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A reference slower than the η1 floor for much of the run is said before it runs (probe:
+/// a 0.1 m/s circle on the P3-AT's 0.194 m/s floor; the paper's adaptive law diverged and
+/// state-feedback cycled up to 0.88 m on the exact reduced plant, without a word). The
+/// paper's own circle (0.4 m/s) says nothing.
+#[test]
+fn a_reference_below_the_eta1_floor_is_said() {
+    let root = common::root();
+    let text = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
+    let slow = text
+        .replace("omega_rad_s = 0.2", "omega_rad_s = 0.05")
+        .replace(
+            "robot = \"../robots/p3at.urdf\"",
+            &format!(
+                "robot = {:?}",
+                root.join("robots/p3at.urdf").display().to_string()
+            ),
+        );
+    assert_ne!(slow, text);
+    let dir = common::fresh_dir("slow-reference");
+    let sc = dir.join("slow.toml");
+    std::fs::write(&sc, slow).expect("write");
+    let (code, out) = common::skidlab(&["check", sc.to_str().expect("utf-8")]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains(
+            "the reference moves slower than the η1 floor eta1_min = 0.194 m/s for 100 % of the run"
+        ) && out.contains("adaptive, state-feedback hold η1 at that floor"),
+        "{out}"
+    );
+    let (code, out) = common::skidlab(&["check", "scenarios/paper-circle.toml"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(!out.contains("η1 floor"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
