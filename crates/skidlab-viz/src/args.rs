@@ -42,20 +42,33 @@ pub struct RecordArgs {
     /// Start a rerun viewer (the `rerun` executable on PATH) and stream the run(s) to it.
     #[arg(long)]
     pub spawn: bool,
-    /// Simulation time between two recorded samples [s] (with --save/--connect/--spawn).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 0.02,
-        allow_negative_numbers = true
-    )]
-    pub record_every: f64,
+    /// Simulation time between two recorded samples [s] (with --save/--connect/--spawn)
+    /// [default: 0.02].
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub record_every: Option<f64>,
 }
+
+/// [`RecordArgs::record_every`] when the flag is not given [s].
+pub const DEFAULT_RECORD_EVERY_S: f64 = 0.02;
 
 impl RecordArgs {
     /// True if one of `--save`, `--connect`, `--spawn` was given.
     pub fn is_enabled(&self) -> bool {
         self.save.is_some() || self.connect.is_some() || self.spawn
+    }
+
+    /// The recording's sample spacing [s]: the flag's, or [`DEFAULT_RECORD_EVERY_S`].
+    pub fn record_every_s(&self) -> f64 {
+        self.record_every.unwrap_or(DEFAULT_RECORD_EVERY_S)
+    }
+
+    /// The warning for flags that do nothing: `--record-every` without a recording.
+    pub fn unused_flags(&self) -> Option<String> {
+        (self.record_every.is_some() && !self.is_enabled()).then(|| {
+            "--record-every does nothing without --save FILE.rrd, --connect or --spawn (no \
+             recording is made)"
+                .to_owned()
+        })
     }
 }
 
@@ -72,7 +85,7 @@ pub struct Recording {
 
 /// Opens the recording the flags ask for; `Ok(None)` when none was given.
 pub fn open_stream(args: &RecordArgs, app_id: &str) -> Result<Option<Recording>, VizError> {
-    let every = args.record_every;
+    let every = args.record_every_s();
     if let Some(path) = &args.save {
         return Recording::save(path, app_id).map(|r| Some(r.with_record_every(every)));
     }

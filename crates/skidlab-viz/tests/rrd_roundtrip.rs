@@ -265,7 +265,19 @@ fn flags_follow_rerun_conventions_and_default_to_no_recording() {
     let e = Cli::try_parse_from(["x", "--save", "a.rrd", "--record-every", "0.1"])
         .unwrap()
         .record;
-    assert_eq!(e.record_every, 0.1);
+    assert_eq!(e.record_every, Some(0.1));
+    assert_eq!(e.unused_flags(), None);
+    // Without a recording the flag does nothing, and says so (was: silently accepted).
+    let r = Cli::try_parse_from(["x", "--record-every", "0.1"])
+        .unwrap()
+        .record;
+    assert!(
+        r.unused_flags()
+            .is_some_and(|w| w.contains("does nothing without --save"))
+    );
+    assert_eq!(r.record_every_s(), 0.1);
+    let d = Cli::try_parse_from(["x"]).unwrap().record;
+    assert_eq!((d.unused_flags(), d.record_every_s()), (None, 0.02));
 }
 
 #[test]

@@ -778,7 +778,10 @@ fn cmd_run(a: &RunArgs) -> Result<(), Failure> {
         urdf: a.urdf_args.clone(),
         ..a.over.overrides()
     };
-    skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
+    skidlab::bounds::positive_flag("--record-every", a.record.record_every_s())?;
+    if let Some(w) = a.record.unused_flags() {
+        skidlab::output::warn_once(&w);
+    }
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
     for w in spec.advisories() {
@@ -960,7 +963,10 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     if let Some(p) = &a.json {
         check_target("--json", p)?;
     }
-    skidlab::bounds::positive_flag("--record-every", a.record.record_every)?;
+    skidlab::bounds::positive_flag("--record-every", a.record.record_every_s())?;
+    if let Some(w) = a.record.unused_flags() {
+        skidlab::output::warn_once(&w);
+    }
     let (rec, rrd, no_viewer) = open_recording(&a.record)?;
     let v = skidlab::validate::validate_recorded(&spec, a.plant, &ctl, rec.as_ref())?;
     let recorded = no_viewer
