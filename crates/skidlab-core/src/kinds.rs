@@ -261,14 +261,24 @@ pub fn parse_controllers(s: &str) -> Result<Vec<ControllerChoice>, UnknownKind> 
             ControllerKind::Adaptive.into(),
             ControllerKind::StateFeedback.into(),
         ],
-        _ => split_list(t)
-            .into_iter()
-            .map(str::parse)
-            .collect::<Result<Vec<ControllerChoice>, _>>()
-            .map_err(|mut e| {
-                e.expected.extend(["both", "all"]);
-                e
-            })?,
+        // `both` and `all` stand for their controllers inside a list too (`both,robust`).
+        _ => {
+            let mut out: Vec<ControllerChoice> = Vec::new();
+            for item in split_list(t) {
+                match item {
+                    "all" => out.extend(ControllerKind::ALL.iter().map(|&k| k.into())),
+                    "both" => out.extend([
+                        ControllerKind::Adaptive.into(),
+                        ControllerKind::StateFeedback.into(),
+                    ]),
+                    _ => out.push(item.parse().map_err(|mut e: UnknownKind| {
+                        e.expected.extend(["both", "all"]);
+                        e
+                    })?),
+                }
+            }
+            out
+        }
     };
     non_empty_unique(
         list,
@@ -352,6 +362,12 @@ mod tests {
         );
         assert!(parse_plants(",").is_err());
         assert!(parse_controllers("robust,robust").is_err());
+        // `both` inside a list is its two controllers (was: "unknown controller `both`",
+        // though the message listed `both` as valid); a repeat through it is still refused.
+        let b = parse_controllers("both,robust").unwrap();
+        assert_eq!(b.len(), 3);
+        assert_eq!(b[2], ControllerChoice::Builtin(ControllerKind::Robust));
+        assert!(parse_controllers("both,adaptive").is_err());
         let exec = parse_controllers("exec:python3 c.py --k 1,2").unwrap();
         assert_eq!(
             exec,

@@ -119,6 +119,27 @@ pub fn check_work(sc: &Scenario, sim: &SimConfig, duration_flag: bool) -> Result
     let sub = substeps_per_sample(sc);
     let steps = samples * sub;
     let budget = max_steps(sc);
+    // A budget the user set is the value to blame (was: `--duration`, for a `--max-steps`
+    // too small); the default budget is the duration's.
+    let needs = format!(
+        "the run needs {} steps ({} samples × {} sub-steps)",
+        short(steps),
+        short(samples),
+        short(sub)
+    );
+    if steps > budget as f64 && MAX_STEPS_FLAG.load(Ordering::SeqCst) != 0 {
+        return Err(Failure::Input(format!(
+            "error: invalid value `{budget}` for `--max-steps`: {needs}; give at least that, or shorten the run"
+        )));
+    }
+    if steps > budget as f64 && sc.spec.sim.max_steps.is_some() {
+        return Err(sc
+            .error_at(
+                &["sim", "max_steps"],
+                format!("sim.max_steps = {budget}: {needs}; give at least that, or shorten the run"),
+            )
+            .into());
+    }
     if steps > budget as f64 {
         return Err(at_duration(format!(
             "the run needs {} steps ({} samples × {} sub-steps), above the budget of {budget} steps per run; \
