@@ -15,6 +15,11 @@ if ! "$RERUN" --version 2>/dev/null | grep -q " $want"; then
   exit 2
 fi
 "$RERUN" analytics disable >/dev/null 2>&1 || true
+# The headless viewer needs a runtime folder (without one it exits with wgpu errors, no PNG).
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
+  XDG_RUNTIME_DIR=$(mktemp -d)
+  export XDG_RUNTIME_DIR
+fi
 dir=target/screenshots
 mkdir -p "$dir" docs/img
 cargo run --release -q -p skidlab -- run scenarios/paper-circle.toml --plant all \

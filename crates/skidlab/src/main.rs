@@ -90,7 +90,8 @@ enum Cmd {
     Run(RunArgs),
     /// Run a scenario closed loop on the physics plant and check the model's assumptions.
     Validate(ValidateArgs),
-    /// Run a grid over μ × speed in parallel; one CSV row of validation verdicts per case.
+    /// Run a grid over μ × speed (in parallel with --jobs N); one CSV row of validation
+    /// verdicts per case.
     Sweep(SweepArgs),
     /// Speed and memory report: µs per physics step, real-time factors, sweep scaling,
     /// recording cost, peak memory, each target pass/fail (docs/performance.md).
