@@ -136,7 +136,9 @@ pub fn check_work(sc: &Scenario, sim: &SimConfig, duration_flag: bool) -> Result
         return Err(sc
             .error_at(
                 &["sim", "max_steps"],
-                format!("sim.max_steps = {budget}: {needs}; give at least that, or shorten the run"),
+                format!(
+                    "sim.max_steps = {budget}: {needs}; give at least that, or shorten the run"
+                ),
             )
             .into());
     }

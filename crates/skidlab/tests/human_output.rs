@@ -168,16 +168,15 @@ fn bench_check_exits_1_when_a_target_fails() {
 /// that loaded the scenario's robot).
 #[test]
 fn compare_with_its_robots_needs_not_the_scenarios_own() {
-    let root = common::root();
-    let text = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
-    let moved = text.replace(
-        "robot = \"../robots/p3at.urdf\"",
-        "robot = \"nowhere.urdf\"",
-    );
-    assert_ne!(moved, text, "the robot line was replaced");
     let dir = common::fresh_dir("compare-own-robot");
-    let sc = dir.join("moved.toml");
-    std::fs::write(&sc, moved).expect("write");
+    let sc = common::paper_circle_with(
+        &dir,
+        "moved.toml",
+        &[(
+            "robot = \"../robots/p3at.urdf\"",
+            "robot = \"nowhere.urdf\"",
+        )],
+    );
     let md = dir.join("cmp.md");
     let (code, out) = common::skidlab(&common::with_flags(
         &["compare", sc.to_str().expect("utf-8")],
@@ -297,21 +296,12 @@ fn bench_runs_from_another_working_directory() {
 /// paper's own circle (0.4 m/s) says nothing.
 #[test]
 fn a_reference_below_the_eta1_floor_is_said() {
-    let root = common::root();
-    let text = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
-    let slow = text
-        .replace("omega_rad_s = 0.2", "omega_rad_s = 0.05")
-        .replace(
-            "robot = \"../robots/p3at.urdf\"",
-            &format!(
-                "robot = {:?}",
-                root.join("robots/p3at.urdf").display().to_string()
-            ),
-        );
-    assert_ne!(slow, text);
     let dir = common::fresh_dir("slow-reference");
-    let sc = dir.join("slow.toml");
-    std::fs::write(&sc, slow).expect("write");
+    let sc = common::paper_circle_with(
+        &dir,
+        "slow.toml",
+        &[("omega_rad_s = 0.2", "omega_rad_s = 0.05")],
+    );
     let (code, out) = common::skidlab(&["check", sc.to_str().expect("utf-8")]);
     assert_eq!(code, 0, "{out}");
     assert!(

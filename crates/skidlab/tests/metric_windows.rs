@@ -6,24 +6,15 @@ mod common;
 /// is no overshoot (was: the start's 2 m distance, from "reached" set at the first sample).
 #[test]
 fn a_start_outside_the_circle_is_no_overshoot() {
-    let root = common::root();
-    let text = std::fs::read_to_string(root.join("scenarios/paper-circle.toml")).expect("scenario");
-    let outside = text
-        .replace(
+    let dir = common::fresh_dir("overshoot-outside");
+    let sc = common::paper_circle_with(
+        &dir,
+        "outside.toml",
+        &[(
             "initial_pose = [0.0, 0.0, 0.0]",
             "initial_pose = [4.0, 0.0, 1.5707963267948966]",
-        )
-        .replace(
-            "robot = \"../robots/p3at.urdf\"",
-            &format!(
-                "robot = {:?}",
-                root.join("robots/p3at.urdf").display().to_string()
-            ),
-        );
-    assert_ne!(outside, text);
-    let dir = common::fresh_dir("overshoot-outside");
-    let sc = dir.join("outside.toml");
-    std::fs::write(&sc, outside).expect("write");
+        )],
+    );
     let out = dir.join("out");
     let args = common::plant_args(
         "run",

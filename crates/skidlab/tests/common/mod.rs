@@ -251,3 +251,16 @@ pub fn with_absolute_robot(text: &str) -> String {
         &format!("{:?}", robot.display().to_string()),
     )
 }
+
+/// `scenarios/paper-circle.toml` with each `(from, to)` replaced (each must be found) and its
+/// robot made absolute, written to `dir/name`; its path.
+pub fn paper_circle_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(root().join(PAPER_CIRCLE)).expect("paper-circle");
+    for (from, to) in edits {
+        assert!(text.contains(from), "`{from}` is not in paper-circle.toml");
+        text = text.replace(from, to);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, with_absolute_robot(&text)).expect("write the variant");
+    p
+}
