@@ -539,7 +539,9 @@ fn run_case(
     let mut row = vec![
         c.index.to_string(),
         format!("{}", c.mu),
-        format!("{}", v.speed_m_s),
+        // The grid's value where speed is swept (the reference's speed recomputed as ρ Ω
+        // carried float noise: 0.20000000000000004); the scenario's own otherwise.
+        format!("{}", c.speed_m_s.unwrap_or(v.speed_m_s)),
     ];
     row.extend(c.slope_deg.or(c.rough_rms_m).map(|g| format!("{g}")));
     row.extend([

@@ -166,6 +166,13 @@ fn sweep_is_deterministic_resumes_and_merges() {
     let two = sweep(&b, &["--jobs", "2"]);
     assert_eq!(one, two, "--jobs changed the result");
     assert_eq!(one.lines().count(), 1 + 4);
+    // The speed column holds the grid's values (it held ρ Ω recomputed, with float noise).
+    let speeds: Vec<&str> = one
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(2))
+        .collect();
+    assert_eq!(speeds, ["0.3", "0.5", "0.3", "0.5"], "{one}");
     // The validity map is a 1600 x 1000 PNG (width and height from the IHDR chunk).
     let png = std::fs::read(a.join("validity.png")).expect("validity.png");
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
