@@ -118,24 +118,43 @@ def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_
     Raises :class:`InputError` for bad input, :class:`SimulationError` for runtime
     failures, and :class:`ControllerError` (with ``result``, the run so far, and the
     controller's exception as ``__cause__``) when the callable raises or answers garbage. A
-    divergence of the plant is not an exception: the result has ``completed`` false and the
+    KeyboardInterrupt or SystemExit (Ctrl-C during the run, or raised by the controller or
+    while its reply is read) propagates as itself, with ``.result``, the run so far (or None
+    before the first sample). A divergence of the plant is not an exception: the result has ``completed`` false and the
     diagnostic in ``metrics["error"]``.
     """
     raw = _native.run(scenario, plant, controller, overrides, name, timeseries_every)
     result = RunResult(raw)
+    interrupt = raw["interrupt"]
+    if interrupt is not None:
+        # Ctrl-C (or another signal handler's exception) between samples: the run so far is
+        # kept, ``metrics["error"]`` = "interrupted by a signal at t = ... s", as the CLI
+        # keeps metrics.json.
+        _attach(interrupt, result)
+        raise interrupt
     failure = raw["failure"]
     if failure is not None:
         message, cause = failure
+        # A controller that failed at the first sample leaves no run: ``result`` is None.
+        kept = result if len(result.timeseries["t_s"]) else None
         if isinstance(cause, BaseException) and not isinstance(cause, Exception):
             # KeyboardInterrupt (Ctrl-C inside the callable), SystemExit: not the
-            # controller's failure, so they propagate as themselves.
+            # controller's failure, so they propagate as themselves, with the run so far.
+            _attach(cause, kept)
             raise cause
-        # A controller that failed at the first sample leaves no run: ``result`` is None.
-        err = ControllerError(message, result if len(result.timeseries["t_s"]) else None)
+        err = ControllerError(message, kept)
         if cause is not None:
             raise err from cause
         raise err
     return result
+
+
+def _attach(exc, result):
+    """Sets ``exc.result`` (the run so far) where the exception takes attributes."""
+    try:
+        exc.result = result
+    except (AttributeError, TypeError):  # pragma: no cover - an exception with __slots__
+        pass
 
 
 try:  # The Gymnasium environment, if gymnasium is installed.

@@ -64,7 +64,9 @@ class SkidlabEnv(gym.Env):
         return obs, self._info()
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(2)
+        # Read as skidlab.run reads a reply: two real numbers (a tuple, a list, an array of
+        # exactly two elements of any shape); bools and complex numbers are a TypeError.
+        a = np.array(_native.torque_pair(action), dtype=np.float64)
         a = np.clip(a, -self.torque_limit_nm, self.torque_limit_nm)
         obs, err, terminated, truncated, _reason = self._sim.step_array(float(a[0]), float(a[1]))
         return (np.array(obs, dtype=np.float64), -float(err), bool(terminated), bool(truncated),

@@ -177,7 +177,7 @@ INTERRUPTED = r"""
 import os, subprocess, sys, skidlab
 ctl = sys.argv[1]
 if ctl == "python":
-    ctl = lambda o: (0.5, 0.6)
+    ctl = lambda o: (0.0, 0.0)  # stands still: never diverges
 # From another process: a thread of this one would not run while the built-in holds the GIL.
 subprocess.Popen(["sh", "-c", f"sleep 1; kill -INT {os.getpid()}"])
 try:

@@ -8,9 +8,13 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
+use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyTypeError};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{
+    PyBool, PyByteArray, PyBytes, PyComplex, PyDict, PyFloat, PyFrozenSet, PyInt, PyList, PySet,
+    PyString, PyTuple,
+};
 use skidlab_control::{RefSample, Trajectory};
 use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 
@@ -47,23 +51,206 @@ pub struct PyController {
 }
 
 /// What went wrong in one call.
-enum CallError {
-    /// The callable raised.
+#[derive(Debug)]
+pub enum CallError {
+    /// The callable raised, or reading its reply raised something that is not an
+    /// `Exception` (KeyboardInterrupt, SystemExit): it propagates as itself.
     Raised(PyErr),
     /// Its answer was not torques.
     BadReply(String),
+    /// Reading its answer raised (a `__float__`, an `__iter__`): the message names the
+    /// exception, which is kept as the cause.
+    BadReplyCaused(String, PyErr),
 }
 
-fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
-    // Python's bool and numpy's bool_ are not torques (an int subclass would read as 1.0).
-    let numpy_bool = v
-        .get_type()
-        .name()
-        .is_ok_and(|n| n.to_cow().is_ok_and(|c| c == "bool_" || c == "bool"));
-    if v.is_instance_of::<pyo3::types::PyBool>() || numpy_bool {
-        return None;
+impl CallError {
+    /// The error as a Python exception for a direct call (`Sim.step`, the environment's
+    /// action): a bad value is a `TypeError` (chained to what its conversion raised).
+    pub fn into_pyerr(self, py: Python<'_>) -> PyErr {
+        match self {
+            CallError::Raised(e) => e,
+            CallError::BadReply(m) => PyTypeError::new_err(m),
+            CallError::BadReplyCaused(m, cause) => {
+                let e = PyTypeError::new_err(m);
+                e.set_cause(py, Some(cause));
+                e
+            }
+        }
     }
-    v.extract::<f64>().ok()
+}
+
+/// `e`, raised while reading `what` of a reply: an `Exception` is a bad reply with `e` as its
+/// cause, anything else (KeyboardInterrupt, SystemExit) propagates as itself.
+fn raised_reading(py: Python<'_>, e: PyErr, what: impl FnOnce() -> String) -> CallError {
+    if e.is_instance_of::<PyException>(py) {
+        CallError::BadReplyCaused(format!("{} raised {e}", what()), e)
+    } else {
+        CallError::Raised(e)
+    }
+}
+
+/// A torque (or trace value) `v`, called `name` in messages: a real number. Refused: bools
+/// (an int subclass would read as 1.0), Python and numpy complex numbers (numpy's `__float__`
+/// drops the imaginary part with only a warning), numpy bool scalars and arrays of any shape
+/// (even of one element). An exception raised by the value's own `__float__` is kept.
+pub fn number(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> Result<f64, CallError> {
+    let not = |why: &str| CallError::BadReply(format!("{name} is {why}: {}", shown(v)));
+    if v.is_instance_of::<PyBool>() {
+        return Err(not("a bool, not a number"));
+    }
+    // Python floats and their subclasses (numpy.float64): the value itself.
+    if let Ok(f) = v.cast::<PyFloat>() {
+        return Ok(f.value());
+    }
+    if v.is_instance_of::<PyComplex>() {
+        return Err(not("complex, not a real number"));
+    }
+    let conv = |e: PyErr| raised_reading(py, e, || format!("{name}: float({})", shown(v)));
+    if !v.is_instance_of::<PyInt>() {
+        // numpy scalars and arrays: by their dtype and shape.
+        if let Some(dt) = v.getattr_opt(intern!(py, "dtype")).map_err(conv)? {
+            let kind = dt
+                .getattr_opt(intern!(py, "kind"))
+                .ok()
+                .flatten()
+                .and_then(|k| k.extract::<String>().ok());
+            match kind.as_deref() {
+                Some("b") => return Err(not("a bool, not a number")),
+                Some("c") => return Err(not("complex, not a real number")),
+                _ => {}
+            }
+            let ndim = v
+                .getattr_opt(intern!(py, "ndim"))
+                .ok()
+                .flatten()
+                .and_then(|n| n.extract::<usize>().ok());
+            if ndim.is_some_and(|n| n > 0) {
+                return Err(not("an array, not a number"));
+            }
+        }
+    }
+    v.extract::<f64>().map_err(|e| {
+        let ty = v.get_type();
+        let numeric = ty.hasattr(intern!(py, "__float__")).unwrap_or(false)
+            || ty.hasattr(intern!(py, "__index__")).unwrap_or(false);
+        if e.is_instance_of::<PyTypeError>(py) && !numeric {
+            not("not a number")
+        } else {
+            conv(e)
+        }
+    })
+}
+
+/// The two torques of a reply that is not a dict: a tuple or list of two numbers, an array
+/// of exactly two elements whatever its shape (`(2,)`, `(2, 1)`, `(1, 2)`, `np.matrix`), or any
+/// other sequence or iterable of two numbers. An iterable without a length is read for at
+/// most 3 items (to tell two from more), so an endless one is refused at once; an exception
+/// it raises is kept (or propagates, if it is not an `Exception`).
+pub fn pair(py: Python<'_>, out: &Bound<'_, PyAny>) -> Result<(f64, f64), CallError> {
+    let bad = |why: String| {
+        CallError::BadReply(format!(
+            "expected (tau_l, tau_r) or a dict with `tau_l_nm`, `tau_r_nm`, got {}: {why}",
+            shown(out)
+        ))
+    };
+    let items: Vec<Bound<'_, PyAny>> = if let Ok(t) = out.cast::<PyTuple>() {
+        if t.len() != 2 {
+            return Err(bad(format!("a tuple of length {}", t.len())));
+        }
+        t.iter().collect()
+    } else if let Ok(l) = out.cast::<PyList>() {
+        if l.len() != 2 {
+            return Err(bad(format!("a list of length {}", l.len())));
+        }
+        l.iter().collect()
+    } else if out.hasattr(intern!(py, "__await__")).unwrap_or(false) {
+        // An `async def` controller's coroutine: closed, so that Python does not warn that
+        // it was never awaited.
+        let _ = out.call_method0(intern!(py, "close"));
+        return Err(CallError::BadReply(format!(
+            "the reply is a coroutine ({}): `async def` controllers are not supported; \
+             answer from a plain function (run your coroutine in it with asyncio yourself), \
+             or step the plant with skidlab.Sim",
+            shown(out)
+        )));
+    } else if out.is_instance_of::<PyString>()
+        || out.is_instance_of::<PyBytes>()
+        || out.is_instance_of::<PyByteArray>()
+        || out.is_instance_of::<PySet>()
+        || out.is_instance_of::<PyFrozenSet>()
+    {
+        return Err(bad(format!(
+            "a {}",
+            out.get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
+        )));
+    } else if let (Some(size), Some(flat)) = (
+        out.getattr_opt(intern!(py, "size"))
+            .ok()
+            .flatten()
+            .and_then(|s| s.extract::<usize>().ok()),
+        out.getattr_opt(intern!(py, "flat")).ok().flatten(),
+    ) && out.hasattr(intern!(py, "dtype")).unwrap_or(false)
+    {
+        // A numpy array (or subclass): its elements in C order, whatever its shape.
+        let shape = out
+            .getattr(intern!(py, "shape"))
+            .map(|s| shown(&s))
+            .unwrap_or_else(|_| "?".into());
+        if size != 2 {
+            return Err(bad(format!(
+                "an array of shape {shape}; a reply array must have exactly 2 elements"
+            )));
+        }
+        let it = flat
+            .try_iter()
+            .map_err(|e| raised_reading(py, e, || "iterating the array".into()))?;
+        let mut v = Vec::with_capacity(2);
+        for x in it.take(2) {
+            v.push(x.map_err(|e| raised_reading(py, e, || "iterating the array".into()))?);
+        }
+        v
+    } else {
+        let len = match out.len() {
+            Ok(n) => Some(n),
+            Err(e) if !e.is_instance_of::<PyException>(py) => return Err(CallError::Raised(e)),
+            Err(_) => None,
+        };
+        if let Some(n) = len
+            && n != 2
+        {
+            return Err(bad(format!("a sequence of length {n}")));
+        }
+        let Ok(it) = out.try_iter() else {
+            return Err(bad("not a pair of numbers".into()));
+        };
+        let mut v = Vec::with_capacity(3);
+        for x in it.take(3) {
+            v.push(x.map_err(|e| raised_reading(py, e, || "iterating the reply".into()))?);
+        }
+        match v.len() {
+            2 => v,
+            3 => return Err(bad("an iterable of more than 2 items".into())),
+            n => return Err(bad(format!("an iterable of {n} items"))),
+        }
+    };
+    let (a, b) = (&items[0], &items[1]);
+    let l = number(py, a, "tau_l").map_err(|e| with_context(e, &bad))?;
+    let r = number(py, b, "tau_r").map_err(|e| with_context(e, &bad))?;
+    Ok((l, r))
+}
+
+/// A pair item's refusal inside the reply's message.
+fn with_context(e: CallError, bad: &dyn Fn(String) -> CallError) -> CallError {
+    match e {
+        CallError::BadReply(m) => bad(m),
+        CallError::BadReplyCaused(m, c) => match bad(m) {
+            CallError::BadReply(m) => CallError::BadReplyCaused(m, c),
+            other => other,
+        },
+        raised => raised,
+    }
 }
 
 fn shown(v: &Bound<'_, PyAny>) -> String {
@@ -134,16 +321,14 @@ impl PyController {
         ))
     }
 
-    fn torque(d: &Bound<'_, PyDict>, key: &str) -> Result<f64, CallError> {
+    fn torque(py: Python<'_>, d: &Bound<'_, PyDict>, key: &str) -> Result<f64, CallError> {
         match d.get_item(key) {
-            Ok(Some(v)) => number(&v).ok_or_else(|| {
-                CallError::BadReply(format!("`{key}` is not a number: {}", shown(&v)))
-            }),
+            Ok(Some(v)) => number(py, &v, &format!("`{key}`")),
             _ => Err(CallError::BadReply(format!("missing key `{key}`"))),
         }
     }
 
-    fn read_trace(&mut self, t: &Bound<'_, PyAny>) -> Result<(), CallError> {
+    fn read_trace(&mut self, py: Python<'_>, t: &Bound<'_, PyAny>) -> Result<(), CallError> {
         let t = t
             .cast::<PyDict>()
             .map_err(|_| CallError::BadReply(format!("`trace` is not a dict: {}", shown(t))))?;
@@ -173,18 +358,18 @@ impl PyController {
                 )));
             };
             if !v.is_none() {
-                slot.1 = number(&v).ok_or_else(|| {
-                    CallError::BadReply(format!(
-                        "trace channel `{n}` is not a number: {}",
-                        shown(&v)
-                    ))
-                })?;
+                slot.1 = number(py, &v, &format!("trace channel `{n}`"))?;
             }
         }
         Ok(())
     }
 
-    fn reply(&mut self, out: &Bound<'_, PyAny>, k: u64) -> Result<WheelTorques, CallError> {
+    fn reply(
+        &mut self,
+        py: Python<'_>,
+        out: &Bound<'_, PyAny>,
+        k: u64,
+    ) -> Result<WheelTorques, CallError> {
         let tau = if let Ok(d) = out.cast::<PyDict>() {
             if let Ok(Some(kv)) = d.get_item("k") {
                 match kv.extract::<u64>() {
@@ -197,44 +382,15 @@ impl PyController {
                     }
                 }
             }
-            let l = Self::torque(d, "tau_l_nm")?;
-            let r = Self::torque(d, "tau_r_nm")?;
+            let l = Self::torque(py, d, "tau_l_nm")?;
+            let r = Self::torque(py, d, "tau_r_nm")?;
             match d.get_item("trace") {
-                Ok(Some(t)) if !t.is_none() => self.read_trace(&t)?,
+                Ok(Some(t)) if !t.is_none() => self.read_trace(py, &t)?,
                 _ => self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN),
             }
             WheelTorques::new(l, r)
         } else {
-            let pair = if let Ok(t) = out.cast::<PyTuple>() {
-                (t.len() == 2).then(|| (t.get_item(0), t.get_item(1)))
-            } else if let Ok(l) = out.cast::<PyList>() {
-                (l.len() == 2).then(|| (l.get_item(0), l.get_item(1)))
-            } else {
-                None
-            };
-            let paired = pair.is_some();
-            let two = match pair {
-                Some((Ok(a), Ok(b))) => number(&a).zip(number(&b)),
-                _ => None,
-            };
-            // Any other sequence of two numbers (a numpy array, ...), read item by item so
-            // that the same values are refused as in a tuple (bools).
-            let two = two.or_else(|| {
-                if paired {
-                    return None;
-                }
-                let items: Vec<Bound<'_, PyAny>> = out.try_iter().ok()?.flatten().collect();
-                match items.as_slice() {
-                    [a, b] => number(a).zip(number(b)),
-                    _ => None,
-                }
-            });
-            let Some((l, r)) = two else {
-                return Err(CallError::BadReply(format!(
-                    "expected (tau_l, tau_r) or a dict with `tau_l_nm`, `tau_r_nm`, got {}",
-                    shown(out)
-                )));
-            };
+            let (l, r) = pair(py, out)?;
             self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
             WheelTorques::new(l, r)
         };
@@ -256,7 +412,7 @@ impl PyController {
     ) -> Result<WheelTorques, CallError> {
         let obs = dicts::obs(py, pose, r).map_err(CallError::Raised)?;
         let out = self.f.bind(py).call1((obs,)).map_err(CallError::Raised)?;
-        self.reply(&out, pose.k)
+        self.reply(py, &out, pose.k)
     }
 }
 
@@ -287,18 +443,32 @@ impl Controller for PyController {
                 },
             ),
             Err(e) => {
+                let interrupted = matches!(&e, CallError::Raised(err)
+                    if Python::attach(|py| err.is_instance_of::<PyKeyboardInterrupt>(py)));
                 let (what, cause) = match e {
                     CallError::Raised(err) => (err.to_string(), Some(err)),
                     CallError::BadReply(m) => (format!("bad reply: {m}"), None),
+                    CallError::BadReplyCaused(m, err) => (format!("bad reply: {m}"), Some(err)),
                 };
                 self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
                 *self.failure.borrow_mut() = Some(ControllerFailure {
                     k: pose.k,
                     t_s: pose.t_s,
-                    message: format!(
-                        "Python controller `{}` failed at sample k = {}, t = {} s: {what}",
-                        self.name, pose.k, pose.t_s
-                    ),
+                    // Ctrl-C while the callable ran: worded as the CLI words an interrupt.
+                    message: if interrupted {
+                        format!(
+                            "interrupted by a signal at t = {} s (KeyboardInterrupt in Python \
+                             controller `{}` at sample k = {})",
+                            skidlab_core::num::rounded(pose.t_s, 6),
+                            self.name,
+                            pose.k
+                        )
+                    } else {
+                        format!(
+                            "Python controller `{}` failed at sample k = {}, t = {} s: {what}",
+                            self.name, pose.k, pose.t_s
+                        )
+                    },
                     cause,
                 });
                 (nan, trace)

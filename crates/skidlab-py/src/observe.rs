@@ -85,7 +85,11 @@ impl Observer for SignalObserver {
             Ok(()) => Flow::Continue,
             Err(e) => {
                 self.raised = Some(e);
-                Flow::Stop(format!("interrupted by a signal at t = {} s", rec.t_s))
+                // As the CLI's loop words it.
+                Flow::Stop(format!(
+                    "interrupted by a signal at t = {} s",
+                    skidlab_core::num::rounded(rec.t_s, 6)
+                ))
             }
         }
     }

@@ -72,6 +72,11 @@ pub fn run<'py>(
                     start
                         .call1((dicts::handshake_of(py, &spec)?,))
                         .map_err(|e| {
+                            // KeyboardInterrupt, SystemExit: the user's, not the controller's
+                            // failure (as in `__call__`).
+                            if !e.is_instance_of::<pyo3::exceptions::PyException>(py) {
+                                return e;
+                            }
                             let err = errors::controller(
                                 py,
                                 format!("Python controller `{n}` failed in start(handshake): {e}"),
@@ -107,9 +112,9 @@ pub fn run<'py>(
             &mut [&mut arrays as &mut dyn Observer, &mut signals],
         )
         .map_err(|f| errors::failure(py, f))?;
-        if let Some(e) = signals.raised {
-            return Err(e);
-        }
+        // An interrupt (Ctrl-C) keeps the run so far, as the CLI keeps its outputs: the package
+        // raises the exception with the result attached.
+        let interrupt = signals.raised.take();
         let failure = slot.and_then(|s| s.take());
         let report = skidlab::runner::report(&spec, vec![rec]);
         let text = serde_json::to_string(&report)
@@ -126,6 +131,10 @@ pub fn run<'py>(
             chans.set_item(n, f64_bytes(py, &v))?;
         }
         out.set_item("channels", chans)?;
+        match interrupt {
+            Some(e) => out.set_item("interrupt", e.into_value(py))?,
+            None => out.set_item("interrupt", py.None())?,
+        }
         match failure {
             None => out.set_item("failure", py.None())?,
             Some(f) => {

@@ -240,6 +240,20 @@ impl Sim {
     }
 }
 
+/// A torque argument of `step`: a real number by the rules of a controller's reply (no bool,
+/// no complex, no array), else `TypeError` naming it.
+fn torque_arg(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    crate::control::number(py, v, &format!("`{name}`")).map_err(|e| e.into_pyerr(py))
+}
+
+/// `torque_pair(action) -> (tau_l, tau_r)`: the Gymnasium environment's action read as
+/// `skidlab.run` reads a controller's reply (a tuple, list or array of exactly two real
+/// numbers, whatever the array's shape), else `TypeError`.
+#[pyfunction]
+pub fn torque_pair(py: Python<'_>, action: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    crate::control::pair(py, action).map_err(|e| e.into_pyerr(py))
+}
+
 #[pymethods]
 impl Sim {
     /// `Sim(scenario, plant="planar", **overrides)`: resolves the scenario (a path or a
@@ -295,10 +309,14 @@ impl Sim {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        tau_l: f64,
-        tau_r: f64,
+        tau_l: &Bound<'py, PyAny>,
+        tau_r: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         errors::guard(py, || {
+            let (tau_l, tau_r) = (
+                torque_arg(py, tau_l, "tau_l")?,
+                torque_arg(py, tau_r, "tau_r")?,
+            );
             self.do_step(py, tau_l, tau_r)?;
             Ok((self.pose_dict(py)?, self.info_dict(py)?))
         })
@@ -322,8 +340,17 @@ impl Sim {
     /// `step_array(tau_l, tau_r) -> (obs, error_m, terminated, truncated, reason)`: `step`
     /// without dicts (for learning loops): the observation as a tuple of `OBS_FIELDS`, the
     /// true tracking error of D [m], and why the episode ended (`None` while it goes on).
-    fn step_array(&mut self, py: Python<'_>, tau_l: f64, tau_r: f64) -> PyResult<StepArray> {
+    fn step_array(
+        &mut self,
+        py: Python<'_>,
+        tau_l: &Bound<'_, PyAny>,
+        tau_r: &Bound<'_, PyAny>,
+    ) -> PyResult<StepArray> {
         errors::guard(py, || {
+            let (tau_l, tau_r) = (
+                torque_arg(py, tau_l, "tau_l")?,
+                torque_arg(py, tau_r, "tau_r")?,
+            );
             self.do_step(py, tau_l, tau_r)?;
             Ok((
                 self.obs_array(),
