@@ -15,6 +15,7 @@ line (``docs/controller-protocol.md``): ``k``, ``t_s``, the measured ``x_m``, ``
 reference at t_k, each ``[x, y]``.
 """
 
+import atexit as _atexit
 import json as _json
 
 import numpy as _np
@@ -23,6 +24,9 @@ from . import _native
 from ._errors import ControllerError, Error, InputError, SimulationError
 
 __version__ = _native.__version__
+
+# The private temporary folder behind builtin_scenario()'s paths goes at exit.
+_atexit.register(_native.cleanup)
 
 #: The numeric columns of ``timeseries.csv`` (and of :attr:`RunResult.timeseries`).
 TIMESERIES_COLUMNS = tuple(_native.TIMESERIES_COLUMNS)
@@ -50,7 +54,9 @@ __all__ = [
 
 
 def builtin_scenario(name):
-    """The path of a scenario shipped with the package (``"paper-circle"``, ...)."""
+    """The path of a scenario shipped with the package (``"paper-circle"``, ...): a copy in a
+    private temporary folder (mode 0700, a random name), removed when the interpreter exits.
+    ``run``, ``Sim`` and the environment do not need it: they take the name itself."""
     return _native.builtin_scenario(name)
 
 
@@ -123,6 +129,11 @@ def run(scenario, plant="rapier", controller="robust", *, name=None, timeseries_
     before the first sample). A divergence of the plant is not an exception: the result has ``completed`` false and the
     diagnostic in ``metrics["error"]``.
     """
+    if not isinstance(plant, str):
+        raise TypeError(f"plant must be a str (\"reduced\", \"planar\", \"rapier\"), not "
+                        f"{type(plant).__name__}")
+    if name is not None and not isinstance(name, str):
+        raise TypeError(f"name must be a str or None, not {type(name).__name__}")
     raw = _native.run(scenario, plant, controller, overrides, name, timeseries_every)
     result = RunResult(raw)
     interrupt = raw["interrupt"]

@@ -159,9 +159,12 @@ pub fn overrides(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Ove
     Ok(ov)
 }
 
-/// The scenario file of `scenario`: a path (str or os.PathLike); a name without a file of
-/// that name (`"paper-circle"`) is a built-in scenario.
-pub fn scenario_path(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+/// The scenario of `scenario`: a path (str or os.PathLike), or, for a name without a file of
+/// that name (`"paper-circle"`), a built-in scenario written out for this load.
+pub fn scenario_path(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+) -> PyResult<(PathBuf, Option<data::Materialized>)> {
     let p: PathBuf = scenario.extract().map_err(|_| {
         bad_value(
             py,
@@ -172,22 +175,63 @@ pub fn scenario_path(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Pa
     })?;
     if !p.exists()
         && let Some(name) = p.to_str()
-        && let Some(r) = data::path_of(name)
+        && let Some(r) = data::materialize(name)
     {
-        return r.map_err(|e| errors::simulation(py, format!("error: {e}")));
+        let m = r.map_err(|e| errors::simulation(py, format!("error: {e}")))?;
+        return Ok((m.path.clone(), Some(m)));
     }
-    Ok(p)
+    Ok((p, None))
 }
 
-/// Reads, checks and resolves the scenario with the overrides.
+/// The CLI flags in skidlab's messages and the keyword arguments they stand for here.
+const FLAGS: &[(&str, &str)] = &[
+    ("--duration", "duration_s"),
+    ("--mu", "mu"),
+    ("--mu-belief", "mu_belief"),
+    ("--speed", "speed_m_s"),
+    ("--seed", "seed"),
+    ("--robot", "robot"),
+    ("--terrain", "terrain"),
+    ("--package-path", "package_path"),
+    ("--wheel-radius", "wheel_radius_m"),
+    ("--lock-joint", "lock_joint"),
+    ("--xacro-arg", "xacro_args"),
+];
+
+/// A message of skidlab's that names a CLI flag (`` `--duration` ``) with the keyword
+/// argument instead: `` `duration_s` (`--duration` on the CLI) ``.
+fn keyword_names(msg: String) -> String {
+    let mut m = msg;
+    for (flag, kw) in FLAGS {
+        let quoted = format!("`{flag}`");
+        if m.contains(&quoted) {
+            m = m.replace(&quoted, &format!("`{kw}` ({quoted} on the CLI)"));
+        }
+    }
+    m
+}
+
+/// Reads, checks and resolves the scenario with the overrides. A built-in scenario is named
+/// `builtin:<name>` in the spec (and so in the report), its robot `builtin:robots/<file>`,
+/// not the temporary copy they were read from (removed here).
 pub fn load(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<RunSpec> {
-    let path = scenario_path(py, scenario)?;
     let ov = overrides(py, kw)?;
-    RunSpec::load(&path, &ov).map_err(|f| errors::failure(py, f))
+    let (path, copy) = scenario_path(py, scenario)?;
+    let mut spec = RunSpec::load(&path, &ov).map_err(|f| match f {
+        skidlab::Failure::Input(m) => errors::input(py, keyword_names(m)),
+        other => errors::failure(py, other),
+    })?;
+    if let Some(c) = copy {
+        spec.scenario_path = PathBuf::from(format!("builtin:{}", c.name));
+        if let Some(n) = c.builtin_name(&spec.robot_path) {
+            spec.robot_path = n;
+        }
+    }
+    Ok(spec)
 }
 
 /// A plant name (`reduced`, `planar`, `rapier`).

@@ -32,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dicts::handshake, m)?)?;
     m.add_function(wrap_pyfunction!(data::builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(data::builtin_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(data::cleanup, m)?)?;
     m.add_function(wrap_pyfunction!(sim::torque_pair, m)?)?;
     m.add_class::<sim::Sim>()?;
     m.add("TIMESERIES_COLUMNS", observe::numeric_columns())?;
