@@ -239,8 +239,9 @@ pub fn channel_name_problem(name: &str) -> Option<String> {
     ))
 }
 
-/// A plant block: torques in, truth out. Implementations sub-step internally.
-pub trait Plant {
+/// A plant block: torques in, truth out. Implementations sub-step internally. `Send`, so that
+/// a plant moves with what owns it (a Python `Sim` used from another thread).
+pub trait Plant: Send {
     /// Name used in outputs (`reduced`, `planar`, `rapier`).
     fn name(&self) -> &str;
     /// Current ground truth (outputs depend on the state only).

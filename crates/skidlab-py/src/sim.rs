@@ -34,33 +34,11 @@ pub const OBS_FIELDS: [&str; 11] = [
 /// truncated, and why the episode ended.
 pub type StepArray = ([f64; 11], f64, bool, bool, Option<String>);
 
-/// A plant that may move between threads with the `Sim` that owns it.
-///
-/// `Plant` has no `Send` bound, so `Box<dyn Plant>` is not `Send`, and a `Sim` holding one had
-/// to be `#[pyclass(unsendable)]`: pyo3 then panics (`PanicException`, not an `Exception`) on
-/// any use from a thread but the creator's and leaks the object when it is dropped elsewhere
-/// (probe 2026-12-24, D1). Every plant `RunSpec::make_plant` builds is `Send`, as checked at
-/// compile time below: the analytic `ReducedPlant` and `PlanarPlant` (fields of the
-/// validator's predictors, so `Validator: Send` covers them), the `RapierPlant` (the return
-/// type of `RunSpec::make_rapier`) and the private `UnsettledPlant` (two `String`s and two
-/// `&'static str`). The box is owned by the `Sim` alone (nothing else holds a reference into
-/// it), so moving it to another thread moves all of it.
-struct SendPlant(Box<dyn Plant>);
-
-// SAFETY: see `SendPlant`: every concrete type behind the box is `Send` (checked below), and
-// the box is the only owner of its plant. Access stays exclusive: the plant is only reached
-// through `&mut Sim` (pyo3's borrow flag refuses a second, concurrent borrow with a
-// RuntimeError), and it sits in a `Mutex` for `Sync`.
-unsafe impl Send for SendPlant {}
-
-// The compile-time check of `SendPlant`'s claim (and of the rest of a `Sim`'s state).
+// A `Sim` moves between threads (pyo3's `unsendable` marker panicked on any use from a
+// thread but the creator's, probe 2026-12-24 D1): every plant is `Send` (`Plant: Send`) and
+// the rest of its state is, as checked here at compile time.
 const _: fn() = || {
     fn send<T: Send>() {}
-    fn returns_send<T: Send>(_: impl Fn(&RunSpec) -> T) {}
-    fn returns_send_result<A, T: Send, E>(_: impl Fn(&RunSpec, A) -> Result<T, E>) {}
-    // The validator holds a `ReducedPlant` and a `PlanarPlant` in each predictor.
-    returns_send(RunSpec::make_validator);
-    returns_send_result(RunSpec::make_rapier);
     send::<RunSpec>();
     send::<PoseSensor>();
 };
@@ -71,7 +49,8 @@ const _: fn() = || {
 pub struct Sim {
     spec: RunSpec,
     kind: PlantKind,
-    plant: Option<std::sync::Mutex<SendPlant>>,
+    /// The plant, in a `Mutex` for `Sync` (only reached through `&mut self`).
+    plant: Option<std::sync::Mutex<Box<dyn Plant>>>,
     sensor: PoseSensor,
     k: u64,
     n: u64,
@@ -130,7 +109,7 @@ impl Sim {
         self.saturated = false;
         self.terminated = false;
         let truth = plant.truth();
-        self.plant = Some(std::sync::Mutex::new(SendPlant(plant)));
+        self.plant = Some(std::sync::Mutex::new(plant));
         self.done = diverged(&truth, self.spec.sim.max_speed_m_s);
         self.terminated = self.done.is_some();
         self.observe(truth);
@@ -160,10 +139,9 @@ impl Sim {
         self.tau = tau;
         self.saturated = saturated;
         // Never locked (only reached through `&mut self`), so never poisoned.
-        let plant = &mut plant
+        let plant = plant
             .get_mut()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .0;
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let res = plant.advance(&tau, self.spec.sim.sample_period_s);
         let truth = plant.truth();
         self.k += 1;
