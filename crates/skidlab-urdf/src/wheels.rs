@@ -284,12 +284,20 @@ fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> O
             return false;
         };
         let rot = base_inv.compose(&tree.pose_in_root(child)).rot;
-        // A continuous joint above a wheel is a swivel whatever its axis says (the Pioneer
-        // 3-DX's swivel has no <axis>, so URDF's default x).
+        // A revolute joint limited to one angle does not turn.
+        let fixed_range = joint.joint_type == JointType::Revolute
+            && (joint.limit.upper - joint.limit.lower).abs() <= 1e-12;
+        let axis = unit_axis(joint).map(|a| apply(&rot, a));
+        // A vertical axis turns a wheel about the ground's normal: a swivel or a steering
+        // joint. A continuous joint above a wheel is a swivel too unless its axis is the
+        // wheels' (a pitch pivot: a rocker or bogie), whatever else its axis says (the
+        // Pioneer 3-DX's swivel has no <axis>, so URDF's default x).
+        let vertical = axis.is_some_and(|a| a[2].abs() > 0.98);
+        let pitch = axis.is_some_and(|a| a[1].abs() > 0.98);
         movable
+            && !fixed_range
             && !v.lock.contains(&joint.name)
-            && (joint.joint_type == JointType::Continuous
-                || unit_axis(joint).is_some_and(|a| apply(&rot, a)[2].abs() > 0.98))
+            && (vertical || (joint.joint_type == JointType::Continuous && !pitch))
     };
     // Each wheel candidate's first vertical-axis joint between it and the base, if any.
     let mut found: Vec<(usize, usize)> = Vec::new();
@@ -314,10 +322,13 @@ fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> O
         .iter()
         .map(|&(w, j)| format!("`{}` below `{}`", name(w), name(j)))
         .collect();
-    let swivels: Vec<String> = found
-        .iter()
-        .map(|&(_, j)| format!("--lock-joint {}", name(j)))
-        .collect();
+    let mut swivels: Vec<String> = Vec::new();
+    for &(_, j) in &found {
+        let flag = format!("--lock-joint {}", name(j));
+        if !swivels.contains(&flag) {
+            swivels.push(flag);
+        }
+    }
     Some(UrdfError::NotSkidSteer {
         path: v.path.to_owned(),
         reason: format!(

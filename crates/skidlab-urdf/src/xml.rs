@@ -81,7 +81,12 @@ pub(crate) struct Scan {
 /// through wheel friction as a skid-steer's is.
 const HOLONOMIC_PLUGIN_WORDS: &[&str] = &[
     "mecanum",
-    "omni",
+    "omni_drive",
+    "omnidrive",
+    "omnidirectional",
+    "omni_wheel",
+    "omniwheel",
+    "omni_steer",
     "planar_move",
     "force_based_move",
     "holonomic",

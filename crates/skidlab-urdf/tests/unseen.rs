@@ -404,6 +404,16 @@ fn casters_axles_and_road_wheels_are_named() {
             && m.contains("--lock-joint swivel"),
         "{m}"
     );
+    // A vertical joint limited to one angle does not turn: no caster (recheck: a Warthog
+    // whose suspension joints were given a vertical axis and limits 0..0 was refused).
+    let held = plain().replacen(
+        "  <joint name=\"fl_wheel_joint\" type=\"continuous\">\n    <parent link=\"base_link\"/>",
+        "  <link name=\"mount\"><inertial><mass value=\"0.1\"/><inertia ixx=\"1e-4\" ixy=\"0\" ixz=\"0\" iyy=\"1e-4\" iyz=\"0\" izz=\"1e-4\"/></inertial></link>\n  <joint name=\"mount_joint\" type=\"revolute\"><parent link=\"base_link\"/><child link=\"mount\"/><axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"0\" effort=\"1\" velocity=\"1\"/></joint>\n  <joint name=\"fl_wheel_joint\" type=\"continuous\">\n    <parent link=\"mount\"/>",
+        1,
+    );
+    assert!(held.contains("mount_joint"), "the mount was added");
+    let v = parse(&held).expect("a held vertical joint is no caster");
+    assert!((v.params.m() - 24.1).abs() < 1e-9, "{}", v.params.m());
     // Six wheels in two rows of three: a skid-steer on three axles; the locks that keep the
     // front and rear wheel of each side are named, and following them loads the robot.
     let six = robot(
@@ -510,6 +520,11 @@ fn a_holonomic_gazebo_plugin_is_warned() {
         "{:?}",
         v.warnings
     );
+    // Nor does a plugin that only has "omni" in its name (a camera).
+    let camera =
+        "  <gazebo><plugin filename=\"libgazebo_ros_omni_camera.so\" name=\"cam\"/></gazebo>\n";
+    let v = parse(&robot(CHASSIS, CYLINDER, "", camera)).expect("loads");
+    assert!(warning(&v, "Gazebo plugin").is_none(), "{:?}", v.warnings);
     // A skid-steer plugin says nothing.
     let skid = "  <gazebo><plugin filename=\"libgazebo_ros_skid_steer_drive.so\" name=\"drive\"/></gazebo>\n";
     let v = parse(&robot(CHASSIS, CYLINDER, "", skid)).expect("loads");

@@ -214,10 +214,16 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
     let mut columns = 0usize;
     let mut first_line = 0usize;
     let mut rows = 0usize;
+    let mut said_grid = false;
     for (n, line) in text.lines().enumerate() {
         let line_no = n + 1;
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
+            // `# grid` says a three-column file is a grid, not an x, y, z list.
+            said_grid |= t
+                .trim_start_matches('#')
+                .trim()
+                .eq_ignore_ascii_case("grid");
             continue;
         }
         let cells = csv_cells(t);
@@ -279,7 +285,7 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
     if rows == 0 {
         return Err("no values (an empty grid)".into());
     }
-    if let Some(message) = point_list(columns, rows, &values) {
+    if let Some(message) = point_list(columns, rows, &values).filter(|_| !said_grid) {
         return Err(message);
     }
     Ok(DataGrid {
@@ -329,7 +335,8 @@ fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
              x,y=n.unique(d[:,0]),n.unique(d[:,1]); g=n.zeros((len(y),len(x))); \
              g[n.searchsorted(y,d[:,1]),n.searchsorted(x,d[:,0])]=d[:,2]; \
              n.savetxt(sys.argv[2],g[::-1],delimiter=',')\" IN.csv OUT.csv` \
-             and set cell_m to the spacing of x"
+             and set cell_m to the spacing of x (if it is a grid three nodes wide, a line \
+             `# grid` in the file says so)"
         )
     })
 }
@@ -877,6 +884,9 @@ mod tests {
         // A real 3-wide grid whose first two columns repeat is still a grid.
         let g = read_csv("0,0,1\n0,1,2\n1,0,3\n1,1,4\n0,0,5\n").expect("grid");
         assert_eq!((g.columns, g.rows), (3, 5));
+        // One that looks like a list is a grid when the file says so.
+        let g = read_csv(&format!("# grid\n{xyz}")).expect("said to be a grid");
+        assert_eq!((g.columns, g.rows), (3, 12));
         let e = read_csv("1,2\n3,-9999\n").expect_err("nodata");
         assert!(
             e.starts_with("line 2, column 2: `-9999` is a nodata marker"),
