@@ -7,6 +7,10 @@ use crate::derive::Context;
 use crate::frame::norm;
 use crate::vehicle::WheelInfo;
 
+/// A link's inertia below this fraction of m L² (the vehicle's mass and size) cannot matter
+/// to its motion: its radius of gyration is not warned about.
+const NEGLIGIBLE_INERTIA: f64 = 1e-4;
+
 /// A radius of gyration above this multiple of the link's size draws a warning.
 const GYRATION_FACTOR: f64 = 2.0;
 
@@ -79,7 +83,10 @@ pub(crate) fn check(cx: &mut Context<'_>, wheels: &[WheelInfo; 4], radius_m: f64
             Some(s) => (s, "its collision"),
             None => (vehicle_size, "the vehicle's wheel footprint"),
         };
-        if k > GYRATION_FACTOR * size {
+        // An inertia too small to matter to the vehicle is not worth a word (the AgileX LIMO's
+        // 10 g IMU with 1e-7 kg m^2 on a 1 mm box drew one).
+        let negligible = i_max < NEGLIGIBLE_INERTIA * mass_kg * vehicle_size * vehicle_size;
+        if k > GYRATION_FACTOR * size && !negligible {
             out.push((
                 cx.pos_of_link(&link.name),
                 format!(

@@ -530,3 +530,28 @@ fn a_holonomic_gazebo_plugin_is_warned() {
     let v = parse(&robot(CHASSIS, CYLINDER, "", skid)).expect("loads");
     assert!(warning(&v, "Gazebo plugin").is_none(), "{:?}", v.warnings);
 }
+
+/// A part too light to matter (a 10 g IMU of 1e-7 kg m² on a 1 mm box, as the AgileX LIMO's)
+/// draws no radius-of-gyration warning; a 0.1 kg part with 1 kg m² still does.
+#[test]
+fn a_negligible_inertia_is_not_warned() {
+    let part = |name: &str, m: &str, i: &str, size: &str| {
+        format!(
+            "  <link name=\"{name}\"><inertial><mass value=\"{m}\"/><inertia ixx=\"{i}\" ixy=\"0\" ixz=\"0\" iyy=\"{i}\" iyz=\"0\" izz=\"{i}\"/></inertial><collision><geometry><box size=\"{size} {size} {size}\"/></geometry></collision></link>\n  <joint name=\"{name}_joint\" type=\"fixed\"><parent link=\"base_link\"/><child link=\"{name}\"/><origin xyz=\"0 0 0.2\"/></joint>\n"
+        )
+    };
+    let imu = robot(CHASSIS, CYLINDER, "", &part("imu", "0.01", "1e-7", "0.001"));
+    let v = parse(&imu).expect("loads");
+    assert!(
+        warning(&v, "radius of gyration").is_none(),
+        "{:?}",
+        v.warnings
+    );
+    let heavy = robot(CHASSIS, CYLINDER, "", &part("plate", "0.1", "1.0", "0.05"));
+    let v = parse(&heavy).expect("loads");
+    assert!(
+        warning(&v, "link `plate`: 0.1 kg").is_some(),
+        "{:?}",
+        v.warnings
+    );
+}
