@@ -121,11 +121,20 @@ pub fn check_work(sc: &Scenario, sim: &SimConfig, duration_flag: bool) -> Result
     let budget = max_steps(sc);
     // A budget the user set is the value to blame (was: `--duration`, for a `--max-steps`
     // too small); the default budget is the duration's.
+    // dopri5 picks its own steps: one a sample is its least.
+    let adaptive = sc.spec.sim.integrator == IntegratorKind::Dopri5 && sub == 1.0;
     let needs = format!(
-        "the run needs {} steps ({} samples × {} sub-steps)",
+        "the run needs {}{} steps ({} samples × {} sub-step{}{})",
+        if adaptive { "at least " } else { "" },
         short(steps),
         short(samples),
-        short(sub)
+        short(sub),
+        if sub == 1.0 { "" } else { "s" },
+        if adaptive {
+            ", dopri5 choosing its own"
+        } else {
+            ""
+        }
     );
     if steps > budget as f64 && MAX_STEPS_FLAG.load(Ordering::SeqCst) != 0 {
         return Err(Failure::Input(format!(
@@ -144,11 +153,8 @@ pub fn check_work(sc: &Scenario, sim: &SimConfig, duration_flag: bool) -> Result
     }
     if steps > budget as f64 {
         return Err(at_duration(format!(
-            "the run needs {} steps ({} samples × {} sub-steps), above the budget of {budget} steps per run; \
-raise it with `--max-steps N` or `sim.max_steps`, or shorten the run",
-            short(steps),
-            short(samples),
-            short(sub)
+            "{needs}, above the budget of {budget} steps per run; raise it with `--max-steps N` \
+             or `sim.max_steps`, or shorten the run"
         )));
     }
     Ok(())
