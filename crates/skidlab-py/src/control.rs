@@ -6,6 +6,7 @@
 //! there, as for an external process) and keeps the exception in its [`FailureSlot`].
 
 use std::cell::RefCell;
+use std::collections::HashMap;
 use std::rc::Rc;
 
 use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyTypeError};
@@ -47,6 +48,9 @@ pub struct PyController {
     /// reply's `trace` dict; fixed for the run.
     declared: Option<Vec<String>>,
     channels: Vec<(String, f64)>,
+    /// Position of each channel in `channels` by name (a reply's trace is matched
+    /// positionally first, then through this: linear in the number of channels).
+    index: HashMap<String, usize>,
     failure: FailureSlot,
 }
 
@@ -253,6 +257,15 @@ fn with_context(e: CallError, bad: &dyn Fn(String) -> CallError) -> CallError {
     }
 }
 
+/// The position of each channel by name.
+fn index_of(channels: &[(String, f64)]) -> HashMap<String, usize> {
+    channels
+        .iter()
+        .enumerate()
+        .map(|(i, (n, _))| (n.clone(), i))
+        .collect()
+}
+
 fn shown(v: &Bound<'_, PyAny>) -> String {
     let s = v
         .repr()
@@ -301,11 +314,12 @@ impl PyController {
         {
             return Err(crate::errors::input(py, format!("error: {why}")));
         }
-        let channels = declared
+        let channels: Vec<(String, f64)> = declared
             .iter()
             .flatten()
             .map(|n| (n.clone(), f64::NAN))
             .collect();
+        let index = index_of(&channels);
         let slot: FailureSlot = Rc::new(RefCell::new(None));
         Ok((
             Self {
@@ -315,6 +329,7 @@ impl PyController {
                 d0_m,
                 declared,
                 channels,
+                index,
                 failure: slot.clone(),
             },
             slot,
@@ -344,21 +359,37 @@ impl PyController {
                 names.push(n);
             }
             self.channels = names.iter().map(|n| (n.clone(), f64::NAN)).collect();
+            self.index = index_of(&self.channels);
             self.declared = Some(names);
         }
         self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
-        for (k, v) in t.iter() {
-            let n: String = k.extract().map_err(|_| {
+        for (pos, (k, v)) in t.iter().enumerate() {
+            let n = k.cast::<PyString>().map_err(|_| {
                 CallError::BadReply(format!("trace channel name {} is not a string", shown(&k)))
             })?;
-            let Some(slot) = self.channels.iter_mut().find(|(c, _)| *c == n) else {
+            let n = n.to_cow().map_err(|_| {
+                CallError::BadReply(format!("trace channel name {} is not a string", shown(&k)))
+            })?;
+            // The reply's keys usually come in the declared order: one comparison; else the
+            // index (the linear search here was quadratic in the number of channels, probe
+            // D14).
+            let i = match self.channels.get(pos) {
+                Some((c, _)) if *c == *n => Some(pos),
+                _ => self.index.get(n.as_ref()).copied(),
+            };
+            let Some(i) = i else {
+                let declared = self.declared.as_deref().unwrap_or_default();
                 return Err(CallError::BadReply(format!(
                     "trace channel `{n}` was not declared (declared: {})",
-                    self.declared.as_deref().unwrap_or_default().join(", ")
+                    if declared.is_empty() {
+                        "none".to_string()
+                    } else {
+                        declared.join(", ")
+                    }
                 )));
             };
             if !v.is_none() {
-                slot.1 = number(py, &v, &format!("trace channel `{n}`"))?;
+                self.channels[i].1 = number(py, &v, &format!("trace channel `{n}`"))?;
             }
         }
         Ok(())

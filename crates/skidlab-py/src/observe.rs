@@ -23,6 +23,8 @@ pub struct ArrayObserver {
     pub columns: Vec<Vec<f64>>,
     /// Trace channels by name, NaN where a sample did not have one.
     pub channels: Vec<(String, Vec<f64>)>,
+    /// Position of each channel in `channels` by name.
+    index: std::collections::HashMap<String, usize>,
     rows: usize,
 }
 
@@ -34,6 +36,7 @@ impl ArrayObserver {
             d0_m,
             columns: vec![Vec::new(); numeric_columns().len()],
             channels: Vec::new(),
+            index: std::collections::HashMap::new(),
             rows: 0,
         }
     }
@@ -50,12 +53,20 @@ impl Observer for ArrayObserver {
         for (c, v) in self.columns.iter_mut().zip(nums) {
             c.push(v);
         }
-        for (name, v) in rec.channels {
-            match self.channels.iter_mut().find(|(n, _)| n == name) {
-                Some((_, col)) => col.push(*v),
+        for (pos, (name, v)) in rec.channels.iter().enumerate() {
+            // The controller's channels come in the same order every sample: one comparison;
+            // else the index (a linear search here was quadratic in the number of channels,
+            // probe D14).
+            let i = match self.channels.get(pos) {
+                Some((n, _)) if n == name => Some(pos),
+                _ => self.index.get(name).copied(),
+            };
+            match i {
+                Some(i) => self.channels[i].1.push(*v),
                 None => {
                     let mut col = vec![f64::NAN; self.rows];
                     col.push(*v);
+                    self.index.insert(name.clone(), self.channels.len());
                     self.channels.push((name.clone(), col));
                 }
             }
