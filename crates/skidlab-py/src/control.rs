@@ -5,9 +5,8 @@
 //! answers NaN torques, reports the diagnostic through [`Controller::failure`] (the loop stops
 //! there, as for an external process) and keeps the exception in its [`FailureSlot`].
 
-use std::cell::RefCell;
 use std::collections::HashMap;
-use std::rc::Rc;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyTypeError};
 use pyo3::intern;
@@ -34,8 +33,14 @@ pub struct ControllerFailure {
     pub cause: Option<PyErr>,
 }
 
-/// Where a [`PyController`] leaves its failure for the caller of the run.
-pub type FailureSlot = Rc<RefCell<Option<ControllerFailure>>>;
+/// Where a [`PyController`] leaves its failure for the caller of the run (`Arc<Mutex>`: the
+/// run goes on in a thread without the interpreter lock, the controller being `Send`).
+pub type FailureSlot = Arc<Mutex<Option<ControllerFailure>>>;
+
+/// The failure in `slot` (a lock never held across a panic that matters: poisoned is fine).
+pub fn failure_of(slot: &FailureSlot) -> MutexGuard<'_, Option<ControllerFailure>> {
+    slot.lock().unwrap_or_else(PoisonError::into_inner)
+}
 
 /// A Python callable run as a controller.
 #[derive(Debug)]
@@ -320,7 +325,7 @@ impl PyController {
             .map(|n| (n.clone(), f64::NAN))
             .collect();
         let index = index_of(&channels);
-        let slot: FailureSlot = Rc::new(RefCell::new(None));
+        let slot: FailureSlot = Arc::new(Mutex::new(None));
         Ok((
             Self {
                 f: f.clone().unbind(),
@@ -462,7 +467,7 @@ impl Controller for PyController {
         let r = self.trajectory.eval(pose.t_s);
         let trace = skidlab_exec::external_trace(pose, &r, self.d0_m);
         let nan = WheelTorques::new(f64::NAN, f64::NAN);
-        if self.failure.borrow().is_some() {
+        if failure_of(&self.failure).is_some() {
             return (nan, trace);
         }
         match Python::attach(|py| self.call(py, pose, &r)) {
@@ -482,7 +487,7 @@ impl Controller for PyController {
                     CallError::BadReplyCaused(m, err) => (format!("bad reply: {m}"), Some(err)),
                 };
                 self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
-                *self.failure.borrow_mut() = Some(ControllerFailure {
+                *failure_of(&self.failure) = Some(ControllerFailure {
                     k: pose.k,
                     t_s: pose.t_s,
                     // Ctrl-C while the callable ran: worded as the CLI words an interrupt.
@@ -512,6 +517,8 @@ impl Controller for PyController {
     }
 
     fn failure(&self) -> Option<String> {
-        self.failure.borrow().as_ref().map(|f| f.message.clone())
+        failure_of(&self.failure)
+            .as_ref()
+            .map(|f| f.message.clone())
     }
 }

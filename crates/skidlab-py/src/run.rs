@@ -115,7 +115,7 @@ pub fn run<'py>(
         // An interrupt (Ctrl-C) keeps the run so far, as the CLI keeps its outputs: the package
         // raises the exception with the result attached.
         let interrupt = signals.raised.take();
-        let failure = slot.and_then(|s| s.take());
+        let failure = slot.and_then(|s| crate::control::failure_of(&s).take());
         let report = skidlab::runner::report(&spec, vec![rec]);
         let text = serde_json::to_string(&report)
             .map_err(|e| errors::simulation(py, format!("error: cannot encode the report: {e}")))?;
