@@ -310,8 +310,10 @@ impl Default for ControlTrace {
 }
 
 /// A controller block. It owns its estimator (the differentiator needs the controller's own
-/// jerk command) and sees only poses.
-pub trait Controller {
+/// jerk command) and sees only poses. `Send`, like [`Plant`], so that a run can go on in a
+/// thread that does not hold Python's interpreter lock (the Python bindings release it
+/// during a run).
+pub trait Controller: Send {
     /// Name used in outputs (`adaptive`, `state-feedback`, ...).
     fn name(&self) -> &str;
     /// Name of the estimator it uses (`sta-implicit`, ...).

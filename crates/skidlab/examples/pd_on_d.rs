@@ -18,7 +18,7 @@ struct PdOnD<R: Reference> {
     channels: Vec<(String, f64)>,
 }
 
-impl<R: Reference> Controller for PdOnD<R> {
+impl<R: Reference + Send> Controller for PdOnD<R> {
     fn name(&self) -> &str {
         "pd-d"
     }

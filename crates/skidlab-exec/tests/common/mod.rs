@@ -177,7 +177,7 @@ pub fn run_loop(
     kind: PlantKind,
     ctl: &mut dyn Controller,
     duration_s: f64,
-    failure: &dyn Fn() -> Option<String>,
+    failure: &(dyn Fn() -> Option<String> + Sync),
 ) -> (RunOutcome, Recorded) {
     let mut p = plant(kind);
     let mut sensor = PoseSensor::new(SensorConfig::default(), 7);
@@ -190,9 +190,9 @@ pub fn run_loop(
     let mut rec = Recorded::default();
     // The loop holds `ctl` mutably, so the observer reads a copy of its channels that a
     // wrapper takes after each update.
-    let snapshot = std::cell::RefCell::new(Vec::new());
+    let snapshot = std::sync::Mutex::new(Vec::new());
     let out = {
-        let ch = || snapshot.borrow().clone();
+        let ch = || snapshot.lock().expect("snapshot").clone();
         let mut obs = Rec {
             out: &mut rec,
             channels: &ch,
@@ -217,9 +217,9 @@ pub fn run_loop(
 /// Copies the controller's channels after each update (what the CLI's recorder will do).
 struct Snap<'a> {
     inner: &'a mut dyn Controller,
-    snap: &'a std::cell::RefCell<Vec<(String, f64)>>,
+    snap: &'a std::sync::Mutex<Vec<(String, f64)>>,
     /// An extra failure check (a probe), besides the controller's own `failure()`.
-    check: &'a dyn Fn() -> Option<String>,
+    check: &'a (dyn Fn() -> Option<String> + Sync),
 }
 
 impl Controller for Snap<'_> {
@@ -234,7 +234,7 @@ impl Controller for Snap<'_> {
         pose: &skidlab_core::PoseSample,
     ) -> (WheelTorques, skidlab_core::ControlTrace) {
         let r = self.inner.update(pose);
-        *self.snap.borrow_mut() = self.inner.channels().to_vec();
+        *self.snap.lock().expect("snapshot") = self.inner.channels().to_vec();
         r
     }
     fn channels(&self) -> &[(String, f64)] {
