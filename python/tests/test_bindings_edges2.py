@@ -6,6 +6,10 @@ channels (D14)."""
 import copy
 import math
 import pickle
+import subprocess
+import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -57,3 +61,88 @@ def test_undeclared_channel_message_with_an_empty_declaration():
 
     with pytest.raises(skidlab.ControllerError, match=r"`a` was not declared \(declared: none\)"):
         reduced_run(Ctl())
+
+
+# --- D3: a run releases the interpreter lock; Ctrl-C stops a run in a worker thread ----------
+
+def test_a_builtin_run_in_a_worker_lets_the_main_thread_run():
+    # Probe D3: the run held the interpreter lock throughout, so the main thread got one
+    # switch interval (5 ms) before the run and then nothing until it ended (measured here:
+    # the longest pause of the counter loop was the whole 0.55 s run, 60 301 iterations in
+    # all; now millions, longest pause well below 10 ms). 300 s of the reduced plant take
+    # 0.3-0.6 s here; a pause of 0.1 s leaves room for a loaded machine.
+    done = threading.Event()
+    err = []
+
+    def work():
+        try:
+            reduced_run("robust", duration_s=300.0)
+        except BaseException as e:  # pragma: no cover - reported below
+            err.append(e)
+        finally:
+            done.set()
+
+    t = threading.Thread(target=work)
+    t0 = time.monotonic()
+    t.start()
+    n, last, longest = 0, time.monotonic(), 0.0
+    while not done.is_set():
+        now = time.monotonic()
+        longest = max(longest, now - last)
+        last = now
+        n += 1
+    t.join()
+    elapsed = time.monotonic() - t0
+    assert not err, err
+    assert elapsed > 0.1, "the run was too short to tell"
+    assert longest < 0.1, (n, longest, elapsed)
+    assert n > 10_000
+
+
+WORKER_SIGINT = r"""
+import os, signal, subprocess, sys, threading, time
+signal.signal(signal.SIGINT, signal.default_int_handler)  # not SIG_IGN from a background shell
+import skidlab
+ctl = sys.argv[1]
+if ctl == "python":
+    ctl = lambda o: (0.0, 0.0)  # stands still: never diverges
+res, done = {}, threading.Event()
+def work():
+    try:
+        res["r"] = skidlab.run(sys.argv[2], plant="reduced", controller=ctl, duration_s=100000.0)
+    except BaseException as e:
+        res["e"] = e
+    finally:
+        res["t"] = time.monotonic()
+        done.set()
+threading.Thread(target=work, daemon=True).start()
+t0 = time.monotonic()
+subprocess.Popen(["sh", "-c", f"sleep 1; kill -INT {os.getpid()}"])
+t_sig = None
+try:
+    while not done.is_set():
+        time.sleep(0.01)
+except KeyboardInterrupt:
+    t_sig = time.monotonic()
+done.wait(120)
+e = res.get("e")
+print(t_sig is not None and round(t_sig - t0, 3), round(res["t"] - (t_sig or t0), 3),
+      type(e).__name__, e is not None and e.result.metrics["error"])
+"""
+
+
+@pytest.mark.parametrize("ctl", ["robust", "python"])
+def test_ctrl_c_stops_a_run_in_a_worker_thread(ctl):
+    # Probe D3: SIGINT 2 s into a 10 000 s reduced run in a worker thread took effect 12 s
+    # later, when the run ended (the main thread could not run Python's handler), and the
+    # worker's run was never stopped. Now the main thread gets its KeyboardInterrupt when the
+    # signal comes (1 s in) and the worker's run stops at its next sample (measured 2-5 ms
+    # later) with a KeyboardInterrupt keeping the run. 100 000 s take minutes, so 1 s in is
+    # mid-run; the bounds (5 s, 2 s) leave room for a loaded machine.
+    p = subprocess.run([sys.executable, "-c", WORKER_SIGINT, ctl, str(SCENARIO)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    t_sig, t_stop, name, *err = p.stdout.split()
+    assert t_sig != "False" and float(t_sig) < 5.0, p.stdout
+    assert name == "KeyboardInterrupt" and float(t_stop) < 2.0, p.stdout
+    assert " ".join(err).startswith("interrupted by a signal at t = "), p.stdout

@@ -23,6 +23,7 @@ pub mod dicts;
 pub mod errors;
 pub mod observe;
 pub mod run;
+pub mod sigint;
 pub mod sim;
 
 /// The extension module `skidlab._native`.

@@ -79,22 +79,43 @@ impl Observer for ArrayObserver {
     }
 }
 
-/// Runs Python's signal handlers every 4096 samples; a raised exception (KeyboardInterrupt)
-/// stops the run and is kept for the caller.
+/// Ctrl-C during a run. In the main thread: runs Python's signal handlers every 4096 samples;
+/// a raised exception (KeyboardInterrupt) stops the run and is kept for the caller. In another
+/// thread (where Python runs no handler): stops the run at the first sample after a SIGINT
+/// reached the process ([`crate::sigint`]), keeping a KeyboardInterrupt for the caller.
 #[derive(Debug, Default)]
 pub struct SignalObserver {
     /// The exception a signal handler raised.
     pub raised: Option<PyErr>,
+    /// In a thread other than the main one: the SIGINT count when the run started.
+    pub worker_since: Option<u64>,
+}
+
+impl SignalObserver {
+    /// For a run in the main thread (`main`), or in another one, started now.
+    pub fn new(main: bool) -> Self {
+        Self {
+            raised: None,
+            worker_since: (!main).then(crate::sigint::count),
+        }
+    }
 }
 
 impl Observer for SignalObserver {
     fn on_sample(&mut self, rec: &SampleRecord<'_>) -> Flow {
-        if rec.k % 4096 != 4095 {
-            return Flow::Continue;
-        }
-        match Python::attach(|py| py.check_signals()) {
-            Ok(()) => Flow::Continue,
-            Err(e) => {
+        let raised = match self.worker_since {
+            // One atomic load per sample, without the interpreter lock.
+            Some(since) => (crate::sigint::count() != since).then(|| {
+                pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                    "SIGINT (Ctrl-C) during a skidlab run in a thread other than the main one",
+                )
+            }),
+            None if rec.k % 4096 == 4095 => Python::attach(|py| py.check_signals()).err(),
+            None => None,
+        };
+        match raised {
+            None => Flow::Continue,
+            Some(e) => {
                 self.raised = Some(e);
                 // As the CLI's loop words it.
                 Flow::Stop(format!(

@@ -102,16 +102,28 @@ pub fn run<'py>(
         let mut plant_box = spec.make_plant(kind).map_err(|f| errors::failure(py, f))?;
         let every = timeseries_every.unwrap_or(spec.timeseries_every);
         let mut arrays = ArrayObserver::new(every, spec.d0_m);
-        let mut signals = SignalObserver::default();
-        let rec = skidlab::runner::run_with(
-            &spec,
-            kind,
-            plant_box.as_mut(),
-            ctl,
-            &ctl_name,
-            &mut [&mut arrays as &mut dyn Observer, &mut signals],
-        )
-        .map_err(|f| errors::failure(py, f))?;
+        // Ctrl-C: Python's handler in the main thread, skidlab's SIGINT count elsewhere.
+        crate::sigint::install();
+        let threading = py.import(intern!(py, "threading"))?;
+        let main = threading
+            .call_method0(intern!(py, "current_thread"))?
+            .is(&threading.call_method0(intern!(py, "main_thread"))?);
+        let mut signals = SignalObserver::new(main);
+        // Without the interpreter lock (probe D3: other threads were frozen for the whole
+        // run, and the main thread could not even run its Ctrl-C handler): a Python
+        // controller takes it for each call, the signal check every 4096 samples.
+        let rec = py
+            .detach(|| {
+                skidlab::runner::run_with(
+                    &spec,
+                    kind,
+                    plant_box.as_mut(),
+                    ctl,
+                    &ctl_name,
+                    &mut [&mut arrays as &mut dyn Observer, &mut signals],
+                )
+            })
+            .map_err(|f| errors::failure(py, f))?;
         // An interrupt (Ctrl-C) keeps the run so far, as the CLI keeps its outputs: the package
         // raises the exception with the result attached.
         let interrupt = signals.raised.take();

@@ -142,7 +142,9 @@ impl Sim {
         let plant = plant
             .get_mut()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let res = plant.advance(&tau, self.spec.sim.sample_period_s);
+        let ts = self.spec.sim.sample_period_s;
+        // Without the interpreter lock: a rapier step lets other Python threads run.
+        let res = py.detach(|| plant.advance(&tau, ts));
         let truth = plant.truth();
         self.k += 1;
         self.done = match res {
