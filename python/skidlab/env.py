@@ -36,6 +36,13 @@ class SkidlabEnv(gym.Env):
 
     def __init__(self, scenario="paper-circle", plant="rapier", render_mode=None, **overrides):
         super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            # Was accepted, and render() then failed in gymnasium's checker (probe D13).
+            raise ValueError(
+                f"render_mode={render_mode!r} is not supported: the skidlab environment does "
+                f"not render (metadata['render_modes'] is {self.metadata['render_modes']}); "
+                "leave render_mode=None, and record a run with `skidlab run --save` (or plot "
+                "skidlab.run's RunResult.timeseries) to see it")
         self._sim = _native.Sim(scenario, plant, **overrides)
         limit = self._sim.torque_limit_nm
         self.torque_limit_nm = DEFAULT_TORQUE_LIMIT_NM if limit is None else float(limit)
@@ -44,6 +51,14 @@ class SkidlabEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64)
         self.action_space = spaces.Box(-self.torque_limit_nm, self.torque_limit_nm, shape=(2,),
                                        dtype=np.float64)
+
+    def __reduce_ex__(self, protocol):
+        # Pickling or copying reached the Sim's pyo3 refusal with no word of the environment
+        # (probe D13).
+        raise TypeError(
+            "a skidlab environment cannot be pickled or copied (copy.deepcopy included): its "
+            "skidlab.Sim holds a live plant; create another with gymnasium.make(...) where you "
+            "need one (gymnasium's vector environments pickle the factory, so they work)")
 
     @property
     def sim(self):

@@ -146,3 +146,83 @@ def test_ctrl_c_stops_a_run_in_a_worker_thread(ctl):
     assert t_sig != "False" and float(t_sig) < 5.0, p.stdout
     assert name == "KeyboardInterrupt" and float(t_stop) < 2.0, p.stdout
     assert " ".join(err).startswith("interrupted by a signal at t = "), p.stdout
+
+
+# --- D13: the environment's odds and the controller's attributes -----------------------------
+
+gym = pytest.importorskip("gymnasium")
+
+
+@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")
+@pytest.mark.parametrize("mode", ["human", "rgb_array", "bogus"])
+def test_unsupported_render_mode_is_refused(mode):
+    # Probe D13: accepted (gymnasium only warns), then render() failed in gymnasium's
+    # passive checker with "With no render_modes, expects the Env.render_mode to be None".
+    with pytest.raises(ValueError, match=r"render_mode='.*' is not supported.*skidlab run --save"):
+        gym.make("skidlab/PaperCircle-v0", plant="reduced", render_mode=mode)
+    env = gym.make("skidlab/PaperCircle-v0", plant="reduced", render_mode=None)
+    env.reset(seed=1)
+    assert env.render() is None
+
+
+def test_env_and_sim_refuse_pickle_and_copy_with_a_reason():
+    # Probe D13: "TypeError: cannot pickle 'skidlab._native.Sim' object" from deep inside,
+    # for copy.deepcopy(env) too.
+    env = gym.make("skidlab/PaperCircle-v0", plant="reduced")
+    for f in (pickle.dumps, copy.deepcopy, copy.copy):
+        # (A shallow copy of gymnasium's wrapper shares the environment: no copy to refuse.)
+        for obj in (env, env.unwrapped) if f is not copy.copy else (env.unwrapped,):
+            with pytest.raises(TypeError, match="skidlab environment cannot be pickled or "
+                                                "copied.*gymnasium.make"):
+                f(obj)
+        with pytest.raises(TypeError, match=r"skidlab.Sim cannot be pickled or copied: it "
+                                            r"holds a live `reduced` plant"):
+            f(skidlab.Sim(str(SCENARIO), plant="reduced"))
+
+
+def test_env_action_error_does_not_offer_a_dict():
+    # The env's action message said "expected (tau_l, tau_r) or a dict", but the env takes
+    # no dict.
+    env = gym.make("skidlab/PaperCircle-v0", plant="reduced").unwrapped
+    env.reset(seed=1)
+    with pytest.raises(TypeError) as ei:
+        env.step((1.0, 2.0, 3.0))
+    assert "expected an action (tau_l, tau_r)" in str(ei.value)
+    assert "dict" not in str(ei.value)
+
+
+def test_start_attribute_that_is_not_callable_is_refused():
+    # Probe D13: `start = 5` was silently ignored (the run went on without a start()).
+    class Ctl:
+        start = 5
+
+        def __call__(self, obs):
+            return 0.0, 0.0
+
+    with pytest.raises(skidlab.InputError, match=r"`start` attribute must be a method "
+                                                 r"start\(handshake\).*not 5"):
+        reduced_run(Ctl())
+
+    class NoStart:
+        start = None
+
+        def __call__(self, obs):
+            return 0.0, 0.0
+
+    assert reduced_run(NoStart()).completed
+
+
+def test_raising_trace_property_is_an_input_error_with_its_cause():
+    # Probe D13: the property's own exception escaped raw.
+    class Ctl:
+        @property
+        def trace(self):
+            raise RuntimeError("boom")
+
+        def __call__(self, obs):
+            return 0.0, 0.0
+
+    with pytest.raises(skidlab.InputError, match="`trace` attribute raised RuntimeError: "
+                                                 "boom") as ei:
+        reduced_run(Ctl())
+    assert isinstance(ei.value.__cause__, RuntimeError)

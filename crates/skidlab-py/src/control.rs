@@ -154,13 +154,15 @@ pub fn number(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> Result<f64, C
 /// of exactly two elements whatever its shape (`(2,)`, `(2, 1)`, `(1, 2)`, `np.matrix`), or any
 /// other sequence or iterable of two numbers. An iterable without a length is read for at
 /// most 3 items (to tell two from more), so an endless one is refused at once; an exception
-/// it raises is kept (or propagates, if it is not an `Exception`).
-pub fn pair(py: Python<'_>, out: &Bound<'_, PyAny>) -> Result<(f64, f64), CallError> {
+/// it raises is kept (or propagates, if it is not an `Exception`). `expected` says what was
+/// wanted in messages ([`REPLY`] for a controller's reply).
+pub fn pair(
+    py: Python<'_>,
+    out: &Bound<'_, PyAny>,
+    expected: &str,
+) -> Result<(f64, f64), CallError> {
     let bad = |why: String| {
-        CallError::BadReply(format!(
-            "expected (tau_l, tau_r) or a dict with `tau_l_nm`, `tau_r_nm`, got {}: {why}",
-            shown(out)
-        ))
+        CallError::BadReply(format!("expected {expected}, got {}: {why}", shown(out)))
     };
     let items: Vec<Bound<'_, PyAny>> = if let Ok(t) = out.cast::<PyTuple>() {
         if t.len() != 2 {
@@ -250,6 +252,9 @@ pub fn pair(py: Python<'_>, out: &Bound<'_, PyAny>) -> Result<(f64, f64), CallEr
     Ok((l, r))
 }
 
+/// What a controller's reply should be, in messages.
+pub const REPLY: &str = "(tau_l, tau_r) or a dict with `tau_l_nm`, `tau_r_nm`";
+
 /// A pair item's refusal inside the reply's message.
 fn with_context(e: CallError, bad: &dyn Fn(String) -> CallError) -> CallError {
     match e {
@@ -292,7 +297,20 @@ impl PyController {
         trajectory: Trajectory,
         d0_m: f64,
     ) -> PyResult<(Self, FailureSlot)> {
-        let declared = match f.getattr_opt(intern!(py, "trace"))? {
+        // A `trace` property that raises: an InputError naming it, the exception as the cause
+        // (was the raw exception, probe D13); KeyboardInterrupt, SystemExit as themselves.
+        let trace = f.getattr_opt(intern!(py, "trace")).map_err(|e| {
+            if !e.is_instance_of::<PyException>(py) {
+                return e;
+            }
+            let err = crate::errors::input(
+                py,
+                format!("error: reading the controller's `trace` attribute raised {e}"),
+            );
+            err.set_cause(py, Some(e));
+            err
+        })?;
+        let declared = match trace {
             Some(t) if !t.is_none() && !t.is_callable() => {
                 // A str is a sequence too: refuse it rather than read one channel per letter.
                 let names = if t.is_instance_of::<pyo3::types::PyString>() {
@@ -426,7 +444,7 @@ impl PyController {
             }
             WheelTorques::new(l, r)
         } else {
-            let (l, r) = pair(py, out)?;
+            let (l, r) = pair(py, out, REPLY)?;
             self.channels.iter_mut().for_each(|(_, v)| *v = f64::NAN);
             WheelTorques::new(l, r)
         };

@@ -66,7 +66,24 @@ pub fn run<'py>(
                 (c, name.unwrap_or_else(|| choice.name()), None)
             } else if controller.is_callable() {
                 let n = name.unwrap_or_else(|| callable_name(py, controller));
-                if let Some(start) = controller.getattr_opt(intern!(py, "start"))?
+                let start = controller.getattr_opt(intern!(py, "start"))?;
+                if let Some(s) = &start
+                    && !s.is_none()
+                    && !s.is_callable()
+                {
+                    // Was silently ignored (probe D13).
+                    return Err(errors::input(
+                        py,
+                        format!(
+                            "error: the controller's `start` attribute must be a method \
+                             start(handshake) (or absent), not {}",
+                            s.repr()
+                                .map(|r| r.to_string())
+                                .unwrap_or_else(|_| "?".into())
+                        ),
+                    ));
+                }
+                if let Some(start) = start
                     && start.is_callable()
                 {
                     start

@@ -231,7 +231,12 @@ fn torque_arg(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64>
 /// numbers, whatever the array's shape), else `TypeError`.
 #[pyfunction]
 pub fn torque_pair(py: Python<'_>, action: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    crate::control::pair(py, action).map_err(|e| e.into_pyerr(py))
+    crate::control::pair(
+        py,
+        action,
+        "an action (tau_l, tau_r) of two real numbers (a tuple, list or array)",
+    )
+    .map_err(|e| e.into_pyerr(py))
 }
 
 #[pymethods]
@@ -398,6 +403,18 @@ impl Sim {
     #[getter]
     fn done_reason(&self) -> Option<String> {
         self.done.clone()
+    }
+
+    /// Refused (pickle, `copy.copy`, `copy.deepcopy`): a `Sim` holds a live plant (a rapier
+    /// world, an integrator's state) that cannot be saved or duplicated.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "a skidlab.Sim cannot be pickled or copied: it holds a live `{}` plant (its \
+             bodies or integrator state are not saved); make a new Sim(...) with the same \
+             arguments where you need one (a vector environment pickles the factory, not the \
+             environment)",
+            self.kind.name()
+        )))
     }
 
     fn __repr__(&self) -> String {
