@@ -226,3 +226,33 @@ def test_raising_trace_property_is_an_input_error_with_its_cause():
                                                  "boom") as ei:
         reduced_run(Ctl())
     assert isinstance(ei.value.__cause__, RuntimeError)
+
+
+# --- D11: Sim's t_s is k T_s; times and huge numbers in its messages as the CLI prints them --
+
+def test_sim_info_time_is_k_times_the_sample_period():
+    # Probe D11: info["t_s"] was the plant's summed time, 0.010000000000000002 after 10
+    # steps, while the observation and the run's time series have t_k = k T_s exactly.
+    sim = skidlab.Sim(str(SCENARIO), plant="reduced", duration_s=1.0)
+    sim.reset()
+    for k in range(1, 11):
+        _, info = sim.step(0.1, 0.1)
+        assert info["k"] == k and info["t_s"] == k * sim.sample_period_s
+
+
+def test_sim_divergence_reason_reads_like_the_cli():
+    # Probe D11: "left its envelope at t = 3.3359999999997436 s" (k = 3336), and a 1e300
+    # torque printed the speed as a 300-digit decimal. Times now to 6 significant digits
+    # (as the CLI's "interrupted by a signal at t = 113.647 s"), numbers of more than 20
+    # characters as skidlab_core::num::short writes them.
+    sim = skidlab.Sim(str(SCENARIO), plant="planar", duration_s=30.0)
+    sim.reset()
+    while sim.done_reason is None:
+        _, info = sim.step(20.0, -20.0)
+    assert info["k"] == 3336 and info["t_s"] == 3336 * 1e-3
+    assert "left its envelope at t = 3.336 s: " in info["reason"], info["reason"]
+    sim = skidlab.Sim(str(SCENARIO), plant="reduced", duration_s=1.0)
+    sim.reset()
+    _, info = sim.step(1e300, 1e300)
+    assert "wheel contact speed 1.398601398601399e297 m/s" in info["reason"], info["reason"]
+    assert max(map(len, info["reason"].replace(",", " ").split())) <= 24, info["reason"]

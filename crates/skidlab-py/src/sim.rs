@@ -72,18 +72,75 @@ impl std::fmt::Debug for Sim {
     }
 }
 
-fn diverged(t: &PlantTruth, max_speed: f64) -> Option<String> {
+/// t = `t_s` as the CLI prints times in messages (6 significant digits: `3.336`, not the
+/// plant's summed `3.3359999999997436`).
+fn time(t_s: f64) -> String {
+    skidlab_core::num::rounded(t_s, 6)
+}
+
+/// `text` with every number of more than 20 characters (a diverging plant's 1e300 printed
+/// in full by `{:.1}`) written as [`skidlab_core::num::short`] writes it (`1.3986e300`).
+fn shorten_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut num = String::new();
+    let flush = |num: &mut String, out: &mut String| {
+        match num.parse::<f64>() {
+            Ok(v) if num.len() > 20 => out.push_str(&skidlab_core::num::short(v)),
+            _ => out.push_str(num),
+        }
+        num.clear();
+    };
+    for c in text.chars() {
+        if c.is_ascii_digit() || (c == '.' && !num.is_empty() && !num.contains('.')) {
+            num.push(c);
+        } else {
+            flush(&mut num, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut num, &mut out);
+    out
+}
+
+/// Why the episode ended at sample time `t_s` (k T_s), if the truth is not sane.
+fn diverged(t: &PlantTruth, t_s: f64, max_speed: f64) -> Option<String> {
     let speed = t.vx_m_s.hypot(t.vy_m_s);
     if !t.is_finite() {
-        Some(format!("diverged at t = {} s: non-finite state", t.t_s))
+        Some(format!("diverged at t = {} s: non-finite state", time(t_s)))
     } else if speed > max_speed {
         Some(format!(
-            "diverged at t = {} s: speed {speed:.3} m/s above {max_speed} m/s",
-            t.t_s
+            "diverged at t = {} s: speed {} m/s above {} m/s",
+            time(t_s),
+            skidlab_core::num::short(speed),
+            skidlab_core::num::short(max_speed)
         ))
     } else {
         None
     }
+}
+
+/// A plant's failure: its message with the time to 6 significant digits (the plant's summed
+/// time steps, 3.3359999999997436, read `3.336` as the CLI prints times) and huge numbers
+/// shortened.
+fn plant_failure(e: &skidlab_core::PlantError) -> String {
+    use skidlab_core::PlantError as E;
+    let text = match e {
+        E::Envelope {
+            plant,
+            t_s,
+            reason,
+            state,
+        } => format!(
+            "plant `{plant}` left its envelope at t = {} s: {reason}; state {state}",
+            time(*t_s)
+        ),
+        E::NonFinite { plant, t_s, state } => format!(
+            "plant `{plant}` state became non-finite at t = {} s: {state}",
+            time(*t_s)
+        ),
+        other => other.to_string(),
+    };
+    shorten_numbers(&text)
 }
 
 impl Sim {
@@ -110,7 +167,7 @@ impl Sim {
         self.terminated = false;
         let truth = plant.truth();
         self.plant = Some(std::sync::Mutex::new(plant));
-        self.done = diverged(&truth, self.spec.sim.max_speed_m_s);
+        self.done = diverged(&truth, 0.0, self.spec.sim.max_speed_m_s);
         self.terminated = self.done.is_some();
         self.observe(truth);
         Ok(())
@@ -147,13 +204,17 @@ impl Sim {
         let res = py.detach(|| plant.advance(&tau, ts));
         let truth = plant.truth();
         self.k += 1;
+        let t_k = self.k as f64 * ts;
         self.done = match res {
-            Err(e) => Some(e.to_string()),
-            Ok(()) => diverged(&truth, self.spec.sim.max_speed_m_s),
+            Err(e) => Some(plant_failure(&e)),
+            Ok(()) => diverged(&truth, t_k, self.spec.sim.max_speed_m_s),
         };
         self.terminated = self.done.is_some();
         if self.done.is_none() && self.k >= self.n {
-            self.done = Some(format!("duration {} s reached", self.spec.sim.duration_s));
+            self.done = Some(format!(
+                "duration {} s reached",
+                skidlab_core::num::short(self.spec.sim.duration_s)
+            ));
         }
         self.observe(truth);
         Ok(())
@@ -183,7 +244,12 @@ impl Sim {
         };
         let z = t.output_point(self.spec.d0_m);
         d.set_item(intern!(py, "k"), self.k)?;
-        d.set_item(intern!(py, "t_s"), t.t_s)?;
+        // t_k = k T_s, as the observation's and the run's time series' (was the plant's
+        // summed time, 3.3359999999997436 for k = 3336, probe D11).
+        d.set_item(
+            intern!(py, "t_s"),
+            self.k as f64 * self.spec.sim.sample_period_s,
+        )?;
         d.set_item(intern!(py, "x_m"), t.x_m)?;
         d.set_item(intern!(py, "y_m"), t.y_m)?;
         d.set_item(intern!(py, "theta_rad"), t.theta_rad)?;
