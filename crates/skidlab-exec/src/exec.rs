@@ -275,6 +275,18 @@ fn poll_fd(fd: RawFd, events: libc::c_short, ms: i32) -> std::io::Result<bool> {
 /// long the controller's timeout.
 const STOP_CHECK_MS: u128 = 50;
 
+/// True if every writer of the pipe `fd` has closed it (POLLHUP now, without waiting).
+fn stdout_hung_up(fd: RawFd) -> bool {
+    let mut p = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    // SAFETY: poll(2) on one valid pollfd for 0 ms; it writes only `p.revents`.
+    let n = unsafe { libc::poll(&mut p, 1, 0) };
+    n > 0 && p.revents & libc::POLLHUP != 0
+}
+
 /// Waits until `fd` is ready for `events` or the deadline passes; `Ok(false)` on timeout. A
 /// stop request ([`skidlab_core::stop`], set by SIGINT/SIGTERM) ends the wait within
 /// [`STOP_CHECK_MS`] with an `Interrupted` error: a controller that does not answer cannot
@@ -1105,9 +1117,14 @@ impl ExecController {
         if let ExecFailure::Timeout(s) = failure
             && self.wait_exit(Duration::ZERO).is_some()
         {
-            failure = ExecFailure::PipeHeldOpen(s);
-            // What holds the pipe is in its process group: end it too.
-            skidlab_core::process::kill_group(self.pid);
+            if stdout_hung_up(self.stdout.out.as_raw_fd()) {
+                // It just exited late, and nothing else holds its stdout.
+                failure = ExecFailure::Exited;
+            } else {
+                failure = ExecFailure::PipeHeldOpen(s);
+                // What holds the pipe is in its process group: end it too.
+                skidlab_core::process::kill_group(self.pid);
+            }
         }
         // Killed here: its status is skidlab's SIGKILL, not something it did.
         let killed_here = self.exited.is_none();

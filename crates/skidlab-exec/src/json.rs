@@ -158,7 +158,7 @@ impl Parser<'_> {
     /// An object; a key given twice is refused (readers disagree on which value counts:
     /// Python's `json` keeps the last, others the first).
     fn object(&mut self, depth: usize) -> Result<Value, JsonError> {
-        let mut keys: Vec<String> = Vec::new();
+        let mut keys: std::collections::HashSet<String> = std::collections::HashSet::new();
         let members = self.sequence(b'}', |p| {
             if p.s.get(p.i) != Some(&b'"') {
                 return Err(p.err("a string key"));
@@ -175,7 +175,7 @@ impl Parser<'_> {
                     col,
                 });
             }
-            keys.push(k.clone());
+            keys.insert(k.clone());
             p.ws();
             if !p.eat(":") {
                 return Err(p.err("`:`"));
@@ -400,6 +400,13 @@ mod tests {
         let e = parse(r#"{"tau_l_nm": 1, "tau_r_nm": 2, "tau_l_nm": 3}"#).expect_err("twice");
         assert_eq!(e.col, 32, "{e}");
         assert!(e.what.contains("`tau_l_nm` a second time"), "{e}");
+        // Among many keys (a wide trace), a repeat at the end is still found.
+        let mut wide: String = (0..5000).map(|i| format!("\"k{i}\": {i}, ")).collect();
+        wide.insert(0, '{');
+        let at = wide.len() + 1;
+        wide.push_str("\"k17\": 0}");
+        let e = parse(&wide).expect_err("repeat");
+        assert_eq!(e.col, at, "{e}");
         // The same key in two different objects is fine.
         assert!(parse(r#"{"a": {"k": 1}, "b": {"k": 2}}"#).is_ok());
     }

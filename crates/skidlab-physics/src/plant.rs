@@ -568,8 +568,8 @@ impl RapierPlant {
             if rim > env.max_rim_speed_m_s {
                 // Two decimals: just past the limit read "100.0 m/s > 100 m/s".
                 return Err(envelope(format!(
-                    "wheel rim speed {rim:.2} m/s > {} m/s ({} wheel spinning free: its torque \
-                     is more than its ground contact passes on, μ N R)",
+                    "wheel rim speed {rim:.2} m/s > {} m/s ({} wheel spun up: more torque than \
+                     its ground contact passes on, μ N R, or off the ground)",
                     env.max_rim_speed_m_s,
                     skidlab_core::WheelId::ALL[k].label().to_uppercase()
                 )));

@@ -154,9 +154,11 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
     }
     let mut scale = full as f64;
     let mut warning = None;
-    if let Some(n) = significant.filter(|&n| n >= 1 && n < bits) {
+    // Only a 16-bit sample can hold an unshifted value of fewer bits (1-, 2- and 4-bit ones were
+    // scaled to 8 bits by EXPAND); an all-zero image says nothing either way.
+    if let Some(n) = significant.filter(|&n| n >= 1 && n < bits && bits == 16) {
         let top = (1u32 << n) - 1;
-        if raw.iter().all(|&v| v <= top) {
+        if raw.iter().all(|&v| v <= top) && raw.iter().any(|&v| v > 0) {
             scale = top as f64;
             warning = Some(format!(
                 "its sBIT chunk says {n} of its {bits} bits are significant and no value \
@@ -265,7 +267,8 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
                     cell.chars().take(40).collect::<String>().escape_debug()
                 ));
             }
-            if NODATA_MARKERS.contains(&v) {
+            // The f32 marker as exports print it (-3.4028235e38, -3.40282e+38): within 1e-5.
+            if NODATA_MARKERS.contains(&v) || (v / f32::MIN as f64 - 1.0).abs() < 1e-5 {
                 return Err(format!(
                     "line {line_no}, column {}: `{cell}` is a nodata marker (as GIS exports \
                      write a missing cell): a heightfield or raster has no missing values; \
@@ -586,7 +589,8 @@ fn heightfield_ground(
         && (height_scale_m != 1.0 || height_offset_m != 0.0)
     {
         let (i, j) = (k % data.columns, k / data.columns);
-        let field = if height_scale_m != 1.0 {
+        // The scale when it alone takes the value past the limit, else the offset.
+        let field = if height_scale_m != 1.0 && (raw[k] * height_scale_m).abs() > limit {
             "height_scale_m"
         } else {
             "height_offset_m"
@@ -860,6 +864,16 @@ mod tests {
         let g = read_png(b).expect("shifted");
         let want: Vec<f64> = shifted.iter().map(|&v| v as f64 / 65535.0).collect();
         assert_eq!((g.values, g.warning), (want, None));
+        // An all-zero image says nothing either way: no warning.
+        let b = png_bytes(
+            (2, 2),
+            C::Grayscale,
+            D::Sixteen,
+            &be(&[0; 4]),
+            None,
+            Some(&[12]),
+        );
+        assert_eq!(read_png(b).expect("zeros").warning, None);
     }
 
     #[test]
@@ -892,6 +906,9 @@ mod tests {
             e.starts_with("line 2, column 2: `-9999` is a nodata marker"),
             "{e}"
         );
+        // The most negative f32 as exports print it, to 6 digits.
+        let e = read_csv("1,-3.40282e+38\n3,4\n").expect_err("f32 nodata");
+        assert!(e.contains("is a nodata marker"), "{e}");
     }
 
     #[test]

@@ -954,13 +954,14 @@ fn cmd_validate(a: &ValidateArgs) -> Result<(), Failure> {
     };
     let spec = RunSpec::load(&a.scenario, &ov)?;
     skidlab::params::print_warnings(&spec.vehicle);
-    for w in spec.advisories() {
-        skidlab::output::warn_once(&w);
-    }
     let ctl = a
         .controller
         .clone()
         .unwrap_or(ControllerKind::Robust.into());
+    // About the controller validate runs, not the scenario's list.
+    for w in spec.advisories_for(std::slice::from_ref(&ctl)) {
+        skidlab::output::warn_once(&w);
+    }
     if let Some(p) = &a.json {
         check_target("--json", p)?;
     }

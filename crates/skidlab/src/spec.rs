@@ -657,9 +657,14 @@ impl RunSpec {
     /// 0.194 m/s floor, adaptive diverged and state-feedback cycled up to 0.88 m on the exact
     /// reduced plant).
     pub fn advisories(&self) -> Vec<String> {
+        self.advisories_for(&self.controllers)
+    }
+
+    /// [`RunSpec::advisories`] for the controllers that will run (`validate` runs its
+    /// `--controller`, not the scenario's list).
+    pub fn advisories_for(&self, controllers: &[ControllerChoice]) -> Vec<String> {
         use skidlab_core::kinds::{ControllerChoice as C, ControllerKind as K};
-        let clamped: Vec<String> = self
-            .controllers
+        let clamped: Vec<String> = controllers
             .iter()
             .filter(|c| {
                 matches!(

@@ -313,5 +313,21 @@ fn a_reference_below_the_eta1_floor_is_said() {
     let (code, out) = common::skidlab(&["check", "scenarios/paper-circle.toml"]);
     assert_eq!(code, 0, "{out}");
     assert!(!out.contains("η1 floor"), "{out}");
+    // validate speaks of the controller it runs (robust by default: no floor), not of the
+    // scenario's list (review: it named adaptive and state-feedback, which it did not run).
+    let sc_s = sc.to_str().expect("utf-8");
+    let (code, out) = common::skidlab(&["validate", sc_s, "--duration", "1"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(!out.contains("η1 floor"), "{out}");
+    let (code, out) = common::skidlab(&[
+        "validate",
+        sc_s,
+        "--duration",
+        "1",
+        "--controller",
+        "adaptive",
+    ]);
+    assert!(code == 0 || code == 1, "{out}");
+    assert!(out.contains("adaptive hold η1 at that floor"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
