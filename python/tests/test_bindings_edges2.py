@@ -148,6 +148,38 @@ def test_ctrl_c_stops_a_run_in_a_worker_thread(ctl):
     assert " ".join(err).startswith("interrupted by a signal at t = "), p.stdout
 
 
+OWN_HANDLER = r"""
+import os, signal, subprocess, sys, threading, time
+got = []
+signal.signal(signal.SIGINT, lambda s, f: got.append(s))  # a handler that carries on
+import skidlab
+res, done = {}, threading.Event()
+def work():
+    try:
+        res["r"] = skidlab.run(sys.argv[1], plant="reduced", controller="robust", duration_s=3000.0)
+    except BaseException as e:
+        res["e"] = e
+    finally:
+        done.set()
+threading.Thread(target=work, daemon=True).start()
+subprocess.Popen(["sh", "-c", f"sleep 0.5; kill -INT {os.getpid()}"])
+while not done.is_set():
+    time.sleep(0.01)
+print(got, type(res.get("e")).__name__, res["r"].metrics["completed"] if "r" in res else None)
+"""
+
+
+def test_a_users_own_sigint_handler_is_honoured_in_a_worker():
+    # Review: with a handler of the user's own that carries on (a shutdown flag), a run in a
+    # worker thread still stopped with KeyboardInterrupt, while one in the main thread went on.
+    # Now the worker stops on Ctrl-C only under Python's default handler; here the handler runs
+    # and the 3000 s run (a few seconds of work, the signal at 0.5 s) completes.
+    p = subprocess.run([sys.executable, "-c", OWN_HANDLER, str(SCENARIO)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["[2]", "NoneType", "True"], p.stdout
+
+
 # --- D13: the environment's odds and the controller's attributes -----------------------------
 
 gym = pytest.importorskip("gymnasium")

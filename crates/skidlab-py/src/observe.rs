@@ -92,11 +92,15 @@ pub struct SignalObserver {
 }
 
 impl SignalObserver {
-    /// For a run in the main thread (`main`), or in another one, started now.
-    pub fn new(main: bool) -> Self {
+    /// For a run in the main thread (`main`), or in another one, started now. `default_sigint`:
+    /// Python's SIGINT handler is its own `default_int_handler` (which raises
+    /// KeyboardInterrupt); a run in another thread stops on Ctrl-C only then, so that a user's
+    /// own handler (one that ignores Ctrl-C, or shuts down in its own way) is honoured there as
+    /// in the main thread.
+    pub fn new(main: bool, default_sigint: bool) -> Self {
         Self {
             raised: None,
-            worker_since: (!main).then(crate::sigint::count),
+            worker_since: (!main && default_sigint).then(crate::sigint::count),
         }
     }
 }

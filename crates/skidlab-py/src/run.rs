@@ -125,7 +125,14 @@ pub fn run<'py>(
         let main = threading
             .call_method0(intern!(py, "current_thread"))?
             .is(&threading.call_method0(intern!(py, "main_thread"))?);
-        let mut signals = SignalObserver::new(main);
+        let signal = py.import(intern!(py, "signal"))?;
+        let default_sigint = signal
+            .call_method1(
+                intern!(py, "getsignal"),
+                (signal.getattr(intern!(py, "SIGINT"))?,),
+            )?
+            .is(&signal.getattr(intern!(py, "default_int_handler"))?);
+        let mut signals = SignalObserver::new(main, default_sigint);
         // Without the interpreter lock (probe D3: other threads were frozen for the whole
         // run, and the main thread could not even run its Ctrl-C handler): a Python
         // controller takes it for each call, the signal check every 4096 samples.
