@@ -67,6 +67,15 @@ impl<'a> Tree<'a> {
         })
     }
 
+    /// Joint `j` and the joints above it, up to the root (each the parent joint of the link
+    /// the previous one hangs from).
+    pub(crate) fn joints_to_root(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(Some(j), move |&k| {
+            let &(parent, _) = self.ends.get(k)?;
+            self.parent_joint.get(parent).copied().flatten()
+        })
+    }
+
     pub(crate) fn pose_in_root(&self, link: usize) -> Pose {
         self.pose_root.get(link).copied().unwrap_or(Pose::IDENTITY)
     }

@@ -300,20 +300,15 @@ fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> O
             && (vertical || (joint.joint_type == JointType::Continuous && !pitch))
     };
     // Each wheel candidate's first vertical-axis joint between it and the base, if any.
-    let mut found: Vec<(usize, usize)> = Vec::new();
-    for &w in wheels {
-        let mut link = tree.ends.get(w).map(|e| e.0);
-        while let Some(l) = link {
-            let Some(j) = tree.parent_joint.get(l).copied().flatten() else {
-                break;
-            };
-            if vertical(j) {
-                found.push((w, j));
-                break;
-            }
-            link = tree.ends.get(j).map(|e| e.0);
-        }
-    }
+    let found: Vec<(usize, usize)> = wheels
+        .iter()
+        .filter_map(|&w| {
+            tree.joints_to_root(w)
+                .skip(1)
+                .find(|&j| vertical(j))
+                .map(|j| (w, j))
+        })
+        .collect();
     if found.is_empty() {
         return None;
     }
@@ -614,8 +609,7 @@ pub(crate) fn wheel_info(
             ),
         });
     }
-    let inexact = inexact_angles(cx.tree(), j);
-    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, a_base, &inexact);
+    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, j, a_base);
     let rolling = rolling_of(cx, &part, child, &a_link, &link_name, &joint.name)?;
     let Rolling {
         radius_m,
@@ -740,8 +734,8 @@ fn warn_wheel_joint(cx: &mut Context<'_>, joint: &urdf_rs::Joint) {
 fn axis_sign_and_misalignment(
     cx: &mut Context<'_>,
     joint: &urdf_rs::Joint,
+    j: usize,
     a_base: Vec3,
-    inexact: &[String],
 ) -> (f64, f64) {
     let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
     let misalignment = a_base[1].abs().min(1.0).acos();
@@ -749,6 +743,8 @@ fn axis_sign_and_misalignment(
         let at = cx.pos_of_joint(&joint.name);
         // Name the joints whose angles are near but not at a multiple of π/2; the wheel
         // joint's own are exact when the cause is up the chain.
+        // Only when there is something to warn about.
+        let inexact = inexact_angles(cx.tree(), j);
         let cause = if inexact.is_empty() {
             format!(
                 "origin rpy {:?}, axis {:?}: near-π/2 or near-π angles are not exact",
@@ -782,21 +778,12 @@ fn inexact_angles(tree: &Tree<'_>, j: usize) -> Vec<String> {
         let off = (q - q.round()).abs() * std::f64::consts::FRAC_PI_2;
         off > 1e-9 && off < 0.01
     };
-    let mut out = Vec::new();
-    let mut joint = Some(j);
-    while let Some(k) = joint {
-        let Some(jt) = tree.robot.joints.get(k) else {
-            break;
-        };
-        let rpy = jt.origin.rpy.0;
-        if rpy.iter().any(|&a| near(a)) {
-            out.push(format!("`{}` rpy {:?}", jt.name, rpy));
-        }
-        joint = tree
-            .ends
-            .get(k)
-            .and_then(|&(parent, _)| tree.parent_joint.get(parent).copied().flatten());
-    }
+    let mut out: Vec<String> = tree
+        .joints_to_root(j)
+        .filter_map(|k| tree.robot.joints.get(k))
+        .filter(|jt| jt.origin.rpy.0.iter().any(|&a| near(a)))
+        .map(|jt| format!("`{}` rpy {:?}", jt.name, jt.origin.rpy.0))
+        .collect();
     out.reverse();
     out
 }

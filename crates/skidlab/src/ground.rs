@@ -127,7 +127,11 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
             }
         };
         for c in 0..w {
-            let s: Vec<u32> = (0..channels).map(|k| sample(c * channels + k)).collect();
+            // At most four channels (RGBA): no allocation per pixel.
+            let mut s = [0u32; 4];
+            for (k, v) in s.iter_mut().enumerate().take(channels) {
+                *v = sample(c * channels + k);
+            }
             if channels >= 3 && (s[1] != s[0] || s[2] != s[0]) {
                 return Err(format!(
                     "a colour PNG: pixel (column {}, row {}) has R, G, B = {}, {}, {}; \
@@ -310,13 +314,15 @@ fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
     if columns != 3 || rows < 4 {
         return None;
     }
-    let distinct = |k: usize| {
-        let mut v: Vec<f64> = values.iter().skip(k).step_by(3).copied().collect();
+    let col = |k: usize| -> Vec<f64> { values.iter().skip(k).step_by(3).copied().collect() };
+    let (xs, ys) = (col(0), col(1));
+    let distinct = |c: &[f64]| {
+        let mut v = c.to_vec();
         v.sort_by(f64::total_cmp);
         v.dedup();
         v.len()
     };
-    let (nx, ny) = (distinct(0), distinct(1));
+    let (nx, ny) = (distinct(&xs), distinct(&ys));
     let mut xy: Vec<(u64, u64)> = values
         .chunks_exact(3)
         .map(|p| (p[0].to_bits(), p[1].to_bits()))
@@ -324,12 +330,9 @@ fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
     xy.sort_unstable();
     xy.dedup();
     // In the order exports write them: one coordinate constant over runs of the other's count.
-    let runs = |k: usize, n: usize| {
-        let col: Vec<f64> = values.iter().skip(k).step_by(3).copied().collect();
-        col.chunks(n).all(|run| run.iter().all(|&v| v == run[0]))
-    };
+    let runs = |c: &[f64], n: usize| c.chunks(n).all(|run| run.iter().all(|&v| v == run[0]));
     let lattice = nx >= 2 && ny >= 2 && nx * ny == rows && xy.len() == rows;
-    (lattice && (runs(1, nx) || runs(0, ny))).then(|| {
+    (lattice && (runs(&ys, nx) || runs(&xs, ny))).then(|| {
         format!(
             "{rows} rows of 3 values whose first two form a {nx} × {ny} lattice: an x, y, z \
              point list? A heightfield CSV is the grid itself, one row per y (north first), \
@@ -563,8 +566,8 @@ fn heightfield_ground(
             data.columns, data.rows
         )));
     }
-    let heights: Vec<f64> = data
-        .south_west_values()
+    let raw = data.south_west_values();
+    let heights: Vec<f64> = raw
         .iter()
         .map(|v| v * height_scale_m + height_offset_m)
         .collect();
@@ -583,7 +586,6 @@ fn heightfield_ground(
     warn_far_border(file, &heights, height_offset_m, [data.columns, data.rows]);
     // A height beyond the limit that the scale or the offset made so is theirs to answer for.
     let limit = skidlab_core::ground::MAX_GRID_HEIGHT_M;
-    let raw = data.south_west_values();
     if let Some(k) = heights.iter().position(|h| h.is_nan() || h.abs() > limit)
         && raw[k].abs() <= limit
         && (height_scale_m != 1.0 || height_offset_m != 0.0)
@@ -601,7 +603,7 @@ fn heightfield_ground(
                 format!(
                     "terrain.ground.{field}: the value {} of \"{file}\" at node {} becomes a height \
                      of {} m (× height_scale_m = {} + height_offset_m = {}), beyond ±{} m",
-                    short(data.values[(data.rows - 1 - j) * data.columns + i]),
+                    short(raw[k]),
                     skidlab_core::ground::grid_place(i, j, data.rows),
                     short(heights[k]),
                     short(height_scale_m),
