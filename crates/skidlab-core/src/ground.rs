@@ -28,6 +28,26 @@ fn err<T>(m: String) -> Result<T, GroundError> {
     Err(GroundError(m))
 }
 
+/// The layer of a [`FrictionRaster`] that an error is about: the μ layer (which also sets the
+/// raster's size and place) or the f_r layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RasterLayer {
+    /// μ per cell, and the raster's cell size, origin and cell counts.
+    Mu,
+    /// f_r per cell.
+    FR,
+}
+
+/// An error of [`FrictionRaster::new`]: what is wrong, and which layer's file to blame.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{error}")]
+pub struct RasterError {
+    /// The layer the error is about.
+    pub layer: RasterLayer,
+    /// What is wrong.
+    pub error: GroundError,
+}
+
 /// Checks the cell size (finite, > 0) and the origin (finite) of a grid or a raster.
 fn check_cell_and_origin(cell_m: f64, origin_m: &[f64; 2]) -> Result<(), GroundError> {
     if !(cell_m.is_finite() && cell_m > 0.0) {
@@ -599,16 +619,24 @@ impl FrictionRaster {
         mu: Vec<f64>,
         f_r: Option<Vec<f64>>,
         path: String,
-    ) -> Result<Self, GroundError> {
+    ) -> Result<Self, RasterError> {
         let mu_max = MAX_RASTER_MU;
-        check_cell_and_origin(cell_m, &origin_m)?;
+        let on_mu = |e: GroundError| RasterError {
+            layer: RasterLayer::Mu,
+            error: e,
+        };
+        let on_f_r = |e: GroundError| RasterError {
+            layer: RasterLayer::FR,
+            error: e,
+        };
+        check_cell_and_origin(cell_m, &origin_m).map_err(on_mu)?;
         if nx == 0 || ny == 0 || nx.saturating_mul(ny) > MAX_GRID_NODES {
             return err(format!(
                 "{nx} × {ny} cells: need at least one and at most {MAX_GRID_NODES}"
-            ));
+            )).map_err(on_mu);
         }
         if mu.len() != nx * ny {
-            return err(format!("{} values of mu for {nx} × {ny} cells", mu.len()));
+            return err(format!("{} values of mu for {nx} × {ny} cells", mu.len())).map_err(on_mu);
         }
         if let Some((m, i, j)) =
             first_refused(&mu, nx, |m| m.is_finite() && (0.0..=mu_max).contains(&m))
@@ -618,21 +646,21 @@ impl FrictionRaster {
                 crate::num::short(m),
                 grid_place(i, j, ny),
                 crate::num::short(mu_max)
-            ));
+            )).map_err(on_mu);
         }
         if let Some(f) = &f_r {
             if f.len() != nx * ny {
                 return err(format!(
                     "{} values of f_r for {nx} × {ny} cells of mu",
                     f.len()
-                ));
+                )).map_err(on_f_r);
             }
             if let Some((v, i, j)) = first_refused(f, nx, |v| v.is_finite() && v >= 0.0) {
                 return err(format!(
                     "f_r = {} at cell {} must be a finite number >= 0",
                     crate::num::short(v),
                     grid_place(i, j, ny)
-                ));
+                )).map_err(on_f_r);
             }
             let f_max = crate::terrain::MAX_F_R;
             if let Some((v, i, j)) = first_refused(f, nx, |v| v <= f_max) {
@@ -643,7 +671,7 @@ impl FrictionRaster {
                     crate::num::short(v),
                     grid_place(i, j, ny),
                     crate::num::short(f_max)
-                ));
+                )).map_err(on_f_r);
             }
         }
         Ok(Self {
@@ -772,5 +800,24 @@ mod tests {
         assert_eq!(r.at(1.5, 0.5, 0.02), Some((0.1, 0.02)));
         assert_eq!(r.at(2.5, 0.5, 0.02), None);
         assert_eq!(r.at(-0.1, 0.5, 0.02), None);
+    }
+
+    #[test]
+    fn raster_errors_name_their_layer() {
+        let new = |cell_m: f64, mu: Vec<f64>, f_r: Option<Vec<f64>>| {
+            FrictionRaster::new([0.0, 0.0], cell_m, 2, 1, mu, f_r, "m.csv".into())
+                .expect_err("refused")
+        };
+        // The μ layer's own values, and the raster's geometry, which the μ file sets.
+        let e = new(1.0, vec![0.8, -0.1], Some(vec![0.01, 0.02]));
+        assert_eq!(e.layer, RasterLayer::Mu, "{e}");
+        assert!(e.to_string().starts_with("mu = -0.1"), "{e}");
+        assert_eq!(new(0.0, vec![0.8, 0.1], None).layer, RasterLayer::Mu);
+        assert_eq!(new(1.0, vec![0.8], None).layer, RasterLayer::Mu);
+        // The f_r layer: its count, a negative value, a percentage.
+        for f_r in [vec![0.01], vec![0.01, -0.5], vec![0.01, 2.0]] {
+            let e = new(1.0, vec![0.8, 0.1], Some(f_r));
+            assert_eq!(e.layer, RasterLayer::FR, "{e}");
+        }
     }
 }

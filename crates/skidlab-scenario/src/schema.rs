@@ -226,11 +226,14 @@ pub enum GroundSpec {
     /// like a map: the first row is the north edge (largest y), the first column the west
     /// edge; one value per node.
     Heightfield {
-        /// The file, relative to the scenario file (`.png` or `.csv`).
+        /// The file, relative to the scenario file ([`DATA_FILE_EXTENSIONS`]).
         file: String,
-        /// Node spacing [m] (> 0).
-        cell_m: f64,
-        /// Height of the largest PNG value, or factor of the CSV values [m] (default 1).
+        /// Node spacing [m] (> 0); default the file's (a GeoTIFF's pixel scale, an ESRI
+        /// grid's `cellsize`), required for a `.png` or `.csv` file.
+        #[serde(default)]
+        cell_m: Option<f64>,
+        /// Height of the largest PNG value (or of a plain TIFF's integer samples), or factor
+        /// of the values of CSV, GeoTIFF and ESRI grid files [m] (default 1).
         #[serde(default = "one_m")]
         height_scale_m: f64,
         /// Added to every height [m] (default 0).
@@ -248,7 +251,7 @@ pub enum GroundSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionMapSpec {
-    /// The μ raster, relative to the scenario file (`.png` or `.csv`).
+    /// The μ raster, relative to the scenario file ([`DATA_FILE_EXTENSIONS`]).
     pub mu_file: String,
     /// μ of the largest PNG value, or factor of the CSV values (default 1).
     #[serde(default = "one_m")]
@@ -259,11 +262,33 @@ pub struct FrictionMapSpec {
     /// f_r of the largest PNG value, or factor of the CSV values (default 1).
     #[serde(default = "one_m")]
     pub f_r_scale: f64,
-    /// Cell side [m] (> 0).
-    pub cell_m: f64,
+    /// Cell side [m] (> 0); default the μ file's (a GeoTIFF's pixel scale, an ESRI grid's
+    /// `cellsize`), required for a `.png` or `.csv` file.
+    #[serde(default)]
+    pub cell_m: Option<f64>,
     /// South-west corner [m] (default: centred on the origin).
     #[serde(default)]
     pub origin_m: Option<[f64; 2]>,
+}
+
+/// Largest node spacing of a heightfield [m] (a vehicle must span a few cells).
+pub const MAX_HEIGHTFIELD_CELL_M: f64 = 10.0;
+
+/// The endings of heightfield and raster files skidlab reads: PNG and CSV grids, GeoTIFF (and
+/// plain TIFF) and ESRI ASCII grids.
+pub const DATA_FILE_EXTENSIONS: [&str; 5] = ["png", "csv", "tif", "tiff", "asc"];
+
+/// The data files skidlab reads, as messages name them.
+const DATA_FILE_KINDS: &str = "a .png, .csv, .tif (GeoTIFF) or .asc (ESRI ASCII grid) file";
+
+/// True if a data file of this name carries no cell size of its own (`.png`, `.csv`), so
+/// that the scenario must give `cell_m`.
+pub fn data_file_needs_cell(file: &str) -> bool {
+    let ext = Path::new(file)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    ext == "png" || ext == "csv"
 }
 
 fn default_ground_seed() -> u64 {
@@ -1278,7 +1303,19 @@ impl Scenario {
                 origin_m,
             }) => {
                 self.check_input_file(d, &Self::ground_key("file"), "terrain.ground.file", file);
-                self.ground_in_range(d, "cell_m", *cell_m, 0.0, 10.0, true);
+                match cell_m {
+                    Some(c) => {
+                        self.ground_in_range(d, "cell_m", *c, 0.0, MAX_HEIGHTFIELD_CELL_M, true)
+                    }
+                    None if data_file_needs_cell(file) => d.push(self.diag_at(
+                        &Self::ground_key("file"),
+                        format!(
+                            "terrain.ground.cell_m is missing: \"{file}\" carries no node \
+                             spacing (a GeoTIFF or an ESRI .asc grid does); give it in metres"
+                        ),
+                    )),
+                    None => {}
+                }
                 self.ground_finite(d, "height_scale_m", *height_scale_m);
                 self.ground_finite(d, "height_offset_m", *height_offset_m);
                 if let Some(o) = origin_m {
@@ -1398,8 +1435,18 @@ impl Scenario {
         if let Some(f) = &fm.f_r_file {
             self.check_input_file(d, &k("f_r_file"), "terrain.friction_map.f_r_file", f);
         }
+        if fm.cell_m.is_none() && data_file_needs_cell(&fm.mu_file) {
+            d.push(self.diag_at(
+                &k("mu_file"),
+                format!(
+                    "terrain.friction_map.cell_m is missing: \"{}\" carries no cell size (a \
+                     GeoTIFF or an ESRI .asc grid does); give it in metres",
+                    fm.mu_file
+                ),
+            ));
+        }
         for (f, v) in [
-            ("cell_m", fm.cell_m),
+            ("cell_m", fm.cell_m.unwrap_or(1.0)),
             ("mu_scale", fm.mu_scale),
             ("f_r_scale", fm.f_r_scale),
         ] {
@@ -1428,8 +1475,8 @@ impl Scenario {
         }
     }
 
-    /// A data file named by `key` must exist (relative to the scenario file) and end in
-    /// `.png` or `.csv`.
+    /// A data file named by `key` must exist (relative to the scenario file) and end in one of
+    /// [`DATA_FILE_EXTENSIONS`].
     fn check_input_file(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, file: &str) {
         let p = self.data_path(file);
         let ext = p
@@ -1439,12 +1486,12 @@ impl Scenario {
         if file.trim().is_empty() {
             d.push(self.diag_at(
                 key,
-                format!("{name} is empty: expected a .png or .csv file"),
+                format!("{name} is empty: expected {DATA_FILE_KINDS}"),
             ));
-        } else if ext != "png" && ext != "csv" {
+        } else if !DATA_FILE_EXTENSIONS.contains(&ext.as_str()) {
             d.push(self.diag_at(
                 key,
-                format!("{name} = \"{file}\": expected a .png or .csv file"),
+                format!("{name} = \"{file}\": expected {DATA_FILE_KINDS}"),
             ));
         } else if let Some(why) = skidlab_core::io::not_a_file(&p) {
             d.push(self.diag_at(

@@ -558,7 +558,7 @@ fn build_vehicle(
             lumps,
             j,
             &wheel_joints,
-            &base_inv,
+            (base, &base_inv),
             id,
         )?);
     }
@@ -753,6 +753,7 @@ fn finish(
     );
     warn_lateral_offset(&mut cx, &params, lateral_offset_m, y_left - y_right, &loads);
     let torque_limit = torque_limit(&wheels, m, radius);
+    warn_partial_efforts(&mut cx, &wheels, &torque_limit);
     let weight_n = m * GRAVITY_M_S2;
     if !(weight_n.is_finite()
         && yaw_inertia.is_finite()
@@ -1032,6 +1033,36 @@ fn warn_lateral_offset(
             track,
             loads[0] + loads[2],
             loads[1] + loads[3],
+        ),
+    );
+}
+
+/// Some wheel joints give an effort limit and others do not (no `<limit>`, or `effort="0"`):
+/// the efforts given are then not used, which a user who wrote them would not expect.
+fn warn_partial_efforts(cx: &mut Ctx<'_>, wheels: &[WheelInfo; 4], limit: &TorqueLimit) {
+    let without: Vec<&str> = wheels
+        .iter()
+        .filter(|w| w.effort_limit_nm.is_none())
+        .map(|w| w.joint_name.as_str())
+        .collect();
+    if without.is_empty() || without.len() == wheels.len() {
+        return;
+    }
+    let at = cx.joint_pos(without[0]);
+    cx.warn(
+        at,
+        format!(
+            "wheel joint{} {} give{} no effort limit > 0 (no <limit>, or effort=\"0\") while the \
+             other wheels do: the torque limit is the scaled m g R = {} N m a side, not twice \
+             the smallest effort; give all four an effort, or set the scenario's sim.torque_limit_nm",
+            if without.len() > 1 { "s" } else { "" },
+            without
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if without.len() > 1 { "" } else { "s" },
+            skidlab_core::num::short(limit.side_nm),
         ),
     );
 }

@@ -547,7 +547,7 @@ pub(crate) fn wheel_info(
     lumps: &[Option<LinkLump>],
     j: usize,
     wheel_joints: &[usize; 4],
-    base_inv: &Pose,
+    (base, base_inv): (usize, &Pose),
     id: WheelId,
 ) -> Result<WheelInfo, UrdfError> {
     let path = cx.path().to_owned();
@@ -609,7 +609,7 @@ pub(crate) fn wheel_info(
             ),
         });
     }
-    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, j, a_base);
+    let (axis_sign, misalignment) = axis_sign_and_misalignment(cx, &joint, (j, base), a_base);
     let rolling = rolling_of(cx, &part, child, &a_link, &link_name, &joint.name)?;
     let Rolling {
         radius_m,
@@ -734,7 +734,7 @@ fn warn_wheel_joint(cx: &mut Context<'_>, joint: &urdf_rs::Joint) {
 fn axis_sign_and_misalignment(
     cx: &mut Context<'_>,
     joint: &urdf_rs::Joint,
-    j: usize,
+    (j, base): (usize, usize),
     a_base: Vec3,
 ) -> (f64, f64) {
     let axis_sign = if a_base[1] > 0.0 { 1.0 } else { -1.0 };
@@ -744,7 +744,7 @@ fn axis_sign_and_misalignment(
         // Name the joints whose angles are near but not at a multiple of π/2; the wheel
         // joint's own are exact when the cause is up the chain.
         // Only when there is something to warn about.
-        let inexact = inexact_angles(cx.tree(), j);
+        let inexact = inexact_angles(cx.tree(), j, base);
         let cause = if inexact.is_empty() {
             format!(
                 "origin rpy {:?}, axis {:?}: near-π/2 or near-π angles are not exact",
@@ -769,10 +769,11 @@ fn axis_sign_and_misalignment(
     (axis_sign, misalignment)
 }
 
-/// The joints from the root to wheel joint `j` (itself included) whose origin rpy has an
-/// angle within 0.01 rad of a multiple of π/2 but not on it (`rpy="-1.57 0 0"`), as
-/// "`name` rpy [..]", root first.
-fn inexact_angles(tree: &Tree<'_>, j: usize) -> Vec<String> {
+/// The joints from link `base` down to wheel joint `j` (itself included) whose origin rpy has
+/// an angle within 0.01 rad of a multiple of π/2 but not on it (`rpy="-1.57 0 0"`), as
+/// "`name` rpy [..]", base first. Joints above the base link do not turn the axle in the
+/// base frame, in which the misalignment is measured.
+fn inexact_angles(tree: &Tree<'_>, j: usize, base: usize) -> Vec<String> {
     let near = |a: f64| {
         let q = a / std::f64::consts::FRAC_PI_2;
         let off = (q - q.round()).abs() * std::f64::consts::FRAC_PI_2;
@@ -780,6 +781,7 @@ fn inexact_angles(tree: &Tree<'_>, j: usize) -> Vec<String> {
     };
     let mut out: Vec<String> = tree
         .joints_to_root(j)
+        .take_while(|&k| tree.ends.get(k).is_some_and(|&(_, child)| child != base))
         .filter_map(|k| tree.robot.joints.get(k))
         .filter(|jt| jt.origin.rpy.0.iter().any(|&a| near(a)))
         .map(|jt| format!("`{}` rpy {:?}", jt.name, jt.origin.rpy.0))

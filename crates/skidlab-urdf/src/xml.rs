@@ -323,26 +323,6 @@ impl Scanner<'_> {
                 format!("elements nested deeper than {MAX_DEPTH} levels"),
             ));
         }
-        if name == "plugin" {
-            let said = ["filename", "name"]
-                .iter()
-                .filter_map(|k| attr(e, k).ok().flatten())
-                .find(|v| {
-                    let v = v.to_ascii_lowercase();
-                    HOLONOMIC_PLUGIN_WORDS.iter().any(|w| v.contains(w))
-                });
-            if let Some(v) = said {
-                self.out.notes.push((
-                    pos,
-                    format!(
-                        "Gazebo plugin `{v}` drives this base as a mecanum or omnidirectional one; \
-                         skidlab simulates its wheels as plain skid-steer wheels (Coulomb \
-                         friction in every direction), so its results are those of a skid-steer \
-                         vehicle of this geometry, not of this robot"
-                    ),
-                ));
-            }
-        }
         let parent = self.stack.last();
         let parent_name = parent.map(|f| f.name.clone()).unwrap_or_default();
         let urdf = match parent {
@@ -374,6 +354,27 @@ impl Scanner<'_> {
                 self.out.robot_tag = range;
             }
             self.saw_robot = true;
+        }
+        // A plugin inside an ignored element (a second <robot>) says nothing of this robot.
+        if name == "plugin" && !dropped {
+            let said = ["filename", "name"]
+                .iter()
+                .filter_map(|k| attr(e, k).ok().flatten())
+                .find(|v| {
+                    let v = v.to_ascii_lowercase();
+                    HOLONOMIC_PLUGIN_WORDS.iter().any(|w| v.contains(w))
+                });
+            if let Some(v) = said {
+                self.out.notes.push((
+                    pos,
+                    format!(
+                        "Gazebo plugin `{v}` drives this base as a mecanum or omnidirectional one; \
+                         skidlab simulates its wheels as plain skid-steer wheels (Coulomb \
+                         friction in every direction), so its results are those of a skid-steer \
+                         vehicle of this geometry, not of this robot"
+                    ),
+                ));
+            }
         }
         if urdf && !dropped {
             let key = child_key(&parent_name, &name).to_owned();
@@ -838,6 +839,12 @@ mod tests {
         assert!(s.ignored_text[0].1.contains("a second <robot>"));
         assert!(!s.cleaned.contains("\"b\"") && s.cleaned.len() == text.len());
         assert!(!s.links.contains_key("y"), "{:?}", s.links.keys());
+        // A holonomic plugin is a note about the robot only in the robot ROS reads.
+        let plugin = "<gazebo><plugin name=\"m\" filename=\"libgazebo_ros_planar_move.so\"/></gazebo>";
+        let second = format!("<robot name=\"a\"><link name=\"x\"/></robot>\n<robot name=\"b\">{plugin}</robot>");
+        assert!(scan(&second, "t").expect("scan").notes.is_empty());
+        let first = format!("<robot name=\"a\"><link name=\"x\"/>{plugin}</robot>");
+        assert_eq!(scan(&first, "t").expect("scan").notes.len(), 1);
     }
 
     /// Text with entity or character references, or CDATA, is one piece of text: blanked

@@ -555,3 +555,71 @@ fn a_negligible_inertia_is_not_warned() {
         v.warnings
     );
 }
+
+/// The axle-misalignment warning names the inexact angles that turn the axle in the base
+/// frame, where it is measured: the wheel joint's own `rpy="1.57 0 0"`, not a footprint
+/// joint above `base_link` whose yaw 3.14 turns the whole vehicle alike.
+#[test]
+fn a_misaligned_axle_is_blamed_on_joints_below_the_base_link() {
+    let text = robot(
+        CHASSIS,
+        CYLINDER,
+        "",
+        r#"  <link name="base_footprint"/>
+  <joint name="footprint_joint" type="fixed"><parent link="base_footprint"/><child link="base_link"/><origin xyz="0 0 0.1" rpy="0 0 3.14"/></joint>
+"#,
+    )
+    .replace(
+        "<origin xyz=\"0.2 0.25 0\"/>\n    <axis xyz=\"0 1 0\"/>",
+        "<origin xyz=\"0.2 0.25 0\" rpy=\"1.57 0 0\"/>\n    <axis xyz=\"0 0 -1\"/>",
+    );
+    let v = parse(&text).expect("loads");
+    assert_eq!(v.base_link, "base_link");
+    let w = warning(&v, "fl_wheel_joint` is").expect("warned");
+    assert!(w.contains("`fl_wheel_joint` rpy [1.57, 0.0, 0.0]"), "{w}");
+    assert!(!w.contains("footprint_joint"), "{w}");
+    // The other wheels are exact in the base frame, whatever the footprint joint's yaw.
+    assert_eq!(
+        v.warnings
+            .iter()
+            .filter(|w| w.message.contains("mrad off"))
+            .count(),
+        1,
+        "{:?}",
+        v.warnings
+    );
+}
+
+/// Efforts on some wheel joints but not all: the scaled limit is used, and said, since the
+/// efforts written are then not what limits the torque. All four with one, or none: silent.
+#[test]
+fn efforts_on_only_some_wheels_are_said() {
+    let with = |joints: &[&str]| {
+        let mut text = plain();
+        for j in joints {
+            let open = format!("<joint name=\"{j}\" type=\"continuous\">");
+            text = text.replace(
+                &open,
+                &format!("{open}\n    <limit effort=\"7\" velocity=\"10\"/>"),
+            );
+        }
+        parse(&text).expect("loads")
+    };
+    let v = with(&["fl_wheel_joint", "fr_wheel_joint"]);
+    assert_eq!(v.torque_limit.source, "scaled");
+    let w = warning(&v, "no effort limit").expect("warned");
+    assert!(
+        w.contains("wheel joints `rl_wheel_joint`, `rr_wheel_joint` give no effort"),
+        "{w}"
+    );
+    let all = with(&[
+        "fl_wheel_joint",
+        "fr_wheel_joint",
+        "rl_wheel_joint",
+        "rr_wheel_joint",
+    ]);
+    assert_eq!(all.torque_limit.source, "urdf effort");
+    assert_eq!(all.torque_limit.side_nm, 14.0);
+    assert!(warning(&all, "no effort limit").is_none());
+    assert!(warning(&with(&[]), "no effort limit").is_none());
+}

@@ -663,3 +663,49 @@ fn a_heightfield_far_from_z0_is_warned_with_the_offset_that_fixes_it() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A DEM as GIS tools write it (GDAL 3.10.3, `tests/fixtures/dem/make.py`): the same 40 × 30
+/// grid of 0.5 m cells (heights 0 to 0.97 m, 2 % and 4 % slopes) as a float32 GeoTIFF in LZW
+/// with the floating-point predictor and tiles, as one in Deflate strips, and as GDAL's ESRI
+/// ASCII grid, each with its cell size from the file (no `cell_m`), gives the same rapier run
+/// to the byte; and a `cell_m` that agrees with the file's changes nothing.
+#[test]
+fn a_geotiff_and_an_esri_grid_of_one_dem_give_one_run() {
+    let dem = common::root().join("crates/skidlab/tests/fixtures/dem");
+    let run = |file: &str, cell: &str, tag: &str| {
+        let ground = format!(
+            "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\n{cell}",
+            dem.join(file).display().to_string()
+        );
+        let sc = variant("scenarios/rough-grass-circle.toml", &ground, tag);
+        let o = tmp(&format!("{tag}-out"));
+        let extra = ["--out", o.to_str().expect("utf-8")];
+        let args = common::plant_args(
+            "run",
+            sc.to_str().expect("utf-8"),
+            "rapier",
+            "robust",
+            "5",
+            &extra,
+        );
+        let (code, t) = common::skidlab(&args);
+        assert_eq!(code, 0, "{file}: {t}");
+        let m: serde_json::Value = common::read_json(&o.join("metrics.json"));
+        let ts = std::fs::read_to_string(o.join("timeseries.csv")).expect("timeseries");
+        let _ = std::fs::remove_dir_all(&o);
+        let _ = std::fs::remove_file(&sc);
+        assert_eq!(m["runs"][0]["completed"], true, "{file}: {m}");
+        (m["runs"].clone(), ts)
+    };
+    let tiled = run("dem_f32_lzw_tiled.tif", "", "dem-tiled");
+    assert_eq!(run("dem_f32_deflate_strips.tif", "", "dem-strips"), tiled);
+    assert_eq!(run("dem.asc", "", "dem-asc"), tiled);
+    assert_eq!(run("dem.asc", "cell_m = 0.5\n", "dem-asc-cell"), tiled);
+}
+
+/// `scenarios/dem-hillside.toml` (a GDAL GeoTIFF, the cell from its pixel scale) runs on every
+/// plant.
+#[test]
+fn the_dem_hillside_scenario_runs_on_every_plant() {
+    runs_on_all_plants("scenarios/dem-hillside.toml", "5");
+}

@@ -1,28 +1,17 @@
-//! `[terrain.ground]` and `[terrain.friction_map]` → [`Ground`] and [`FrictionRaster`]
-//! (issue 17): the rough surface generated, heightfield and raster files read (a grayscale
-//! PNG in any of the forms image tools save one in, or a CSV grid). Every problem is an input
-//! error pointing at the key, with the file, the field and the value; nothing here panics on a
-//! bad file.
+//! Heightfield and raster files: the values of a PNG, CSV, GeoTIFF or ESRI ASCII grid as
+//! [`DataGrid`] rows seen from above; what is wrong with a file is said in the message.
 
 use std::path::Path;
 
-use skidlab_core::ground::{MAX_GRID_NODES, rough_grid};
-use skidlab_core::num::short;
-use skidlab_core::{FrictionRaster, GridSource, Ground, HeightGrid};
-use skidlab_scenario::{GroundSpec, Scenario};
-
-use crate::error::Failure;
+use skidlab_core::ground::MAX_GRID_NODES;
 
 /// Largest heightfield or raster file [bytes] (64 MiB: a 2000 × 2000 16-bit PNG is at most
 /// 8 MB, its CSV about 30 MB).
 pub const MAX_DATA_BYTES: u64 = 64 * 1024 * 1024;
 
-/// Grids and rasters must lie within this distance of the origin [m] (the physics ground is
-/// ±500 m by default).
-pub const MAX_GRID_REACH_M: f64 = 490.0;
-
-/// Values of a data file, as rows seen from above (row 0 the north edge): PNG values divided
-/// by the largest value of their bit depth, CSV values as written.
+/// Values of a data file, as rows seen from above (row 0 the north edge): PNG values (and a
+/// plain TIFF's integer samples) divided by the largest value of their bit depth; CSV,
+/// GeoTIFF and ESRI grid values as written.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DataGrid {
     /// Values per row.
@@ -34,6 +23,17 @@ pub struct DataGrid {
     /// What the reader assumed about the file that the user should know (printed as a
     /// warning naming the file).
     pub warning: Option<String>,
+    /// The node spacing the file gives, if it gives one.
+    pub cell: Option<FileCell>,
+}
+
+/// A node spacing written in a data file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FileCell {
+    /// The spacing [m].
+    pub cell_m: f64,
+    /// Where in the file it is written (`its GeoTIFF pixel scale`, `its cellsize`).
+    pub from: &'static str,
 }
 
 impl DataGrid {
@@ -54,16 +54,19 @@ impl DataGrid {
     }
 }
 
-/// Reads a PNG (by its `.png` extension) or CSV grid; the message says what is wrong with it.
+/// Reads a data file by its ending: `.png`, `.tif`/`.tiff` (GeoTIFF or plain TIFF), `.asc`
+/// (ESRI ASCII grid), else CSV; the message says what is wrong with it.
 pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
     let bytes = skidlab_core::io::read_input(path, MAX_DATA_BYTES).map_err(|e| e.to_string())?;
-    let png = path
+    let ext = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if png {
-        read_png(bytes)
-    } else {
-        read_csv(&csv_text(&bytes)?)
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "png" => read_png(bytes),
+        "tif" | "tiff" => super::dem::read_tiff(bytes),
+        "asc" => super::dem::read_asc(&csv_text(&bytes)?),
+        _ => read_csv(&csv_text(&bytes)?),
     }
 }
 
@@ -177,12 +180,13 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
         rows: h,
         values: raw.iter().map(|&v| v as f64 / scale).collect(),
         warning,
+        cell: None,
     })
 }
 
 /// A CSV file's text: UTF-8 (a byte that is not, in a comment, is replaced and harms
 /// nothing; in a number it fails to parse, with its line), or UTF-16 with its byte-order mark.
-fn csv_text(bytes: &[u8]) -> Result<String, String> {
+pub(super) fn csv_text(bytes: &[u8]) -> Result<String, String> {
     skidlab_core::io::utf16_with_bom(bytes)
         .unwrap_or_else(|| Ok(String::from_utf8_lossy(bytes).into_owned()))
 }
@@ -271,8 +275,7 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
                     cell.chars().take(40).collect::<String>().escape_debug()
                 ));
             }
-            // The f32 marker as exports print it (-3.4028235e38, -3.40282e+38): within 1e-5.
-            if NODATA_MARKERS.contains(&v) || (v / f32::MIN as f64 - 1.0).abs() < 1e-5 {
+            if is_nodata_marker(v) {
                 return Err(format!(
                     "line {line_no}, column {}: `{cell}` is a nodata marker (as GIS exports \
                      write a missing cell): a heightfield or raster has no missing values; \
@@ -300,12 +303,19 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
         rows,
         values,
         warning: None,
+        cell: None,
     })
 }
 
 /// Values GIS tools write for a missing cell: ESRI's and GDAL's −9999, the 16-bit
 /// −32768 / −32767, and the most negative f32.
 const NODATA_MARKERS: [f64; 4] = [-9999.0, -32768.0, -32767.0, -3.402_823_466_385_288_6e38];
+
+/// A value GIS tools write for a missing cell ([`NODATA_MARKERS`]; the f32 one as exports
+/// print it, -3.4028235e38 or -3.40282e+38: within 1e-5).
+pub(super) fn is_nodata_marker(v: f64) -> bool {
+    NODATA_MARKERS.contains(&v) || (v / f32::MIN as f64 - 1.0).abs() < 1e-5
+}
 
 /// The message for an x, y, z point list (three values per row whose first two form a
 /// lattice, each point once, in rows or columns), which would otherwise read as a grid three
@@ -347,364 +357,6 @@ fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
     })
 }
 
-/// The grid's south-west corner: given, or centred on the origin.
-fn corner(origin_m: Option<[f64; 2]>, size_m: [f64; 2]) -> [f64; 2] {
-    origin_m.unwrap_or([-0.5 * size_m[0], -0.5 * size_m[1]])
-}
-
-/// A grid's extent must stay on the physics ground.
-fn check_reach(
-    sc: &Scenario,
-    key: &[&str],
-    what: &str,
-    origin: [f64; 2],
-    size: [f64; 2],
-) -> Result<(), Failure> {
-    let far = [
-        origin[0].abs(),
-        origin[1].abs(),
-        (origin[0] + size[0]).abs(),
-        (origin[1] + size[1]).abs(),
-    ]
-    .iter()
-    .fold(0.0f64, |m, v| m.max(*v));
-    if far > MAX_GRID_REACH_M {
-        return Err(sc
-            .error_at(
-                key,
-                format!(
-                    "{what} spans x in [{}, {}] m, y in [{}, {}] m: it must stay within ±{} m of the origin",
-                    short(origin[0]),
-                    short(origin[0] + size[0]),
-                    short(origin[1]),
-                    short(origin[1] + size[1]),
-                    short(MAX_GRID_REACH_M)
-                ),
-            )
-            .into());
-    }
-    Ok(())
-}
-
-/// The ground's shape of `[terrain.ground]` (the plane without it).
-pub fn resolve_ground(sc: &Scenario, rough_rms_m: Option<f64>) -> Result<Ground, Failure> {
-    let mut spec = sc.spec.terrain.ground.clone();
-    if let Some(rms) = rough_rms_m {
-        match &mut spec {
-            Some(GroundSpec::Rough { rms_height_m, .. }) => {
-                if !(0.0..=1.0).contains(&rms) {
-                    return Err(Failure::Input(format!(
-                        "error: invalid value `{}` for `--roughness`: the RMS height must lie in [0, 1] m",
-                        skidlab_core::num::short(rms)
-                    )));
-                }
-                *rms_height_m = rms;
-            }
-            _ => {
-                return Err(Failure::Input(format!(
-                    "error: `--roughness` needs a scenario with `[terrain.ground] kind = \"rough\"` \
-                     (its correlation length, seed and extent); `{}` has none",
-                    sc.path.display()
-                )));
-            }
-        }
-    }
-    let Some(g) = &spec else {
-        return Ok(Ground::Plane);
-    };
-    Ok(match g {
-        GroundSpec::Plane {} => Ground::Plane,
-        GroundSpec::Ramp {
-            angle_deg,
-            height_m,
-            edge_m,
-            direction_deg,
-        } => Ground::Ramp {
-            angle_rad: angle_deg.to_radians(),
-            height_m: *height_m,
-            edge_m: *edge_m,
-            direction_rad: direction_deg.to_radians(),
-        },
-        GroundSpec::Step {
-            height_m,
-            edge_m,
-            direction_deg,
-        } => Ground::Step {
-            height_m: *height_m,
-            edge_m: *edge_m,
-            direction_rad: direction_deg.to_radians(),
-        },
-        GroundSpec::Rough {
-            rms_height_m,
-            correlation_length_m,
-            seed,
-            cell_m,
-            size_m,
-            origin_m,
-        } => rough_ground(
-            sc,
-            *rms_height_m,
-            *correlation_length_m,
-            *seed,
-            *cell_m,
-            *size_m,
-            *origin_m,
-        )?,
-        GroundSpec::Heightfield {
-            file,
-            cell_m,
-            height_scale_m,
-            height_offset_m,
-            origin_m,
-        } => heightfield_ground(
-            sc,
-            file,
-            *cell_m,
-            *height_scale_m,
-            *height_offset_m,
-            *origin_m,
-        )?,
-    })
-}
-
-/// A heightfield's border mean further from z = 0 than this draws a warning [m].
-const BORDER_WARN_M: f64 = 0.5;
-
-/// Warns when a heightfield's border stands far from the ground around it (z = 0), as the
-/// absolute elevations of a DEM do: the one-cell skirt is then a cliff, and far from z = 0
-/// rapier's f32 contacts are coarser (probe: a flat grid raised 10 m already changed the
-/// static-load verdict, at 100 m the control energy was 79 % higher).
-fn warn_far_border(file: &str, heights: &[f64], offset_m: f64, [nx, ny]: [usize; 2]) {
-    let at = |i: usize, j: usize| heights.get(j * nx + i).copied().unwrap_or(0.0);
-    let mut border = Vec::with_capacity(2 * (nx + ny));
-    for i in 0..nx {
-        border.push(at(i, 0));
-        border.push(at(i, ny - 1));
-    }
-    for j in 1..ny.saturating_sub(1) {
-        border.push(at(0, j));
-        border.push(at(nx - 1, j));
-    }
-    let mean = border.iter().sum::<f64>() / border.len().max(1) as f64;
-    let all = heights.iter().sum::<f64>() / heights.len().max(1) as f64;
-    if mean.abs() > BORDER_WARN_M {
-        crate::output::warn_once(&format!(
-            "terrain.ground.file = \"{file}\": the grid's border averages {} m, far from the \
-             ground around it (z = 0): its one-cell skirt is a cliff, and far from z = 0 \
-             rapier's contacts lose precision (f32). Heights relative to their surroundings \
-             behave as the ground they describe: for absolute elevations (a DEM) subtract \
-             their mean with `height_offset_m = {}`",
-            skidlab_core::num::rounded(mean, 4),
-            skidlab_core::num::rounded(offset_m - all, 4)
-        ));
-    }
-}
-
-/// `kind = "rough"`: the seeded rough grid (cell a quarter of the correlation length unless
-/// given), checked to lie on the physics ground.
-fn rough_ground(
-    sc: &Scenario,
-    rms_height_m: f64,
-    correlation_length_m: f64,
-    seed: u64,
-    cell_m: Option<f64>,
-    size_m: [f64; 2],
-    origin_m: Option<[f64; 2]>,
-) -> Result<Ground, Failure> {
-    let key = ["terrain", "ground"];
-    let cell = cell_m.unwrap_or(0.25 * correlation_length_m);
-    let origin = corner(origin_m, size_m);
-    check_reach(sc, &key, "terrain.ground (rough)", origin, size_m)?;
-    let grid = rough_grid(
-        rms_height_m,
-        correlation_length_m,
-        cell,
-        origin,
-        size_m,
-        seed,
-    )
-    .map_err(|e| Failure::from(sc.error_at(&key, format!("terrain.ground (rough): {e}"))))?;
-    Ok(Ground::Grid {
-        grid,
-        source: GridSource::Rough {
-            rms_height_m,
-            correlation_length_m,
-            seed,
-        },
-    })
-}
-
-/// `kind = "heightfield"`: the grid of a PNG or CSV file, scaled and offset, checked to lie on
-/// the physics ground.
-fn heightfield_ground(
-    sc: &Scenario,
-    file: &str,
-    cell_m: f64,
-    height_scale_m: f64,
-    height_offset_m: f64,
-    origin_m: Option<[f64; 2]>,
-) -> Result<Ground, Failure> {
-    let fkey = ["terrain", "ground", "file"];
-    let path = sc.data_path(file);
-    let bad = |m: String| -> Failure {
-        sc.error_at(
-            &fkey,
-            format!(
-                "terrain.ground.file = \"{file}\"{}: {m}",
-                resolved(file, &path)
-            ),
-        )
-        .into()
-    };
-    let data = read_data_grid(&path).map_err(bad)?;
-    if let Some(w) = &data.warning {
-        crate::output::warn_once(&format!("terrain.ground.file = \"{file}\": {w}"));
-    }
-    if data.columns < 2 || data.rows < 2 {
-        return Err(bad(format!(
-            "{} × {} values: a heightfield needs at least 2 × 2",
-            data.columns, data.rows
-        )));
-    }
-    let raw = data.south_west_values();
-    let heights: Vec<f64> = raw
-        .iter()
-        .map(|v| v * height_scale_m + height_offset_m)
-        .collect();
-    let size = [
-        (data.columns - 1) as f64 * cell_m,
-        (data.rows - 1) as f64 * cell_m,
-    ];
-    let origin = corner(origin_m, size);
-    check_reach(
-        sc,
-        &fkey,
-        &format!("terrain.ground.file = \"{file}\""),
-        origin,
-        size,
-    )?;
-    warn_far_border(file, &heights, height_offset_m, [data.columns, data.rows]);
-    // A height beyond the limit that the scale or the offset made so is theirs to answer for.
-    let limit = skidlab_core::ground::MAX_GRID_HEIGHT_M;
-    if let Some(k) = heights.iter().position(|h| h.is_nan() || h.abs() > limit)
-        && raw[k].abs() <= limit
-        && (height_scale_m != 1.0 || height_offset_m != 0.0)
-    {
-        let (i, j) = (k % data.columns, k / data.columns);
-        // The scale when it alone takes the value past the limit, else the offset.
-        let field = if height_scale_m != 1.0 && (raw[k] * height_scale_m).abs() > limit {
-            "height_scale_m"
-        } else {
-            "height_offset_m"
-        };
-        return Err(sc
-            .error_at(
-                &["terrain", "ground", field],
-                format!(
-                    "terrain.ground.{field}: the value {} of \"{file}\" at node {} becomes a height \
-                     of {} m (× height_scale_m = {} + height_offset_m = {}), beyond ±{} m",
-                    short(raw[k]),
-                    skidlab_core::ground::grid_place(i, j, data.rows),
-                    short(heights[k]),
-                    short(height_scale_m),
-                    short(height_offset_m),
-                    short(limit)
-                ),
-            )
-            .into());
-    }
-    let grid = HeightGrid::new(origin, cell_m, data.columns, data.rows, heights)
-        .map_err(|e| bad(e.to_string()))?;
-    Ok(Ground::Grid {
-        grid,
-        source: GridSource::File {
-            path: file.to_string(),
-        },
-    })
-}
-
-/// The friction raster of `[terrain.friction_map]` (none without it); without `f_r_file` the
-/// base material's f_r holds on it.
-pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Failure> {
-    let Some(fm) = &sc.spec.terrain.friction_map else {
-        return Ok(None);
-    };
-    let read = |field: &str, file: &str, scale: f64| -> Result<DataGrid, Failure> {
-        let path = sc.data_path(file);
-        let mut g = read_data_grid(&path).map_err(|m| {
-            Failure::from(sc.error_at(
-                &["terrain", "friction_map", field],
-                format!(
-                    "terrain.friction_map.{field} = \"{file}\"{}: {m}",
-                    resolved(file, &path)
-                ),
-            ))
-        })?;
-        if let Some(w) = &g.warning {
-            let message = format!("terrain.friction_map.{field} = \"{file}\": {w}");
-            crate::output::warn_once(&message);
-        }
-        for v in &mut g.values {
-            *v *= scale;
-        }
-        Ok(g)
-    };
-    let mu = read("mu_file", &fm.mu_file, fm.mu_scale)?;
-    let f_r = match &fm.f_r_file {
-        Some(f) => {
-            let g = read("f_r_file", f, fm.f_r_scale)?;
-            if (g.columns, g.rows) != (mu.columns, mu.rows) {
-                return Err(sc
-                    .error_at(
-                        &["terrain", "friction_map", "f_r_file"],
-                        format!(
-                            "terrain.friction_map.f_r_file = \"{f}\": {} × {} cells, but mu_file has {} × {}",
-                            g.columns, g.rows, mu.columns, mu.rows
-                        ),
-                    )
-                    .into());
-            }
-            Some(g.south_west_values())
-        }
-        None => None,
-    };
-    let size = [mu.columns as f64 * fm.cell_m, mu.rows as f64 * fm.cell_m];
-    let origin = corner(fm.origin_m, size);
-    let key = ["terrain", "friction_map", "mu_file"];
-    check_reach(sc, &key, "terrain.friction_map", origin, size)?;
-    FrictionRaster::new(
-        origin,
-        fm.cell_m,
-        mu.columns,
-        mu.rows,
-        mu.south_west_values(),
-        f_r,
-        fm.mu_file.clone(),
-    )
-    .map(Some)
-    .map_err(|e| {
-        // The raster's messages start with the layer they are about.
-        let (field, file) = match &fm.f_r_file {
-            Some(f) if e.to_string().starts_with("f_r") => ("f_r_file", f),
-            _ => ("mu_file", &fm.mu_file),
-        };
-        sc.error_at(
-            &["terrain", "friction_map", field],
-            format!("terrain.friction_map.{field} = \"{file}\": {e}"),
-        )
-        .into()
-    })
-}
-
-/// ` (`PATH`)`: where a data file's path resolved to, when that differs from what the
-/// scenario wrote (a path relative to the scenario's folder); empty otherwise.
-fn resolved(file: &str, path: &std::path::Path) -> String {
-    if std::path::Path::new(file) == path {
-        String::new()
-    } else {
-        format!(" (`{}`)", path.display())
-    }
-}
 
 #[cfg(test)]
 mod tests {

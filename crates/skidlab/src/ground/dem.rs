@@ -1,0 +1,637 @@
+//! Terrain as GIS tools write a digital elevation model: a GeoTIFF (or a plain TIFF) and an
+//! ESRI ASCII grid (`.asc`, GDAL's `AAIGrid`). Both give the grid's node spacing, which then
+//! need not be in the scenario; neither file's georeference places the grid (a UTM easting of
+//! 500 000 m is no place on a ±500 m ground): `origin_m` does, centred by default.
+//!
+//! The values are taken as written (a DEM's heights in metres), except a plain TIFF's integer
+//! samples: with no GeoTIFF tags a TIFF is a picture, read as a PNG is (value over the
+//! largest value of its bit depth). Missing cells (the file's nodata value, NaN, or a marker
+//! GIS tools write) are refused at their place: the ground has no holes.
+
+use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::tags::Tag;
+
+use super::files::{DataGrid, FileCell, is_nodata_marker};
+use skidlab_core::ground::MAX_GRID_NODES;
+use skidlab_core::num::short;
+
+/// GeoKey ids of the GeoTIFF standard (OGC 19-008r4, table of GeoKeys).
+const GT_MODEL_TYPE: u16 = 1024;
+const GT_CITATION: u16 = 1026;
+const PROJ_CITATION: u16 = 3073;
+const PROJ_LINEAR_UNITS: u16 = 3076;
+const VERTICAL_UNITS: u16 = 4099;
+/// GTModelTypeGeoKey: a geographic (latitude, longitude) model.
+const MODEL_GEOGRAPHIC: u16 = 2;
+/// EPSG's unit code of the metre.
+const UNIT_METRE: u16 = 9001;
+/// EPSG's unit codes of the foot: international, US survey, Clarke's, Indian, British.
+const UNIT_FEET: [u16; 5] = [9002, 9003, 9005, 9080, 9070];
+/// The metre in US survey feet' and feet' stead: 1 ft = 0.3048 m.
+const FOOT_M: f64 = 0.3048;
+
+/// The pixel (column, row) of value `k`, counted from 1 from the north-west, as image tools
+/// show it.
+fn pixel(k: usize, columns: usize) -> String {
+    format!("(column {}, row {} from the north)", k % columns + 1, k / columns + 1)
+}
+
+/// One GeoKey entry whose value is stored in the key directory itself.
+#[derive(Debug, Clone, Copy)]
+struct GeoKey {
+    id: u16,
+    location: u16,
+    count: u16,
+    value: u16,
+}
+
+/// The GeoKeys of a `GeoKeyDirectoryTag` (header of four shorts, then four per key).
+fn geo_keys(dir: &[u16]) -> Vec<GeoKey> {
+    dir.get(4..)
+        .unwrap_or(&[])
+        .chunks_exact(4)
+        .map(|e| GeoKey {
+            id: e[0],
+            location: e[1],
+            count: e[2],
+            value: e[3],
+        })
+        .collect()
+}
+
+/// A short-valued GeoKey (stored in the directory: location 0).
+fn short_key(keys: &[GeoKey], id: u16) -> Option<u16> {
+    keys.iter()
+        .find(|k| k.id == id && k.location == 0)
+        .map(|k| k.value)
+}
+
+/// An ASCII GeoKey (stored in `GeoAsciiParamsTag`, `|`-terminated).
+fn ascii_key(keys: &[GeoKey], id: u16, ascii: &str) -> Option<String> {
+    let k = keys
+        .iter()
+        .find(|k| k.id == id && k.location == Tag::GeoAsciiParamsTag.to_u16())?;
+    let start = k.value as usize;
+    let end = start + (k.count as usize);
+    ascii
+        .get(start..end.min(ascii.len()))
+        .map(|s| s.trim_end_matches(['|', '\0']).to_string())
+}
+
+/// A unit's name for a message.
+fn unit_name(code: u16) -> String {
+    match code {
+        9002 => "feet (EPSG unit 9002)".into(),
+        9003 => "US survey feet (EPSG unit 9003)".into(),
+        c if UNIT_FEET.contains(&c) => format!("feet (EPSG unit {c})"),
+        c => format!("EPSG unit {c}"),
+    }
+}
+
+/// True if a CRS's citation names feet as its unit ("... (ftUS)", "... feet").
+fn cites_feet(citation: &str) -> bool {
+    let c = citation.to_ascii_lowercase();
+    c.contains("(ftus)")
+        || c.contains("(ft)")
+        || c.contains("feet")
+        || c.contains(" foot")
+        || c.contains("_ft")
+}
+
+/// Reads a GeoTIFF DEM or a plain TIFF: one band of any sample type, any compression the
+/// `tiff` crate decodes (LZW, Deflate, PackBits, with predictors), in strips or tiles. The
+/// node spacing comes from the GeoTIFF pixel scale (or a north-up model transformation):
+/// square cells in metres; a geographic CRS (degrees), a unit other than the metre, rotated or
+/// non-square cells are refused with the GDAL command that makes the file one skidlab reads.
+pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
+    let unreadable = |e: tiff::TiffError| format!("not a TIFF file skidlab can read: {e}");
+    let mut d = Decoder::new(std::io::Cursor::new(bytes)).map_err(unreadable)?;
+    // The 4-million-node limit is checked from the header, before anything is decoded;
+    // 4 million f64 are 32 MB, inside the decoder's default 256 MiB.
+    let (w, h) = d.dimensions().map_err(unreadable)?;
+    let (columns, rows) = (w as usize, h as usize);
+    if columns.saturating_mul(rows) > MAX_GRID_NODES {
+        return Err(format!(
+            "{columns} × {rows} pixels: more than {MAX_GRID_NODES} nodes (crop or resample it, \
+             e.g. `gdal_translate -outsize 50% 50%`)"
+        ));
+    }
+    d = d.with_limits(Limits::default());
+    let color = d.colortype().map_err(unreadable)?;
+    let bits = match color {
+        tiff::ColorType::Gray(b) => b,
+        tiff::ColorType::Multiband {
+            bit_depth,
+            num_samples: 1,
+        } => bit_depth,
+        other => {
+            let bands = match other {
+                tiff::ColorType::Multiband { num_samples, .. } => num_samples.to_string(),
+                tiff::ColorType::RGB(_) | tiff::ColorType::YCbCr(_) | tiff::ColorType::Lab(_) => {
+                    "3".into()
+                }
+                tiff::ColorType::GrayA(_) => "2".into(),
+                tiff::ColorType::RGBA(_) | tiff::ColorType::CMYK(_) => "4".into(),
+                _ => "several".into(),
+            };
+            return Err(format!(
+                "{bands} bands per pixel ({other:?}): a heightfield or raster is one band of \
+                 values; take the band that holds them, e.g. `gdal_translate -b 1 IN.tif OUT.tif`"
+            ));
+        }
+    };
+    let geo = GeoTags::read(&mut d).map_err(unreadable)?;
+    let mut warning = None;
+    let cell = match geo.cell(columns, rows)? {
+        Some(c) => Some(FileCell {
+            cell_m: c,
+            from: "its GeoTIFF pixel scale",
+        }),
+        None => None,
+    };
+    if let Some(v) = geo.vertical_units
+        && v != UNIT_METRE
+    {
+        let scale = if UNIT_FEET.contains(&v) {
+            format!(" (height_scale_m = {FOOT_M} reads feet as metres)")
+        } else {
+            String::new()
+        };
+        warning = Some(format!(
+            "its heights are in {}, and are taken as written{scale}",
+            unit_name(v)
+        ));
+    }
+    let image = d.read_image().map_err(unreadable)?;
+    let integer = !matches!(
+        image,
+        DecodingResult::F16(_) | DecodingResult::F32(_) | DecodingResult::F64(_)
+    );
+    let mut values: Vec<f64> = match image {
+        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(|x| x.to_f64()).collect(),
+        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F64(v) => v,
+    };
+    if values.len() != columns * rows {
+        return Err(format!(
+            "{} values decoded for {columns} × {rows} pixels",
+            values.len()
+        ));
+    }
+    let nodata = geo.nodata.as_deref().map(str::trim).filter(|s| !s.is_empty());
+    let nodata_value = nodata.and_then(|s| s.parse::<f64>().ok());
+    for (k, &v) in values.iter().enumerate() {
+        let missing = if v.is_nan() {
+            Some("NaN".to_string())
+        } else if nodata_value == Some(v) {
+            Some(format!("{} (its GDAL nodata value)", short(v)))
+        } else if !integer && !v.is_finite() {
+            return Err(format!(
+                "pixel {}: {} is not a finite number",
+                pixel(k, columns),
+                short(v)
+            ));
+        } else if !geo.is_plain() && is_nodata_marker(v) {
+            Some(format!("{} (a nodata marker)", short(v)))
+        } else {
+            None
+        };
+        if let Some(what) = missing {
+            return Err(format!(
+                "pixel {} is {what}, a missing value: a heightfield or raster has no holes; \
+                 fill them (`gdal_fillnodata.py IN.tif OUT.tif`) or crop them away \
+                 (`gdal_translate -srcwin`)",
+                pixel(k, columns)
+            ));
+        }
+    }
+    if geo.is_plain() && integer {
+        // A picture, as a PNG is: value over the largest value of the bit depth.
+        let max = if bits >= 64 {
+            u64::MAX as f64
+        } else {
+            ((1u64 << bits) - 1) as f64
+        };
+        let signed = values.iter().any(|&v| v < 0.0);
+        if !signed {
+            for v in &mut values {
+                *v /= max;
+            }
+        }
+    }
+    Ok(DataGrid {
+        columns,
+        rows,
+        values,
+        warning,
+        cell,
+    })
+}
+
+/// The GeoTIFF tags of a TIFF's first image.
+#[derive(Debug, Default)]
+struct GeoTags {
+    pixel_scale: Option<Vec<f64>>,
+    transformation: Option<Vec<f64>>,
+    tiepoint: bool,
+    model_type: Option<u16>,
+    linear_units: Option<u16>,
+    vertical_units: Option<u16>,
+    citation: String,
+    nodata: Option<String>,
+}
+
+impl GeoTags {
+    fn read<R: std::io::Read + std::io::Seek>(
+        d: &mut Decoder<R>,
+    ) -> Result<Self, tiff::TiffError> {
+        let f64s = |v: Option<tiff::decoder::ifd::Value>| v.and_then(|v| v.into_f64_vec().ok());
+        let pixel_scale = f64s(d.find_tag(Tag::ModelPixelScaleTag)?);
+        let transformation = f64s(d.find_tag(Tag::ModelTransformationTag)?);
+        let tiepoint = d.find_tag(Tag::ModelTiepointTag)?.is_some();
+        let nodata = d
+            .find_tag(Tag::GdalNodata)?
+            .and_then(|v| v.into_string().ok());
+        let dir = d
+            .find_tag(Tag::GeoKeyDirectoryTag)?
+            .and_then(|v| v.into_u16_vec().ok())
+            .unwrap_or_default();
+        let ascii = d
+            .find_tag(Tag::GeoAsciiParamsTag)?
+            .and_then(|v| v.into_string().ok())
+            .unwrap_or_default();
+        let keys = geo_keys(&dir);
+        let citation = [GT_CITATION, PROJ_CITATION]
+            .iter()
+            .filter_map(|&id| ascii_key(&keys, id, &ascii))
+            .collect::<Vec<_>>()
+            .join("; ");
+        Ok(Self {
+            pixel_scale,
+            transformation,
+            tiepoint,
+            model_type: short_key(&keys, GT_MODEL_TYPE),
+            linear_units: short_key(&keys, PROJ_LINEAR_UNITS),
+            vertical_units: short_key(&keys, VERTICAL_UNITS),
+            citation,
+            nodata,
+        })
+    }
+
+    /// No GeoTIFF tag at all: a picture.
+    fn is_plain(&self) -> bool {
+        self.pixel_scale.is_none()
+            && self.transformation.is_none()
+            && !self.tiepoint
+            && self.model_type.is_none()
+            && self.nodata.is_none()
+    }
+
+    /// The node spacing [m], if the file gives one; an error for one skidlab cannot use.
+    fn cell(&self, columns: usize, rows: usize) -> Result<Option<f64>, String> {
+        let _ = (columns, rows);
+        let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 \
+                    -r bilinear IN.tif OUT.tif`";
+        let (sx, sy) = match (&self.pixel_scale, &self.transformation) {
+            (Some(s), _) if s.len() >= 2 => (s[0], s[1]),
+            (_, Some(m)) if m.len() >= 16 => {
+                // A north-up transformation: [sx 0 0 x0; 0 -sy 0 y0; ...].
+                if m[1] != 0.0 || m[4] != 0.0 {
+                    return Err(format!(
+                        "its model transformation rotates or shears the grid ({:.4}, {:.4} off \
+                         the diagonal): skidlab's grids are north-up; resample it north-up with \
+                         `gdalwarp -r bilinear IN.tif OUT.tif`",
+                        m[1], m[4]
+                    ));
+                }
+                if m[5] > 0.0 {
+                    return Err(
+                        "its rows run from the south (a positive y scale): skidlab reads the \
+                         first row as the north edge; flip it north-up with `gdalwarp IN.tif \
+                         OUT.tif`"
+                            .into(),
+                    );
+                }
+                (m[0], -m[5])
+            }
+            _ => return Ok(None),
+        };
+        if self.model_type == Some(MODEL_GEOGRAPHIC) {
+            return Err(format!(
+                "its cells are {} × {} degrees (a geographic CRS, latitude and longitude): \
+                 reproject it to one in metres with {warp}",
+                short(sx),
+                short(sy)
+            ));
+        }
+        let feet = self.linear_units.is_some_and(|u| UNIT_FEET.contains(&u))
+            || (self.linear_units.is_none() && cites_feet(&self.citation));
+        if let Some(u) = self.linear_units.filter(|&u| u != UNIT_METRE) {
+            return Err(format!(
+                "its cells are {} × {} {}, not metres: reproject it to a CRS in metres with {warp}",
+                short(sx),
+                short(sy),
+                unit_name(u)
+            ));
+        }
+        if feet {
+            return Err(format!(
+                "its cells are {} × {} in the units of \"{}\", which are feet, not metres: \
+                 reproject it to a CRS in metres with {warp}",
+                short(sx),
+                short(sy),
+                self.citation
+            ));
+        }
+        if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
+            return Err(format!(
+                "its pixel scale {} × {} is no cell size",
+                short(sx),
+                short(sy)
+            ));
+        }
+        if (sx - sy).abs() > 1e-9 * sx.max(sy) {
+            return Err(format!(
+                "its cells are {} × {} m, not square: skidlab's grids have square cells; \
+                 resample it, e.g. `gdalwarp -tr {} {} -r bilinear IN.tif OUT.tif`",
+                short(sx),
+                short(sy),
+                short(sx.min(sy)),
+                short(sx.min(sy))
+            ));
+        }
+        Ok(Some(sx))
+    }
+}
+
+/// Reads an ESRI ASCII grid (`.asc`): a header of `key value` lines (`ncols`, `nrows`,
+/// `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize` or `dx` and `dy`,
+/// optionally `nodata_value`; keys in any case), then `nrows` × `ncols` values separated by
+/// white space, the first row north. The corner is not used (see the module's note).
+pub fn read_asc(text: &str) -> Result<DataGrid, String> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut header: Vec<(String, f64, usize)> = Vec::new();
+    let mut lines = text.lines().enumerate().peekable();
+    while let Some(&(n, line)) = lines.peek() {
+        let mut it = line.split_whitespace();
+        let Some(key) = it.next() else {
+            lines.next();
+            continue;
+        };
+        if key.parse::<f64>().is_ok() || key.eq_ignore_ascii_case("nan") {
+            break;
+        }
+        let value = it.next().ok_or_else(|| {
+            format!("line {}: header key `{key}` has no value", n + 1)
+        })?;
+        let v: f64 = value.parse().map_err(|_| {
+            format!("line {}: `{key} {value}`: the value is not a number", n + 1)
+        })?;
+        header.push((key.to_ascii_lowercase(), v, n + 1));
+        lines.next();
+    }
+    let get = |k: &str| header.iter().find(|h| h.0 == k).map(|h| (h.1, h.2));
+    for (k, _, line) in &header {
+        const KNOWN: [&str; 10] = [
+            "ncols",
+            "nrows",
+            "xllcorner",
+            "xllcenter",
+            "yllcorner",
+            "yllcenter",
+            "cellsize",
+            "dx",
+            "dy",
+            "nodata_value",
+        ];
+        if !KNOWN.contains(&k.as_str()) {
+            return Err(format!(
+                "line {line}: `{k}` is not a key of an ESRI ASCII grid's header (ncols, nrows, \
+                 xllcorner, yllcorner, cellsize, nodata_value)"
+            ));
+        }
+    }
+    let count = |k: &str| -> Result<usize, String> {
+        let (v, line) = get(k).ok_or_else(|| {
+            format!("the header has no `{k}`: not an ESRI ASCII grid (ncols, nrows, cellsize first)")
+        })?;
+        if v.fract() != 0.0 || !(1.0..=1e9).contains(&v) {
+            return Err(format!("line {line}: {k} = {} must be a whole number >= 1", short(v)));
+        }
+        Ok(v as usize)
+    };
+    let (columns, rows) = (count("ncols")?, count("nrows")?);
+    if columns.saturating_mul(rows) > MAX_GRID_NODES {
+        return Err(format!(
+            "{columns} × {rows} values: more than {MAX_GRID_NODES} nodes"
+        ));
+    }
+    let cell_m = match (get("cellsize"), get("dx"), get("dy")) {
+        (Some((c, line)), _, _) => {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(format!("line {line}: cellsize {} must be > 0", short(c)));
+            }
+            c
+        }
+        (None, Some((dx, line)), Some((dy, _))) => {
+            if (dx - dy).abs() > 1e-9 * dx.abs().max(dy.abs()) || dx <= 0.0 {
+                return Err(format!(
+                    "line {line}: cells of dx = {} by dy = {}, not square: skidlab's grids have \
+                     square cells; resample it, e.g. `gdalwarp -tr {} {} -r bilinear IN.asc \
+                     OUT.tif`",
+                    short(dx),
+                    short(dy),
+                    short(dx.min(dy)),
+                    short(dx.min(dy))
+                ));
+            }
+            dx
+        }
+        _ => return Err("the header has no `cellsize` (nor `dx` and `dy`)".into()),
+    };
+    let nodata = get("nodata_value").map(|h| h.0);
+    let mut values = Vec::with_capacity(columns * rows);
+    for (n, line) in lines {
+        for token in line.split_whitespace() {
+            let k = values.len();
+            let v: f64 = token.parse().map_err(|_| {
+                format!(
+                    "line {}: `{}` is not a number",
+                    n + 1,
+                    token.chars().take(40).collect::<String>().escape_debug()
+                )
+            })?;
+            let place = || format!("line {} (value {} {})", n + 1, k + 1, pixel(k, columns));
+            if nodata == Some(v) || v.is_nan() || is_nodata_marker(v) {
+                return Err(format!(
+                    "{}: `{token}` is a missing value (nodata): a heightfield or raster has no \
+                     holes; fill them (`gdal_fillnodata.py IN.asc OUT.tif`) or crop them away",
+                    place()
+                ));
+            }
+            if !v.is_finite() {
+                return Err(format!("{}: `{token}` is not a finite number", place()));
+            }
+            if k == columns * rows {
+                return Err(format!(
+                    "line {}: more values than ncols × nrows = {columns} × {rows}",
+                    n + 1
+                ));
+            }
+            values.push(v);
+        }
+    }
+    if values.len() != columns * rows {
+        return Err(format!(
+            "{} values for ncols × nrows = {columns} × {rows}",
+            values.len()
+        ));
+    }
+    Ok(DataGrid {
+        columns,
+        rows,
+        values,
+        warning: None,
+        cell: Some(FileCell {
+            cell_m,
+            from: "its cellsize",
+        }),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// GDAL-written files (GDAL 3.10.3 through rasterio 1.4.4; `tests/fixtures/dem/make.py`).
+    fn fixture(name: &str) -> Vec<u8> {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/dem")
+            .join(name);
+        std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+    }
+
+    fn tif(name: &str) -> Result<DataGrid, String> {
+        read_tiff(fixture(name))
+    }
+
+    fn asc(name: &str) -> Result<DataGrid, String> {
+        read_asc(&String::from_utf8(fixture(name)).expect("utf-8"))
+    }
+
+    /// The fixtures' heights: z = 0.01 c + 0.02 r at column c, row r from the north, as f32.
+    fn heights_f32() -> Vec<f64> {
+        (0..30)
+            .flat_map(|r| (0..40).map(move |c| (0.01 * c as f64 + 0.02 * r as f64) as f32 as f64))
+            .collect()
+    }
+
+    #[test]
+    fn a_geotiff_dem_is_read_as_written_with_its_cell() {
+        let g = tif("dem_f32_lzw_tiled.tif").expect("LZW, float predictor, 16 × 16 tiles");
+        assert_eq!((g.columns, g.rows), (40, 30));
+        assert_eq!(g.values, heights_f32());
+        assert_eq!(
+            g.cell,
+            Some(FileCell {
+                cell_m: 0.5,
+                from: "its GeoTIFF pixel scale"
+            })
+        );
+        assert_eq!(g.warning, None);
+        // Row 0 is the north edge: the south-west node is the last row's first value.
+        assert_eq!(g.south_west_values()[0], (0.02f64 * 29.0) as f32 as f64);
+        // Deflate in strips of 8 rows (the last of 6), and the ESRI grid GDAL wrote of the same
+        // values (20 digits of each f32): the same grid to the bit.
+        let strips = tif("dem_f32_deflate_strips.tif").expect("deflate strips");
+        assert_eq!(strips.values, g.values);
+        let a = asc("dem.asc").expect("ESRI grid");
+        assert_eq!((a.columns, a.rows, a.values.clone()), (40, 30, g.values));
+        assert_eq!(a.cell.map(|c| (c.cell_m, c.from)), Some((0.5, "its cellsize")));
+        // Big-endian f64 of the exact decimal heights.
+        let be = tif("dem_f64_big_endian.tif").expect("big-endian f64");
+        for (k, v) in be.values.iter().enumerate() {
+            let (r, c) = ((k / 40) as f64, (k % 40) as f64);
+            assert!((v - (0.01 * c + 0.02 * r)).abs() < 1e-12, "{k}: {v}");
+        }
+    }
+
+    #[test]
+    fn missing_cells_are_refused_at_their_pixel() {
+        let e = tif("dem_i16_nodata.tif").expect_err("nodata -9999");
+        assert!(
+            e.contains("pixel (column 6, row 4 from the north) is -9999 (its GDAL nodata value)"),
+            "{e}"
+        );
+        let e = tif("dem_f32_nan_nodata.tif").expect_err("NaN");
+        assert!(
+            e.contains("pixel (column 8, row 3 from the north) is NaN"),
+            "{e}"
+        );
+        // GDAL's integer ESRI grid: 6 header lines, so row 4 is line 10.
+        let e = asc("dem_nodata.asc").expect_err("nodata");
+        assert!(
+            e.contains("line 10 (value 126 (column 6, row 4 from the north)): `-9999` is a missing value"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn grids_skidlab_cannot_place_say_how_to_make_them_so() {
+        for (name, needle) in [
+            ("dem_geographic.tif", "a geographic CRS"),
+            ("dem_feet.tif", "US survey feet (EPSG unit 9003), not metres"),
+            ("dem_nonsquare.tif", "its cells are 0.5 × 1 m, not square"),
+            ("dem_rotated.tif", "rotates or shears the grid"),
+            ("dem_rgb.tif", "3 bands per pixel"),
+        ] {
+            let e = tif(name).expect_err(name);
+            assert!(e.contains(needle), "{name}: {e}");
+            assert!(e.contains("gdal"), "{name} names no GDAL command: {e}");
+        }
+        let e = asc("dem_dxdy.asc").expect_err("dx, dy");
+        assert!(e.contains("dx = 0.5 by dy = 1, not square"), "{e}");
+        let e = read_tiff(b"II*\0garbage".to_vec()).expect_err("garbage");
+        assert!(e.starts_with("not a TIFF file skidlab can read"), "{e}");
+    }
+
+    /// A TIFF without GeoTIFF tags is a picture: 16-bit values over 65535, no cell size.
+    #[test]
+    fn a_plain_tiff_is_read_as_a_picture() {
+        let g = tif("plain_u16.tif").expect("plain");
+        assert_eq!(g.cell, None);
+        assert_eq!(g.values[0], 0.0);
+        assert_eq!(g.values[39], 1.0);
+        assert!((g.values[20] - (20.0f64 * 65535.0 / 39.0).round() / 65535.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn esri_headers_are_checked() {
+        let grid = |h: &str| read_asc(&format!("{h}\n1 2\n3 4\n"));
+        let ok = grid("NCOLS 2\nNROWS 2\nXLLCENTER 0\nYLLCENTER 0\nCELLSIZE 0.25").expect("ok");
+        assert_eq!(ok.values, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(ok.cell.map(|c| c.cell_m), Some(0.25));
+        let e = grid("ncols 2\nnrows 2\ncellsize 0").expect_err("zero cell");
+        assert!(e.contains("cellsize 0 must be > 0"), "{e}");
+        let e = grid("ncols 2\nnrows 3\ncellsize 1").expect_err("short");
+        assert!(e.contains("4 values for ncols × nrows = 2 × 3"), "{e}");
+        let e = grid("ncols 2.5\nnrows 2\ncellsize 1").expect_err("fraction");
+        assert!(e.contains("ncols = 2.5 must be a whole number"), "{e}");
+        let e = grid("ncols 2\nnrows 2\ncellsize 1\nprojection utm").expect_err("key");
+        assert!(e.contains("not a number"), "{e}");
+        let e = grid("ncols 2\nnrows 2\ncellsize 1\nunits 3").expect_err("key");
+        assert!(e.contains("`units` is not a key"), "{e}");
+        let e = grid("nrows 2\ncellsize 1").expect_err("no ncols");
+        assert!(e.contains("no `ncols`"), "{e}");
+        let e = read_asc("ncols 2\nnrows 1\ncellsize 1\n1 2 3\n").expect_err("long");
+        assert!(e.contains("more values than"), "{e}");
+    }
+}
