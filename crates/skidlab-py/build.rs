@@ -5,12 +5,15 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
+fn files(dir: &Path, exts: &[&str]) -> Vec<PathBuf> {
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|rd| {
             rd.filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|e| e == ext))
+                .filter(|p| {
+                    p.extension()
+                        .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)))
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -22,16 +25,22 @@ fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default());
     let root = manifest.join("../..");
     let mut src = String::from(
-        "/// (relative path, contents) of the embedded data files.\npub static FILES: &[(&str, &str)] = &[\n",
+        "/// (relative path, contents) of the embedded data files.\npub static FILES: &[(&str, &[u8])] = &[\n",
     );
-    for (sub, ext) in [("scenarios", "toml"), ("robots", "urdf")] {
-        for p in files(&root.join(sub), ext) {
+    // The scenarios, their robots, and the ground files a scenario reads (`scenarios/data/`:
+    // heightfields and rasters, after the scenarios so that their folder exists).
+    for (sub, exts) in [
+        ("scenarios", &["toml"][..]),
+        ("robots", &["urdf"][..]),
+        ("scenarios/data", &["tif", "tiff", "asc", "png", "csv"][..]),
+    ] {
+        for p in files(&root.join(sub), exts) {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
             println!("cargo:rerun-if-changed={}", p.display());
             let abs = p.canonicalize().unwrap_or(p.clone());
             let _ = writeln!(
                 src,
-                "    ({:?}, include_str!({:?})),",
+                "    ({:?}, include_bytes!({:?})),",
                 format!("{sub}/{name}"),
                 abs.display().to_string()
             );

@@ -633,7 +633,8 @@ impl FrictionRaster {
         if nx == 0 || ny == 0 || nx.saturating_mul(ny) > MAX_GRID_NODES {
             return err(format!(
                 "{nx} × {ny} cells: need at least one and at most {MAX_GRID_NODES}"
-            )).map_err(on_mu);
+            ))
+            .map_err(on_mu);
         }
         if mu.len() != nx * ny {
             return err(format!("{} values of mu for {nx} × {ny} cells", mu.len())).map_err(on_mu);
@@ -646,21 +647,24 @@ impl FrictionRaster {
                 crate::num::short(m),
                 grid_place(i, j, ny),
                 crate::num::short(mu_max)
-            )).map_err(on_mu);
+            ))
+            .map_err(on_mu);
         }
         if let Some(f) = &f_r {
             if f.len() != nx * ny {
                 return err(format!(
                     "{} values of f_r for {nx} × {ny} cells of mu",
                     f.len()
-                )).map_err(on_f_r);
+                ))
+                .map_err(on_f_r);
             }
             if let Some((v, i, j)) = first_refused(f, nx, |v| v.is_finite() && v >= 0.0) {
                 return err(format!(
                     "f_r = {} at cell {} must be a finite number >= 0",
                     crate::num::short(v),
                     grid_place(i, j, ny)
-                )).map_err(on_f_r);
+                ))
+                .map_err(on_f_r);
             }
             let f_max = crate::terrain::MAX_F_R;
             if let Some((v, i, j)) = first_refused(f, nx, |v| v <= f_max) {
@@ -671,7 +675,8 @@ impl FrictionRaster {
                     crate::num::short(v),
                     grid_place(i, j, ny),
                     crate::num::short(f_max)
-                )).map_err(on_f_r);
+                ))
+                .map_err(on_f_r);
             }
         }
         Ok(Self {

@@ -1,4 +1,4 @@
-//! The PD law on D over the pipe (Python, and the compiled Rust example) against the same law
+//! The PD law on D over the pipe (Python, the compiled Rust example, the C example) against the same law
 //! in process (`PdOnD`): the arithmetic is the same, in the same order, so the torques and the
 //! trace channels must be bit-identical, sample by sample, in open and closed loop.
 
@@ -83,6 +83,12 @@ fn rust_example_gives_the_in_process_torques_bit_for_bit() {
         );
     };
     compare_open_loop(&cmd);
+}
+
+/// A controller in C (`examples/controllers/pd_d.c`, binary framing, compiled here with `cc`).
+#[test]
+fn c_example_gives_the_in_process_torques_bit_for_bit() {
+    compare_open_loop(&c_pd());
 }
 
 #[test]

@@ -52,9 +52,12 @@ fn private_dir() -> Result<PathBuf, String> {
 /// scenarios (only `only`, if given).
 fn write_into(dir: &Path, only: Option<&str>) -> Result<(), String> {
     for (rel, text) in FILES {
+        // With `only`, the other scenario files are left out (data files are written).
         if let Some(name) = only
-            && let Some(stem) = rel.strip_prefix("scenarios/")
-            && stem.strip_suffix(".toml") != Some(name)
+            && let Some(stem) = rel
+                .strip_prefix("scenarios/")
+                .and_then(|s| s.strip_suffix(".toml"))
+            && stem != name
         {
             continue;
         }
@@ -62,7 +65,7 @@ fn write_into(dir: &Path, only: Option<&str>) -> Result<(), String> {
         if let Some(parent) = p.parent()
             && !parent.is_dir()
         {
-            std::fs::create_dir(parent)
+            std::fs::create_dir_all(parent)
                 .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
         }
         let mut f = std::fs::OpenOptions::new()
@@ -70,7 +73,7 @@ fn write_into(dir: &Path, only: Option<&str>) -> Result<(), String> {
             .create_new(true)
             .open(&p)
             .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
-        f.write_all(text.as_bytes())
+        f.write_all(text)
             .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
     }
     Ok(())

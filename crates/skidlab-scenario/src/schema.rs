@@ -1484,10 +1484,7 @@ impl Scenario {
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
         if file.trim().is_empty() {
-            d.push(self.diag_at(
-                key,
-                format!("{name} is empty: expected {DATA_FILE_KINDS}"),
-            ));
+            d.push(self.diag_at(key, format!("{name} is empty: expected {DATA_FILE_KINDS}")));
         } else if !DATA_FILE_EXTENSIONS.contains(&ext.as_str()) {
             d.push(self.diag_at(
                 key,

@@ -840,8 +840,11 @@ mod tests {
         assert!(!s.cleaned.contains("\"b\"") && s.cleaned.len() == text.len());
         assert!(!s.links.contains_key("y"), "{:?}", s.links.keys());
         // A holonomic plugin is a note about the robot only in the robot ROS reads.
-        let plugin = "<gazebo><plugin name=\"m\" filename=\"libgazebo_ros_planar_move.so\"/></gazebo>";
-        let second = format!("<robot name=\"a\"><link name=\"x\"/></robot>\n<robot name=\"b\">{plugin}</robot>");
+        let plugin =
+            "<gazebo><plugin name=\"m\" filename=\"libgazebo_ros_planar_move.so\"/></gazebo>";
+        let second = format!(
+            "<robot name=\"a\"><link name=\"x\"/></robot>\n<robot name=\"b\">{plugin}</robot>"
+        );
         assert!(scan(&second, "t").expect("scan").notes.is_empty());
         let first = format!("<robot name=\"a\"><link name=\"x\"/>{plugin}</robot>");
         assert_eq!(scan(&first, "t").expect("scan").notes.len(), 1);

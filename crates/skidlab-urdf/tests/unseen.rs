@@ -557,8 +557,8 @@ fn a_negligible_inertia_is_not_warned() {
 }
 
 /// The axle-misalignment warning names the inexact angles that turn the axle in the base
-/// frame, where it is measured: the wheel joint's own `rpy="1.57 0 0"`, not a footprint
-/// joint above `base_link` whose yaw 3.14 turns the whole vehicle alike.
+/// frame, where it is measured: the wheel joint's own `rpy="0 0 3.14"` (1.6 mrad off), not a
+/// footprint joint above `base_link` whose yaw 3.14 turns the whole vehicle alike.
 #[test]
 fn a_misaligned_axle_is_blamed_on_joints_below_the_base_link() {
     let text = robot(
@@ -571,12 +571,12 @@ fn a_misaligned_axle_is_blamed_on_joints_below_the_base_link() {
     )
     .replace(
         "<origin xyz=\"0.2 0.25 0\"/>\n    <axis xyz=\"0 1 0\"/>",
-        "<origin xyz=\"0.2 0.25 0\" rpy=\"1.57 0 0\"/>\n    <axis xyz=\"0 0 -1\"/>",
+        "<origin xyz=\"0.2 0.25 0\" rpy=\"0 0 3.14\"/>\n    <axis xyz=\"0 1 0\"/>",
     );
     let v = parse(&text).expect("loads");
     assert_eq!(v.base_link, "base_link");
     let w = warning(&v, "fl_wheel_joint` is").expect("warned");
-    assert!(w.contains("`fl_wheel_joint` rpy [1.57, 0.0, 0.0]"), "{w}");
+    assert!(w.contains("`fl_wheel_joint` rpy [0.0, 0.0, 3.14]"), "{w}");
     assert!(!w.contains("footprint_joint"), "{w}");
     // The other wheels are exact in the base frame, whatever the footprint joint's yaw.
     assert_eq!(

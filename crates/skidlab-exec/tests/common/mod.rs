@@ -90,6 +90,36 @@ pub fn rust_pd() -> Option<String> {
     p.exists().then(|| format!("'{}'", p.display()))
 }
 
+/// `examples/controllers/pd_d.c` compiled with the machine's C compiler (`cc`, which the
+/// build needs anyway) into a folder of this test process: the path, quoted.
+pub fn c_pd() -> String {
+    let src = crate_dir().join("../../examples/controllers/pd_d.c");
+    let dir = std::env::temp_dir().join(format!("skidlab-c-pd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp folder");
+    let exe = dir.join("pd_d");
+    let out = std::process::Command::new("cc")
+        .args([
+            "-O2",
+            "-std=c99",
+            "-Wall",
+            "-Werror",
+            "-ffp-contract=off",
+            "-o",
+        ])
+        .arg(&exe)
+        .arg(&src)
+        .arg("-lm")
+        .output()
+        .expect("run cc");
+    assert!(
+        out.status.success(),
+        "cc {}: {}",
+        src.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    format!("'{}'", exe.display())
+}
+
 /// A configuration whose stderr is captured.
 pub fn captured(command: &str) -> (ExecConfig, SharedLines) {
     let lines = SharedLines::default();

@@ -33,7 +33,11 @@ const FOOT_M: f64 = 0.3048;
 /// The pixel (column, row) of value `k`, counted from 1 from the north-west, as image tools
 /// show it.
 fn pixel(k: usize, columns: usize) -> String {
-    format!("(column {}, row {} from the north)", k % columns + 1, k / columns + 1)
+    format!(
+        "(column {}, row {} from the north)",
+        k % columns + 1,
+        k / columns + 1
+    )
 }
 
 /// One GeoKey entry whose value is stored in the key directory itself.
@@ -142,13 +146,10 @@ pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
     };
     let geo = GeoTags::read(&mut d).map_err(unreadable)?;
     let mut warning = None;
-    let cell = match geo.cell(columns, rows)? {
-        Some(c) => Some(FileCell {
-            cell_m: c,
-            from: "its GeoTIFF pixel scale",
-        }),
-        None => None,
-    };
+    let cell = geo.cell()?.map(|c| FileCell {
+        cell_m: c,
+        from: "its GeoTIFF pixel scale",
+    });
     if let Some(v) = geo.vertical_units
         && v != UNIT_METRE
     {
@@ -186,7 +187,11 @@ pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
             values.len()
         ));
     }
-    let nodata = geo.nodata.as_deref().map(str::trim).filter(|s| !s.is_empty());
+    let nodata = geo
+        .nodata
+        .as_deref()
+        .map(str::trim)
+        .filter(|s| !s.is_empty());
     let nodata_value = nodata.and_then(|s| s.parse::<f64>().ok());
     for (k, &v) in values.iter().enumerate() {
         let missing = if v.is_nan() {
@@ -250,9 +255,7 @@ struct GeoTags {
 }
 
 impl GeoTags {
-    fn read<R: std::io::Read + std::io::Seek>(
-        d: &mut Decoder<R>,
-    ) -> Result<Self, tiff::TiffError> {
+    fn read<R: std::io::Read + std::io::Seek>(d: &mut Decoder<R>) -> Result<Self, tiff::TiffError> {
         let f64s = |v: Option<tiff::decoder::ifd::Value>| v.and_then(|v| v.into_f64_vec().ok());
         let pixel_scale = f64s(d.find_tag(Tag::ModelPixelScaleTag)?);
         let transformation = f64s(d.find_tag(Tag::ModelTransformationTag)?);
@@ -296,8 +299,7 @@ impl GeoTags {
     }
 
     /// The node spacing [m], if the file gives one; an error for one skidlab cannot use.
-    fn cell(&self, columns: usize, rows: usize) -> Result<Option<f64>, String> {
-        let _ = (columns, rows);
+    fn cell(&self) -> Result<Option<f64>, String> {
         let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 \
                     -r bilinear IN.tif OUT.tif`";
         let (sx, sy) = match (&self.pixel_scale, &self.transformation) {
@@ -389,12 +391,12 @@ pub fn read_asc(text: &str) -> Result<DataGrid, String> {
         if key.parse::<f64>().is_ok() || key.eq_ignore_ascii_case("nan") {
             break;
         }
-        let value = it.next().ok_or_else(|| {
-            format!("line {}: header key `{key}` has no value", n + 1)
-        })?;
-        let v: f64 = value.parse().map_err(|_| {
-            format!("line {}: `{key} {value}`: the value is not a number", n + 1)
-        })?;
+        let value = it
+            .next()
+            .ok_or_else(|| format!("line {}: header key `{key}` has no value", n + 1))?;
+        let v: f64 = value
+            .parse()
+            .map_err(|_| format!("line {}: `{key} {value}`: the value is not a number", n + 1))?;
         header.push((key.to_ascii_lowercase(), v, n + 1));
         lines.next();
     }
@@ -421,10 +423,15 @@ pub fn read_asc(text: &str) -> Result<DataGrid, String> {
     }
     let count = |k: &str| -> Result<usize, String> {
         let (v, line) = get(k).ok_or_else(|| {
-            format!("the header has no `{k}`: not an ESRI ASCII grid (ncols, nrows, cellsize first)")
+            format!(
+                "the header has no `{k}`: not an ESRI ASCII grid (ncols, nrows, cellsize first)"
+            )
         })?;
         if v.fract() != 0.0 || !(1.0..=1e9).contains(&v) {
-            return Err(format!("line {line}: {k} = {} must be a whole number >= 1", short(v)));
+            return Err(format!(
+                "line {line}: {k} = {} must be a whole number >= 1",
+                short(v)
+            ));
         }
         Ok(v as usize)
     };
@@ -555,7 +562,10 @@ mod tests {
         assert_eq!(strips.values, g.values);
         let a = asc("dem.asc").expect("ESRI grid");
         assert_eq!((a.columns, a.rows, a.values.clone()), (40, 30, g.values));
-        assert_eq!(a.cell.map(|c| (c.cell_m, c.from)), Some((0.5, "its cellsize")));
+        assert_eq!(
+            a.cell.map(|c| (c.cell_m, c.from)),
+            Some((0.5, "its cellsize"))
+        );
         // Big-endian f64 of the exact decimal heights.
         let be = tif("dem_f64_big_endian.tif").expect("big-endian f64");
         for (k, v) in be.values.iter().enumerate() {
@@ -579,7 +589,9 @@ mod tests {
         // GDAL's integer ESRI grid: 6 header lines, so row 4 is line 10.
         let e = asc("dem_nodata.asc").expect_err("nodata");
         assert!(
-            e.contains("line 10 (value 126 (column 6, row 4 from the north)): `-9999` is a missing value"),
+            e.contains(
+                "line 10 (value 126 (column 6, row 4 from the north)): `-9999` is a missing value"
+            ),
             "{e}"
         );
     }
@@ -588,7 +600,10 @@ mod tests {
     fn grids_skidlab_cannot_place_say_how_to_make_them_so() {
         for (name, needle) in [
             ("dem_geographic.tif", "a geographic CRS"),
-            ("dem_feet.tif", "US survey feet (EPSG unit 9003), not metres"),
+            (
+                "dem_feet.tif",
+                "US survey feet (EPSG unit 9003), not metres",
+            ),
             ("dem_nonsquare.tif", "its cells are 0.5 × 1 m, not square"),
             ("dem_rotated.tif", "rotates or shears the grid"),
             ("dem_rgb.tif", "3 bands per pixel"),

@@ -357,7 +357,6 @@ fn point_list(columns: usize, rows: usize, values: &[f64]) -> Option<String> {
     })
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

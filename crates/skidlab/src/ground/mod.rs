@@ -10,9 +10,9 @@ pub mod files;
 
 pub use files::{DataGrid, FileCell, MAX_DATA_BYTES, read_data_grid};
 
+use skidlab_core::ground::RasterLayer;
 use skidlab_core::ground::rough_grid;
 use skidlab_core::num::short;
-use skidlab_core::ground::RasterLayer;
 use skidlab_core::{FrictionRaster, GridSource, Ground, HeightGrid};
 use skidlab_scenario::{GroundSpec, Scenario};
 
@@ -462,4 +462,3 @@ fn resolved(file: &str, path: &std::path::Path) -> String {
         format!(" (`{}`)", path.display())
     }
 }
-
