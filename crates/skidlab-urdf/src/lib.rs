@@ -23,6 +23,7 @@
 // it is built once per failed load, so its size does not matter.
 #![allow(clippy::result_large_err)]
 
+mod dae;
 mod derive;
 mod error;
 mod frame;

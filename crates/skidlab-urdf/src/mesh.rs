@@ -133,6 +133,26 @@ impl MeshResolver {
                 path.display()
             )));
         }
+        let is_dae = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("dae"));
+        if is_dae {
+            let text = match skidlab_core::io::utf16_with_bom(&bytes) {
+                Some(t) => t.map_err(|e| found(format!("at {}: {e}", path.display())))?,
+                None => String::from_utf8_lossy(&bytes).into_owned(),
+            };
+            let placed = crate::dae::vertices(text.trim_start_matches('\u{feff}'))
+                .map_err(|e| found(format!("could not be read from {}: {e}", path.display())))?;
+            let v: Vertices = placed
+                .into_iter()
+                .map(|p| [p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]])
+                .filter(|p| p.iter().all(|c| c.is_finite()))
+                .collect();
+            if v.is_empty() {
+                return Err(found(format!("at {} has no vertices", path.display())));
+            }
+            return Ok(v);
+        }
         let scene = mesh_loader::Loader::default()
             .load_from_slice(&bytes, &path)
             .map_err(|e| {

@@ -623,3 +623,66 @@ fn efforts_on_only_some_wheels_are_said() {
     assert!(warning(&all, "no effort limit").is_none());
     assert!(warning(&with(&[]), "no effort limit").is_none());
 }
+
+/// A COLLADA wheel whose tyre is a part of `<library_nodes>`, placed by `<instance_node>` 5 cm
+/// outboard of the joint (as the Rover Robotics wheels are drawn; probe of 2026-12-24: read
+/// without that transform, the Mega's radius came out 26 % large and its half track 75 %
+/// small, with no warning). The tyre is a 16-sided cylinder of radius 0.1 m and width 0.06 m
+/// about its y axis; the right wheels' joints turn it by yaw π so that its offset points
+/// outward too: half track 0.25 + 0.05 m.
+#[test]
+fn a_collada_wheel_placed_through_an_instanced_node_is_measured_where_it_is() {
+    let dir = std::env::temp_dir().join(format!("skidlab-dae-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp folder");
+    let mut pos = Vec::new();
+    for k in 0..16 {
+        let a = k as f64 * std::f64::consts::TAU / 16.0;
+        for y in [-0.03, 0.03] {
+            pos.push(format!("{} {y} {}", 0.1 * a.cos(), 0.1 * a.sin()));
+        }
+    }
+    let dae = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries><geometry id="tyre" name="tyre"><mesh>
+    <source id="tyre-pos"><float_array id="tyre-arr" count="96">{}</float_array>
+      <technique_common><accessor source="#tyre-arr" count="32" stride="3"/></technique_common></source>
+    <vertices id="tyre-v"><input semantic="POSITION" source="#tyre-pos"/></vertices>
+  </mesh></geometry></library_geometries>
+  <library_nodes><node id="tyre-part" name="tyre-part">
+    <matrix>1 0 0 0 0 1 0 0.05 0 0 1 0 0 0 0 1</matrix><instance_geometry url="#tyre"/>
+  </node></library_nodes>
+  <library_visual_scenes><visual_scene id="scene">
+    <node id="wheel" name="wheel"><instance_node url="#tyre-part"/></node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>"##,
+        pos.join(" ")
+    );
+    std::fs::write(dir.join("wheel.dae"), dae).expect("write dae");
+    let mesh = format!(
+        "<collision><geometry><mesh filename=\"file://{}\"/></geometry></collision>",
+        dir.join("wheel.dae").display()
+    );
+    let text = robot(CHASSIS, &mesh, "", "")
+        .replace("-0.25 0\"/>", "-0.25 0\" rpy=\"0 0 3.141592653589793\"/>");
+    let v = parse(&text).expect("loads");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        v.wheels.iter().all(|w| w.radius_source.starts_with("mesh")),
+        "{:?}",
+        v.wheels
+            .iter()
+            .map(|w| &w.radius_source)
+            .collect::<Vec<_>>()
+    );
+    // The 16-gon's vertices are at 0.1 m; its flats are at 0.1 cos(π/16) = 0.0981 m.
+    let r = v.params.r();
+    assert!(r > 0.098 && r < 0.1 + 1e-12, "radius {r}");
+    assert!(
+        (v.params.c() - 0.30).abs() < 1e-9,
+        "half track {}",
+        v.params.c()
+    );
+}
