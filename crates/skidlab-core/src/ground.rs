@@ -642,8 +642,14 @@ impl FrictionRaster {
         if let Some((m, i, j)) =
             first_refused(&mu, nx, |m| m.is_finite() && (0.0..=mu_max).contains(&m))
         {
+            // μ of 2 to 100 is likely a percentage (45 for 0.45).
+            let hint = if m > mu_max && m <= 100.0 {
+                " (is it a percentage? `mu_scale = 0.01` reads it as one)"
+            } else {
+                ""
+            };
             return err(format!(
-                "mu = {} at cell {} must be a friction coefficient in [0, {}]",
+                "mu = {} at cell {} must be a friction coefficient in [0, {}]{hint}",
                 crate::num::short(m),
                 grid_place(i, j, ny),
                 crate::num::short(mu_max)

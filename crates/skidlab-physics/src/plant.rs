@@ -142,6 +142,8 @@ pub struct RapierPlant {
     theta_unwrapped: f64,
     last_yaw: f64,
     settled_height_m: f64,
+    /// True while the vehicle settles onto the ground before t = 0, under zero torque.
+    settling: bool,
     contacts: [WheelContact; 4],
     truth: PlantTruth,
 }
@@ -567,11 +569,27 @@ impl RapierPlant {
             let rim = fastest * self.vehicle.params.r();
             if rim > env.max_rim_speed_m_s {
                 // Two decimals: just past the limit read "100.0 m/s > 100 m/s".
+                let wheel = skidlab_core::WheelId::ALL[k].label().to_uppercase();
+                if self.settling {
+                    // No torque acts while settling: the integration itself has gone unstable.
+                    return Err(envelope(format!(
+                        "wheel rim speed {rim:.2} m/s > {} m/s ({wheel} wheel spun up with no \
+                         torque applied, while the vehicle settled: the rigid-body simulation of \
+                         this vehicle is unstable. A common cause is a body whose inertia is far below what its \
+                         mass and size give (here a chassis of {} kg with ixx, iyy, izz = {} kg m^2) \
+                         against heavy wheels: check the <inertia> of the chassis and \
+                         the wheels)",
+                        env.max_rim_speed_m_s,
+                        skidlab_core::num::short(self.vehicle.chassis_mass_kg),
+                        skidlab_core::num::short_list(
+                            &[0, 1, 2].map(|a| self.vehicle.chassis.inertia_kgm2[a][a])
+                        ),
+                    )));
+                }
                 return Err(envelope(format!(
-                    "wheel rim speed {rim:.2} m/s > {} m/s ({} wheel spun up: more torque than \
+                    "wheel rim speed {rim:.2} m/s > {} m/s ({wheel} wheel spun up: more torque than \
                      its ground contact passes on, μ N R, or off the ground)",
                     env.max_rim_speed_m_s,
-                    skidlab_core::WheelId::ALL[k].label().to_uppercase()
                 )));
             }
         }

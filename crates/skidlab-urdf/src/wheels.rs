@@ -324,15 +324,23 @@ fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> O
             swivels.push(flag);
         }
     }
+    // A candidate may be no wheel at all: an arm's or a gripper's continuous joint (probe:
+    // the Summit XL with a ViperX arm, whose gripper joint hangs below the arm's waist).
+    let candidates: Vec<String> = found
+        .iter()
+        .map(|&(w, _)| format!("--lock-joint {}", name(w)))
+        .collect();
     Some(UrdfError::NotSkidSteer {
         path: v.path.to_owned(),
         reason: format!(
             "wheels hang below joints that turn about a vertical axis or freely ({}): casters or steered \
              wheels, so the vehicle is a differential drive with casters or a steered vehicle, \
              not the four-wheel skid-steer vehicle skidlab models (if those joints do not turn \
-             on the real robot: {})",
+             on the real robot: {}; if the joints below them are no wheels, as an arm's or a \
+             gripper's are not: {})",
             pairs.join(", "),
-            swivels.join(" ")
+            swivels.join(" "),
+            candidates.join(" ")
         ),
     })
 }

@@ -652,7 +652,107 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
     }
     let mut out = sc.out;
     out.cleaned = blanked(text, sc.blank);
+    let said_holonomic = !out.notes.is_empty();
+    out.notes.extend(gazebo_notes(text, &lines, said_holonomic));
     Ok(out)
+}
+
+/// What the first `<robot>`'s `<gazebo>` elements say about its wheels beyond plugin names:
+/// friction much lower along one direction (`<mu2>` below half of `<mu>`/`<mu1>`, with
+/// `<fdir1>`), which is how Gazebo models the rollers of mecanum and omni wheels (probe:
+/// the ROSbot's `<mu>1</mu><mu2>0</mu2><fdir1>1 -1 0</fdir1>`); and, unless a plugin was
+/// already named, a holonomic word in a plugin's parameters (`mecanum_drive_controller.yaml`).
+/// The document is well-formed here (the main pass read it).
+fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos, String)> {
+    let mut out = Vec::new();
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    let mut roots = 0usize;
+    // The open <gazebo> (depth, reference, position), and the element whose text is read.
+    let mut gz: Option<(usize, String, Pos)> = None;
+    let mut current = String::new();
+    let (mut mu, mut mu2, mut fdir): (Option<f64>, Option<f64>, Option<String>) =
+        (None, None, None);
+    let mut holonomic_said = said_holonomic;
+    loop {
+        let start = reader.buffer_position();
+        let Ok(event) = reader.read_event() else {
+            break;
+        };
+        match event {
+            Event::Start(e) => {
+                depth += 1;
+                let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+                if depth == 1 {
+                    roots += 1;
+                }
+                if roots == 1 && depth == 2 && name == "gazebo" {
+                    let reference = attr(&e, "reference").ok().flatten().unwrap_or_default();
+                    gz = Some((depth, reference, lines.pos(start)));
+                    (mu, mu2, fdir) = (None, None, None);
+                }
+                current = name;
+            }
+            Event::Empty(_) => {}
+            Event::Text(t) if gz.is_some() => {
+                let v = String::from_utf8_lossy(&t).trim().to_string();
+                match current.as_str() {
+                    "mu" | "mu1" => mu = v.parse().ok(),
+                    "mu2" => mu2 = v.parse().ok(),
+                    "fdir1" => fdir = Some(v.clone()),
+                    _ => {}
+                }
+                let lower = v.to_ascii_lowercase();
+                if !holonomic_said
+                    && let Some(w) = HOLONOMIC_PLUGIN_WORDS.iter().find(|w| lower.contains(*w))
+                    && let Some((_, _, pos)) = &gz
+                {
+                    holonomic_said = true;
+                    out.push((
+                        *pos,
+                        format!(
+                            "a <gazebo> element names `{}` (\"{w}\"): the base is driven as a \
+                             mecanum or omnidirectional one; skidlab simulates its wheels as \
+                             plain skid-steer wheels (Coulomb friction in every direction), so \
+                             its results are those of a skid-steer vehicle of this geometry, \
+                             not of this robot",
+                            v.chars().take(80).collect::<String>()
+                        ),
+                    ));
+                }
+            }
+            Event::End(_) => {
+                if let Some((d, reference, pos)) = &gz
+                    && *d == depth
+                {
+                    if let (Some(m1), Some(m2)) = (mu, mu2)
+                        && m2 < 0.5 * m1
+                    {
+                        let along = fdir
+                            .as_deref()
+                            .map(|f| format!(", fdir1 {f}"))
+                            .unwrap_or_default();
+                        out.push((
+                            *pos,
+                            format!(
+                                "Gazebo gives link `{reference}` anisotropic friction (mu {m1}, \
+                                 mu2 {m2}{along}), as it models the rollers of mecanum or omni \
+                                 wheels; skidlab's contact is isotropic Coulomb friction with \
+                                 the terrain's μ in every direction, so its results are those of \
+                                 plain wheels"
+                            ),
+                        ));
+                    }
+                    gz = None;
+                }
+                depth = depth.saturating_sub(1);
+                current.clear();
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    out
 }
 
 /// A reader offset as a byte index.
@@ -848,6 +948,31 @@ mod tests {
         assert!(scan(&second, "t").expect("scan").notes.is_empty());
         let first = format!("<robot name=\"a\"><link name=\"x\"/>{plugin}</robot>");
         assert_eq!(scan(&first, "t").expect("scan").notes.len(), 1);
+    }
+
+    /// Mecanum rollers as Gazebo models them (the ROSbot's wheels: mu 1, mu2 0 along a 45°
+    /// fdir1) and a mecanum controller named in a plugin's parameters are noted; isotropic
+    /// friction is not.
+    #[test]
+    fn anisotropic_gazebo_friction_is_noted() {
+        let robot = |gz: &str| format!("<robot name=\"r\"><link name=\"w\"/>{gz}</robot>");
+        let roller =
+            "<gazebo reference=\"w\"><mu1>1.0</mu1><mu2>0.0</mu2><fdir1>1 -1 0</fdir1></gazebo>";
+        let s = scan(&robot(roller), "t").expect("scan");
+        assert_eq!(s.notes.len(), 1, "{:?}", s.notes);
+        assert!(
+            s.notes[0]
+                .1
+                .contains("link `w` anisotropic friction (mu 1, mu2 0, fdir1 1 -1 0)")
+        );
+        let sdf = "<gazebo reference=\"w\"><collision><surface><friction><ode><mu>0.9</mu><mu2>0.1</mu2></ode></friction></surface></collision></gazebo>";
+        assert_eq!(scan(&robot(sdf), "t").expect("scan").notes.len(), 1);
+        let same = "<gazebo reference=\"w\"><mu1>0.8</mu1><mu2>0.8</mu2></gazebo>";
+        assert!(scan(&robot(same), "t").expect("scan").notes.is_empty());
+        let params = "<gazebo><plugin filename=\"libign_ros2_control-system.so\" name=\"c\"><parameters>/x/config/mecanum_drive_controller.yaml</parameters></plugin></gazebo>";
+        let s = scan(&robot(params), "t").expect("scan");
+        assert_eq!(s.notes.len(), 1, "{:?}", s.notes);
+        assert!(s.notes[0].1.contains("mecanum_drive_controller.yaml"));
     }
 
     /// Text with entity or character references, or CDATA, is one piece of text: blanked

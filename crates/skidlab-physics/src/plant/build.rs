@@ -377,6 +377,7 @@ impl RapierPlant {
             theta_unwrapped: pose.theta_rad,
             last_yaw: pose.theta_rad,
             settled_height_m: 0.0,
+            settling: false,
             contacts: [WheelContact::none(); 4],
             truth: PlantTruth::default(),
         };
@@ -412,6 +413,7 @@ impl RapierPlant {
             let n = (self.options.settle_s / self.options.dt_s).round() as u64;
             let zero = WheelTorques::default();
             self.hook.frictionless.store(level, Ordering::Relaxed);
+            self.settling = true;
             for k in 0..n {
                 // A signal cuts the settling short (the run then stops at its first sample).
                 if k.is_multiple_of(skidlab_core::stop::STOP_CHECK_EVERY)
@@ -425,6 +427,7 @@ impl RapierPlant {
                 }
                 self.step_once(&zero).map_err(BuildError::Settle)?;
             }
+            self.settling = false;
             self.hook.frictionless.store(false, Ordering::Relaxed);
             self.apply_drive_mode(drive);
         }

@@ -21,6 +21,11 @@ const GT_CITATION: u16 = 1026;
 const PROJ_CITATION: u16 = 3073;
 const PROJ_LINEAR_UNITS: u16 = 3076;
 const VERTICAL_UNITS: u16 = 4099;
+const VERTICAL_CS: u16 = 4096;
+const VERTICAL_CITATION: u16 = 4097;
+const PROJECTED_CS: u16 = 3072;
+/// GDAL's metadata tag (band scale, offset and statistics as XML).
+const GDAL_METADATA_TAG: u16 = 42112;
 /// GTModelTypeGeoKey: a geographic (latitude, longitude) model.
 const MODEL_GEOGRAPHIC: u16 = 2;
 /// EPSG's unit code of the metre.
@@ -102,13 +107,140 @@ fn cites_feet(citation: &str) -> bool {
         || c.contains("_ft")
 }
 
+/// A world file (`.tfw`, `.tifw`, `.wld` beside a TIFF; GDAL's `TFW=YES`, `PROFILE=BASELINE`):
+/// six numbers, the pixel's x size, two rotation terms, its y size (negative: rows run
+/// south), and the centre of the first pixel. The cell size [m], or why it is none.
+pub fn world_file_cell(text: &str) -> Result<f64, String> {
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(|t| t.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| "its world file holds something that is not a number".to_string())?;
+    if v.len() != 6 {
+        return Err(format!("its world file has {} numbers, not 6", v.len()));
+    }
+    let (sx, ry, rx, sy) = (v[0], v[1], v[2], v[3]);
+    if ry != 0.0 || rx != 0.0 {
+        return Err(
+            "its world file rotates the grid: skidlab's grids are north-up; resample it \
+             north-up with `gdalwarp -r bilinear IN.tif OUT.tif`"
+                .into(),
+        );
+    }
+    if !(sx > 0.0 && sy < 0.0) {
+        return Err(format!(
+            "its world file's pixel size {} × {} is not north-up (x > 0, y < 0): flip it with \
+             `gdalwarp IN.tif OUT.tif`",
+            short(sx),
+            short(sy)
+        ));
+    }
+    if (sx + sy).abs() > 1e-9 * sx {
+        return Err(format!(
+            "its cells are {} × {} m (world file), not square: resample it, e.g. `gdalwarp \
+             -tr {} {} -r bilinear IN.tif OUT.tif`",
+            short(sx),
+            short(-sy),
+            short(sx.min(-sy)),
+            short(sx.min(-sy))
+        ));
+    }
+    Ok(sx)
+}
+
+/// The scale and offset of band 1 in GDAL's metadata (`GDAL_METADATA`, tag 42112:
+/// `<Item name="SCALE" sample="0" role="scale">0.01</Item>`), which GDAL applies as
+/// raw × scale + offset.
+fn gdal_scale_offset(xml: &str) -> (Option<f64>, Option<f64>) {
+    let item = |role: &str| -> Option<f64> {
+        xml.split("<Item").skip(1).find_map(|it| {
+            let head = it.split('>').next()?;
+            let sample0 = !head.contains("sample=") || head.contains("sample=\"0\"");
+            (head.contains(&format!("role=\"{role}\"")) && sample0)
+                .then(|| it.split('>').nth(1)?.split('<').next()?.trim().parse().ok())
+                .flatten()
+        })
+    };
+    (item("scale"), item("offset"))
+}
+
+/// The values of a decoded image as f64, whether its samples are floats, and the largest value
+/// of its unsigned integer samples (None for signed integers and floats).
+fn decoded(image: DecodingResult) -> (Vec<f64>, bool, Option<f64>) {
+    match image {
+        DecodingResult::U8(v) => (v.into_iter().map(f64::from).collect(), false, Some(255.0)),
+        DecodingResult::U16(v) => (v.into_iter().map(f64::from).collect(), false, Some(65535.0)),
+        DecodingResult::U32(v) => (
+            v.into_iter().map(f64::from).collect(),
+            false,
+            Some(f64::from(u32::MAX)),
+        ),
+        DecodingResult::U64(v) => (
+            v.into_iter().map(|x| x as f64).collect(),
+            false,
+            Some(u64::MAX as f64),
+        ),
+        DecodingResult::I8(v) => (v.into_iter().map(f64::from).collect(), false, None),
+        DecodingResult::I16(v) => (v.into_iter().map(f64::from).collect(), false, None),
+        DecodingResult::I32(v) => (v.into_iter().map(f64::from).collect(), false, None),
+        DecodingResult::I64(v) => (v.into_iter().map(|x| x as f64).collect(), false, None),
+        DecodingResult::F16(v) => (v.into_iter().map(|x| x.to_f64()).collect(), true, None),
+        DecodingResult::F32(v) => (v.into_iter().map(f64::from).collect(), true, None),
+        DecodingResult::F64(v) => (v, true, None),
+    }
+}
+
+/// True if sample `v` is the file's nodata value `nodata`: GDAL writes the tag in decimal and
+/// compares after casting to the band's type (a float32 band's −999.9 is the f32 nearest the
+/// decimal, a float16 band's within half a unit of its 11-bit mantissa, an integer band's
+/// nodata is rounded).
+fn is_nodata(v: f64, nodata: f64, kind: DecodingResultKind) -> bool {
+    match kind {
+        DecodingResultKind::F16 => (v - nodata).abs() <= nodata.abs() * 2f64.powi(-11),
+        DecodingResultKind::F32 => v == nodata as f32 as f64,
+        DecodingResultKind::F64 => v == nodata,
+        DecodingResultKind::Int => v == nodata.round(),
+    }
+}
+
+/// The kind of sample a TIFF holds, for the nodata comparison.
+#[derive(Debug, Clone, Copy)]
+enum DecodingResultKind {
+    F16,
+    F32,
+    F64,
+    Int,
+}
+
+fn kind_of(image: &DecodingResult) -> DecodingResultKind {
+    match image {
+        DecodingResult::F16(_) => DecodingResultKind::F16,
+        DecodingResult::F32(_) => DecodingResultKind::F32,
+        DecodingResult::F64(_) => DecodingResultKind::F64,
+        _ => DecodingResultKind::Int,
+    }
+}
+
 /// Reads a GeoTIFF DEM or a plain TIFF: one band of any sample type, any compression the
 /// `tiff` crate decodes (LZW, Deflate, PackBits, with predictors), in strips or tiles. The
-/// node spacing comes from the GeoTIFF pixel scale (or a north-up model transformation):
-/// square cells in metres; a geographic CRS (degrees), a unit other than the metre, rotated or
-/// non-square cells are refused with the GDAL command that makes the file one skidlab reads.
-pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
-    let unreadable = |e: tiff::TiffError| format!("not a TIFF file skidlab can read: {e}");
+/// node spacing comes from the GeoTIFF pixel scale (or a north-up model transformation, or a
+/// world file `world`: the text of a `.tfw` beside it): square cells in metres; a geographic
+/// CRS (degrees), a unit other than the metre, rotated or non-square cells are refused with
+/// the GDAL command that makes the file one skidlab reads. GDAL's band scale and offset are
+/// applied. A TIFF with neither GeoTIFF tags nor a world file is a picture: unsigned integer
+/// samples are divided by their largest value, as a PNG's (said in a warning).
+pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String> {
+    let unreadable = |e: tiff::TiffError| {
+        let hint = match &e {
+            tiff::TiffError::UnsupportedError(_) => {
+                " (a compression, such as LERC (34887) or ZSTD, or a layout the Rust tiff \
+                 decoder does not read: rewrite it with `gdal_translate -co COMPRESS=DEFLATE \
+                 IN.tif OUT.tif`)"
+            }
+            _ => "",
+        };
+        format!("not a TIFF file skidlab can read: {e}{hint}")
+    };
     let mut d = Decoder::new(std::io::Cursor::new(bytes)).map_err(unreadable)?;
     // The 4-million-node limit is checked from the header, before anything is decoded;
     // 4 million f64 are 32 MB, inside the decoder's default 256 MiB.
@@ -122,12 +254,8 @@ pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
     }
     d = d.with_limits(Limits::default());
     let color = d.colortype().map_err(unreadable)?;
-    let bits = match color {
-        tiff::ColorType::Gray(b) => b,
-        tiff::ColorType::Multiband {
-            bit_depth,
-            num_samples: 1,
-        } => bit_depth,
+    match color {
+        tiff::ColorType::Gray(_) | tiff::ColorType::Multiband { num_samples: 1, .. } => {}
         other => {
             let bands = match other {
                 tiff::ColorType::Multiband { num_samples, .. } => num_samples.to_string(),
@@ -143,68 +271,80 @@ pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
                  values; take the band that holds them, e.g. `gdal_translate -b 1 IN.tif OUT.tif`"
             ));
         }
-    };
+    }
     let geo = GeoTags::read(&mut d).map_err(unreadable)?;
-    let mut warning = None;
-    let cell = geo.cell()?.map(|c| FileCell {
-        cell_m: c,
-        from: "its GeoTIFF pixel scale",
-    });
-    if let Some(v) = geo.vertical_units
-        && v != UNIT_METRE
-    {
-        let scale = if UNIT_FEET.contains(&v) {
-            format!(" (height_scale_m = {FOOT_M} reads feet as metres)")
-        } else {
-            String::new()
-        };
-        warning = Some(format!(
-            "its heights are in {}, and are taken as written{scale}",
+    let mut warnings: Vec<String> = Vec::new();
+    let (cell, georeferenced) = match (geo.cell()?, world) {
+        (Some(c), _) => (
+            Some(FileCell {
+                cell_m: c,
+                from: "its GeoTIFF pixel scale",
+            }),
+            true,
+        ),
+        (None, Some(w)) => (
+            Some(FileCell {
+                cell_m: world_file_cell(w)?,
+                from: "its world file",
+            }),
+            true,
+        ),
+        (None, None) => (None, !geo.is_plain()),
+    };
+    if let Some(w) = geo.vertical_feet() {
+        warnings.push(format!(
+            "its heights are in {w} and are taken as written (height_scale_m = {FOOT_M} reads \
+             feet as metres)"
+        ));
+    } else if let Some(v) = geo.vertical_units.filter(|&v| v != UNIT_METRE) {
+        warnings.push(format!(
+            "its heights are in {} and are taken as written",
             unit_name(v)
         ));
     }
+    if geo.is_web_mercator() {
+        warnings.push(
+            "its CRS is Web Mercator (EPSG:3857), whose metres are not ground metres (a cell \
+             is cos(latitude) times smaller on the ground: 0.67 at 48°); reproject it to UTM, \
+             e.g. `gdalwarp -t_srs EPSG:326ZZ IN.tif OUT.tif`"
+                .into(),
+        );
+    }
     let image = d.read_image().map_err(unreadable)?;
-    let integer = !matches!(
-        image,
-        DecodingResult::F16(_) | DecodingResult::F32(_) | DecodingResult::F64(_)
-    );
-    let mut values: Vec<f64> = match image {
-        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U64(v) => v.into_iter().map(|x| x as f64).collect(),
-        DecodingResult::I8(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
-        DecodingResult::F16(v) => v.into_iter().map(|x| x.to_f64()).collect(),
-        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::F64(v) => v,
-    };
+    let kind = kind_of(&image);
+    let (mut values, float, unsigned_max) = decoded(image);
     if values.len() != columns * rows {
         return Err(format!(
             "{} values decoded for {columns} × {rows} pixels",
             values.len()
         ));
     }
+    let (scale, offset) = geo
+        .gdal_metadata
+        .as_deref()
+        .map(gdal_scale_offset)
+        .unwrap_or((None, None));
     let nodata = geo
         .nodata
         .as_deref()
         .map(str::trim)
         .filter(|s| !s.is_empty());
     let nodata_value = nodata.and_then(|s| s.parse::<f64>().ok());
+    // The markers GIS tools write are taken as missing only in a georeferenced file with no
+    // nodata value and no scale of its own (a scaled −9999 may be a height).
+    let markers = georeferenced && nodata.is_none() && scale.is_none() && offset.is_none();
     for (k, &v) in values.iter().enumerate() {
         let missing = if v.is_nan() {
             Some("NaN".to_string())
-        } else if nodata_value == Some(v) {
+        } else if nodata_value.is_some_and(|n| is_nodata(v, n, kind)) {
             Some(format!("{} (its GDAL nodata value)", short(v)))
-        } else if !integer && !v.is_finite() {
+        } else if float && !v.is_finite() {
             return Err(format!(
                 "pixel {}: {} is not a finite number",
                 pixel(k, columns),
                 short(v)
             ));
-        } else if !geo.is_plain() && is_nodata_marker(v) {
+        } else if markers && is_nodata_marker(v) {
             Some(format!("{} (a nodata marker)", short(v)))
         } else {
             None
@@ -218,25 +358,34 @@ pub fn read_tiff(bytes: Vec<u8>) -> Result<DataGrid, String> {
             ));
         }
     }
-    if geo.is_plain() && integer {
-        // A picture, as a PNG is: value over the largest value of the bit depth.
-        let max = if bits >= 64 {
-            u64::MAX as f64
-        } else {
-            ((1u64 << bits) - 1) as f64
-        };
-        let signed = values.iter().any(|&v| v < 0.0);
-        if !signed {
-            for v in &mut values {
-                *v /= max;
-            }
+    if scale.is_some() || offset.is_some() {
+        let (s, o) = (scale.unwrap_or(1.0), offset.unwrap_or(0.0));
+        for v in &mut values {
+            *v = *v * s + o;
         }
+        warnings.push(format!(
+            "GDAL's band scale and offset are applied: value = raw × {} + {}",
+            short(s),
+            short(o)
+        ));
+    }
+    if !georeferenced && let Some(max) = unsigned_max {
+        // A picture, as a PNG is: value over the largest value of the sample type.
+        for v in &mut values {
+            *v /= max;
+        }
+        warnings.push(format!(
+            "a TIFF without GeoTIFF tags or a world file is read as a picture: value / {} × \
+             height_scale_m (so height_scale_m is the height of the largest value); a DEM of \
+             unsigned integers written without georeference is read so too",
+            short(max)
+        ));
     }
     Ok(DataGrid {
         columns,
         rows,
         values,
-        warning,
+        warning: (!warnings.is_empty()).then(|| warnings.join("; ")),
         cell,
     })
 }
@@ -248,10 +397,16 @@ struct GeoTags {
     transformation: Option<Vec<f64>>,
     tiepoint: bool,
     model_type: Option<u16>,
+    projected_cs: Option<u16>,
     linear_units: Option<u16>,
+    vertical_cs: Option<u16>,
     vertical_units: Option<u16>,
+    /// The horizontal CRS's citation (the part before " + " of a compound one).
     citation: String,
+    /// The vertical CRS's citation (VerticalCitationGeoKey, or the part after " + ").
+    vertical_citation: String,
     nodata: Option<String>,
+    gdal_metadata: Option<String>,
 }
 
 impl GeoTags {
@@ -263,6 +418,9 @@ impl GeoTags {
         let nodata = d
             .find_tag(Tag::GdalNodata)?
             .and_then(|v| v.into_string().ok());
+        let gdal_metadata = d
+            .find_tag(Tag::Unknown(GDAL_METADATA_TAG))?
+            .and_then(|v| v.into_string().ok());
         let dir = d
             .find_tag(Tag::GeoKeyDirectoryTag)?
             .and_then(|v| v.into_u16_vec().ok())
@@ -272,20 +430,31 @@ impl GeoTags {
             .and_then(|v| v.into_string().ok())
             .unwrap_or_default();
         let keys = geo_keys(&dir);
-        let citation = [GT_CITATION, PROJ_CITATION]
+        let full = [GT_CITATION, PROJ_CITATION]
             .iter()
             .filter_map(|&id| ascii_key(&keys, id, &ascii))
             .collect::<Vec<_>>()
             .join("; ");
+        let (citation, compound_vertical) = match full.split_once(" + ") {
+            Some((h, v)) => (h.to_string(), v.to_string()),
+            None => (full, String::new()),
+        };
+        let vertical_citation = ascii_key(&keys, VERTICAL_CITATION, &ascii)
+            .map(|v| format!("{v} {compound_vertical}"))
+            .unwrap_or(compound_vertical);
         Ok(Self {
             pixel_scale,
             transformation,
             tiepoint,
             model_type: short_key(&keys, GT_MODEL_TYPE),
+            projected_cs: short_key(&keys, PROJECTED_CS),
             linear_units: short_key(&keys, PROJ_LINEAR_UNITS),
+            vertical_cs: short_key(&keys, VERTICAL_CS),
             vertical_units: short_key(&keys, VERTICAL_UNITS),
             citation,
+            vertical_citation,
             nodata,
+            gdal_metadata,
         })
     }
 
@@ -298,6 +467,28 @@ impl GeoTags {
             && self.nodata.is_none()
     }
 
+    /// Web Mercator, by its EPSG codes or its name.
+    fn is_web_mercator(&self) -> bool {
+        self.projected_cs
+            .is_some_and(|c| c == 3857 || c == 3785 || c == 3587)
+            || self
+                .citation
+                .to_ascii_lowercase()
+                .contains("pseudo-mercator")
+    }
+
+    /// The heights' unit if it is a foot: VerticalUnitsGeoKey, else a vertical CRS in feet by
+    /// its EPSG code (NAVD88 height in US survey feet 6360, in feet 8228) or its citation.
+    fn vertical_feet(&self) -> Option<String> {
+        if let Some(u) = self.vertical_units {
+            return UNIT_FEET.contains(&u).then(|| unit_name(u));
+        }
+        if let Some(c) = self.vertical_cs.filter(|c| [6360, 8228, 6358].contains(c)) {
+            return Some(format!("feet (vertical CRS EPSG:{c})"));
+        }
+        cites_feet(&self.vertical_citation)
+            .then(|| format!("feet (\"{}\")", self.vertical_citation.trim()))
+    }
     /// The node spacing [m], if the file gives one; an error for one skidlab cannot use.
     fn cell(&self) -> Result<Option<f64>, String> {
         let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 \
@@ -353,6 +544,13 @@ impl GeoTags {
                 self.citation
             ));
         }
+        if sx < 0.0 && sy.is_finite() {
+            return Err(format!(
+                "its columns run from the east (a negative x pixel scale, {}): skidlab reads \
+                 the first column as the west edge; flip it with `gdalwarp IN.tif OUT.tif`",
+                short(sx)
+            ));
+        }
         if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
             return Err(format!(
                 "its pixel scale {} × {} is no cell size",
@@ -374,12 +572,75 @@ impl GeoTags {
     }
 }
 
+/// The keys of an ESRI ASCII grid's header.
+const ASC_KEYS: [&str; 10] = [
+    "ncols",
+    "nrows",
+    "xllcorner",
+    "xllcenter",
+    "yllcorner",
+    "yllcenter",
+    "cellsize",
+    "dx",
+    "dy",
+    "nodata_value",
+];
+
+/// The CRS of an ESRI grid's `.prj` (ESRI WKT, as GDAL writes it): a geographic one (cells in
+/// degrees) or a projected one in another unit than the metre (its last `UNIT`, the linear
+/// unit) is refused, as for a GeoTIFF.
+fn check_prj(prj: &str) -> Result<(), String> {
+    let t = prj.trim_start().to_ascii_uppercase();
+    let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 -r \
+                bilinear IN.asc OUT.tif`";
+    if t.starts_with("GEOGCS") || t.starts_with("GEOGCRS") {
+        return Err(format!(
+            "its .prj gives a geographic CRS (cells in degrees): reproject it to one in metres \
+             with {warp}"
+        ));
+    }
+    if (t.starts_with("PROJCS") || t.starts_with("PROJCRS"))
+        && let Some(i) = prj.to_ascii_uppercase().rfind("UNIT[")
+    {
+        let unit = &prj[i + 5..];
+        let mut parts = unit.splitn(2, ',');
+        let name = parts.next().unwrap_or("").trim().trim_matches('"');
+        let factor: Option<f64> = parts
+            .next()
+            .and_then(|f| f.split([']', ',']).next())
+            .and_then(|f| f.trim().parse().ok());
+        if let Some(f) = factor
+            && (f - 1.0).abs() > 1e-9
+        {
+            return Err(format!(
+                "its .prj gives the linear unit \"{name}\" ({} m), not the metre: reproject it \
+                 to a CRS in metres with {warp}",
+                short(f)
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Reads an ESRI ASCII grid (`.asc`): a header of `key value` lines (`ncols`, `nrows`,
 /// `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize` or `dx` and `dy`,
 /// optionally `nodata_value`; keys in any case), then `nrows` × `ncols` values separated by
-/// white space, the first row north. The corner is not used (see the module's note).
-pub fn read_asc(text: &str) -> Result<DataGrid, String> {
+/// white space, the first row north. The corner is not used (see the module's note). `prj`,
+/// the text of the `.prj` beside it, is checked for a CRS in metres ([`check_prj`]).
+pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
+    if let Some(p) = prj {
+        check_prj(p)?;
+    }
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // Lone-CR line ends (classic Mac OS) as CSV files may have them.
+    let text = text.replace("\r\n", "\n").replace('\r', "\n");
+    let shown = |t: &str| {
+        t.chars()
+            .take(40)
+            .collect::<String>()
+            .escape_debug()
+            .to_string()
+    };
     let mut header: Vec<(String, f64, usize)> = Vec::new();
     let mut lines = text.lines().enumerate().peekable();
     while let Some(&(n, line)) = lines.peek() {
@@ -391,36 +652,48 @@ pub fn read_asc(text: &str) -> Result<DataGrid, String> {
         if key.parse::<f64>().is_ok() || key.eq_ignore_ascii_case("nan") {
             break;
         }
+        let lower = key.to_ascii_lowercase();
+        if !ASC_KEYS.contains(&lower.as_str()) {
+            return Err(format!(
+                "line {}: `{}` is not a key of an ESRI ASCII grid's header (ncols, nrows, \
+                 xllcorner, yllcorner, cellsize, nodata_value)",
+                n + 1,
+                shown(key)
+            ));
+        }
         let value = it
             .next()
             .ok_or_else(|| format!("line {}: header key `{key}` has no value", n + 1))?;
-        let v: f64 = value
-            .parse()
-            .map_err(|_| format!("line {}: `{key} {value}`: the value is not a number", n + 1))?;
-        header.push((key.to_ascii_lowercase(), v, n + 1));
+        let v: f64 = value.parse().map_err(|_| {
+            let hint = if value.contains(',') {
+                " (a decimal comma? write 0.5, not 0,5)"
+            } else {
+                ""
+            };
+            format!(
+                "line {}: `{key} {}`: the value is not a number{hint}",
+                n + 1,
+                shown(value)
+            )
+        })?;
+        if let Some(extra) = it.next() {
+            return Err(format!(
+                "line {}: `{key}` has more than one value (`{}` after {})",
+                n + 1,
+                shown(extra),
+                shown(value)
+            ));
+        }
+        if let Some((_, _, first)) = header.iter().find(|h| h.0 == lower) {
+            return Err(format!(
+                "line {}: `{key}` is given twice (first at line {first})",
+                n + 1
+            ));
+        }
+        header.push((lower, v, n + 1));
         lines.next();
     }
     let get = |k: &str| header.iter().find(|h| h.0 == k).map(|h| (h.1, h.2));
-    for (k, _, line) in &header {
-        const KNOWN: [&str; 10] = [
-            "ncols",
-            "nrows",
-            "xllcorner",
-            "xllcenter",
-            "yllcorner",
-            "yllcenter",
-            "cellsize",
-            "dx",
-            "dy",
-            "nodata_value",
-        ];
-        if !KNOWN.contains(&k.as_str()) {
-            return Err(format!(
-                "line {line}: `{k}` is not a key of an ESRI ASCII grid's header (ncols, nrows, \
-                 xllcorner, yllcorner, cellsize, nodata_value)"
-            ));
-        }
-    }
     let count = |k: &str| -> Result<usize, String> {
         let (v, line) = get(k).ok_or_else(|| {
             format!(
@@ -518,20 +791,30 @@ pub fn read_asc(text: &str) -> Result<DataGrid, String> {
 mod tests {
     use super::*;
 
-    /// GDAL-written files (GDAL 3.10.3 through rasterio 1.4.4; `tests/fixtures/dem/make.py`).
-    fn fixture(name: &str) -> Vec<u8> {
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+    /// GDAL-written files (GDAL 3.10.3 through rasterio 1.4.4; `tests/fixtures/dem/make.py`,
+    /// and `probe/gen_*.py` for those of the probe of 2026-12-24).
+    fn path(name: &str) -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("tests/fixtures/dem")
-            .join(name);
-        std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+            .join(name)
     }
 
+    /// Read as `skidlab` reads it: by its ending, with its sidecars (.prj, .tfw).
     fn tif(name: &str) -> Result<DataGrid, String> {
-        read_tiff(fixture(name))
+        super::super::files::read_data_grid(&path(name))
     }
 
     fn asc(name: &str) -> Result<DataGrid, String> {
-        read_asc(&String::from_utf8(fixture(name)).expect("utf-8"))
+        super::super::files::read_data_grid(&path(name))
+    }
+
+    /// `scenarios/data/hillside.tif`'s heights (float32), row by row from the north.
+    fn hillside() -> Vec<f64> {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/data/hillside.tif");
+        super::super::files::read_data_grid(&p)
+            .expect("hillside")
+            .values
     }
 
     /// The fixtures' heights: z = 0.01 c + 0.02 r at column c, row r from the north, as f32.
@@ -614,7 +897,7 @@ mod tests {
         }
         let e = asc("dem_dxdy.asc").expect_err("dx, dy");
         assert!(e.contains("dx = 0.5 by dy = 1, not square"), "{e}");
-        let e = read_tiff(b"II*\0garbage".to_vec()).expect_err("garbage");
+        let e = read_tiff(b"II*\0garbage".to_vec(), None).expect_err("garbage");
         assert!(e.starts_with("not a TIFF file skidlab can read"), "{e}");
     }
 
@@ -623,14 +906,92 @@ mod tests {
     fn a_plain_tiff_is_read_as_a_picture() {
         let g = tif("plain_u16.tif").expect("plain");
         assert_eq!(g.cell, None);
+        let w = g.warning.as_deref().unwrap_or_default();
+        assert!(w.contains("read as a picture: value / 65535"), "{w}");
         assert_eq!(g.values[0], 0.0);
         assert_eq!(g.values[39], 1.0);
         assert!((g.values[20] - (20.0f64 * 65535.0 / 39.0).round() / 65535.0).abs() < 1e-15);
     }
 
+    /// The probe of 2026-12-24 (GDAL-written): a float32 nodata of −999.9, GDAL's band scale
+    /// and offset, a compound CRS with heights in US feet, a world file, Web Mercator, an
+    /// east-to-west grid, and `.prj` files in feet and degrees.
+    #[test]
+    fn gdal_metadata_and_sidecars_are_read_as_gdal_reads_them() {
+        // −999.9 is stored as the nearest f32; GDAL casts its tag so before comparing.
+        let e = tif("probe/nodata_m999_9_onpath.tif").expect_err("nodata");
+        assert!(
+            e.contains("pixel (column 59, row 31 from the north) is -999.9000244140625 (its GDAL nodata value)"),
+            "{e}"
+        );
+        // int16 centimetres with scale 0.01 (and offset 100): the heights of the hillside.
+        let hill = hillside();
+        for f in ["probe/i16_cm_scale001.tif", "probe/i16_scale001_off100.tif"] {
+            let g = tif(f).expect(f);
+            let worst = g
+                .values
+                .iter()
+                .zip(&hill)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= 0.005 + 1e-9, "{f}: {worst}");
+            let w = g.warning.as_deref().unwrap_or_default();
+            assert!(
+                w.contains("band scale and offset are applied: value = raw × 0.01"),
+                "{w}"
+            );
+        }
+        // Heights in US feet of a compound CRS: the cells are metres, the heights are said.
+        let g = tif("probe/compound_vert_ftus.tif").expect("compound");
+        assert_eq!(g.cell.map(|c| c.cell_m), Some(0.1));
+        let w = g.warning.as_deref().unwrap_or_default();
+        assert!(
+            w.contains("heights are in feet") && w.contains("0.3048"),
+            "{w}"
+        );
+        // PROFILE=BASELINE with TFW=YES (1 m cells, int16 decimetres around 3500): the cell
+        // from the world file, the decimetres as written, not divided as a picture's.
+        let g = tif("probe/baseline_i16_dm.tif").expect("world file");
+        assert_eq!(
+            g.cell.map(|c| (c.cell_m, c.from)),
+            Some((1.0, "its world file"))
+        );
+        assert!(
+            g.values
+                .iter()
+                .all(|v| v.fract() == 0.0 && (3400.0..3600.0).contains(v))
+        );
+        // A plain int16 TIFF holds heights as written, whatever their sign.
+        let g = tif("probe/plain_i16_cm_neg.tif").expect("plain signed");
+        assert!(g.values.iter().any(|&v| v < 0.0) && g.values.iter().any(|&v| v > 1.0));
+        let g = tif("probe/epsg3857.tif").expect("web mercator");
+        assert!(
+            g.warning
+                .as_deref()
+                .unwrap_or_default()
+                .contains("Web Mercator")
+        );
+        let e = tif("probe/xflip.tif").expect_err("east to west");
+        assert!(e.contains("its columns run from the east"), "{e}");
+        // An ESRI grid with GDAL's .prj: UTM metres read, feet and degrees refused.
+        assert!(asc("dem.asc").is_ok());
+        let dir = std::env::temp_dir().join(format!("skidlab-prj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp");
+        for (prj, needle) in [
+            ("gdal_feet.prj", "linear unit \"US survey foot\""),
+            ("gdal_geographic.prj", "geographic CRS"),
+        ] {
+            std::fs::copy(path("dem.asc"), dir.join("g.asc")).expect("copy");
+            std::fs::copy(path(&format!("probe/{prj}")), dir.join("g.prj")).expect("copy");
+            let e = super::super::files::read_data_grid(&dir.join("g.asc")).expect_err(prj);
+            assert!(e.contains(needle), "{prj}: {e}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn esri_headers_are_checked() {
-        let grid = |h: &str| read_asc(&format!("{h}\n1 2\n3 4\n"));
+        let grid = |h: &str| read_asc(&format!("{h}\n1 2\n3 4\n"), None);
         let ok = grid("NCOLS 2\nNROWS 2\nXLLCENTER 0\nYLLCENTER 0\nCELLSIZE 0.25").expect("ok");
         assert_eq!(ok.values, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(ok.cell.map(|c| c.cell_m), Some(0.25));
@@ -641,12 +1002,25 @@ mod tests {
         let e = grid("ncols 2.5\nnrows 2\ncellsize 1").expect_err("fraction");
         assert!(e.contains("ncols = 2.5 must be a whole number"), "{e}");
         let e = grid("ncols 2\nnrows 2\ncellsize 1\nprojection utm").expect_err("key");
-        assert!(e.contains("not a number"), "{e}");
+        assert!(e.contains("`projection` is not a key"), "{e}");
+        let e = grid("ncols 2\nnrows 2\ncellsize 0,5").expect_err("comma");
+        assert!(e.contains("a decimal comma?"), "{e}");
+        let e = grid("ncols 2 3\nnrows 2\ncellsize 1").expect_err("extra");
+        assert!(e.contains("`ncols` has more than one value"), "{e}");
+        let e = grid("ncols 2\nnrows 2\nncols 3\ncellsize 1").expect_err("twice");
+        assert!(
+            e.contains("`ncols` is given twice (first at line 1)"),
+            "{e}"
+        );
+        let e = grid("\u{1f}\u{8b}\u{8}gz 2\nnrows 2").expect_err("binary");
+        assert!(e.contains("`\\u{1f}"), "escaped: {e}");
+        let lone_cr = read_asc("ncols 2\rnrows 2\rcellsize 1\r1 2\r3 4\r", None).expect("CR");
+        assert_eq!(lone_cr.values, [1.0, 2.0, 3.0, 4.0]);
         let e = grid("ncols 2\nnrows 2\ncellsize 1\nunits 3").expect_err("key");
         assert!(e.contains("`units` is not a key"), "{e}");
         let e = grid("nrows 2\ncellsize 1").expect_err("no ncols");
         assert!(e.contains("no `ncols`"), "{e}");
-        let e = read_asc("ncols 2\nnrows 1\ncellsize 1\n1 2 3\n").expect_err("long");
+        let e = read_asc("ncols 2\nnrows 1\ncellsize 1\n1 2 3\n", None).expect_err("long");
         assert!(e.contains("more values than"), "{e}");
     }
 }

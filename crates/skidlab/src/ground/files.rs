@@ -5,9 +5,9 @@ use std::path::Path;
 
 use skidlab_core::ground::MAX_GRID_NODES;
 
-/// Largest heightfield or raster file [bytes] (64 MiB: a 2000 × 2000 16-bit PNG is at most
-/// 8 MB, its CSV about 30 MB).
-pub const MAX_DATA_BYTES: u64 = 64 * 1024 * 1024;
+/// Largest heightfield or raster file [bytes] (128 MiB: a 2000 × 2000 16-bit PNG is at most
+/// 8 MB, its CSV about 30 MB, GDAL's ESRI ASCII grid of it with 20 digits a value 102 MB).
+pub const MAX_DATA_BYTES: u64 = 128 * 1024 * 1024;
 
 /// Values of a data file, as rows seen from above (row 0 the north edge): PNG values (and a
 /// plain TIFF's integer samples) divided by the largest value of their bit depth; CSV,
@@ -57,17 +57,43 @@ impl DataGrid {
 /// Reads a data file by its ending: `.png`, `.tif`/`.tiff` (GeoTIFF or plain TIFF), `.asc`
 /// (ESRI ASCII grid), else CSV; the message says what is wrong with it.
 pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
-    let bytes = skidlab_core::io::read_input(path, MAX_DATA_BYTES).map_err(|e| e.to_string())?;
+    let bytes = skidlab_core::io::read_input(path, MAX_DATA_BYTES).map_err(|e| {
+        let m = e.to_string();
+        if m.contains("above the limit") {
+            format!(
+                "{m}: crop or resample it (a grid of at most {MAX_GRID_NODES} nodes), or write \
+                 its values with fewer digits (`gdal_translate -of AAIGrid -co \
+                 DECIMAL_PRECISION=4`) or as a GeoTIFF"
+            )
+        } else {
+            m
+        }
+    })?;
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     match ext.as_str() {
         "png" => read_png(bytes),
-        "tif" | "tiff" => super::dem::read_tiff(bytes),
-        "asc" => super::dem::read_asc(&csv_text(&bytes)?),
+        "tif" | "tiff" => {
+            let world = sidecar(path, &["tfw", "tifw", "wld"]);
+            super::dem::read_tiff(bytes, world.as_deref())
+        }
+        "asc" => super::dem::read_asc(&csv_text(&bytes)?, sidecar(path, &["prj"]).as_deref()),
         _ => read_csv(&csv_text(&bytes)?),
     }
+}
+
+/// The text of the first file beside `path` with its stem and one of the endings `exts` (in
+/// lower or upper case): a world file, a `.prj`. Unreadable or oversized sidecars count as
+/// absent (64 KiB is far more than either holds).
+fn sidecar(path: &Path, exts: &[&str]) -> Option<String> {
+    exts.iter()
+        .flat_map(|e| [e.to_string(), e.to_ascii_uppercase()])
+        .map(|e| path.with_extension(e))
+        .find(|p| p.is_file())
+        .and_then(|p| skidlab_core::io::read_input(&p, 64 * 1024).ok())
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
 }
 
 /// Reads a PNG heightfield or raster: grayscale of 1 to 16 bits, and the forms image tools
