@@ -84,6 +84,24 @@ impl MeshResolver {
                     return Ok(p);
                 }
             }
+            // The package found without the file (a mesh left out of a snapshot, a Git LFS
+            // blob not fetched) is another fix than a package not found.
+            let roots: Vec<PathBuf> = self
+                .package_paths
+                .iter()
+                .flat_map(|d| {
+                    let mut r = package_roots(d, pkg);
+                    r.extend(self.by_manifest(d, pkg));
+                    r
+                })
+                .filter(|r| r.is_dir())
+                .collect();
+            if let Some(root) = roots.first() {
+                return Err(format!(
+                    "was not found: package `{pkg}` is at {}, but it has no `{rel}`",
+                    root.display()
+                ));
+            }
             return Err(format!(
                 "was not found (package `{pkg}` searched in {})",
                 self.package_paths
@@ -454,6 +472,15 @@ mod tests {
             missing.contains("package `buried` searched in")
                 && missing.contains("robotnik_sensors-humble-devel"),
             "{missing}"
+        );
+        // The package found, the file not: said so, with the package's folder.
+        let absent = r
+            .resolve("package://robotnik_sensors/meshes/axis_p5514.stl")
+            .expect_err("no such file");
+        assert!(
+            absent.contains("package `robotnik_sensors` is at")
+                && absent.contains("but it has no `meshes/axis_p5514.stl`"),
+            "{absent}"
         );
         let _ = std::fs::remove_dir_all(&dir);
     }
