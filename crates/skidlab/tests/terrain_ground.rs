@@ -704,8 +704,45 @@ fn a_geotiff_and_an_esri_grid_of_one_dem_give_one_run() {
 }
 
 /// `scenarios/dem-hillside.toml` (a GDAL GeoTIFF, the cell from its pixel scale) runs on every
-/// plant.
+/// plant up to the hill; over it, robust on rapier stops on the unloaded front-right wheel's
+/// spin-up, as the scenario's header says.
+///
+/// Measured (20 s): planar rms error 0.0117 m (reduced 0.0116); rapier stops at 13.958 s with `wheel rim speed
+/// 100.01 m/s > 100 m/s (FR wheel spun up ...)`. The bounds: the planar rms within 2 cm, the
+/// rapier stop between 12 and 16 s and named a rim-speed stop. A change that keeps the wheel
+/// on the ground or its speed bounded (side coupling, a motor model) makes this test fail, and
+/// the scenario's header and this test are then to be rewritten with the new measurement.
 #[test]
-fn the_dem_hillside_scenario_runs_on_every_plant() {
+fn the_dem_hillside_scenario_runs_up_to_the_hill_and_stops_on_it() {
     runs_on_all_plants("scenarios/dem-hillside.toml", "5");
+    let out = tmp("hill-20");
+    let o = out.to_str().expect("utf-8");
+    let args = common::plant_args(
+        "run",
+        "scenarios/dem-hillside.toml",
+        "all",
+        "robust",
+        "20",
+        &["--out", o],
+    );
+    let (code, text) = common::skidlab(&args);
+    let m = common::read_json(&out.join("metrics.json"));
+    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(code, 1, "a run stopped early: {text}");
+    let runs = m["runs"].as_array().expect("runs");
+    let run = |plant: &str| {
+        runs.iter()
+            .find(|r| r["plant"] == plant)
+            .unwrap_or_else(|| panic!("no {plant} run: {m}"))
+    };
+    let planar = run("planar");
+    assert_eq!(planar["completed"], true, "{planar}");
+    let rms = planar["rms_error_m"].as_f64().expect("rms");
+    assert!(rms < 0.02, "planar rms {rms}");
+    let rapier = run("rapier");
+    assert_eq!(rapier["completed"], false, "{rapier}");
+    let error = rapier["error"].as_str().unwrap_or_default();
+    assert!(error.contains("wheel rim speed"), "{error}");
+    let t = rapier["t_end_s"].as_f64().unwrap_or(f64::NAN);
+    assert!((12.0..16.0).contains(&t), "stopped at {t} s: {error}");
 }
