@@ -736,10 +736,11 @@ fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos
                             *pos,
                             format!(
                                 "Gazebo gives link `{reference}` anisotropic friction (mu {m1}, \
-                                 mu2 {m2}{along}), as it models the rollers of mecanum or omni \
+                                 mu2 {m2}{along}): there the wheel slides more freely along one \
+                                 direction, as Gazebo models the rollers of mecanum or omni \
                                  wheels; skidlab's contact is isotropic Coulomb friction with \
                                  the terrain's μ in every direction, so its results are those of \
-                                 plain wheels"
+                                 plain wheels and differ from Gazebo's for this robot"
                             ),
                         ));
                     }
