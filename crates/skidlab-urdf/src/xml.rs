@@ -77,6 +77,9 @@ pub(crate) struct Scan {
     pub notes: Vec<(Pos, String)>,
 }
 
+/// A `<mu2>` at most this fraction of `<mu>` is a roller's free direction, not tyre tuning.
+const ROLLER_MU2_RATIO: f64 = 0.1;
+
 /// Words in a Gazebo `<plugin>`'s `filename` or `name` that say the base is not driven
 /// through wheel friction as a skid-steer's is.
 const HOLONOMIC_PLUGIN_WORDS: &[&str] = &[
@@ -716,7 +719,11 @@ fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos
                              plain skid-steer wheels (Coulomb friction in every direction), so \
                              its results are those of a skid-steer vehicle of this geometry, \
                              not of this robot",
-                            v.chars().take(80).collect::<String>()
+                            if v.chars().count() > 80 {
+                                format!("{}…", v.chars().take(80).collect::<String>())
+                            } else {
+                                v.clone()
+                            }
                         ),
                     ));
                 }
@@ -725,8 +732,10 @@ fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos
                 if let Some((d, reference, pos)) = &gz
                     && *d == depth
                 {
+                    // Rollers slide almost freely (mecanum set-ups write mu2 0); a mu2 of a
+                    // third of mu is friction tuning of plain tyres (the Leo rover's 3 and 1).
                     if let (Some(m1), Some(m2)) = (mu, mu2)
-                        && m2 < 0.5 * m1
+                        && m2 <= ROLLER_MU2_RATIO * m1
                     {
                         let along = fdir
                             .as_deref()
@@ -735,12 +744,11 @@ fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos
                         out.push((
                             *pos,
                             format!(
-                                "Gazebo gives link `{reference}` anisotropic friction (mu {m1}, \
-                                 mu2 {m2}{along}): there the wheel slides more freely along one \
-                                 direction, as Gazebo models the rollers of mecanum or omni \
-                                 wheels; skidlab's contact is isotropic Coulomb friction with \
-                                 the terrain's μ in every direction, so its results are those of \
-                                 plain wheels and differ from Gazebo's for this robot"
+                                "Gazebo lets link `{reference}` slide almost freely along one \
+                                 direction (mu {m1}, mu2 {m2}{along}), as it models the rollers \
+                                 of mecanum or omni wheels; skidlab's contact is isotropic \
+                                 Coulomb friction with the terrain's μ in every direction, so \
+                                 here the wheel behaves as a plain wheel, unlike in Gazebo"
                             ),
                         ));
                     }
@@ -961,15 +969,16 @@ mod tests {
             "<gazebo reference=\"w\"><mu1>1.0</mu1><mu2>0.0</mu2><fdir1>1 -1 0</fdir1></gazebo>";
         let s = scan(&robot(roller), "t").expect("scan");
         assert_eq!(s.notes.len(), 1, "{:?}", s.notes);
-        assert!(
-            s.notes[0]
-                .1
-                .contains("link `w` anisotropic friction (mu 1, mu2 0, fdir1 1 -1 0)")
-        );
-        let sdf = "<gazebo reference=\"w\"><collision><surface><friction><ode><mu>0.9</mu><mu2>0.1</mu2></ode></friction></surface></collision></gazebo>";
+        assert!(s.notes[0].1.contains(
+            "link `w` slide almost freely along one direction (mu 1, mu2 0, fdir1 1 -1 0)"
+        ));
+        let sdf = "<gazebo reference=\"w\"><collision><surface><friction><ode><mu>0.9</mu><mu2>0.05</mu2></ode></friction></surface></collision></gazebo>";
         assert_eq!(scan(&robot(sdf), "t").expect("scan").notes.len(), 1);
         let same = "<gazebo reference=\"w\"><mu1>0.8</mu1><mu2>0.8</mu2></gazebo>";
         assert!(scan(&robot(same), "t").expect("scan").notes.is_empty());
+        // The Leo rover's tyre tuning (mu 3, mu2 1 along fdir1 1 0 0) is no roller.
+        let leo = "<gazebo reference=\"w\"><mu1>3</mu1><mu2>1</mu2><fdir1>1 0 0</fdir1></gazebo>";
+        assert!(scan(&robot(leo), "t").expect("scan").notes.is_empty());
         let params = "<gazebo><plugin filename=\"libign_ros2_control-system.so\" name=\"c\"><parameters>/x/config/mecanum_drive_controller.yaml</parameters></plugin></gazebo>";
         let s = scan(&robot(params), "t").expect("scan");
         assert_eq!(s.notes.len(), 1, "{:?}", s.notes);

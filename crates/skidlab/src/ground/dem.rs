@@ -231,15 +231,24 @@ fn kind_of(image: &DecodingResult) -> DecodingResultKind {
 /// samples are divided by their largest value, as a PNG's (said in a warning).
 pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String> {
     let unreadable = |e: tiff::TiffError| {
-        let hint = match &e {
-            tiff::TiffError::UnsupportedError(_) => {
-                " (a compression, such as LERC (34887) or ZSTD, or a layout the Rust tiff \
-                 decoder does not read: rewrite it with `gdal_translate -co COMPRESS=DEFLATE \
-                 IN.tif OUT.tif`)"
-            }
-            _ => "",
+        let text = e.to_string();
+        let hint = if text.contains("RGBPalette") {
+            " (a palette image: expand it to its values, `gdal_translate -expand gray IN.tif \
+             OUT.tif`)"
+        } else if matches!(e, tiff::TiffError::UnsupportedError(_)) {
+            " (a compression, such as LERC (34887) or ZSTD, or a layout the Rust tiff \
+             decoder does not read: rewrite it with `gdal_translate -co COMPRESS=DEFLATE \
+             IN.tif OUT.tif`)"
+        } else if text.contains("fill whole buffer")
+            || text.contains("end code")
+            || text.contains("unexpected end")
+            || text.contains("UnexpectedEof")
+        {
+            " (the file ends before its image data does: truncated in a copy or a download?)"
+        } else {
+            ""
         };
-        format!("not a TIFF file skidlab can read: {e}{hint}")
+        format!("not a TIFF file skidlab can read: {text}{hint}")
     };
     let mut d = Decoder::new(std::io::Cursor::new(bytes)).map_err(unreadable)?;
     // The 4-million-node limit is checked from the header, before anything is decoded;
@@ -369,6 +378,13 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
             short(o)
         ));
     }
+    if !georeferenced && unsigned_max.is_none() && !float {
+        warnings.push(
+            "a TIFF without GeoTIFF tags or a world file holding signed integers: taken as \
+             written, in metres (if they are centimetres, `height_scale_m = 0.01`)"
+                .into(),
+        );
+    }
     if !georeferenced && let Some(max) = unsigned_max {
         // A picture, as a PNG is: value over the largest value of the sample type.
         for v in &mut values {
@@ -387,6 +403,8 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
         values,
         warning: (!warnings.is_empty()).then(|| warnings.join("; ")),
         cell,
+        file_scale: (scale.is_some() || offset.is_some())
+            .then(|| (scale.unwrap_or(1.0), offset.unwrap_or(0.0))),
     })
 }
 
@@ -649,7 +667,10 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
             lines.next();
             continue;
         };
-        if key.parse::<f64>().is_ok() || key.eq_ignore_ascii_case("nan") {
+        // The first value (also one with a decimal comma, `0,5`, whose error is the data's).
+        let numeric =
+            key.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '+' || c == '.');
+        if numeric || key.parse::<f64>().is_ok() || key.eq_ignore_ascii_case("nan") {
             break;
         }
         let lower = key.to_ascii_lowercase();
@@ -743,8 +764,13 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
         for token in line.split_whitespace() {
             let k = values.len();
             let v: f64 = token.parse().map_err(|_| {
+                let hint = if token.contains(',') {
+                    " (a decimal comma? write 0.5, not 0,5)"
+                } else {
+                    ""
+                };
                 format!(
-                    "line {}: `{}` is not a number",
+                    "line {}: `{}` is not a number{hint}",
                     n + 1,
                     token.chars().take(40).collect::<String>().escape_debug()
                 )
@@ -784,6 +810,7 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
             cell_m,
             from: "its cellsize",
         }),
+        file_scale: None,
     })
 }
 
@@ -961,9 +988,25 @@ mod tests {
                 .iter()
                 .all(|v| v.fract() == 0.0 && (3400.0..3600.0).contains(v))
         );
-        // A plain int16 TIFF holds heights as written, whatever their sign.
+        // A plain int16 TIFF holds heights as written, whatever their sign, and says so.
         let g = tif("probe/plain_i16_cm_neg.tif").expect("plain signed");
         assert!(g.values.iter().any(|&v| v < 0.0) && g.values.iter().any(|&v| v > 1.0));
+        let w = g.warning.as_deref().unwrap_or_default();
+        assert!(w.contains("signed integers: taken as written"), "{w}");
+        assert_eq!(g.file_scale, None);
+        assert_eq!(
+            tif("probe/i16_scale001_off100.tif")
+                .expect("scaled")
+                .file_scale,
+            Some((0.01, 100.0))
+        );
+        // Compressed files are named as such, whatever their ending.
+        let dir = std::env::temp_dir().join(format!("skidlab-gz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp");
+        std::fs::write(dir.join("g.asc"), [0x1f, 0x8b, 8, 0, 0, 0]).expect("write");
+        let e = super::super::files::read_data_grid(&dir.join("g.asc")).expect_err("gzip");
+        assert!(e.starts_with("a gzip-compressed file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
         let g = tif("probe/epsg3857.tif").expect("web mercator");
         assert!(
             g.warning
@@ -1014,6 +1057,11 @@ mod tests {
         );
         let e = grid("\u{1f}\u{8b}\u{8}gz 2\nnrows 2").expect_err("binary");
         assert!(e.contains("`\\u{1f}"), "escaped: {e}");
+        let e = read_asc("ncols 2\nnrows 1\ncellsize 1\n0,5 1,5\n", None).expect_err("comma");
+        assert!(
+            e.contains("line 4: `0,5` is not a number (a decimal comma?"),
+            "{e}"
+        );
         let lone_cr = read_asc("ncols 2\rnrows 2\rcellsize 1\r1 2\r3 4\r", None).expect("CR");
         assert_eq!(lone_cr.values, [1.0, 2.0, 3.0, 4.0]);
         let e = grid("ncols 2\nnrows 2\ncellsize 1\nunits 3").expect_err("key");

@@ -25,6 +25,9 @@ pub struct DataGrid {
     pub warning: Option<String>,
     /// The node spacing the file gives, if it gives one.
     pub cell: Option<FileCell>,
+    /// The (scale, offset) the file's own metadata applied to its values (GDAL's band scale
+    /// and offset), if any.
+    pub file_scale: Option<(f64, f64)>,
 }
 
 /// A node spacing written in a data file.
@@ -69,6 +72,12 @@ pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
             m
         }
     })?;
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        return Err("a gzip-compressed file: decompress it first (`gunzip -k FILE`)".into());
+    }
+    if bytes.starts_with(b"PK\x03\x04") {
+        return Err("a zip archive: extract the grid from it first (`unzip FILE`)".into());
+    }
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -207,6 +216,7 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
         values: raw.iter().map(|&v| v as f64 / scale).collect(),
         warning,
         cell: None,
+        file_scale: None,
     })
 }
 
@@ -330,6 +340,7 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
         values,
         warning: None,
         cell: None,
+        file_scale: None,
     })
 }
 

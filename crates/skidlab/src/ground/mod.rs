@@ -288,6 +288,20 @@ fn heightfield_ground(
     if let Some(w) = &data.warning {
         crate::output::warn_once(&format!("terrain.ground.file = \"{file}\": {w}"));
     }
+    // The file scaled its values already: a height_scale_m written to convert its raw units
+    // (as before the file's scale was read) would apply the conversion twice.
+    if let Some((s, _)) = data.file_scale
+        && height_scale_m != 1.0
+    {
+        crate::output::warn_once(&format!(
+            "terrain.ground.height_scale_m = {}: \"{file}\" already scales its values by {} \
+             (GDAL's band scale); both are applied, giving raw × {}. If height_scale_m was set \
+             to convert the raw units, leave it out",
+            short(height_scale_m),
+            short(s),
+            short(s * height_scale_m)
+        ));
+    }
     if data.columns < 2 || data.rows < 2 {
         return Err(bad(format!(
             "{} × {} values: a heightfield needs at least 2 × 2",
