@@ -746,3 +746,30 @@ fn the_dem_hillside_scenario_runs_up_to_the_hill_and_stops_on_it() {
     let t = rapier["t_end_s"].as_f64().unwrap_or(f64::NAN);
     assert!((12.0..16.0).contains(&t), "stopped at {t} s: {error}");
 }
+
+/// Heights in feet (a compound CRS's NAVD88 ftUS, GDAL-written) are said, unless
+/// `height_scale_m = 0.3048` converts them (the recheck of 2026-12-24: the warning stayed after
+/// the fix it names was applied).
+#[test]
+fn heights_in_feet_are_said_until_the_scale_converts_them() {
+    let file =
+        common::root().join("crates/skidlab/tests/fixtures/dem/probe/compound_vert_ftus.tif");
+    let check = |scale: &str, tag: &str| {
+        let ground = format!(
+            "[terrain.ground]\nkind = \"heightfield\"\nfile = {:?}\n{scale}",
+            file.display().to_string()
+        );
+        let sc = variant("scenarios/rough-grass-circle.toml", &ground, tag);
+        let (code, text) = common::skidlab(&["check", sc.to_str().expect("utf-8")]);
+        let _ = std::fs::remove_file(&sc);
+        assert_eq!(code, 0, "{text}");
+        text
+    };
+    let plain = check("", "feet-plain");
+    assert!(
+        plain.contains("its heights are in feet (vertical CRS EPSG:6360)"),
+        "{plain}"
+    );
+    let converted = check("height_scale_m = 0.3048\n", "feet-converted");
+    assert!(!converted.contains("heights are in feet"), "{converted}");
+}

@@ -32,8 +32,6 @@ const MODEL_GEOGRAPHIC: u16 = 2;
 const UNIT_METRE: u16 = 9001;
 /// EPSG's unit codes of the foot: international, US survey, Clarke's, Indian, British.
 const UNIT_FEET: [u16; 5] = [9002, 9003, 9005, 9080, 9070];
-/// The metre in US survey feet' and feet' stead: 1 ft = 0.3048 m.
-const FOOT_M: f64 = 0.3048;
 
 /// The pixel (column, row) of value `k`, counted from 1 from the north-west, as image tools
 /// show it.
@@ -300,11 +298,10 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
         ),
         (None, None) => (None, !geo.is_plain()),
     };
-    if let Some(w) = geo.vertical_feet() {
-        warnings.push(format!(
-            "its heights are in {w} and are taken as written (height_scale_m = {FOOT_M} reads \
-             feet as metres)"
-        ));
+    // Heights in feet are said by the heightfield's resolver, which knows whether
+    // height_scale_m converts them (`DataGrid::heights_in_feet`).
+    let heights_in_feet = geo.vertical_feet();
+    if heights_in_feet.is_some() {
     } else if let Some(v) = geo.vertical_units.filter(|&v| v != UNIT_METRE) {
         warnings.push(format!(
             "its heights are in {} and are taken as written",
@@ -405,6 +402,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
         cell,
         file_scale: (scale.is_some() || offset.is_some())
             .then(|| (scale.unwrap_or(1.0), offset.unwrap_or(0.0))),
+        heights_in_feet,
     })
 }
 
@@ -811,6 +809,7 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
             from: "its cellsize",
         }),
         file_scale: None,
+        heights_in_feet: None,
     })
 }
 
@@ -971,10 +970,9 @@ mod tests {
         // Heights in US feet of a compound CRS: the cells are metres, the heights are said.
         let g = tif("probe/compound_vert_ftus.tif").expect("compound");
         assert_eq!(g.cell.map(|c| c.cell_m), Some(0.1));
-        let w = g.warning.as_deref().unwrap_or_default();
-        assert!(
-            w.contains("heights are in feet") && w.contains("0.3048"),
-            "{w}"
+        assert_eq!(
+            g.heights_in_feet.as_deref(),
+            Some("feet (vertical CRS EPSG:6360)")
         );
         // PROFILE=BASELINE with TFW=YES (1 m cells, int16 decimetres around 3500): the cell
         // from the world file, the decimetres as written, not divided as a picture's.

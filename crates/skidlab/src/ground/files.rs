@@ -28,6 +28,9 @@ pub struct DataGrid {
     /// The (scale, offset) the file's own metadata applied to its values (GDAL's band scale
     /// and offset), if any.
     pub file_scale: Option<(f64, f64)>,
+    /// The unit of the heights when the file says they are in feet (`feet (vertical CRS
+    /// EPSG:6360)`).
+    pub heights_in_feet: Option<String>,
 }
 
 /// A node spacing written in a data file.
@@ -217,6 +220,7 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
         warning,
         cell: None,
         file_scale: None,
+        heights_in_feet: None,
     })
 }
 
@@ -341,6 +345,7 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
         warning: None,
         cell: None,
         file_scale: None,
+        heights_in_feet: None,
     })
 }
 

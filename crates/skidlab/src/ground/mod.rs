@@ -10,6 +10,9 @@ pub mod files;
 
 pub use files::{DataGrid, FileCell, MAX_DATA_BYTES, read_data_grid};
 
+/// The foot [m].
+const FOOT_M: f64 = 0.3048;
+
 use skidlab_core::ground::RasterLayer;
 use skidlab_core::ground::rough_grid;
 use skidlab_core::num::short;
@@ -287,6 +290,17 @@ fn heightfield_ground(
     let data = read_data_grid(&path).map_err(bad)?;
     if let Some(w) = &data.warning {
         crate::output::warn_once(&format!("terrain.ground.file = \"{file}\": {w}"));
+    }
+    // Heights in feet: said, unless height_scale_m converts them (1 ft = 0.3048 m).
+    if let Some(unit) = &data.heights_in_feet
+        && (height_scale_m - FOOT_M).abs() > 1e-9
+    {
+        crate::output::warn_once(&format!(
+            "terrain.ground.file = \"{file}\": its heights are in {unit} and are taken as \
+             written, times height_scale_m = {} (height_scale_m = {FOOT_M} reads feet as \
+             metres)",
+            short(height_scale_m)
+        ));
     }
     // The file scaled its values already: a height_scale_m written to convert its raw units
     // (as before the file's scale was read) would apply the conversion twice.
