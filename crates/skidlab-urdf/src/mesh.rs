@@ -68,35 +68,32 @@ impl MeshResolver {
                      --package-path nor ROS_PACKAGE_PATH is set)"
                 ));
             }
+            // The first folder of the package found, for the message when the file is not
+            // in it (a mesh left out of a snapshot, a Git LFS blob not fetched).
+            let mut package_root: Option<PathBuf> = None;
             for dir in &self.package_paths {
                 // Folder names first (the rule before package.xml was read), then manifests.
                 let by_name = package_roots(dir, pkg);
                 if let Some(p) = by_name.iter().map(|r| r.join(rel)).find(|p| p.is_file()) {
                     return Ok(p);
                 }
-                let found = self
+                let by_manifest: Vec<PathBuf> = self
                     .by_manifest(dir, pkg)
                     .into_iter()
                     .filter(|r| !by_name.contains(r))
+                    .collect();
+                if let Some(p) = by_manifest
+                    .iter()
                     .map(|r| r.join(rel))
-                    .find(|p| p.is_file());
-                if let Some(p) = found {
+                    .find(|p| p.is_file())
+                {
                     return Ok(p);
                 }
+                if package_root.is_none() {
+                    package_root = by_name.into_iter().chain(by_manifest).find(|r| r.is_dir());
+                }
             }
-            // The package found without the file (a mesh left out of a snapshot, a Git LFS
-            // blob not fetched) is another fix than a package not found.
-            let roots: Vec<PathBuf> = self
-                .package_paths
-                .iter()
-                .flat_map(|d| {
-                    let mut r = package_roots(d, pkg);
-                    r.extend(self.by_manifest(d, pkg));
-                    r
-                })
-                .filter(|r| r.is_dir())
-                .collect();
-            if let Some(root) = roots.first() {
+            if let Some(root) = package_root {
                 return Err(format!(
                     "was not found: package `{pkg}` is at {}, but it has no `{rel}`",
                     root.display()
@@ -154,47 +151,39 @@ impl MeshResolver {
         let is_dae = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("dae"));
-        if is_dae {
+        // Unscaled vertices: COLLADA as its scene places it (`dae.rs`), STL and OBJ through
+        // mesh-loader.
+        let raw: Vec<[f64; 3]> = if is_dae {
             let text = match skidlab_core::io::utf16_with_bom(&bytes) {
                 Some(t) => t.map_err(|e| found(format!("at {}: {e}", path.display())))?,
                 None => String::from_utf8_lossy(&bytes).into_owned(),
             };
-            let placed = crate::dae::vertices(text.trim_start_matches('\u{feff}'))
-                .map_err(|e| found(format!("could not be read from {}: {e}", path.display())))?;
-            let v: Vertices = placed
-                .into_iter()
-                .map(|p| [p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]])
-                .filter(|p| p.iter().all(|c| c.is_finite()))
-                .collect();
-            if v.is_empty() {
-                return Err(found(format!("at {} has no vertices", path.display())));
-            }
-            return Ok(v);
-        }
-        let scene = mesh_loader::Loader::default()
-            .load_from_slice(&bytes, &path)
-            .map_err(|e| {
-                found(if e.kind() == std::io::ErrorKind::Unsupported {
-                    // mesh-loader's own message prints a `{path:?}` placeholder as it is.
-                    format!(
-                        "at {} is of a type that is not read (STL, COLLADA .dae and OBJ are)",
-                        path.display()
-                    )
-                } else {
-                    format!("could not be read from {}: {e}", path.display())
-                })
-            })?;
-        let v: Vertices = scene
-            .meshes
-            .iter()
-            .flat_map(|m| m.vertices.iter())
-            .map(|p| {
-                [
-                    f64::from(p[0]) * scale[0],
-                    f64::from(p[1]) * scale[1],
-                    f64::from(p[2]) * scale[2],
-                ]
-            })
+            crate::dae::vertices(text.trim_start_matches('\u{feff}'))
+                .map_err(|e| found(format!("could not be read from {}: {e}", path.display())))?
+        } else {
+            let scene = mesh_loader::Loader::default()
+                .load_from_slice(&bytes, &path)
+                .map_err(|e| {
+                    found(if e.kind() == std::io::ErrorKind::Unsupported {
+                        // mesh-loader's own message prints a `{path:?}` placeholder as it is.
+                        format!(
+                            "at {} is of a type that is not read (STL, COLLADA .dae and OBJ are)",
+                            path.display()
+                        )
+                    } else {
+                        format!("could not be read from {}: {e}", path.display())
+                    })
+                })?;
+            scene
+                .meshes
+                .iter()
+                .flat_map(|m| m.vertices.iter())
+                .map(|p| p.map(f64::from))
+                .collect()
+        };
+        let v: Vertices = raw
+            .into_iter()
+            .map(|p| [p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]])
             .filter(|p| p.iter().all(|c| c.is_finite()))
             .collect();
         if v.is_empty() {

@@ -294,6 +294,86 @@ struct Scanner<'a> {
     /// The `type` of the joint being read.
     joint_type: Option<String>,
     saw_robot: bool,
+    /// The `<gazebo>` element of the robot being read, if one is open.
+    gazebo: Option<GazeboText>,
+    /// What the robot's `<gazebo>` elements said, in document order.
+    gazebo_notes: Vec<(Pos, GazeboNote)>,
+}
+
+/// An open `<gazebo>` element under `<robot>`: its depth, `reference` and place, and the
+/// friction it gives (`<mu>`/`<mu1>`, `<mu2>`, `<fdir1>`, in the old or the SDF form).
+#[derive(Debug)]
+struct GazeboText {
+    depth: usize,
+    reference: String,
+    pos: Pos,
+    mu: Option<f64>,
+    mu2: Option<f64>,
+    fdir: Option<String>,
+}
+
+/// A note from a `<gazebo>` element.
+#[derive(Debug)]
+enum GazeboNote {
+    /// Friction much lower along one direction: a roller's (probe: the ROSbot's `<mu>1</mu>
+    /// <mu2>0</mu2><fdir1>1 -1 0</fdir1>`).
+    Friction(String),
+    /// A holonomic word in a plugin's parameters (`mecanum_drive_controller.yaml`).
+    Holonomic(String),
+}
+
+impl GazeboText {
+    /// The text of element `element` inside it.
+    fn text(&mut self, element: &str, v: &str, notes: &mut Vec<(Pos, GazeboNote)>) {
+        match element {
+            "mu" | "mu1" => self.mu = v.parse().ok(),
+            "mu2" => self.mu2 = v.parse().ok(),
+            "fdir1" => self.fdir = Some(v.to_owned()),
+            _ => {}
+        }
+        let lower = v.to_ascii_lowercase();
+        if let Some(w) = HOLONOMIC_PLUGIN_WORDS.iter().find(|w| lower.contains(*w)) {
+            let shown = if v.chars().count() > 80 {
+                format!("{}…", v.chars().take(80).collect::<String>())
+            } else {
+                v.to_owned()
+            };
+            notes.push((
+                self.pos,
+                GazeboNote::Holonomic(format!(
+                    "a <gazebo> element names `{shown}` (\"{w}\"): the base is driven as a \
+                     mecanum or omnidirectional one; skidlab simulates its wheels as plain \
+                     skid-steer wheels (Coulomb friction in every direction), so its results \
+                     are those of a skid-steer vehicle of this geometry, not of this robot"
+                )),
+            ));
+        }
+    }
+
+    /// The note of the element's friction, when it closes: rollers slide almost freely
+    /// (mecanum set-ups write mu2 0); a mu2 of a third of mu is friction tuning of plain tyres
+    /// (the Leo rover's 3 and 1).
+    fn friction_note(&self) -> Option<(Pos, GazeboNote)> {
+        let (m1, m2) = (self.mu?, self.mu2?);
+        if m2 > ROLLER_MU2_RATIO * m1 {
+            return None;
+        }
+        let along = self
+            .fdir
+            .as_deref()
+            .map(|f| format!(", fdir1 {f}"))
+            .unwrap_or_default();
+        Some((
+            self.pos,
+            GazeboNote::Friction(format!(
+                "Gazebo lets link `{}` slide almost freely along one direction (mu {m1}, mu2 \
+                 {m2}{along}), as it models the rollers of mecanum or omni wheels; skidlab's \
+                 contact is isotropic Coulomb friction with the terrain's μ in every \
+                 direction, so here the wheel behaves as a plain wheel, unlike in Gazebo",
+                self.reference
+            )),
+        ))
+    }
 }
 
 impl Scanner<'_> {
@@ -435,6 +515,16 @@ impl Scanner<'_> {
                 }
             }
         }
+        if !is_empty && !dropped && name == "gazebo" && parent_name == "robot" {
+            self.gazebo = Some(GazeboText {
+                depth: self.stack.len() + 1,
+                reference: attr(e, "reference").ok().flatten().unwrap_or_default(),
+                pos,
+                mu: None,
+                mu2: None,
+                fdir: None,
+            });
+        }
         if !is_empty {
             self.stack.push(Frame {
                 name,
@@ -545,9 +635,16 @@ impl Scanner<'_> {
     /// A closing element ending at byte `end`.
     fn close(&mut self, e: &BytesEnd<'_>, end: usize) -> Result<(), UrdfError> {
         let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+        let depth = self.stack.len();
         let Some(frame) = self.stack.pop() else {
             return Ok(());
         };
+        if self.gazebo.as_ref().is_some_and(|g| g.depth == depth)
+            && let Some(g) = self.gazebo.take()
+            && let Some(note) = g.friction_note()
+        {
+            self.gazebo_notes.push(note);
+        }
         let parent_dropped = self.stack.last().is_some_and(|p| p.dropped);
         if frame.dropped && !parent_dropped {
             self.blank.push((frame.start, end));
@@ -585,6 +682,8 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
         current_top: None,
         joint_type: None,
         saw_robot: false,
+        gazebo: None,
+        gazebo_notes: Vec::new(),
     };
     // Text inside a URDF element, as one run: quick-xml splits `--&gt;` into a text, an entity
     // reference and a text event (byte range in `text`, and the element it is in).
@@ -610,6 +709,11 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
             Event::Text(_) | Event::GeneralRef(_) | Event::CData(_)
         );
         if is_text {
+            if let (Event::Text(t), Some(g), Some(top)) = (&event, &mut sc.gazebo, sc.stack.last())
+            {
+                let v = String::from_utf8_lossy(t);
+                g.text(&top.name, v.trim(), &mut sc.gazebo_notes);
+            }
             if let Some(top) = sc.stack.last()
                 && top.urdf
                 && !top.dropped
@@ -655,113 +759,21 @@ pub(crate) fn scan(text: &str, path: &str) -> Result<Scan, UrdfError> {
     }
     let mut out = sc.out;
     out.cleaned = blanked(text, sc.blank);
-    let said_holonomic = !out.notes.is_empty();
-    out.notes.extend(gazebo_notes(text, &lines, said_holonomic));
-    Ok(out)
-}
-
-/// What the first `<robot>`'s `<gazebo>` elements say about its wheels beyond plugin names:
-/// friction much lower along one direction (`<mu2>` below half of `<mu>`/`<mu1>`, with
-/// `<fdir1>`), which is how Gazebo models the rollers of mecanum and omni wheels (probe:
-/// the ROSbot's `<mu>1</mu><mu2>0</mu2><fdir1>1 -1 0</fdir1>`); and, unless a plugin was
-/// already named, a holonomic word in a plugin's parameters (`mecanum_drive_controller.yaml`).
-/// The document is well-formed here (the main pass read it).
-fn gazebo_notes(text: &str, lines: &Lines<'_>, said_holonomic: bool) -> Vec<(Pos, String)> {
-    let mut out = Vec::new();
-    let mut reader = quick_xml::Reader::from_str(text);
-    let mut depth = 0usize;
-    let mut roots = 0usize;
-    // The open <gazebo> (depth, reference, position), and the element whose text is read.
-    let mut gz: Option<(usize, String, Pos)> = None;
-    let mut current = String::new();
-    let (mut mu, mut mu2, mut fdir): (Option<f64>, Option<f64>, Option<String>) =
-        (None, None, None);
-    let mut holonomic_said = said_holonomic;
-    loop {
-        let start = reader.buffer_position();
-        let Ok(event) = reader.read_event() else {
-            break;
-        };
-        match event {
-            Event::Start(e) => {
-                depth += 1;
-                let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
-                if depth == 1 {
-                    roots += 1;
-                }
-                if roots == 1 && depth == 2 && name == "gazebo" {
-                    let reference = attr(&e, "reference").ok().flatten().unwrap_or_default();
-                    gz = Some((depth, reference, lines.pos(start)));
-                    (mu, mu2, fdir) = (None, None, None);
-                }
-                current = name;
+    // After the plugin names' notes, in document order: the friction notes, and the first
+    // holonomic word of a plugin's parameters unless a plugin's name already said one.
+    let said_by_name = !out.notes.is_empty();
+    let mut said_by_text = false;
+    for (pos, note) in sc.gazebo_notes {
+        match note {
+            GazeboNote::Friction(m) => out.notes.push((pos, m)),
+            GazeboNote::Holonomic(m) if !said_by_name && !said_by_text => {
+                said_by_text = true;
+                out.notes.push((pos, m));
             }
-            Event::Empty(_) => {}
-            Event::Text(t) if gz.is_some() => {
-                let v = String::from_utf8_lossy(&t).trim().to_string();
-                match current.as_str() {
-                    "mu" | "mu1" => mu = v.parse().ok(),
-                    "mu2" => mu2 = v.parse().ok(),
-                    "fdir1" => fdir = Some(v.clone()),
-                    _ => {}
-                }
-                let lower = v.to_ascii_lowercase();
-                if !holonomic_said
-                    && let Some(w) = HOLONOMIC_PLUGIN_WORDS.iter().find(|w| lower.contains(*w))
-                    && let Some((_, _, pos)) = &gz
-                {
-                    holonomic_said = true;
-                    out.push((
-                        *pos,
-                        format!(
-                            "a <gazebo> element names `{}` (\"{w}\"): the base is driven as a \
-                             mecanum or omnidirectional one; skidlab simulates its wheels as \
-                             plain skid-steer wheels (Coulomb friction in every direction), so \
-                             its results are those of a skid-steer vehicle of this geometry, \
-                             not of this robot",
-                            if v.chars().count() > 80 {
-                                format!("{}…", v.chars().take(80).collect::<String>())
-                            } else {
-                                v.clone()
-                            }
-                        ),
-                    ));
-                }
-            }
-            Event::End(_) => {
-                if let Some((d, reference, pos)) = &gz
-                    && *d == depth
-                {
-                    // Rollers slide almost freely (mecanum set-ups write mu2 0); a mu2 of a
-                    // third of mu is friction tuning of plain tyres (the Leo rover's 3 and 1).
-                    if let (Some(m1), Some(m2)) = (mu, mu2)
-                        && m2 <= ROLLER_MU2_RATIO * m1
-                    {
-                        let along = fdir
-                            .as_deref()
-                            .map(|f| format!(", fdir1 {f}"))
-                            .unwrap_or_default();
-                        out.push((
-                            *pos,
-                            format!(
-                                "Gazebo lets link `{reference}` slide almost freely along one \
-                                 direction (mu {m1}, mu2 {m2}{along}), as it models the rollers \
-                                 of mecanum or omni wheels; skidlab's contact is isotropic \
-                                 Coulomb friction with the terrain's μ in every direction, so \
-                                 here the wheel behaves as a plain wheel, unlike in Gazebo"
-                            ),
-                        ));
-                    }
-                    gz = None;
-                }
-                depth = depth.saturating_sub(1);
-                current.clear();
-            }
-            Event::Eof => break,
-            _ => {}
+            GazeboNote::Holonomic(_) => {}
         }
     }
-    out
+    Ok(out)
 }
 
 /// A reader offset as a byte index.
