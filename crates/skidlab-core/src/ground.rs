@@ -621,23 +621,27 @@ impl FrictionRaster {
         path: String,
     ) -> Result<Self, RasterError> {
         let mu_max = MAX_RASTER_MU;
-        let on_mu = |e: GroundError| RasterError {
+        // The μ layer's errors (the raster's geometry too: the μ file sets it) and the f_r
+        // layer's.
+        let on_mu = |error| RasterError {
             layer: RasterLayer::Mu,
-            error: e,
+            error,
         };
-        let on_f_r = |e: GroundError| RasterError {
-            layer: RasterLayer::FR,
-            error: e,
+        let mu_err = |m: String| Err(on_mu(GroundError(m)));
+        let f_r_err = |m: String| {
+            Err(RasterError {
+                layer: RasterLayer::FR,
+                error: GroundError(m),
+            })
         };
         check_cell_and_origin(cell_m, &origin_m).map_err(on_mu)?;
         if nx == 0 || ny == 0 || nx.saturating_mul(ny) > MAX_GRID_NODES {
-            return err(format!(
+            return mu_err(format!(
                 "{nx} × {ny} cells: need at least one and at most {MAX_GRID_NODES}"
-            ))
-            .map_err(on_mu);
+            ));
         }
         if mu.len() != nx * ny {
-            return err(format!("{} values of mu for {nx} × {ny} cells", mu.len())).map_err(on_mu);
+            return mu_err(format!("{} values of mu for {nx} × {ny} cells", mu.len()));
         }
         if let Some((m, i, j)) =
             first_refused(&mu, nx, |m| m.is_finite() && (0.0..=mu_max).contains(&m))
@@ -648,41 +652,37 @@ impl FrictionRaster {
             } else {
                 ""
             };
-            return err(format!(
+            return mu_err(format!(
                 "mu = {} at cell {} must be a friction coefficient in [0, {}]{hint}",
                 crate::num::short(m),
                 grid_place(i, j, ny),
                 crate::num::short(mu_max)
-            ))
-            .map_err(on_mu);
+            ));
         }
         if let Some(f) = &f_r {
             if f.len() != nx * ny {
-                return err(format!(
+                return f_r_err(format!(
                     "{} values of f_r for {nx} × {ny} cells of mu",
                     f.len()
-                ))
-                .map_err(on_f_r);
+                ));
             }
             if let Some((v, i, j)) = first_refused(f, nx, |v| v.is_finite() && v >= 0.0) {
-                return err(format!(
+                return f_r_err(format!(
                     "f_r = {} at cell {} must be a finite number >= 0",
                     crate::num::short(v),
                     grid_place(i, j, ny)
-                ))
-                .map_err(on_f_r);
+                ));
             }
             let f_max = crate::terrain::MAX_F_R;
             if let Some((v, i, j)) = first_refused(f, nx, |v| v <= f_max) {
-                return err(format!(
+                return f_r_err(format!(
                     "f_r = {} at cell {} is above {}: a rolling resistance larger than \
                      the wheel's load (real grounds are below about 0.3; is it a percentage? \
                      `f_r_scale = 0.01` reads it as one)",
                     crate::num::short(v),
                     grid_place(i, j, ny),
                     crate::num::short(f_max)
-                ))
-                .map_err(on_f_r);
+                ));
             }
         }
         Ok(Self {

@@ -284,11 +284,14 @@ const DATA_FILE_KINDS: &str = "a .png, .csv, .tif (GeoTIFF) or .asc (ESRI ASCII 
 /// True if a data file of this name carries no cell size of its own (`.png`, `.csv`), so
 /// that the scenario must give `cell_m`.
 pub fn data_file_needs_cell(file: &str) -> bool {
-    let ext = Path::new(file)
-        .extension()
+    matches!(data_file_ext(Path::new(file)).as_str(), "png" | "csv")
+}
+
+/// A data file's ending, in lower case (`""` without one): what its reader is chosen by.
+pub fn data_file_ext(path: &Path) -> String {
+    path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    ext == "png" || ext == "csv"
+        .unwrap_or_default()
 }
 
 fn default_ground_seed() -> u64 {
@@ -1445,11 +1448,12 @@ impl Scenario {
                 ),
             ));
         }
-        for (f, v) in [
-            ("cell_m", fm.cell_m.unwrap_or(1.0)),
-            ("mu_scale", fm.mu_scale),
-            ("f_r_scale", fm.f_r_scale),
-        ] {
+        // cell_m when given (without it, the file's: checked where the file is read).
+        let given_cell = fm.cell_m.map(|c| ("cell_m", c));
+        for (f, v) in given_cell
+            .into_iter()
+            .chain([("mu_scale", fm.mu_scale), ("f_r_scale", fm.f_r_scale)])
+        {
             let ok = v.is_finite() && if f == "cell_m" { v > 0.0 } else { v >= 0.0 };
             if !ok {
                 let want = if f == "cell_m" { "> 0" } else { ">= 0" };
@@ -1479,10 +1483,7 @@ impl Scenario {
     /// [`DATA_FILE_EXTENSIONS`].
     fn check_input_file(&self, d: &mut Vec<Diagnostic>, key: &[&str], name: &str, file: &str) {
         let p = self.data_path(file);
-        let ext = p
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
+        let ext = data_file_ext(&p);
         if file.trim().is_empty() {
             d.push(self.diag_at(key, format!("{name} is empty: expected {DATA_FILE_KINDS}")));
         } else if !DATA_FILE_EXTENSIONS.contains(&ext.as_str()) {

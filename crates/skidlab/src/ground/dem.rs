@@ -8,10 +8,10 @@
 //! largest value of its bit depth). Missing cells (the file's nodata value, NaN, or a marker
 //! GIS tools write) are refused at their place: the ground has no holes.
 
-use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::decoder::{Decoder, DecodingResult};
 use tiff::tags::Tag;
 
-use super::files::{DataGrid, FileCell, is_nodata_marker};
+use super::files::{DataGrid, FileCell, is_nodata_marker, shown};
 use skidlab_core::ground::MAX_GRID_NODES;
 use skidlab_core::num::short;
 
@@ -40,6 +40,24 @@ fn pixel(k: usize, columns: usize) -> String {
         "(column {}, row {} from the north)",
         k % columns + 1,
         k / columns + 1
+    )
+}
+
+/// The end of a message about cells of `a` × `b` that are not square, with the GDAL command
+/// that resamples file `input` (`IN.tif`, `IN.asc`) to square cells of the smaller side.
+fn not_square(a: f64, b: f64, input: &str) -> String {
+    let side = short(a.min(b));
+    format!(
+        "not square: skidlab's grids have square cells; resample it, e.g. `gdalwarp -tr {side} \
+         {side} -r bilinear {input} OUT.tif`"
+    )
+}
+
+/// The GDAL command that reprojects file `input` to a CRS in metres.
+fn warp_to_metres(input: &str) -> String {
+    format!(
+        "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 -r bilinear \
+         {input} OUT.tif`"
     )
 }
 
@@ -135,12 +153,10 @@ pub fn world_file_cell(text: &str) -> Result<f64, String> {
     }
     if (sx + sy).abs() > 1e-9 * sx {
         return Err(format!(
-            "its cells are {} × {} m (world file), not square: resample it, e.g. `gdalwarp \
-             -tr {} {} -r bilinear IN.tif OUT.tif`",
+            "its cells are {} × {} m (world file), {}",
             short(sx),
             short(-sy),
-            short(sx.min(-sy)),
-            short(sx.min(-sy))
+            not_square(sx, -sy, "IN.tif")
         ));
     }
     Ok(sx)
@@ -148,8 +164,8 @@ pub fn world_file_cell(text: &str) -> Result<f64, String> {
 
 /// The scale and offset of band 1 in GDAL's metadata (`GDAL_METADATA`, tag 42112:
 /// `<Item name="SCALE" sample="0" role="scale">0.01</Item>`), which GDAL applies as
-/// raw × scale + offset.
-fn gdal_scale_offset(xml: &str) -> (Option<f64>, Option<f64>) {
+/// raw × scale + offset; `None` when it gives neither (a missing one is 1, or 0).
+fn gdal_scale_offset(xml: &str) -> Option<(f64, f64)> {
     let item = |role: &str| -> Option<f64> {
         xml.split("<Item").skip(1).find_map(|it| {
             let head = it.split('>').next()?;
@@ -159,32 +175,52 @@ fn gdal_scale_offset(xml: &str) -> (Option<f64>, Option<f64>) {
                 .flatten()
         })
     };
-    (item("scale"), item("offset"))
+    match (item("scale"), item("offset")) {
+        (None, None) => None,
+        (scale, offset) => Some((scale.unwrap_or(1.0), offset.unwrap_or(0.0))),
+    }
 }
 
-/// The values of a decoded image as f64, whether its samples are floats, and the largest value
-/// of its unsigned integer samples (None for signed integers and floats).
-fn decoded(image: DecodingResult) -> (Vec<f64>, bool, Option<f64>) {
+/// The kind of sample a TIFF holds: for the nodata comparison, and whether it is a float.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SampleKind {
+    F16,
+    F32,
+    F64,
+    Int,
+}
+
+/// The values of a decoded image as f64, the kind of its samples, and the largest value of
+/// its unsigned integer samples (None for signed integers and floats).
+fn decoded(image: DecodingResult) -> (Vec<f64>, SampleKind, Option<f64>) {
+    use SampleKind::Int;
+    let ints = |v: Vec<f64>, max: Option<f64>| (v, Int, max);
     match image {
-        DecodingResult::U8(v) => (v.into_iter().map(f64::from).collect(), false, Some(255.0)),
-        DecodingResult::U16(v) => (v.into_iter().map(f64::from).collect(), false, Some(65535.0)),
-        DecodingResult::U32(v) => (
+        DecodingResult::U8(v) => ints(v.into_iter().map(f64::from).collect(), Some(255.0)),
+        DecodingResult::U16(v) => ints(v.into_iter().map(f64::from).collect(), Some(65535.0)),
+        DecodingResult::U32(v) => ints(
             v.into_iter().map(f64::from).collect(),
-            false,
             Some(f64::from(u32::MAX)),
         ),
-        DecodingResult::U64(v) => (
+        DecodingResult::U64(v) => ints(
             v.into_iter().map(|x| x as f64).collect(),
-            false,
             Some(u64::MAX as f64),
         ),
-        DecodingResult::I8(v) => (v.into_iter().map(f64::from).collect(), false, None),
-        DecodingResult::I16(v) => (v.into_iter().map(f64::from).collect(), false, None),
-        DecodingResult::I32(v) => (v.into_iter().map(f64::from).collect(), false, None),
-        DecodingResult::I64(v) => (v.into_iter().map(|x| x as f64).collect(), false, None),
-        DecodingResult::F16(v) => (v.into_iter().map(|x| x.to_f64()).collect(), true, None),
-        DecodingResult::F32(v) => (v.into_iter().map(f64::from).collect(), true, None),
-        DecodingResult::F64(v) => (v, true, None),
+        DecodingResult::I8(v) => ints(v.into_iter().map(f64::from).collect(), None),
+        DecodingResult::I16(v) => ints(v.into_iter().map(f64::from).collect(), None),
+        DecodingResult::I32(v) => ints(v.into_iter().map(f64::from).collect(), None),
+        DecodingResult::I64(v) => ints(v.into_iter().map(|x| x as f64).collect(), None),
+        DecodingResult::F16(v) => (
+            v.into_iter().map(|x| x.to_f64()).collect(),
+            SampleKind::F16,
+            None,
+        ),
+        DecodingResult::F32(v) => (
+            v.into_iter().map(f64::from).collect(),
+            SampleKind::F32,
+            None,
+        ),
+        DecodingResult::F64(v) => (v, SampleKind::F64, None),
     }
 }
 
@@ -192,30 +228,12 @@ fn decoded(image: DecodingResult) -> (Vec<f64>, bool, Option<f64>) {
 /// compares after casting to the band's type (a float32 band's −999.9 is the f32 nearest the
 /// decimal, a float16 band's within half a unit of its 11-bit mantissa, an integer band's
 /// nodata is rounded).
-fn is_nodata(v: f64, nodata: f64, kind: DecodingResultKind) -> bool {
+fn is_nodata(v: f64, nodata: f64, kind: SampleKind) -> bool {
     match kind {
-        DecodingResultKind::F16 => (v - nodata).abs() <= nodata.abs() * 2f64.powi(-11),
-        DecodingResultKind::F32 => v == nodata as f32 as f64,
-        DecodingResultKind::F64 => v == nodata,
-        DecodingResultKind::Int => v == nodata.round(),
-    }
-}
-
-/// The kind of sample a TIFF holds, for the nodata comparison.
-#[derive(Debug, Clone, Copy)]
-enum DecodingResultKind {
-    F16,
-    F32,
-    F64,
-    Int,
-}
-
-fn kind_of(image: &DecodingResult) -> DecodingResultKind {
-    match image {
-        DecodingResult::F16(_) => DecodingResultKind::F16,
-        DecodingResult::F32(_) => DecodingResultKind::F32,
-        DecodingResult::F64(_) => DecodingResultKind::F64,
-        _ => DecodingResultKind::Int,
+        SampleKind::F16 => (v - nodata).abs() <= nodata.abs() * 2f64.powi(-11),
+        SampleKind::F32 => v == nodata as f32 as f64,
+        SampleKind::F64 => v == nodata,
+        SampleKind::Int => v == nodata.round(),
     }
 }
 
@@ -250,7 +268,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
     };
     let mut d = Decoder::new(std::io::Cursor::new(bytes)).map_err(unreadable)?;
     // The 4-million-node limit is checked from the header, before anything is decoded;
-    // 4 million f64 are 32 MB, inside the decoder's default 256 MiB.
+    // 4 million f64 are 32 MB, inside the decoder's default limit of 256 MiB.
     let (w, h) = d.dimensions().map_err(unreadable)?;
     let (columns, rows) = (w as usize, h as usize);
     if columns.saturating_mul(rows) > MAX_GRID_NODES {
@@ -259,7 +277,6 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
              e.g. `gdal_translate -outsize 50% 50%`)"
         ));
     }
-    d = d.with_limits(Limits::default());
     let color = d.colortype().map_err(unreadable)?;
     match color {
         tiff::ColorType::Gray(_) | tiff::ColorType::Multiband { num_samples: 1, .. } => {}
@@ -301,8 +318,9 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
     // Heights in feet are said by the heightfield's resolver, which knows whether
     // height_scale_m converts them (`DataGrid::heights_in_feet`).
     let heights_in_feet = geo.vertical_feet();
-    if heights_in_feet.is_some() {
-    } else if let Some(v) = geo.vertical_units.filter(|&v| v != UNIT_METRE) {
+    if heights_in_feet.is_none()
+        && let Some(v) = geo.vertical_units.filter(|&v| v != UNIT_METRE)
+    {
         warnings.push(format!(
             "its heights are in {} and are taken as written",
             unit_name(v)
@@ -316,20 +334,15 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
                 .into(),
         );
     }
-    let image = d.read_image().map_err(unreadable)?;
-    let kind = kind_of(&image);
-    let (mut values, float, unsigned_max) = decoded(image);
+    let (mut values, kind, unsigned_max) = decoded(d.read_image().map_err(unreadable)?);
+    let float = kind != SampleKind::Int;
     if values.len() != columns * rows {
         return Err(format!(
             "{} values decoded for {columns} × {rows} pixels",
             values.len()
         ));
     }
-    let (scale, offset) = geo
-        .gdal_metadata
-        .as_deref()
-        .map(gdal_scale_offset)
-        .unwrap_or((None, None));
+    let file_scale = geo.gdal_metadata.as_deref().and_then(gdal_scale_offset);
     let nodata = geo
         .nodata
         .as_deref()
@@ -338,7 +351,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
     let nodata_value = nodata.and_then(|s| s.parse::<f64>().ok());
     // The markers GIS tools write are taken as missing only in a georeferenced file with no
     // nodata value and no scale of its own (a scaled −9999 may be a height).
-    let markers = georeferenced && nodata.is_none() && scale.is_none() && offset.is_none();
+    let markers = georeferenced && nodata.is_none() && file_scale.is_none();
     for (k, &v) in values.iter().enumerate() {
         let missing = if v.is_nan() {
             Some("NaN".to_string())
@@ -364,8 +377,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
             ));
         }
     }
-    if scale.is_some() || offset.is_some() {
-        let (s, o) = (scale.unwrap_or(1.0), offset.unwrap_or(0.0));
+    if let Some((s, o)) = file_scale {
         for v in &mut values {
             *v = *v * s + o;
         }
@@ -400,8 +412,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
         values,
         warning: (!warnings.is_empty()).then(|| warnings.join("; ")),
         cell,
-        file_scale: (scale.is_some() || offset.is_some())
-            .then(|| (scale.unwrap_or(1.0), offset.unwrap_or(0.0))),
+        file_scale,
         heights_in_feet,
     })
 }
@@ -507,8 +518,7 @@ impl GeoTags {
     }
     /// The node spacing [m], if the file gives one; an error for one skidlab cannot use.
     fn cell(&self) -> Result<Option<f64>, String> {
-        let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 \
-                    -r bilinear IN.tif OUT.tif`";
+        let warp = warp_to_metres("IN.tif");
         let (sx, sy) = match (&self.pixel_scale, &self.transformation) {
             (Some(s), _) if s.len() >= 2 => (s[0], s[1]),
             (_, Some(m)) if m.len() >= 16 => {
@@ -541,8 +551,6 @@ impl GeoTags {
                 short(sy)
             ));
         }
-        let feet = self.linear_units.is_some_and(|u| UNIT_FEET.contains(&u))
-            || (self.linear_units.is_none() && cites_feet(&self.citation));
         if let Some(u) = self.linear_units.filter(|&u| u != UNIT_METRE) {
             return Err(format!(
                 "its cells are {} × {} {}, not metres: reproject it to a CRS in metres with {warp}",
@@ -551,7 +559,8 @@ impl GeoTags {
                 unit_name(u)
             ));
         }
-        if feet {
+        // No unit key: a citation naming feet (the horizontal part of a compound CRS's).
+        if self.linear_units.is_none() && cites_feet(&self.citation) {
             return Err(format!(
                 "its cells are {} × {} in the units of \"{}\", which are feet, not metres: \
                  reproject it to a CRS in metres with {warp}",
@@ -576,12 +585,10 @@ impl GeoTags {
         }
         if (sx - sy).abs() > 1e-9 * sx.max(sy) {
             return Err(format!(
-                "its cells are {} × {} m, not square: skidlab's grids have square cells; \
-                 resample it, e.g. `gdalwarp -tr {} {} -r bilinear IN.tif OUT.tif`",
+                "its cells are {} × {} m, {}",
                 short(sx),
                 short(sy),
-                short(sx.min(sy)),
-                short(sx.min(sy))
+                not_square(sx, sy, "IN.tif")
             ));
         }
         Ok(Some(sx))
@@ -607,8 +614,7 @@ const ASC_KEYS: [&str; 10] = [
 /// unit) is refused, as for a GeoTIFF.
 fn check_prj(prj: &str) -> Result<(), String> {
     let t = prj.trim_start().to_ascii_uppercase();
-    let warp = "`gdalwarp -t_srs EPSG:<a UTM zone's code, 326ZZ or 327ZZ> -tr 0.5 0.5 -r \
-                bilinear IN.asc OUT.tif`";
+    let warp = warp_to_metres("IN.asc");
     if t.starts_with("GEOGCS") || t.starts_with("GEOGCRS") {
         return Err(format!(
             "its .prj gives a geographic CRS (cells in degrees): reproject it to one in metres \
@@ -638,7 +644,7 @@ fn check_prj(prj: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Reads an ESRI ASCII grid (`.asc`): a header of `key value` lines (`ncols`, `nrows`,
+/// Reads an ESRI ASCII grid (`.asc`; its text as [`super::files::csv_text`] gives it): a header of `key value` lines (`ncols`, `nrows`,
 /// `xllcorner` or `xllcenter`, `yllcorner` or `yllcenter`, `cellsize` or `dx` and `dy`,
 /// optionally `nodata_value`; keys in any case), then `nrows` × `ncols` values separated by
 /// white space, the first row north. The corner is not used (see the module's note). `prj`,
@@ -647,16 +653,6 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
     if let Some(p) = prj {
         check_prj(p)?;
     }
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // Lone-CR line ends (classic Mac OS) as CSV files may have them.
-    let text = text.replace("\r\n", "\n").replace('\r', "\n");
-    let shown = |t: &str| {
-        t.chars()
-            .take(40)
-            .collect::<String>()
-            .escape_debug()
-            .to_string()
-    };
     let mut header: Vec<(String, f64, usize)> = Vec::new();
     let mut lines = text.lines().enumerate().peekable();
     while let Some(&(n, line)) = lines.peek() {
@@ -743,13 +739,10 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
         (None, Some((dx, line)), Some((dy, _))) => {
             if (dx - dy).abs() > 1e-9 * dx.abs().max(dy.abs()) || dx <= 0.0 {
                 return Err(format!(
-                    "line {line}: cells of dx = {} by dy = {}, not square: skidlab's grids have \
-                     square cells; resample it, e.g. `gdalwarp -tr {} {} -r bilinear IN.asc \
-                     OUT.tif`",
+                    "line {line}: cells of dx = {} by dy = {}, {}",
                     short(dx),
                     short(dy),
-                    short(dx.min(dy)),
-                    short(dx.min(dy))
+                    not_square(dx, dy, "IN.asc")
                 ));
             }
             dx
@@ -767,11 +760,7 @@ pub fn read_asc(text: &str, prj: Option<&str>) -> Result<DataGrid, String> {
                 } else {
                     ""
                 };
-                format!(
-                    "line {}: `{}` is not a number{hint}",
-                    n + 1,
-                    token.chars().take(40).collect::<String>().escape_debug()
-                )
+                format!("line {}: `{}` is not a number{hint}", n + 1, shown(token))
             })?;
             let place = || format!("line {} (value {} {})", n + 1, k + 1, pixel(k, columns));
             if nodata == Some(v) || v.is_nan() || is_nodata_marker(v) {
@@ -1060,7 +1049,8 @@ mod tests {
             e.contains("line 4: `0,5` is not a number (a decimal comma?"),
             "{e}"
         );
-        let lone_cr = read_asc("ncols 2\rnrows 2\rcellsize 1\r1 2\r3 4\r", None).expect("CR");
+        let cr = super::super::files::csv_text(b"ncols 2\rnrows 2\rcellsize 1\r1 2\r3 4\r");
+        let lone_cr = read_asc(&cr.expect("text"), None).expect("CR");
         assert_eq!(lone_cr.values, [1.0, 2.0, 3.0, 4.0]);
         let e = grid("ncols 2\nnrows 2\ncellsize 1\nunits 3").expect_err("key");
         assert!(e.contains("`units` is not a key"), "{e}");

@@ -42,6 +42,13 @@ pub struct FileCell {
     pub from: &'static str,
 }
 
+impl FileCell {
+    /// True if `cell_m` is this spacing, to a millionth (a file prints its cell in decimal).
+    pub fn agrees(&self, cell_m: f64) -> bool {
+        (cell_m - self.cell_m).abs() <= 1e-6 * self.cell_m
+    }
+}
+
 impl DataGrid {
     /// The value at the node (i, j) counted from the south-west (i along x, j along y).
     fn at_south_west(&self, i: usize, j: usize) -> f64 {
@@ -81,11 +88,7 @@ pub fn read_data_grid(path: &Path) -> Result<DataGrid, String> {
     if bytes.starts_with(b"PK\x03\x04") {
         return Err("a zip archive: extract the grid from it first (`unzip FILE`)".into());
     }
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
+    match skidlab_scenario::data_file_ext(path).as_str() {
         "png" => read_png(bytes),
         "tif" | "tiff" => {
             let world = sidecar(path, &["tfw", "tifw", "wld"]);
@@ -224,11 +227,27 @@ fn read_png(bytes: Vec<u8>) -> Result<DataGrid, String> {
     })
 }
 
-/// A CSV file's text: UTF-8 (a byte that is not, in a comment, is replaced and harms
-/// nothing; in a number it fails to parse, with its line), or UTF-16 with its byte-order mark.
+/// A text grid's text (CSV, ESRI ASCII grid): UTF-8 (a byte that is not, in a comment, is
+/// replaced and harms nothing; in a number it fails to parse, with its line), or UTF-16 with
+/// its byte-order mark; without a leading byte-order mark (spreadsheets' "CSV UTF-8" starts
+/// with one: not part of the first value), and with every line ended by LF (classic Mac OS
+/// and Excel for Mac end lines with a lone CR).
 pub(super) fn csv_text(bytes: &[u8]) -> Result<String, String> {
-    skidlab_core::io::utf16_with_bom(bytes)
-        .unwrap_or_else(|| Ok(String::from_utf8_lossy(bytes).into_owned()))
+    let text = skidlab_core::io::utf16_with_bom(bytes)
+        .unwrap_or_else(|| Ok(String::from_utf8_lossy(bytes).into_owned()))?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
+}
+
+/// A value of a file as a message quotes it: its first 40 characters, escaped (a binary file
+/// read as text shows as escapes, not as raw bytes).
+pub(super) fn shown(value: &str) -> String {
+    value
+        .chars()
+        .take(40)
+        .collect::<String>()
+        .escape_debug()
+        .to_string()
 }
 
 /// The cells of one CSV line: separated by commas; in a line without a comma, by semicolons;
@@ -255,11 +274,8 @@ fn csv_cells(t: &str) -> Vec<&str> {
         .collect()
 }
 
+/// A CSV grid of [`csv_text`]'s text.
 fn read_csv(text: &str) -> Result<DataGrid, String> {
-    // Spreadsheets' "CSV UTF-8" starts with a byte-order mark: not part of the first value.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // Classic Mac OS and Excel for Mac end lines with a lone CR.
-    let text = text.replace("\r\n", "\n").replace('\r', "\n");
     let mut values = Vec::new();
     let mut columns = 0usize;
     let mut first_line = 0usize;
@@ -305,14 +321,14 @@ fn read_csv(text: &str) -> Result<DataGrid, String> {
                 format!(
                     "line {line_no}, column {}: `{}` is not a number{hint}",
                     c + 1,
-                    cell.chars().take(40).collect::<String>().escape_debug()
+                    shown(cell)
                 )
             })?;
             if !v.is_finite() {
                 return Err(format!(
                     "line {line_no}, column {}: `{}` is not a finite number",
                     c + 1,
-                    cell.chars().take(40).collect::<String>().escape_debug()
+                    shown(cell)
                 ));
             }
             if is_nodata_marker(v) {
@@ -439,7 +455,9 @@ mod tests {
             "1,2\r3,4\r",
             "1,2\r\n3,4\r\n",
         ] {
-            let g = read_csv(text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            let g = csv_text(text.as_bytes())
+                .and_then(|t| read_csv(&t))
+                .unwrap_or_else(|e| panic!("{text:?}: {e}"));
             assert_eq!(
                 (g.columns, g.rows, &g.values[..]),
                 (2, 2, &[1.0, 2.0, 3.0, 4.0][..]),
@@ -455,7 +473,7 @@ mod tests {
         assert_eq!(g.values, vec![1.0, 2.0]);
         assert!(read_csv("\n# only a comment\n").is_err());
         // A spreadsheet's byte-order mark is dropped.
-        let g = read_csv("\u{feff}1,2\n3,4\n").expect("BOM");
+        let g = read_csv(&csv_text("\u{feff}1,2\n3,4\n".as_bytes()).expect("text")).expect("BOM");
         assert_eq!(g.values, vec![1.0, 2.0, 3.0, 4.0]);
     }
 

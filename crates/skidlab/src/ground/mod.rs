@@ -10,9 +10,6 @@ pub mod files;
 
 pub use files::{DataGrid, FileCell, MAX_DATA_BYTES, read_data_grid};
 
-/// The foot [m].
-const FOOT_M: f64 = 0.3048;
-
 use skidlab_core::ground::RasterLayer;
 use skidlab_core::ground::rough_grid;
 use skidlab_core::num::short;
@@ -20,6 +17,9 @@ use skidlab_core::{FrictionRaster, GridSource, Ground, HeightGrid};
 use skidlab_scenario::{GroundSpec, Scenario};
 
 use crate::error::Failure;
+
+/// The foot [m].
+const FOOT_M: f64 = 0.3048;
 
 /// Grids and rasters must lie within this distance of the origin [m] (the physics ground is
 /// ±500 m by default).
@@ -37,7 +37,7 @@ fn data_cell(
 ) -> Result<f64, Failure> {
     let at = |k: &'static str| -> Vec<&str> { table.split('.').chain([k]).collect() };
     match (given, data.cell) {
-        (Some(g), Some(fc)) if (g - fc.cell_m).abs() > 1e-6 * fc.cell_m => Err(sc
+        (Some(g), Some(fc)) if !fc.agrees(g) => Err(sc
             .error_at(
                 &at("cell_m"),
                 format!(
@@ -265,8 +265,8 @@ fn rough_ground(
     })
 }
 
-/// `kind = "heightfield"`: the grid of a PNG or CSV file, scaled and offset, checked to lie on
-/// the physics ground.
+/// `kind = "heightfield"`: the grid of a data file ([`read_data_grid`]), scaled and offset,
+/// its node spacing from the scenario or the file, checked to lie on the physics ground.
 fn heightfield_ground(
     sc: &Scenario,
     file: &str,
@@ -435,7 +435,7 @@ pub fn resolve_friction_map(sc: &Scenario) -> Result<Option<FrictionRaster>, Fai
                     .into());
             }
             if let Some(fc) = g.cell
-                && (fc.cell_m - cell_m).abs() > 1e-6 * cell_m
+                && !fc.agrees(cell_m)
             {
                 return Err(sc
                     .error_at(
