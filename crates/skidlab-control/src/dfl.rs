@@ -33,13 +33,12 @@ pub(crate) struct Actuation {
     pub tau: WheelTorques,
     /// True if the saturation acted.
     pub saturated: bool,
-    /// The jerk the applied torques command in the controller's model [m/s³].
-    pub r_applied: [f64; 2],
     /// ξ used at this sample [m/s²].
     pub xi_m_s2: f64,
 }
 
-/// State and settings of the DFL core.
+/// State and settings of the DFL core: the chain observer of ζ, the jerk the applied torques
+/// command (the observer's known input) and the torque law at d0.
 #[derive(Debug, Clone)]
 pub(crate) struct DflCore {
     pub d0_m: f64,
@@ -50,16 +49,25 @@ pub(crate) struct DflCore {
     pub torque_limit_nm: Option<f64>,
     /// ξ: dynamic extension state [m/s²].
     pub xi_m_s2: f64,
+    /// Chain observer of (ζ, ζ', ζ'', …) per axis.
+    pub eso: ChainEso<2>,
+    /// The jerk the last applied torques command in the controller's model [m/s³].
+    pub r_applied: [f64; 2],
+    /// The torque law at d0 with the terrain belief.
+    pub map: TorqueMap,
 }
 
 impl DflCore {
     /// A core at rest (ξ = 0) after the checks the remedies share: d0 in (0, l_f), a positive
     /// sample period, and a positive η1 floor (`None`: [`default_eta1_min_m_s`] for k0's
-    /// acceleration gain).
+    /// acceleration gain); its chain observer has `eso_order` states per axis at
+    /// `eso_bandwidth_rad_s`.
     pub fn new(
         basis: &ControlBasis,
         k0: [f64; 3],
         eta1_min_m_s: Option<f64>,
+        eso_order: usize,
+        eso_bandwidth_rad_s: f64,
     ) -> Result<Self, RobustError> {
         let (params, d0_m, sample_period_s) = (&basis.params, basis.d0_m, basis.sample_period_s);
         check_d0(params, d0_m)?;
@@ -68,6 +76,7 @@ impl DflCore {
             Some(v) => positive("eta1_min_m_s", v)?,
             None => default_eta1_min_m_s(params, d0_m, k0[2]),
         };
+        let eso = ChainEso::chain(eso_order, 2, eso_bandwidth_rad_s, sample_period_s)?;
         Ok(Self {
             d0_m,
             eta1_min_m_s,
@@ -76,22 +85,20 @@ impl DflCore {
             sample_period_s,
             torque_limit_nm: basis.torque_limit_nm,
             xi_m_s2: 0.0,
+            eso,
+            r_applied: [0.0; 2],
+            map: basis.torque_map(),
         })
     }
 
-    /// One sample's chain quantities from a pose: ζ at d0, the chain observer `eso` updated
-    /// with it and the applied jerk `r_applied` (its top state turned by `rotate_top_rad`), and
+    /// One sample's chain quantities from a pose: ζ at d0, the chain observer updated with it
+    /// and the applied jerk (its top state turned by `rotate_top_rad`), and
     /// [`DflCore::sample`] of its estimate.
-    pub fn observe(
-        &self,
-        pose: &PoseSample,
-        eso: &mut ChainEso<2>,
-        r_applied: [f64; 2],
-        rotate_top_rad: Option<f64>,
-    ) -> DflSample {
+    pub fn observe(&mut self, pose: &PoseSample, rotate_top_rad: Option<f64>) -> DflSample {
         let zeta = output_point(pose.x_m, pose.y_m, pose.theta_rad, self.d0_m);
-        eso.update(zeta, r_applied, rotate_top_rad);
-        self.sample(pose.t_s, pose.theta_rad, zeta, chain_estimate(eso))
+        self.eso.update(zeta, self.r_applied, rotate_top_rad);
+        let z = chain_estimate(&self.eso);
+        self.sample(pose.t_s, pose.theta_rad, zeta, z)
     }
 
     /// One sample's chain quantities: the measured ζ, the observer's estimate of (ζ, ζ', ζ''),
@@ -135,10 +142,17 @@ impl DflCore {
         r
     }
 
+    /// [`DflCore::actuate_with`] the core's own torque law.
+    pub fn actuate(&mut self, theta_rad: f64, eta1: f64, eta2: f64, r: [f64; 2]) -> Actuation {
+        let map = self.map;
+        self.actuate_with(theta_rad, eta1, eta2, r, &map)
+    }
+
     /// v = α⁻¹ (r − β), torques through `map` (whose ICR abscissa may differ from d0: the
     /// controller's η2 and η̇2 are rescaled by a / d0 so that ω and ω̇ are kept), the
-    /// controller's saturation, and ξ advanced by one sample.
-    pub fn actuate(
+    /// controller's saturation, ξ advanced by one sample, and the jerk the applied torques
+    /// command kept as the observer's next known input.
+    pub fn actuate_with(
         &mut self,
         theta_rad: f64,
         eta1: f64,
@@ -162,15 +176,15 @@ impl DflCore {
         if v[0].is_finite() {
             self.xi_m_s2 += self.sample_period_s * v[0];
         }
+        self.r_applied = if ra.iter().all(|x| x.is_finite()) {
+            [ra[0], ra[1]]
+        } else {
+            r
+        };
         Actuation {
             raw,
             tau,
             saturated,
-            r_applied: if ra.iter().all(|x| x.is_finite()) {
-                [ra[0], ra[1]]
-            } else {
-                r
-            },
             xi_m_s2: xi,
         }
     }

@@ -21,9 +21,8 @@
 use serde::Serialize;
 use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 
-use crate::common::{ControlBasis, RobustError, TorqueMap, positive};
+use crate::common::{ControlBasis, RobustError, positive};
 use crate::dfl::DflCore;
-use crate::eso::ChainEso;
 use crate::paper::K0_PAPER;
 
 /// Settings of the `dob` controller. Defaults: see [`DobConfig::default`].
@@ -61,9 +60,6 @@ impl Default for DobConfig {
 pub struct DobController {
     cfg: DobConfig,
     core: DflCore,
-    map: TorqueMap,
-    eso: ChainEso<2>,
-    r_applied: [f64; 2],
     theta_prev_rad: Option<f64>,
 }
 
@@ -71,15 +67,11 @@ impl DobController {
     /// Builds the controller from its basis (vehicle, terrain belief, d0, reference, sample
     /// period) and the settings.
     pub fn new(basis: ControlBasis, cfg: DobConfig) -> Result<Self, RobustError> {
-        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s)?;
+        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s, 4, cfg.eso_bandwidth_rad_s)?;
         positive("dist_max_m_s3", cfg.dist_max_m_s3)?;
-        let eso = ChainEso::chain(4, 2, cfg.eso_bandwidth_rad_s, basis.sample_period_s)?;
         Ok(Self {
             cfg,
             core,
-            map: basis.torque_map(),
-            eso,
-            r_applied: [0.0; 2],
             theta_prev_rad: None,
         })
     }
@@ -105,17 +97,16 @@ impl Controller for DobController {
             (true, Some(p)) => Some(pose.theta_rad - p),
             _ => None,
         };
-        let smp = self.core.observe(pose, &mut self.eso, self.r_applied, rot);
+        let smp = self.core.observe(pose, rot);
         let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
         let dm = self.cfg.dist_max_m_s3;
         for j in 0..2 {
-            r[j] -= self.eso.state(j, 3).clamp(-dm, dm);
+            r[j] -= self.core.eso.state(j, 3).clamp(-dm, dm);
         }
         let (eta1, eta2) = (smp.eta1_m_s, smp.eta2_m_s);
-        let a = self.core.actuate(pose.theta_rad, eta1, eta2, r, &self.map);
-        // The observer's known input is the jerk the applied torques command (cancellation
-        // included): ζ''' = r + d.
-        self.r_applied = a.r_applied;
+        // The observer's next known input is the jerk the applied torques command
+        // (cancellation included): ζ''' = r + d.
+        let a = self.core.actuate(pose.theta_rad, eta1, eta2, r);
         let k = self.cfg.k0;
         (a.tau, smp.trace(r, a.xi_m_s2, [k, k], a.raw))
     }

@@ -111,9 +111,7 @@ pub struct IcrAdaptiveController {
     params: VehicleParams,
     nominal: TerrainParams,
     core: DflCore,
-    eso: ChainEso<2>,
     heading: ChainEso<1>,
-    r_applied: [f64; 2],
     yaw_accel_applied_rad_s2: f64,
     x_icr_m: f64,
     mu_hat: f64,
@@ -123,19 +121,16 @@ impl IcrAdaptiveController {
     /// Builds the controller from its basis (vehicle, terrain belief: the start of μ̂, d0:
     /// output point and the start of x̂_ICR, reference, sample period) and the settings.
     pub fn new(basis: ControlBasis, cfg: IcrAdaptiveConfig) -> Result<Self, RobustError> {
-        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s)?;
+        let core = DflCore::new(&basis, cfg.k0, cfg.eta1_min_m_s, 3, cfg.eso_bandwidth_rad_s)?;
         cfg.check()?;
         let ts = basis.sample_period_s;
-        let eso = ChainEso::chain(3, 2, cfg.eso_bandwidth_rad_s, ts)?;
         let heading = ChainEso::chain(3, 1, cfg.heading_bandwidth_rad_s, ts)?;
         Ok(Self {
             cfg,
             params: basis.params,
             nominal: basis.nominal,
             core,
-            eso,
             heading,
-            r_applied: [0.0; 2],
             yaw_accel_applied_rad_s2: 0.0,
             x_icr_m: basis.d0_m,
             mu_hat: basis.nominal.mu,
@@ -183,7 +178,7 @@ impl Controller for IcrAdaptiveController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let th = pose.theta_rad;
         let d0 = self.core.d0_m;
-        let mut smp = self.core.observe(pose, &mut self.eso, self.r_applied, None);
+        let mut smp = self.core.observe(pose, None);
         self.heading
             .update([th], [self.yaw_accel_applied_rad_s2], None);
         let omega = self.heading.state(0, 1);
@@ -199,8 +194,7 @@ impl Controller for IcrAdaptiveController {
         smp.eta2_m_s = -d0 * omega;
         let eta1 = smp.eta1_m_s;
         let r = self.core.state_feedback(&smp.refs, &smp.delta);
-        let a = self.core.actuate(th, eta1, smp.eta2_m_s, r, &map);
-        self.r_applied = a.r_applied;
+        let a = self.core.actuate_with(th, eta1, smp.eta2_m_s, r, &map);
         // Yaw acceleration the applied torques intend in the model at a: η̇2 = −a ω̇.
         let eta_map = [eta1, -a_icr * omega];
         let ua = map.accel(eta_map, &a.tau);

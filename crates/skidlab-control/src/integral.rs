@@ -22,10 +22,9 @@ use skidlab_core::{ControlTrace, Controller, PoseSample, WheelTorques};
 
 use crate::cascade::IntegralFrame;
 use crate::common::{
-    ControlBasis, RobustError, TorqueMap, clamp_norm, non_negative, positive, rotate, rotate_back,
+    ControlBasis, RobustError, clamp_norm, non_negative, positive, rotate, rotate_back,
 };
 use crate::dfl::DflCore;
-use crate::eso::ChainEso;
 
 /// Gains of (s + 1)(s² + √2 s + 1)(s + 0.5) = s⁴ + 2.9142 s³ + 3.6213 s² + 2.2071 s + 0.5:
 /// [k_I, k_pos, k_vel, k_acc].
@@ -71,9 +70,6 @@ impl Default for IntegralConfig {
 pub struct IntegralController {
     cfg: IntegralConfig,
     core: DflCore,
-    map: TorqueMap,
-    eso: ChainEso<2>,
-    r_applied: [f64; 2],
     integral_m_s: [f64; 2],
 }
 
@@ -82,17 +78,13 @@ impl IntegralController {
     /// period) and the settings.
     pub fn new(basis: ControlBasis, cfg: IntegralConfig) -> Result<Self, RobustError> {
         let k3 = [cfg.k[1], cfg.k[2], cfg.k[3]];
-        let core = DflCore::new(&basis, k3, cfg.eta1_min_m_s)?;
+        let core = DflCore::new(&basis, k3, cfg.eta1_min_m_s, 3, cfg.eso_bandwidth_rad_s)?;
         non_negative("integral_enable_m", cfg.integral_enable_m)?;
         positive("integrand_max_m", cfg.integrand_max_m)?;
         non_negative("integral_max_m_s3", cfg.integral_max_m_s3)?;
-        let eso = ChainEso::chain(3, 2, cfg.eso_bandwidth_rad_s, basis.sample_period_s)?;
         Ok(Self {
             cfg,
             core,
-            map: basis.torque_map(),
-            eso,
-            r_applied: [0.0; 2],
             integral_m_s: [0.0; 2],
         })
     }
@@ -115,15 +107,12 @@ impl Controller for IntegralController {
     fn update(&mut self, pose: &PoseSample) -> (WheelTorques, ControlTrace) {
         let cfg = self.cfg;
         let th = pose.theta_rad;
-        let smp = self.core.observe(pose, &mut self.eso, self.r_applied, None);
+        let smp = self.core.observe(pose, None);
         let mut r = self.core.state_feedback(&smp.refs, &smp.delta);
         let iterm = self.integral_term(th);
         r[0] += iterm[0];
         r[1] += iterm[1];
-        let a = self
-            .core
-            .actuate(th, smp.eta1_m_s, smp.eta2_m_s, r, &self.map);
-        self.r_applied = a.r_applied;
+        let a = self.core.actuate(th, smp.eta1_m_s, smp.eta2_m_s, r);
         let pos_err = [smp.delta[0][0], smp.delta[1][0]];
         if !a.saturated {
             self.integrate(th, pos_err);

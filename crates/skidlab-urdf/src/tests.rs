@@ -187,7 +187,7 @@ fn wheel_on_a_movable_link_is_locked_with_a_warning() {
     assert!(
         v.warnings
             .iter()
-            .any(|w| w.message.contains("mount_joint") && w.message.contains("locked")),
+            .any(|w| mentions_all(&w.message, &["mount_joint", "locked"])),
         "{:?}",
         v.warnings
     );
@@ -334,15 +334,10 @@ fn wheel_radius_overrides_are_bounded_and_far_ones_warned() {
             ..LoadOptions::default()
         };
         match parse_vehicle_with(&text, "big.urdf", None, &opts) {
-            Err(e @ UrdfError::Option { .. }) => {
-                let m = e.to_string();
-                assert!(
-                    m.contains("big.urdf")
-                        && m.contains("--wheel-radius")
-                        && m.contains("at most 10"),
-                    "{m}"
-                );
-            }
+            Err(e @ UrdfError::Option { .. }) => assert_mentions(
+                &e.to_string(),
+                &["big.urdf", "--wheel-radius", "at most 10"],
+            ),
             other => panic!("{bad}: {other:?}"),
         }
     }
@@ -377,12 +372,14 @@ fn a_xacro_file_without_xacro_says_how_to_get_it() {
     ));
     let e = crate::xacro::expand_with(None, p, &[], &[], &[]).expect_err("no xacro");
     let m = e.to_string();
-    assert!(
-        m.starts_with("robot.urdf.xacro: ")
-            && m.contains("pip install xacro")
-            && m.contains("SKIDLAB_XACRO")
-            && m.contains("xacro robot.urdf.xacro > robot.urdf"),
-        "{m}"
+    assert!(m.starts_with("robot.urdf.xacro: "), "{m}");
+    assert_mentions(
+        &m,
+        &[
+            "pip install xacro",
+            "SKIDLAB_XACRO",
+            "xacro robot.urdf.xacro > robot.urdf",
+        ],
     );
 }
 
@@ -399,4 +396,16 @@ fn a_xacro_program_that_fails_or_is_missing_is_named() {
         .expect_err("failing program")
         .to_string();
     assert!(m.contains("xacro `false` failed (exit status 1)"), "{m}");
+}
+
+/// True if the message `m` names every one of `needles`.
+fn mentions_all(m: &str, needles: &[&str]) -> bool {
+    needles.iter().all(|n| m.contains(n))
+}
+
+/// Asserts that the message `m` names every one of `needles`.
+fn assert_mentions(m: &str, needles: &[&str]) {
+    for n in needles {
+        assert!(m.contains(n), "`{n}` missing from: {m}");
+    }
 }

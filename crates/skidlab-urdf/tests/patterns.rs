@@ -11,9 +11,10 @@ use skidlab_urdf::{
     LoadOptions, UrdfError, Vehicle, load_vehicle, load_vehicle_with, parse_vehicle,
 };
 
+#[macro_use]
 mod common;
 
-use common::quiet;
+use common::{quiet, warned};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -27,12 +28,6 @@ fn load(name: &str, opts: &LoadOptions) -> Vehicle {
 
 fn close(what: &str, got: f64, want: f64) {
     common::assert_close(what, got, want, "by hand");
-}
-
-fn warned(v: &Vehicle, needles: &[&str]) -> bool {
-    v.warnings
-        .iter()
-        .any(|w| needles.iter().all(|n| w.message.contains(n)))
 }
 
 #[test]
@@ -263,16 +258,11 @@ fn locking_a_joint_on_request_keeps_it_from_being_a_wheel() {
         <collision><geometry><sphere radius="0.03"/></geometry></collision></link>
         <joint name="spinner_joint" type="continuous"><parent link="base_link"/><child link="spinner"/><origin xyz="0 0 0.2"/><axis xyz="0 0 1"/></joint></robot>"#;
     let text = text.replace("</robot>", extra);
-    match parse_vehicle(&text, "five.urdf") {
-        Err(e @ UrdfError::NotSkidSteer { .. }) => {
-            let m = e.to_string();
-            assert!(
-                m.contains("spinner_joint") && m.contains("--lock-joint"),
-                "{m}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+    assert_urdf_err!(
+        parse_vehicle(&text, "five.urdf"),
+        NotSkidSteer,
+        &["spinner_joint", "--lock-joint"]
+    );
     // ...until it is locked.
     let opts = LoadOptions {
         lock_joints: vec!["spinner_joint".into()],
@@ -395,17 +385,13 @@ fn a_light_fixed_link_with_zero_inertia_is_a_point_mass() {
         1,
     );
     assert_ne!(wheel, text);
-    match skidlab_urdf::parse_vehicle_with(&wheel, "wheel.urdf", None, &quiet()) {
-        Err(e @ UrdfError::InertiaNotPositiveDefinite { .. }) => {
-            let m = e.to_string();
-            assert!(
-                m.contains("acme_front_left_wheel_link")
-                    && m.contains("moves on its own continuous joint")
-                    && m.contains("point mass"),
-                "{m}"
-            );
-        }
-        Err(e) => panic!("{e}"),
-        Ok(_) => panic!("a zero-inertia wheel loaded"),
-    }
+    assert_urdf_err!(
+        skidlab_urdf::parse_vehicle_with(&wheel, "wheel.urdf", None, &quiet()),
+        InertiaNotPositiveDefinite,
+        &[
+            "acme_front_left_wheel_link",
+            "moves on its own continuous joint",
+            "point mass"
+        ]
+    );
 }

@@ -6,7 +6,7 @@ use skidlab_urdf::{UrdfError, Vehicle, parse_vehicle_with};
 
 mod common;
 
-use common::quiet;
+use common::{quiet, warning};
 
 /// A wheel link with the given collision (a cylinder of radius 0.1 m along the axle unless
 /// replaced).
@@ -65,24 +65,9 @@ fn parse(text: &str) -> Result<Vehicle, Box<UrdfError>> {
         .map_err(Box::new)
 }
 
-fn warning<'a>(v: &'a Vehicle, needle: &str) -> Option<&'a str> {
-    v.warnings
-        .iter()
-        .map(|w| w.message.as_str())
-        .find(|m| m.contains(needle))
-}
-
 /// The six parameters of two vehicles agree to rounding.
 fn same_params(a: &Vehicle, b: &Vehicle) {
-    let (p, q) = (&a.params, &b.params);
-    for (what, x, y) in [
-        ("m", p.m(), q.m()),
-        ("I", p.i(), q.i()),
-        ("l_f", p.l_f(), q.l_f()),
-        ("l_r", p.l_r(), q.l_r()),
-        ("c", p.c(), q.c()),
-        ("R", p.r(), q.r()),
-    ] {
+    for (what, x, y) in common::param_pairs(a, b) {
         assert!((x - y).abs() < 1e-9, "{what}: {x} vs {y}");
     }
 }
@@ -248,16 +233,13 @@ fn a_tyre_mesh_on_a_link_fixed_to_the_wheel_gives_the_radius() {
         "version https://git-lfs.github.com/spec/v1\noid sha256:4d7a\nsize 39185\n",
     )
     .expect("pointer");
-    match parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet()) {
-        Err(e @ UrdfError::MeshWheel { .. }) => {
-            let m = e.to_string();
-            assert!(
-                m.contains("git lfs pull") && !m.contains("--package-path"),
-                "{m}"
-            );
-        }
-        other => panic!("expected MeshWheel, got {other:?}"),
-    }
+    let m = parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet())
+        .expect_err("an LFS pointer is no mesh")
+        .to_string();
+    assert!(
+        m.contains("git lfs pull") && !m.contains("--package-path"),
+        "{m}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -330,12 +312,8 @@ fn wheel_joint_limits_that_ros_would_apply_are_warned() {
         1,
     );
     let v = parse(&text).expect("loads");
-    assert!(
-        warning(&v, "limited to [-3.14, 3.14] rad").is_some(),
-        "{:?}",
-        v.warnings
-    );
-    assert!(warning(&v, "effort=\"-5\"").is_some(), "{:?}", v.warnings);
+    common::assert_warned(&v, &["limited to [-3.14, 3.14] rad"], true);
+    common::assert_warned(&v, &["effort=\"-5\""], true);
 }
 
 #[test]
@@ -464,15 +442,10 @@ fn joint_dynamics_and_a_second_robot_are_warned() {
         "<axis xyz=\"0 1 0\"/><dynamics damping=\"0.5\" friction=\"0.2\"/>",
         1,
     );
-    let v = parse(&damped).expect("loads");
-    assert!(
-        warning(
-            &v,
-            "wheel joint `fl_wheel_joint` has <dynamics damping=\"0.5\" friction=\"0.2\">: ignored"
-        )
-        .is_some(),
-        "{:?}",
-        v.warnings
+    common::assert_warned(
+        &parse(&damped).expect("loads"),
+        &["wheel joint `fl_wheel_joint` has <dynamics damping=\"0.5\" friction=\"0.2\">: ignored"],
+        true,
     );
     // <dynamics damping="0" friction="0"> (xacro defaults) says nothing.
     let zero = plain().replacen(

@@ -5,12 +5,13 @@
 //! unless `SKIDLAB_REQUIRE_XACRO` is set (as `.ci/run` does, after `pip install xacro`): then a
 //! missing xacro fails them.
 
+#[macro_use]
 mod common;
 
 use std::path::{Path, PathBuf};
 
 use common::{load_or_panic, quiet};
-use skidlab_urdf::{LoadOptions, UrdfError, load_vehicle_with};
+use skidlab_urdf::{LoadOptions, load_vehicle_with};
 
 fn fixture() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/xacro_ws")
@@ -30,13 +31,11 @@ fn xacro_here() -> bool {
     if common::xacro_available() {
         return true;
     }
-    match load_vehicle_with(&xacro_file(), &quiet()) {
-        Err(e @ UrdfError::Xacro { .. }) => {
-            let m = e.to_string();
-            assert!(m.contains("pip install xacro"), "{m}");
-        }
-        other => panic!("without xacro: {other:?}"),
-    }
+    assert_urdf_err!(
+        load_vehicle_with(&xacro_file(), &quiet()),
+        Xacro,
+        &["pip install xacro"]
+    );
     false
 }
 
@@ -49,17 +48,9 @@ fn a_xacro_robot_is_the_robot_of_its_expansion() {
     // its package.xml in the workspace around the file: no flag is needed.
     let x = load_or_panic(&xacro_file(), &quiet(), "p3at.urdf.xacro");
     let u = load_or_panic(&p3at_urdf(), &quiet(), "p3at.urdf");
-    let (a, b) = (x.params, u.params);
     // xacro computes the wheel inertias in floating point where the URDF writes their
     // decimals (0.0028328125): they differ in the last bits only, a relative 1e-15 at most.
-    for (what, got, want) in [
-        ("m", a.m(), b.m()),
-        ("I", a.i(), b.i()),
-        ("l_f", a.l_f(), b.l_f()),
-        ("l_r", a.l_r(), b.l_r()),
-        ("c", a.c(), b.c()),
-        ("R", a.r(), b.r()),
-    ] {
+    for (what, got, want) in common::param_pairs(&x, &u) {
         assert!(
             (got - want).abs() <= 1e-12 * want.abs(),
             "{what}: xacro {got}, urdf {want}"
@@ -84,13 +75,7 @@ fn xacro_arguments_reach_the_expansion() {
     let v = load_or_panic(&xacro_file(), &opts, "wheel_mass:=1.5");
     // Chassis 10 kg and four wheels of 1.5 kg.
     assert!((v.params.m() - 16.0).abs() < 1e-12, "{}", v.params.m());
-    assert!(
-        !v.warnings
-            .iter()
-            .any(|w| w.message.contains("not declared")),
-        "{:?}",
-        v.warnings
-    );
+    common::assert_warned(&v, &["not declared"], false);
     // A misspelt argument, which xacro ignores, is warned about with the declared ones.
     let opts = LoadOptions {
         xacro_args: vec![("wheel_mas".into(), "1.5".into())],
@@ -98,13 +83,13 @@ fn xacro_arguments_reach_the_expansion() {
     };
     let v = load_or_panic(&xacro_file(), &opts, "wheel_mas:=1.5");
     assert!((v.params.m() - 13.0).abs() < 1e-12, "{}", v.params.m());
-    assert!(
-        v.warnings.iter().any(|w| w
-            .message
-            .contains("argument `wheel_mas` is neither declared")
-            && w.message.contains("declared or used: wheel_mass")),
-        "{:?}",
-        v.warnings
+    common::assert_warned(
+        &v,
+        &[
+            "argument `wheel_mas` is neither declared",
+            "declared or used: wheel_mass",
+        ],
+        true,
     );
 }
 
@@ -122,19 +107,16 @@ fn a_package_that_is_not_found_names_find_and_where_it_looked() {
         std::fs::copy(src.join(f), pkg.join(f)).expect("copy");
     }
     let file = pkg.join("urdf/p3at.urdf.xacro");
-    match load_vehicle_with(&file, &quiet()) {
-        Err(e @ UrdfError::Xacro { .. }) => {
-            let m = e.to_string();
-            let ws = std::fs::canonicalize(dir.path()).expect("canonical");
-            assert!(
-                m.contains("$(find common_parts)")
-                    && m.contains(&ws.display().to_string())
-                    && m.contains("--package-path"),
-                "{m}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+    let ws = std::fs::canonicalize(dir.path()).expect("canonical");
+    assert_urdf_err!(
+        load_vehicle_with(&file, &quiet()),
+        Xacro,
+        &[
+            "$(find common_parts)",
+            &ws.display().to_string(),
+            "--package-path"
+        ]
+    );
     // Given the folder that holds it, it is found; a relative folder too (from the current
     // folder, the crate's while testing; xacro would read it from the including file's).
     for given in [
@@ -199,16 +181,11 @@ fn a_xacro_error_is_xacros_own_message_with_the_file() {
 </robot>"#,
     )
     .expect("write");
-    match load_vehicle_with(&file, &quiet()) {
-        Err(e @ UrdfError::Xacro { .. }) => {
-            let m = e.to_string();
-            assert!(
-                m.contains("broken.urdf.xacro") && m.contains("no_such_property"),
-                "{m}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+    assert_urdf_err!(
+        load_vehicle_with(&file, &quiet()),
+        Xacro,
+        &["broken.urdf.xacro", "no_such_property"]
+    );
 }
 
 /// An argument used as `$(arg NAME)` without a `<xacro:arg>` is one xacro takes (the AgileX
@@ -235,20 +212,12 @@ fn an_argument_used_but_not_declared_is_one_xacro_takes() {
     };
     let v = load_or_panic(&file, &opts, "ns:=p3at_");
     assert!(v.name.starts_with("p3at_"), "{}", v.name);
-    assert!(
-        !v.warnings
-            .iter()
-            .any(|w| w.message.contains("argument `ns`")),
-        "{:?}",
-        v.warnings
+    common::assert_warned(&v, &["argument `ns`"], false);
+    assert_urdf_err!(
+        load_vehicle_with(&file, &quiet()),
+        Xacro,
+        &["give it with --xacro-arg ns:=VALUE"]
     );
-    match load_vehicle_with(&file, &quiet()) {
-        Err(e @ UrdfError::Xacro { .. }) => {
-            let m = e.to_string();
-            assert!(m.contains("give it with --xacro-arg ns:=VALUE"), "{m}");
-        }
-        other => panic!("{other:?}"),
-    }
 }
 
 /// A plain URDF that xacro wrote keeps its comments, some holding `<xacro:...>`: it is still
