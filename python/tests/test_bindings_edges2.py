@@ -275,8 +275,8 @@ def test_sim_info_time_is_k_times_the_sample_period():
 def test_sim_divergence_reason_reads_like_the_cli():
     # Probe D11: "left its envelope at t = 3.3359999999997436 s" (k = 3336), and a 1e300
     # torque printed the speed as a 300-digit decimal. Times now to 6 significant digits
-    # (as the CLI's "interrupted by a signal at t = 113.647 s"), numbers of more than 20
-    # characters as skidlab_core::num::short writes them.
+    # (as the CLI's "interrupted by a signal at t = 113.647 s"); the plants write huge numbers
+    # in scientific form themselves (num::fixed), in the CLI's messages as here.
     sim = skidlab.Sim(str(SCENARIO), plant="planar", duration_s=30.0)
     sim.reset()
     while sim.done_reason is None:
@@ -286,5 +286,5 @@ def test_sim_divergence_reason_reads_like_the_cli():
     sim = skidlab.Sim(str(SCENARIO), plant="reduced", duration_s=1.0)
     sim.reset()
     _, info = sim.step(1e300, 1e300)
-    assert "wheel contact speed 1.398601398601399e297 m/s" in info["reason"], info["reason"]
+    assert "wheel contact speed 1.399e297 m/s" in info["reason"], info["reason"]
     assert max(map(len, info["reason"].replace(",", " ").split())) <= 24, info["reason"]

@@ -31,7 +31,7 @@ pub fn short_list(v: &[f64]) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-/// Formats a value for a fixed-width table column: `decimals` places (`{:.N}`) up to 1e9 in
+/// Formats a value for a fixed-width table column or a message: `decimals` places (`{:.N}`) up to 1e9 in
 /// magnitude, scientific with three places beyond (a torque of 1e308 N m is `1.000e308`,
 /// not 309 digits). NaN and infinities as `{}` prints them.
 pub fn fixed(v: f64, decimals: usize) -> String {

@@ -380,7 +380,8 @@ pub(crate) fn check_contact_speed(
             plant: plant.into(),
             t_s: truth.t_s,
             reason: format!(
-                "wheel contact speed {s:.1} m/s > {MAX_CONTACT_SPEED_M_S} m/s (|v_x| + c |ω|)"
+                "wheel contact speed {} m/s > {MAX_CONTACT_SPEED_M_S} m/s (|v_x| + c |ω|)",
+                skidlab_core::num::fixed(s, 1)
             ),
             state: truth.state_text(),
         });

@@ -540,6 +540,8 @@ impl RapierPlant {
             return Err(non_finite("non-finite pose or velocity"));
         }
         let env = &self.options.envelope;
+        // Unbounded values to a fixed number of places, a diverging 1e300 in short form.
+        let fixed = skidlab_core::num::fixed;
         let envelope = |reason: String| PlantError::Envelope {
             plant: "rapier".into(),
             t_s,
@@ -552,13 +554,16 @@ impl RapierPlant {
         let (x_m, y_m) = (cb.translation().x as f64, cb.translation().y as f64);
         if x_m.abs().max(y_m.abs()) > half_m - EDGE_MARGIN_M {
             return Err(envelope(format!(
-                "reached the edge of the ground at ({x_m:.1}, {y_m:.1}) m (it extends ±{half_m} m in x and y)"
+                "reached the edge of the ground at ({}, {}) m (it extends ±{half_m} m in x and y)",
+                fixed(x_m, 1),
+                fixed(y_m, 1)
             )));
         }
         let speed = cb.linvel().length() as f64;
         if speed > env.max_speed_m_s {
             return Err(envelope(format!(
-                "speed {speed:.3} m/s > {} m/s",
+                "speed {} m/s > {} m/s",
+                fixed(speed, 3),
                 env.max_speed_m_s
             )));
         }
@@ -573,12 +578,13 @@ impl RapierPlant {
                 if self.settling {
                     // No torque acts while settling: the integration itself has gone unstable.
                     return Err(envelope(format!(
-                        "wheel rim speed {rim:.2} m/s > {} m/s ({wheel} wheel spun up with no \
+                        "wheel rim speed {} m/s > {} m/s ({wheel} wheel spun up with no \
                          torque applied, while the vehicle settled: the rigid-body simulation of \
                          this vehicle is unstable. A common cause is a body whose inertia is far below what its \
                          mass and size give (here a chassis of {} kg with ixx, iyy, izz = {} kg m^2) \
                          against heavy wheels: check the <inertia> of the chassis and \
                          the wheels)",
+                        fixed(rim, 2),
                         env.max_rim_speed_m_s,
                         skidlab_core::num::short(self.vehicle.chassis_mass_kg),
                         skidlab_core::num::short_list(
@@ -587,8 +593,9 @@ impl RapierPlant {
                     )));
                 }
                 return Err(envelope(format!(
-                    "wheel rim speed {rim:.2} m/s > {} m/s ({wheel} wheel spun up: more torque than \
+                    "wheel rim speed {} m/s > {} m/s ({wheel} wheel spun up: more torque than \
                      its ground contact passes on, μ N R, or off the ground)",
+                    fixed(rim, 2),
                     env.max_rim_speed_m_s,
                 )));
             }
@@ -617,7 +624,8 @@ impl RapierPlant {
         let dz = self.chassis_height() - self.ground_under_chassis_m() - self.settled_height_m;
         if dz.abs() > env.max_height_change_m {
             return Err(envelope(format!(
-                "height change {dz:.3} m beyond ±{} m",
+                "height change {} m beyond ±{} m",
+                fixed(dz, 3),
                 env.max_height_change_m
             )));
         }

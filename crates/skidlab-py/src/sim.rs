@@ -78,30 +78,6 @@ fn time(t_s: f64) -> String {
     skidlab_core::num::rounded(t_s, 6)
 }
 
-/// `text` with every number of more than 20 characters (a diverging plant's 1e300 printed
-/// in full by `{:.1}`) written as [`skidlab_core::num::short`] writes it (`1.3986e300`).
-fn shorten_numbers(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut num = String::new();
-    let flush = |num: &mut String, out: &mut String| {
-        match num.parse::<f64>() {
-            Ok(v) if num.len() > 20 => out.push_str(&skidlab_core::num::short(v)),
-            _ => out.push_str(num),
-        }
-        num.clear();
-    };
-    for c in text.chars() {
-        if c.is_ascii_digit() || (c == '.' && !num.is_empty() && !num.contains('.')) {
-            num.push(c);
-        } else {
-            flush(&mut num, &mut out);
-            out.push(c);
-        }
-    }
-    flush(&mut num, &mut out);
-    out
-}
-
 /// Why the episode ended at sample time `t_s` (k T_s), if the truth is not sane.
 fn diverged(t: &PlantTruth, t_s: f64, max_speed: f64) -> Option<String> {
     let speed = t.vx_m_s.hypot(t.vy_m_s);
@@ -120,11 +96,11 @@ fn diverged(t: &PlantTruth, t_s: f64, max_speed: f64) -> Option<String> {
 }
 
 /// A plant's failure: its message with the time to 6 significant digits (the plant's summed
-/// time steps, 3.3359999999997436, read `3.336` as the CLI prints times) and huge numbers
-/// shortened.
+/// time steps, 3.3359999999997436, read `3.336` as the CLI prints times). The plants write
+/// huge numbers in scientific form themselves ([`skidlab_core::num::fixed`]).
 fn plant_failure(e: &skidlab_core::PlantError) -> String {
     use skidlab_core::PlantError as E;
-    let text = match e {
+    match e {
         E::Envelope {
             plant,
             t_s,
@@ -139,8 +115,7 @@ fn plant_failure(e: &skidlab_core::PlantError) -> String {
             time(*t_s)
         ),
         other => other.to_string(),
-    };
-    shorten_numbers(&text)
+    }
 }
 
 impl Sim {

@@ -165,7 +165,10 @@ fn check_truth(
     let reason = if !t.is_finite() {
         Some("non-finite state".to_string())
     } else if speed > max_speed {
-        Some(format!("speed {speed:.3} m/s above {max_speed} m/s"))
+        Some(format!(
+            "speed {} m/s above {max_speed} m/s",
+            skidlab_core::num::fixed(speed, 3)
+        ))
     } else {
         None
     };
