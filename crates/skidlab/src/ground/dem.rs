@@ -238,7 +238,7 @@ fn is_nodata(v: f64, nodata: f64, kind: SampleKind) -> bool {
 }
 
 /// Reads a GeoTIFF DEM or a plain TIFF: one band of any sample type, any compression the
-/// `tiff` crate decodes (LZW, Deflate, PackBits, with predictors), in strips or tiles. The
+/// `tiff` crate decodes (LZW, Deflate, ZSTD, PackBits, with predictors), in strips or tiles. The
 /// node spacing comes from the GeoTIFF pixel scale (or a north-up model transformation, or a
 /// world file `world`: the text of a `.tfw` beside it): square cells in metres; a geographic
 /// CRS (degrees), a unit other than the metre, rotated or non-square cells are refused with
@@ -252,7 +252,7 @@ pub fn read_tiff(bytes: Vec<u8>, world: Option<&str>) -> Result<DataGrid, String
             " (a palette image: expand it to its values, `gdal_translate -expand gray IN.tif \
              OUT.tif`)"
         } else if matches!(e, tiff::TiffError::UnsupportedError(_)) {
-            " (a compression, such as LERC (34887) or ZSTD, or a layout the Rust tiff \
+            " (a compression, such as LERC (34887), or a layout the Rust tiff \
              decoder does not read: rewrite it with `gdal_translate -co COMPRESS=DEFLATE \
              IN.tif OUT.tif`)"
         } else if text.contains("fill whole buffer")
@@ -858,6 +858,10 @@ mod tests {
         // values (20 digits of each f32): the same grid to the bit.
         let strips = tif("dem_f32_deflate_strips.tif").expect("deflate strips");
         assert_eq!(strips.values, g.values);
+        // GDAL's COMPRESS=ZSTD (with the floating-point predictor, in tiles) likewise.
+        let zstd = tif("dem_f32_zstd_tiled.tif").expect("ZSTD tiles");
+        assert_eq!((zstd.columns, zstd.rows), (40, 30));
+        assert_eq!(zstd.values, g.values);
         let a = asc("dem.asc").expect("ESRI grid");
         assert_eq!((a.columns, a.rows, a.values.clone()), (40, 30, g.values));
         assert_eq!(
