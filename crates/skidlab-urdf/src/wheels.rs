@@ -73,6 +73,17 @@ fn collision_kind(tree: &Tree<'_>, j: usize) -> (bool, bool) {
 
 /// Finds the four wheel joints, in FL, FR, RL, RR order. `base` is the reference link.
 pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize; 4], UrdfError> {
+    search_wheel_joints(v, base, true)
+}
+
+/// [`find_wheel_joints`]; with `try_locks`, the joints a caster refusal offers to lock are
+/// offered only where the search then finds the wheels (one level deep: the retry offers
+/// untried).
+fn search_wheel_joints(
+    v: &View<'_, '_>,
+    base: usize,
+    try_locks: bool,
+) -> Result<[usize; 4], UrdfError> {
     let tree = v.tree;
     let joints = &v.robot.joints;
     let free = |j: &urdf_rs::Joint| !v.lock.contains(&j.name);
@@ -115,7 +126,15 @@ pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize;
     };
     let mut candidates = wheels.clone();
     candidates.extend(continuous.iter().filter(|j| !wheels.contains(j)));
-    if let Some(e) = casters_or_steering(v, &base_inv, &candidates) {
+    let finds_wheels = |extra: &[String]| {
+        let mut lock = v.lock.to_vec();
+        lock.extend_from_slice(extra);
+        let retry = View { lock: &lock, ..*v };
+        search_wheel_joints(&retry, base, false).is_ok()
+    };
+    let check: Option<&dyn Fn(&[String]) -> bool> =
+        if try_locks { Some(&finds_wheels) } else { None };
+    if let Some(e) = casters_or_steering(v, &base_inv, &candidates, check) {
         return Err(e);
     }
     let describe = |list: &[usize]| -> String {
@@ -269,7 +288,15 @@ fn many_wheels(v: &View<'_, '_>, wheels: &[usize], pos: &dyn Fn(usize) -> Vec3) 
 /// a continuous joint (a caster's swivel, or a steering joint): the vehicle is a differential
 /// drive with casters or a steered one, not a skid-steer. (Without this the swivel, which has no collision, was
 /// named a wheel link missing its `<collision>`.) A locked swivel is not one.
-fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> Option<UrdfError> {
+/// `finds_wheels`, if given, tells whether locking a set of joints as well lets the wheel
+/// search succeed: an offer of locks that does not is left out (probe: the Summit XL with an
+/// arm was offered its arm's waist, whose lock ended in a second refusal).
+fn casters_or_steering(
+    v: &View<'_, '_>,
+    base_inv: &Pose,
+    wheels: &[usize],
+    finds_wheels: Option<&dyn Fn(&[String]) -> bool>,
+) -> Option<UrdfError> {
     let tree = v.tree;
     let joints = &v.robot.joints;
     let vertical = |j: usize| -> bool {
@@ -319,28 +346,46 @@ fn casters_or_steering(v: &View<'_, '_>, base_inv: &Pose, wheels: &[usize]) -> O
         .collect();
     let mut swivels: Vec<String> = Vec::new();
     for &(_, j) in &found {
-        let flag = format!("--lock-joint {}", name(j));
-        if !swivels.contains(&flag) {
-            swivels.push(flag);
+        let n = name(j).to_owned();
+        if !swivels.contains(&n) {
+            swivels.push(n);
         }
     }
     // A candidate may be no wheel at all: an arm's or a gripper's continuous joint (probe:
     // the Summit XL with a ViperX arm, whose gripper joint hangs below the arm's waist).
-    let candidates: Vec<String> = found
+    let candidates: Vec<String> = found.iter().map(|&(w, _)| name(w).to_owned()).collect();
+    let flags = |names: &[String]| -> String {
+        let f: Vec<String> = names.iter().map(|n| format!("--lock-joint {n}")).collect();
+        f.join(" ")
+    };
+    let offers = [
+        ("if those joints do not turn on the real robot", &swivels),
+        (
+            "if the joints below them are no wheels, as an arm's or a gripper's are not",
+            &candidates,
+        ),
+    ];
+    let works: Vec<bool> = offers
         .iter()
-        .map(|&(w, _)| format!("--lock-joint {}", name(w)))
+        .map(|(_, names)| finds_wheels.is_none_or(|f| f(names)))
+        .collect();
+    // Every offer when none is known to load the vehicle (the locks may be right with other
+    // fixes still to make), else the ones that do.
+    let any = works.iter().any(|&w| w);
+    let said: Vec<String> = offers
+        .iter()
+        .zip(&works)
+        .filter(|(_, w)| **w || !any)
+        .map(|((when, names), _)| format!("{when}: {}", flags(names)))
         .collect();
     Some(UrdfError::NotSkidSteer {
         path: v.path.to_owned(),
         reason: format!(
             "wheels hang below joints that turn about a vertical axis or freely ({}): casters or steered \
              wheels, so the vehicle is a differential drive with casters or a steered vehicle, \
-             not the four-wheel skid-steer vehicle skidlab models (if those joints do not turn \
-             on the real robot: {}; if the joints below them are no wheels, as an arm's or a \
-             gripper's are not: {})",
+             not the four-wheel skid-steer vehicle skidlab models ({})",
             pairs.join(", "),
-            swivels.join(" "),
-            candidates.join(" ")
+            said.join("; ")
         ),
     })
 }

@@ -382,6 +382,27 @@ fn casters_axles_and_road_wheels_are_named() {
             && m.contains("--lock-joint swivel"),
         "{m}"
     );
+    // A four-wheel vehicle with an arm whose gripper joint (continuous, wheel-like) hangs
+    // below the arm's waist (vertical): only the lock that loads the vehicle is offered
+    // (recheck of the Summit XL with a ViperX arm: locking the waist, offered first, ended in
+    // a second refusal; locking the gripper joint loads it).
+    let waist = "  <link name=\"waist_link\"><inertial><mass value=\"0.5\"/><inertia ixx=\"1e-3\" ixy=\"0\" ixz=\"0\" iyy=\"1e-3\" iyz=\"0\" izz=\"1e-3\"/></inertial></link>\n  <joint name=\"waist\" type=\"continuous\"><parent link=\"base_link\"/><child link=\"waist_link\"/><origin xyz=\"0 0 0.2\"/><axis xyz=\"0 0 1\"/></joint>\n";
+    let arm = plain().replace(
+        "</robot>",
+        &format!(
+            "{waist}{}</robot>",
+            extra_wheel("gripper", "waist_link", [0.1, 0.0, 0.2])
+        ),
+    );
+    let m = parse(&arm).expect_err("an arm's joints").to_string();
+    assert!(m.contains("`gripper` below `waist`"), "{m}");
+    assert!(m.contains("--lock-joint gripper"), "{m}");
+    assert!(!m.contains("--lock-joint waist"), "{m}");
+    let opts = skidlab_urdf::LoadOptions {
+        lock_joints: vec!["gripper".into()],
+        ..quiet()
+    };
+    parse_vehicle_with(&arm, "arm.urdf", None, &opts).expect("the offered lock loads it");
     // A vertical joint limited to one angle does not turn: no caster (recheck: a Warthog
     // whose suspension joints were given a vertical axis and limits 0..0 was refused).
     let held = plain().replacen(
