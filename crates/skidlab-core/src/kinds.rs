@@ -1,5 +1,5 @@
 //! Typed kinds: every name a scenario or a command line can choose from (plant, controller,
-//! estimator, integrator, wheel contact, η2 source). Each is an enum read by serde (scenario
+//! estimator, integrator, wheel contact, side coupling, η2 source). Each is an enum read by serde (scenario
 //! files, where toml gives the error its line and column) and by `FromStr` (command lines,
 //! where clap uses it as the value parser). An unknown name is an error at the point of
 //! reading that lists the valid names; there is no fallback anywhere.
@@ -145,6 +145,16 @@ kind_enum! {
         Cylinder => "cylinder",
         /// A cylinder reduced to one contact point.
         CylinderOnePoint => "cylinder-one-point",
+    }
+}
+
+kind_enum! {
+    /// Drivetrain coupling of the two wheels of a side in the rapier plant (docs/physics.md).
+    SideCoupling, "side coupling" {
+        /// Each wheel takes τ_side / 2 and spins on its own (the default).
+        None => "none",
+        /// A chain per side: both wheels of a side turn alike, as the reduced model assumes.
+        Chain => "chain",
     }
 }
 

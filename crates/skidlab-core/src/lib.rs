@@ -24,7 +24,7 @@ pub use block::{
 pub use ground::{FrictionRaster, GridSource, Ground, GroundError, HeightGrid};
 pub use kinds::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
-    IntegratorKind, PlantKind, UnknownKind, WheelContact,
+    IntegratorKind, PlantKind, SideCoupling, UnknownKind, WheelContact,
 };
 pub use params::{GRAVITY_M_S2, ParamError, Slope, TerrainParams, VehicleParams, WheelId};
 pub use reference::Trajectory;

@@ -12,7 +12,7 @@ mod plant;
 
 pub use options::{
     DriveMode, EDGE_MARGIN_M, Envelope, FrictionChoice, JointKind, RapierOptions,
-    START_EDGE_MARGIN_M, WheelGeometry, WheelInertia,
+    START_EDGE_MARGIN_M, SideCoupling, WheelGeometry, WheelInertia,
 };
 pub use plant::{Attitude, BuildError, PlanarPose, RapierPlant, WheelContact};
 pub use skidlab_urdf::{Vehicle, WheelInfo};

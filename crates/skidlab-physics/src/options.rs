@@ -55,6 +55,24 @@ pub enum FrictionChoice {
     Simplified,
 }
 
+/// How the two wheels of a side are driven relative to each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SideCoupling {
+    /// Each wheel takes its own torque (τ_side / 2) and spins freely against its own ground
+    /// contact (default): a wheel that unloads can spin up alone.
+    #[default]
+    Independent,
+    /// A chain (or belt) per side: the front and rear wheels of a side are held to the same
+    /// spin angle, and so the same spin rate, relative to the chassis by a rapier impulse joint
+    /// between the two wheel bodies that locks their relative rotation about the axle. The
+    /// joint is solved implicitly with the contacts; its impulse acts equal and opposite on the
+    /// two wheels and not on the chassis, so it transfers torque within the side and adds none
+    /// to the vehicle. The side torque is still applied as τ_side / 2 per wheel; the chain
+    /// redistributes it as the contacts need (docs/physics.md). Needs `JointKind::Impulse`
+    /// and parallel axles on each side.
+    Chain,
+}
+
 /// What the plant's input means.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DriveMode {
@@ -128,6 +146,8 @@ pub struct RapierOptions {
     pub wheel_inertia: WheelInertia,
     /// Input interpretation (default torque).
     pub drive: DriveMode,
+    /// Drivetrain coupling of the two wheels of a side (default independent).
+    pub side_coupling: SideCoupling,
     /// Damping of the wheel velocity motors in `DriveMode::WheelSpeed` [1/s, rapier's
     /// `MotorModel::AccelerationBased`] (default 1e6: speed tracking error 8e-4; 1e5 gave
     /// 5e-3, 1e4 4e-2, 1e3 0.4).
@@ -158,6 +178,7 @@ impl Default for RapierOptions {
             wheel_geometry: WheelGeometry::Sphere,
             wheel_inertia: WheelInertia::Isotropic,
             drive: DriveMode::Torque,
+            side_coupling: SideCoupling::Independent,
             motor_factor: 1e6,
             rolling_eps_rad_s: 0.05,
             settle_s: 0.3,

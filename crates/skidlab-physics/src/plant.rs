@@ -138,6 +138,8 @@ pub struct RapierPlant {
     options: RapierOptions,
     chassis: RigidBodyHandle,
     wheels: [WheelHandles; 4],
+    /// The chain joint of each side (left, right), with `SideCoupling::Chain`.
+    chains: Option<[ImpulseJointHandle; 2]>,
     steps: u64,
     theta_unwrapped: f64,
     last_yaw: f64,
@@ -209,6 +211,22 @@ impl RapierPlant {
                 (a.z as f64).atan2(a.y as f64),
             ]
         })
+    }
+
+    /// Torque the chain of each side (left, right) put on its front wheel over the last step,
+    /// about the forward axle [N m] (the rear wheel got the opposite, the chassis nothing);
+    /// `None` without `SideCoupling::Chain`. From the joint's impulse of the last substep, so
+    /// it is the torque of the step's end, not its mean.
+    pub fn chain_torque_nm(&self) -> Option<[f64; 2]> {
+        let chains = self.chains?;
+        let per_s = self.options.solver_iterations as f64 / self.options.dt_s;
+        Some(chains.map(|h| {
+            self.world
+                .impulse_joints
+                .get(h)
+                .map(|j| 0.5 * j.impulses[3] as f64 * per_s)
+                .unwrap_or(f64::NAN)
+        }))
     }
 
     /// Switches to imposed wheel speeds (FL, FR, RL, RR) [rad/s, positive forward]; the

@@ -9,7 +9,7 @@ use skidlab_core::num::{short, short_list};
 use skidlab_core::terrain::MAX_F_R;
 use skidlab_core::{
     ControllerChoice, ControllerKind, Discretisation, EstimatorKind, Eta2SourceKind,
-    IntegratorKind, Material, PlantKind, Trajectory, WheelContact,
+    IntegratorKind, Material, PlantKind, SideCoupling, Trajectory, WheelContact,
 };
 
 use crate::diag::{Diagnostic, ScenarioError};
@@ -721,6 +721,11 @@ pub struct PhysicsSpec {
     /// docs/physics.md).
     #[serde(default)]
     pub wheel_contact: Option<WheelContact>,
+    /// Drivetrain coupling of the two wheels of a side: `none` (default: each wheel takes
+    /// τ_side / 2 on its own) or `chain` (both wheels of a side held to one spin rate, as the
+    /// reduced model assumes; see docs/physics.md).
+    #[serde(default)]
+    pub side_coupling: Option<SideCoupling>,
 }
 
 /// `[validation]`: thresholds of the validator (documented in docs/validation.md).

@@ -10,7 +10,7 @@ use skidlab_control::{
 };
 use skidlab_core::{
     ControllerChoice, EstimatorKind, Eta2SourceKind, IntegratorKind, Material, PlantKind, Region,
-    RegionShape, TerrainMap, TerrainParams, WheelContact,
+    RegionShape, SideCoupling, TerrainMap, TerrainParams, WheelContact,
 };
 use skidlab_models::Integrator;
 use skidlab_scenario::{Scenario, ScenarioSpec};
@@ -372,6 +372,10 @@ fn resolve_physics(s: &ScenarioSpec, sim: &SimConfig) -> skidlab_physics::Rapier
         WheelContact::Cylinder => skidlab_physics::WheelGeometry::UrdfCollision,
         WheelContact::CylinderOnePoint => skidlab_physics::WheelGeometry::CylinderOnePoint,
         WheelContact::Sphere => skidlab_physics::WheelGeometry::Sphere,
+    };
+    o.side_coupling = match ph.side_coupling.unwrap_or(SideCoupling::None) {
+        SideCoupling::None => skidlab_physics::SideCoupling::Independent,
+        SideCoupling::Chain => skidlab_physics::SideCoupling::Chain,
     };
     o.envelope.max_speed_m_s = sim.max_speed_m_s.max(1.0) * 2.5;
     o

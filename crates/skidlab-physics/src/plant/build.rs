@@ -16,7 +16,7 @@ use super::{
 };
 use crate::hooks::TerrainHook;
 use crate::options::{
-    DriveMode, FrictionChoice, JointKind, RapierOptions, WheelGeometry, WheelInertia,
+    DriveMode, FrictionChoice, JointKind, RapierOptions, SideCoupling, WheelGeometry, WheelInertia,
 };
 
 type M3 = [[f64; 3]; 3];
@@ -292,6 +292,71 @@ fn insert_wheels(
     })
 }
 
+/// Largest angle between the two axles of a side that a chain joins [rad] (0.5°): the lock
+/// holds the wheels' relative rotation about the front axle, which is their spin difference
+/// only while the axles are parallel.
+const CHAIN_AXLE_TOLERANCE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The front and rear wheel of each side (left, right) in [`skidlab_core::WheelId::ALL`]
+/// order (FL, FR, RL, RR).
+pub(super) const SIDE_PAIRS: [(usize, usize); 2] = [(0, 2), (1, 3)];
+
+/// The chain of each side ([`SideCoupling::Chain`]): an impulse joint from the front wheel to
+/// the rear wheel that locks only their relative rotation about the axle (`ANG_X` of a frame
+/// whose x axis is the front wheel's forward axle, the same frame seen from the rear wheel).
+/// Every other relative motion is free (the wheel joints to the chassis hold those), and the
+/// chassis is not part of the joint, so its impulse is ±J on the two wheels only.
+fn insert_chains(
+    world: &mut PhysicsWorld,
+    v: &Vehicle,
+    wheels: &[WheelHandles; 4],
+    o: &RapierOptions,
+) -> Result<Option<[ImpulseJointHandle; 2]>, BuildError> {
+    if o.side_coupling == SideCoupling::Independent {
+        return Ok(None);
+    }
+    if o.joints != JointKind::Impulse {
+        return Err(BuildError::Option(
+            "side coupling `chain` needs impulse joints (JointKind::Impulse), not a multibody"
+                .into(),
+        ));
+    }
+    let mut out = [ImpulseJointHandle::invalid(); 2];
+    for (side, &(f, r)) in SIDE_PAIRS.iter().enumerate() {
+        let (wf, wr) = (&v.wheels[f], &v.wheels[r]);
+        let rot_f = pose32(&wf.part.pose_in_base).rotation;
+        let rot_r = pose32(&wr.part.pose_in_base).rotation;
+        let (a_f, a_r) = (rot_f * wheels[f].axis_local, rot_r * wheels[r].axis_local);
+        let angle = (a_f.dot(a_r) as f64).clamp(-1.0, 1.0).acos();
+        let parallel = angle.is_finite() && angle <= CHAIN_AXLE_TOLERANCE_RAD;
+        if !parallel {
+            return Err(BuildError::Vehicle {
+                source_name: v.source.clone(),
+                reason: format!(
+                    "side coupling `chain`: the axles of `{}` and `{}` are {:.2} deg apart (a \
+                     chain needs parallel axles on a side, within {} deg)",
+                    wf.joint_name,
+                    wr.joint_name,
+                    angle.to_degrees(),
+                    CHAIN_AXLE_TOLERANCE_RAD.to_degrees()
+                ),
+            });
+        }
+        let frame_f = GenericJoint::complete_ang_frame(wheels[f].axis_local);
+        // The same frame in the rear wheel's body: both coincide at the build pose.
+        let frame_r = (rot_r.inverse() * rot_f * frame_f).normalize();
+        let joint = GenericJointBuilder::new(JointAxesMask::ANG_X)
+            .local_frame1(Pose::from_rotation(frame_f))
+            .local_frame2(Pose::from_rotation(frame_r))
+            .contacts_enabled(false)
+            .build();
+        out[side] = world
+            .impulse_joints
+            .insert(wheels[f].body, wheels[r].body, joint, true);
+    }
+    Ok(Some(out))
+}
+
 impl RapierPlant {
     /// Loads the URDF at `path` (default [`skidlab_urdf::LoadOptions`]: meshes through
     /// `ROS_PACKAGE_PATH`), places the vehicle with its combined CoM at `pose` on the ground,
@@ -358,6 +423,7 @@ impl RapierPlant {
         let masses = MassSplit::new(vehicle, &options);
         let chassis = insert_chassis(&mut world, &vehicle.chassis, &at, masses.chassis);
         let wheels = insert_wheels(&mut world, vehicle, &at, chassis, &masses, &options)?;
+        let chains = insert_chains(&mut world, vehicle, &wheels, &options)?;
         let hook = TerrainHook {
             terrain,
             frictionless: AtomicBool::new(false),
@@ -373,6 +439,7 @@ impl RapierPlant {
             options,
             chassis,
             wheels,
+            chains,
             steps: 0,
             theta_unwrapped: pose.theta_rad,
             last_yaw: pose.theta_rad,
