@@ -88,3 +88,33 @@ fn type_and_length_errors_in_the_ground_table_and_duplicates_are_named() {
     .to_string();
     assert!(s.contains("duplicate key `ground`"), "{s}");
 }
+
+/// `physics.side_coupling` is a typed kind like `physics.wheel_contact`: `none` (also when left
+/// out) or `chain`; another value is refused at its line and column with the valid names.
+#[test]
+fn side_coupling_names_are_typed() {
+    use skidlab_core::SideCoupling;
+    let base = "[vehicle]\nrobot = \"r.urdf\"\n[trajectory]\nkind = \"circle\"\nradius_m = 2.0\nomega_rad_s = 0.2\n[physics]\n";
+    let read = |extra: &str| Scenario::parse(Path::new("p.toml"), format!("{base}{extra}"));
+    let sc = read("").expect("no key");
+    assert_eq!(sc.spec.physics.side_coupling, None);
+    for (name, kind) in [("none", SideCoupling::None), ("chain", SideCoupling::Chain)] {
+        let sc = read(&format!("side_coupling = \"{name}\"\n")).expect(name);
+        assert_eq!(sc.spec.physics.side_coupling, Some(kind));
+    }
+    let s = read("side_coupling = \"belt\"\n")
+        .expect_err("unknown")
+        .to_string();
+    assert!(
+        s.contains("p.toml:8:17")
+            && s.contains("unknown variant `belt`, expected `none` or `chain`"),
+        "{s}"
+    );
+    assert_eq!(
+        "belt"
+            .parse::<SideCoupling>()
+            .expect_err("unknown")
+            .to_string(),
+        "unknown side coupling `belt`: expected one of none, chain"
+    );
+}
