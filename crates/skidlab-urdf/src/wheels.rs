@@ -76,6 +76,9 @@ pub(crate) fn find_wheel_joints(v: &View<'_, '_>, base: usize) -> Result<[usize;
     search_wheel_joints(v, base, true)
 }
 
+/// Whether locking a set of joints as well lets the wheel search succeed.
+type FindsWheels<'f> = &'f dyn Fn(&[String]) -> bool;
+
 /// [`find_wheel_joints`]; with `try_locks`, the joints a caster refusal offers to lock are
 /// offered only where the search then finds the wheels (one level deep: the retry offers
 /// untried).
@@ -132,8 +135,7 @@ fn search_wheel_joints(
         let retry = View { lock: &lock, ..*v };
         search_wheel_joints(&retry, base, false).is_ok()
     };
-    let check: Option<&dyn Fn(&[String]) -> bool> =
-        if try_locks { Some(&finds_wheels) } else { None };
+    let check: Option<FindsWheels<'_>> = if try_locks { Some(&finds_wheels) } else { None };
     if let Some(e) = casters_or_steering(v, &base_inv, &candidates, check) {
         return Err(e);
     }
@@ -295,7 +297,7 @@ fn casters_or_steering(
     v: &View<'_, '_>,
     base_inv: &Pose,
     wheels: &[usize],
-    finds_wheels: Option<&dyn Fn(&[String]) -> bool>,
+    finds_wheels: Option<FindsWheels<'_>>,
 ) -> Option<UrdfError> {
     let tree = v.tree;
     let joints = &v.robot.joints;
