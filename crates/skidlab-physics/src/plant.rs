@@ -14,6 +14,7 @@ use skidlab_urdf::Vehicle;
 
 mod build;
 mod ground;
+pub use build::{MIN_CHASSIS_INERTIA_SHARE, isotropic_wheels_gain_kgm2};
 
 /// Why a plant could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -86,6 +86,11 @@ impl RunSpec {
         let mut o = self.physics.clone();
         o.drive = drive;
         let pose = self.initial_pose;
+        if o.wheel_inertia == skidlab_physics::WheelInertia::Isotropic
+            && let Some(gain) = skidlab_physics::isotropic_wheels_gain_kgm2(&self.vehicle)
+        {
+            crate::output::warn_once(&isotropic_wheels_note(&self.vehicle, gain));
+        }
         skidlab_physics::RapierPlant::from_vehicle(
             &self.vehicle,
             self.terrain_map.clone(),
@@ -226,4 +231,29 @@ impl Plant for UnsettledPlant {
             ),
         ))
     }
+}
+
+/// What rapier's isotropic wheels do to a vehicle whose chassis they would starve: the
+/// chassis keeps its inertia and the vehicle gains `gain_kgm2` (roll, pitch, yaw).
+fn isotropic_wheels_note(v: &skidlab_physics::Vehicle, gain_kgm2: [f64; 3]) -> String {
+    use skidlab_core::num::rounded;
+    let c = &v.chassis.inertia_kgm2;
+    let list = |x: [f64; 3]| -> String {
+        let parts: Vec<String> = x.iter().map(|v| rounded(*v, 3)).collect();
+        parts.join(", ")
+    };
+    format!(
+        "{}: rapier: the wheels' inertia is made isotropic about the axle (so that a sliding \
+         wheel's friction opposes its slip); taking the difference from the chassis ({} kg, \
+         ixx, iyy, izz = [{}] kg m^2) would leave it less than {} % of its smallest principal \
+         inertia, and rapier's joints go unstable against so little: the chassis keeps its \
+         own, and the rapier vehicle has [{}] kg m^2 more about its roll, pitch and yaw axes \
+         than the URDF (yaw: the reduced and planar models' I is {} kg m^2)",
+        v.source,
+        rounded(v.chassis_mass_kg, 4),
+        list([0, 1, 2].map(|a| c[a][a])),
+        rounded(100.0 * skidlab_physics::MIN_CHASSIS_INERTIA_SHARE, 3),
+        list(gain_kgm2),
+        rounded(v.params.i(), 4),
+    )
 }

@@ -54,22 +54,60 @@ fn rotate(r: &M3, i: &M3) -> M3 {
     })
 }
 
+/// Smallest share of its own smallest principal inertia that the chassis must keep for
+/// isotropic wheels to take their difference to the URDF inertia from it
+/// ([`WheelInertia::Isotropic`]). Measured: the robots in `robots/` and
+/// `../shared/robots-real/` keep 87 % (Husky of ROS) to 99.9 % (Pioneer 3-AT of ROS); the
+/// Rover Robotics Mega would keep 2.3 % (0.0059 of 0.25 kg m²) and blew up in rapier while it
+/// settled, as it still did keeping 50 %; keeping all of it, it settles and runs.
+pub const MIN_CHASSIS_INERTIA_SHARE: f64 = 0.5;
+
 /// The mass properties each body gets: the URDF's, or (isotropic wheels) the wheel's axle
-/// inertia on all three axes with the difference moved to the chassis so that the vehicle's
-/// total inertia tensor is unchanged.
+/// inertia on all three axes with the difference taken from the chassis so that the
+/// vehicle's total inertia tensor is unchanged, unless that would starve the chassis.
 struct MassSplit {
     chassis: MassProperties,
     wheels: [MassProperties; 4],
+    /// Diagonal of the inertia the vehicle has beyond the URDF's, chassis frame [kg m²]:
+    /// zero but where isotropic wheels do not take their difference from the chassis.
+    gain_kgm2: [f64; 3],
 }
 
 impl MassSplit {
+    /// The split `o.wheel_inertia` asks for: isotropic wheels take their difference to the
+    /// URDF inertia from the chassis where it keeps [`MIN_CHASSIS_INERTIA_SHARE`] of its
+    /// smallest principal inertia, else nothing (the vehicle carries the difference).
     fn new(v: &Vehicle, o: &RapierOptions) -> Self {
-        let mut chassis_extra = [[0.0; 3]; 3];
+        match o.wheel_inertia {
+            WheelInertia::Urdf => Self::with(v, WheelInertia::Urdf, true),
+            WheelInertia::Isotropic => {
+                let full = Self::with(v, WheelInertia::Isotropic, true);
+                if full.keeps_chassis(v) {
+                    full
+                } else {
+                    Self::with(v, WheelInertia::Isotropic, false)
+                }
+            }
+        }
+    }
+
+    /// True if the chassis keeps [`MIN_CHASSIS_INERTIA_SHARE`] of its own smallest principal
+    /// inertia.
+    fn keeps_chassis(&self, v: &Vehicle) -> bool {
+        let own = Self::with(v, WheelInertia::Urdf, true);
+        let least = |m: &MassProperties| m.principal_inertia().min_element() as f64;
+        least(&self.chassis) >= MIN_CHASSIS_INERTIA_SHARE * least(&own.chassis)
+    }
+
+    fn with(v: &Vehicle, wheel_inertia: WheelInertia, from_chassis: bool) -> Self {
+        // Σ over the wheels of (URDF − isotropic) inertia, chassis frame: what the wheels lose
+        // (negative where they gain).
+        let mut moved_sum = [[0.0; 3]; 3];
         let wheels = std::array::from_fn(|k| {
             let w = &v.wheels[k];
             let p = &w.part;
             let com = vec32(p.com_m);
-            match o.wheel_inertia {
+            match wheel_inertia {
                 WheelInertia::Urdf => MassProperties::with_inertia_matrix(
                     com,
                     p.mass_kg as Real,
@@ -84,7 +122,7 @@ impl MassSplit {
                     let moved = rotate(&p.pose_in_base.rotation, &rest);
                     for a in 0..3 {
                         for b in 0..3 {
-                            chassis_extra[a][b] += moved[a][b];
+                            moved_sum[a][b] += moved[a][b];
                         }
                     }
                     MassProperties::new(com, p.mass_kg as Real, Vector::splat(i_axle as Real))
@@ -93,10 +131,15 @@ impl MassSplit {
         });
         let c = &v.chassis;
         let mut i = c.inertia_kgm2;
-        for a in 0..3 {
-            for b in 0..3 {
-                i[a][b] += chassis_extra[a][b];
+        let mut gain_kgm2 = [0.0; 3];
+        if from_chassis {
+            for a in 0..3 {
+                for b in 0..3 {
+                    i[a][b] += moved_sum[a][b];
+                }
             }
+        } else {
+            gain_kgm2 = [0, 1, 2].map(|d| -moved_sum[d][d]);
         }
         Self {
             chassis: MassProperties::with_inertia_matrix(
@@ -105,6 +148,7 @@ impl MassSplit {
                 mat32(&i),
             ),
             wheels,
+            gain_kgm2,
         }
     }
 }
@@ -507,4 +551,21 @@ impl RapierPlant {
         self.truth = self.compute_truth();
         Ok(())
     }
+}
+
+/// Diagonal (roll, pitch, yaw axes of the chassis frame) of the inertia a vehicle has in
+/// rapier beyond its URDF's with isotropic wheels [kg m²]: `None` where the wheels take their
+/// difference from the chassis (the vehicle's inertia tensor is then the URDF's), the
+/// wheels' gain where that would starve the chassis ([`MIN_CHASSIS_INERTIA_SHARE`]).
+pub fn isotropic_wheels_gain_kgm2(v: &Vehicle) -> Option<[f64; 3]> {
+    let o = RapierOptions {
+        wheel_inertia: WheelInertia::Isotropic,
+        ..RapierOptions::default()
+    };
+    let split = MassSplit::new(v, &o);
+    split
+        .gain_kgm2
+        .iter()
+        .any(|g| *g != 0.0)
+        .then_some(split.gain_kgm2)
 }
