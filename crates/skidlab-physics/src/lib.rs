@@ -14,8 +14,5 @@ pub use options::{
     DriveMode, EDGE_MARGIN_M, Envelope, FrictionChoice, JointKind, RapierOptions,
     START_EDGE_MARGIN_M, SideCoupling, WheelGeometry, WheelInertia,
 };
-pub use plant::{
-    Attitude, BuildError, MIN_CHASSIS_INERTIA_SHARE, PlanarPose, RapierPlant, WheelContact,
-    isotropic_wheels_gain_kgm2,
-};
+pub use plant::{Attitude, BuildError, PlanarPose, RapierPlant, WheelContact, chain_axles_error};
 pub use skidlab_urdf::{Vehicle, WheelInfo};

@@ -39,12 +39,12 @@ pub enum WheelInertia {
     /// below the wheel centre this makes the contact's 2×2 tangent effective mass a multiple
     /// of the identity, so rapier's coupled friction solve (Δλ = −K⁻¹ s, then clipped to μN)
     /// opposes the slip velocity exactly. The difference to the URDF inertia is added to the
-    /// chassis so the vehicle's total inertia tensor is unchanged, where the chassis keeps
-    /// half of its smallest principal inertia ([`crate::MIN_CHASSIS_INERTIA_SHARE`]); else the
-    /// chassis keeps its own and the vehicle carries the wheels' gain
-    /// ([`crate::isotropic_wheels_gain_kgm2`]). Heavy wheels on a chassis of little inertia
-    /// need that: the Rover Robotics Mega's chassis would have kept 2.3 % of its smallest
-    /// principal inertia, and rapier's joints blew up while it settled.
+    /// chassis so the vehicle's total inertia tensor is unchanged, where the chassis stays a
+    /// rigid body a mass can be (positive principal inertias obeying the triangle inequality).
+    /// Else the chassis keeps its own inertia and the vehicle carries the wheels' gain
+    /// ([`crate::RapierPlant::inertia_gain_kgm2`]): heavy wheels on a chassis of little
+    /// inertia (the Rover Robotics Mega's 41 kg chassis, principal inertias 0.25 to 0.40 kg m²,
+    /// on four 15.5 kg wheels) made rapier blow up while the vehicle settled.
     Isotropic,
 }
 

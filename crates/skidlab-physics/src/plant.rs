@@ -14,7 +14,7 @@ use skidlab_urdf::Vehicle;
 
 mod build;
 mod ground;
-pub use build::{MIN_CHASSIS_INERTIA_SHARE, isotropic_wheels_gain_kgm2};
+pub use build::chain_axles_error;
 
 /// Why a plant could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,6 +141,9 @@ pub struct RapierPlant {
     wheels: [WheelHandles; 4],
     /// The chain joint of each side (left, right), with `SideCoupling::Chain`.
     chains: Option<[ImpulseJointHandle; 2]>,
+    /// Diagonal of the inertia beyond the URDF's (chassis frame) where isotropic wheels did
+    /// not take their difference from the chassis [kg m²].
+    inertia_gain_kgm2: Option<[f64; 3]>,
     steps: u64,
     theta_unwrapped: f64,
     last_yaw: f64,
@@ -212,6 +215,14 @@ impl RapierPlant {
                 (a.z as f64).atan2(a.y as f64),
             ]
         })
+    }
+
+    /// Diagonal (roll, pitch, yaw axes of the chassis frame) of the inertia the rapier vehicle
+    /// has beyond the URDF's [kg m²]: `None` (the URDF's tensor) but where isotropic wheels
+    /// taking their difference from the chassis would have left it no rigid body a mass can be
+    /// and the chassis kept its own ([`crate::WheelInertia::Isotropic`]).
+    pub fn inertia_gain_kgm2(&self) -> Option<[f64; 3]> {
+        self.inertia_gain_kgm2
     }
 
     /// Torque the chain of each side (left, right) put on its front wheel over the last step,
@@ -593,7 +604,13 @@ impl RapierPlant {
             let rim = fastest * self.vehicle.params.r();
             if rim > env.max_rim_speed_m_s {
                 // Two decimals: just past the limit read "100.0 m/s > 100 m/s".
-                let wheel = skidlab_core::WheelId::ALL[k].label().to_uppercase();
+                let mut wheel = skidlab_core::WheelId::ALL[k].label().to_uppercase();
+                if self.chains.is_some() {
+                    // Chained, the other wheel of its side spins alike.
+                    let other = (k + 2) % 4;
+                    let other = skidlab_core::WheelId::ALL[other].label().to_uppercase();
+                    wheel = format!("{wheel} and its chained {other}");
+                }
                 if self.settling {
                     // No torque acts while settling: the integration itself has gone unstable.
                     return Err(envelope(format!(

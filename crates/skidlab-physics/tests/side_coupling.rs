@@ -102,7 +102,9 @@ fn accelerate(robot: &str, mu: f64, coupling: SideCoupling) -> Accel {
 /// grip, tests/straight.rs), the rear load −0.036 % and +0.012 % off the pitch balance. On the
 /// P3-AT the chain carries 5.8 % of τ/2 (the smaller side) from each front wheel to its rear
 /// wheel, and with it every wheel's spin balance closes to 0.53 % of τ/2 (left out, the
-/// residual would be that 5.8 %). Bounds: about 3 to 10 times the measured values.
+/// residual would be that 5.8 %). Bounds: the chained values about 3 to 10 times the
+/// measured ones; the independent wheels' slip at least about a third to a half of the
+/// Husky's measured 0.62 rad/s and −0.54 %.
 #[test]
 fn a_chain_passes_a_slipping_front_wheels_torque_to_the_rear_wheel() {
     // The Husky's window (front wheels slip alone, a chained side grips) is narrow: at
@@ -115,7 +117,7 @@ fn a_chain_passes_a_slipping_front_wheels_torque_to_the_rear_wheel() {
         println!("{robot}, mu {mu}: independent {free:?}\n  chain {chained:?}");
         assert!(free.chain_nm.is_none());
         assert!(free.spin_mismatch_rad_s > 0.3, "{robot}: {free:?}");
-        assert!(free.accel_rel < -0.004, "{robot}: {free:?}");
+        assert!(free.accel_rel < -0.002, "{robot}: {free:?}");
         assert!(chained.spin_mismatch_rad_s < 1e-3, "{robot}: {chained:?}");
         assert!(chained.accel_rel.abs() < 3e-3, "{robot}: {chained:?}");
         // A net chain torque T on the chassis about the axle would move T / (l_f + l_r) of

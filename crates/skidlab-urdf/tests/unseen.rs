@@ -233,9 +233,10 @@ fn a_tyre_mesh_on_a_link_fixed_to_the_wheel_gives_the_radius() {
         "version https://git-lfs.github.com/spec/v1\noid sha256:4d7a\nsize 39185\n",
     )
     .expect("pointer");
-    let m = parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet())
-        .expect_err("an LFS pointer is no mesh")
-        .to_string();
+    let e = parse_vehicle_with(&text, "probe.urdf", Some(&dir), &quiet())
+        .expect_err("an LFS pointer is no mesh");
+    assert!(matches!(e, UrdfError::MeshWheel { .. }), "{e:?}");
+    let m = e.to_string();
     assert!(
         m.contains("git lfs pull") && !m.contains("--package-path"),
         "{m}"

@@ -86,17 +86,14 @@ impl RunSpec {
         let mut o = self.physics.clone();
         o.drive = drive;
         let pose = self.initial_pose;
-        if o.wheel_inertia == skidlab_physics::WheelInertia::Isotropic
-            && let Some(gain) = skidlab_physics::isotropic_wheels_gain_kgm2(&self.vehicle)
-        {
-            crate::output::warn_once(&isotropic_wheels_note(&self.vehicle, gain));
-        }
-        skidlab_physics::RapierPlant::from_vehicle(
+        let plant = skidlab_physics::RapierPlant::from_vehicle(
             &self.vehicle,
             self.terrain_map.clone(),
             skidlab_physics::PlanarPose::new(pose[0], pose[1], pose[2]),
             o,
-        )
+        )?;
+        warn_isotropic_wheels(&plant);
+        Ok(plant)
     }
 
     /// Builds a controller: a built-in one through `skidlab_control::build`, or an external
@@ -233,8 +230,17 @@ impl Plant for UnsettledPlant {
     }
 }
 
-/// What rapier's isotropic wheels do to a vehicle whose chassis they would starve: the
-/// chassis keeps its inertia and the vehicle gains `gain_kgm2` (roll, pitch, yaw).
+/// Warns (once) where rapier's isotropic wheels left the chassis its own inertia and the
+/// vehicle carries their gain ([`skidlab_physics::RapierPlant::inertia_gain_kgm2`]).
+pub(crate) fn warn_isotropic_wheels(plant: &skidlab_physics::RapierPlant) {
+    if let Some(gain) = plant.inertia_gain_kgm2() {
+        crate::output::warn_once(&isotropic_wheels_note(plant.vehicle(), gain));
+    }
+}
+
+/// What rapier's isotropic wheels do to a vehicle whose chassis could not give them their
+/// difference: the chassis keeps its inertia and the vehicle gains `gain_kgm2` (roll, pitch,
+/// yaw).
 fn isotropic_wheels_note(v: &skidlab_physics::Vehicle, gain_kgm2: [f64; 3]) -> String {
     use skidlab_core::num::rounded;
     let c = &v.chassis.inertia_kgm2;
@@ -243,17 +249,22 @@ fn isotropic_wheels_note(v: &skidlab_physics::Vehicle, gain_kgm2: [f64; 3]) -> S
         parts.join(", ")
     };
     format!(
-        "{}: rapier: the wheels' inertia is made isotropic about the axle (so that a sliding \
-         wheel's friction opposes its slip); taking the difference from the chassis ({} kg, \
-         ixx, iyy, izz = [{}] kg m^2) would leave it less than {} % of its smallest principal \
-         inertia, and rapier's joints go unstable against so little: the chassis keeps its \
-         own, and the rapier vehicle has [{}] kg m^2 more about its roll, pitch and yaw axes \
-         than the URDF (yaw: the reduced and planar models' I is {} kg m^2)",
+        "{}: rapier: each wheel body gets its axle inertia about every axis (so that a sliding \
+         wheel's friction opposes its slip), the difference to its URDF inertia taken from the \
+         chassis, but here that would leave the chassis ({} kg, diagonal ixx, iyy, izz = [{}] \
+         kg m^2, little against wheels of up to {} kg) no rigid body a mass can be (rapier \
+         blew up on such chassis), so the chassis keeps its own inertia and the rapier vehicle \
+         has [{}] kg m^2 more about its roll, pitch and yaw axes than the URDF: yaw +{} % of \
+         the reduced and planar models' I = {} kg m^2",
         v.source,
         rounded(v.chassis_mass_kg, 4),
         list([0, 1, 2].map(|a| c[a][a])),
-        rounded(100.0 * skidlab_physics::MIN_CHASSIS_INERTIA_SHARE, 3),
+        rounded(
+            v.wheels.iter().map(|w| w.part.mass_kg).fold(0.0, f64::max),
+            4
+        ),
         list(gain_kgm2),
+        rounded(100.0 * gain_kgm2[2] / v.params.i(), 2),
         rounded(v.params.i(), 4),
     )
 }

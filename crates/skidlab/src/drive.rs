@@ -316,6 +316,7 @@ pub fn drive_on_slope(
     // cannot be built from its options is bad input.
     let mut plant = RapierPlant::from_vehicle(vehicle, map, PlanarPose::new(0.0, 0.0, 0.0), opts)
         .map_err(Failure::from)?;
+    crate::build::warn_isotropic_wheels(&plant);
     let p = plant.vehicle().params;
     let terrain = TerrainParams::new(material.mu, material.f_r, eps_sgn_m_s)
         .map_err(|e| Failure::Input(format!("error: {e}")))?;

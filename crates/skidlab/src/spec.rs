@@ -611,6 +611,19 @@ pub fn resolve(sc: &Scenario, ov: &Overrides) -> Result<RunSpec, Failure> {
     let physics = resolve_physics(s, &sim);
     if plants.contains(&PlantKind::Rapier) {
         check_on_ground(sc, &physics, &trajectory, sim.duration_s)?;
+        if physics.side_coupling == skidlab_physics::SideCoupling::Chain
+            && let Some(reason) = skidlab_physics::chain_axles_error(&vehicle)
+        {
+            return Err(sc
+                .error_at(
+                    &["physics", "side_coupling"],
+                    format!(
+                        "physics.side_coupling = \"chain\": {}: {reason}",
+                        vehicle.source
+                    ),
+                )
+                .into());
+        }
     }
     Ok(RunSpec {
         scenario_path: sc.path.clone(),

@@ -88,7 +88,7 @@ fn worst_mismatch(s: &[Sample], keep: impl Fn(&Sample) -> bool) -> f64 {
 /// 0.059 rad/s (at 13.434 s, the RL wheel off the ground; 1.4 % of the side's spin), rms 9.4e-4,
 /// 99th percentile 1.9e-3 rad/s. While the FR wheel is off the ground its chain torque is
 /// −τ_R/2 within 1.4 % on average (the wheel's drive goes to the RR wheel). Unchained
-/// (dem-hillside.toml, the same controller) the run stops at 13.959 s with the FR wheel 906
+/// (dem-hillside.toml, the same controller) the run stops at 13.958 s (its last sample; the plant left its envelope at 13.959 s) with the FR wheel 906
 /// rad/s faster than the RR wheel (499 rad/s by 13 s). Bounds: 0.2 rad/s and 5 % for the
 /// chained run, 50 rad/s by 13 s for the unchained one.
 #[test]
@@ -171,4 +171,72 @@ fn the_dem_hillside_chain_scenario_runs_to_its_end() {
     println!("rapier rms {rms} m, final {fin} m");
     assert!(rms < 0.015, "rapier rms {rms}");
     assert!(fin < 0.02, "rapier final error {fin}");
+}
+
+/// Wheels of a side whose axles are not parallel cannot be chained: the scenario's key is
+/// refused before anything runs, at its line (exit 2), naming the joints and the angle
+/// (probe: `check` passed it and `run --plant all` ran the analytic plants first, then refused
+/// it as "not a skid-steer vehicle"). The same robot runs unchained.
+#[test]
+fn a_chain_on_axles_that_are_not_parallel_is_refused_at_its_key() {
+    let dir = common::fresh_dir("chain-toe");
+    let urdf = std::fs::read_to_string(common::root().join("robots/p3at.urdf")).expect("p3at");
+    // The rear left wheel toed in by 1° (0.01745 rad; the URDF reader takes a wheel axle
+    // within 1.15° of the lateral axis, the chain within 0.5° of its side's other axle).
+    let toed = urdf.replace(
+        "<origin xyz=\"-0.13 0.2 0\" rpy=\"0 0 0\"/>",
+        "<origin xyz=\"-0.13 0.2 0\" rpy=\"0 0 0.01745\"/>",
+    );
+    assert_ne!(toed, urdf, "the rear left joint was toed");
+    let robot = dir.join("toed.urdf");
+    std::fs::write(&robot, toed).expect("write");
+    let robot_line = format!("robot = \"{}\"", robot.display());
+    let sc = common::paper_circle_with(
+        &dir,
+        "chain.toml",
+        &[
+            ("robot = \"../robots/p3at.urdf\"", robot_line.as_str()),
+            (
+                "plants = [\"reduced\", \"planar\"]",
+                "plants = [\"rapier\"]",
+            ),
+        ],
+    );
+    let text = std::fs::read_to_string(&sc).expect("scenario")
+        + "\n[physics]\nside_coupling = \"chain\"\n";
+    std::fs::write(&sc, text).expect("write");
+    let path = sc.to_str().expect("utf-8");
+    let (code, out) = common::skidlab(&["check", path]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        out.contains("physics.side_coupling = \"chain\"")
+            && out.contains(
+                "`front_left_wheel_joint` and `rear_left_wheel_joint` are 1.00 deg apart"
+            )
+            && out.contains("chain.toml:"),
+        "{out}"
+    );
+    let out_dir = dir.join("out");
+    let (code, out) = common::skidlab(&[
+        "run",
+        path,
+        "--plant",
+        "all",
+        "--controller",
+        "robust",
+        "--duration",
+        "1",
+        "--out",
+        out_dir.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(!out_dir.join("metrics.json").exists(), "nothing ran: {out}");
+    // Unchained, the same robot runs.
+    let unchained = std::fs::read_to_string(&sc)
+        .expect("scenario")
+        .replace("side_coupling = \"chain\"", "side_coupling = \"none\"");
+    std::fs::write(&sc, unchained).expect("write");
+    let (code, out) = common::skidlab(&["check", path]);
+    assert_eq!(code, 0, "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

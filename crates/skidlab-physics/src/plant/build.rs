@@ -54,49 +54,37 @@ fn rotate(r: &M3, i: &M3) -> M3 {
     })
 }
 
-/// Smallest share of its own smallest principal inertia that the chassis must keep for
-/// isotropic wheels to take their difference to the URDF inertia from it
-/// ([`WheelInertia::Isotropic`]). Measured: the robots in `robots/` and
-/// `../shared/robots-real/` keep 87 % (Husky of ROS) to 99.9 % (Pioneer 3-AT of ROS); the
-/// Rover Robotics Mega would keep 2.3 % (0.0059 of 0.25 kg m²) and blew up in rapier while it
-/// settled, as it still did keeping 50 %; keeping all of it, it settles and runs.
-pub const MIN_CHASSIS_INERTIA_SHARE: f64 = 0.5;
-
 /// The mass properties each body gets: the URDF's, or (isotropic wheels) the wheel's axle
 /// inertia on all three axes with the difference taken from the chassis so that the
-/// vehicle's total inertia tensor is unchanged, unless that would starve the chassis.
+/// vehicle's total inertia tensor is unchanged, where the chassis stays a rigid body a mass
+/// can have; else the chassis keeps its own inertia and the vehicle carries the difference.
 struct MassSplit {
     chassis: MassProperties,
     wheels: [MassProperties; 4],
     /// Diagonal of the inertia the vehicle has beyond the URDF's, chassis frame [kg m²]:
-    /// zero but where isotropic wheels do not take their difference from the chassis.
-    gain_kgm2: [f64; 3],
+    /// `None` where the isotropic wheels' difference was taken from the chassis (or the
+    /// wheels keep the URDF inertia).
+    gain_kgm2: Option<[f64; 3]>,
 }
 
 impl MassSplit {
-    /// The split `o.wheel_inertia` asks for: isotropic wheels take their difference to the
-    /// URDF inertia from the chassis where it keeps [`MIN_CHASSIS_INERTIA_SHARE`] of its
-    /// smallest principal inertia, else nothing (the vehicle carries the difference).
+    /// The split `o.wheel_inertia` asks for. Isotropic wheels take their difference to the
+    /// URDF inertia from the chassis where the chassis' principal inertias stay positive and
+    /// obey the triangle inequality (I_a + I_b ≥ I_c, within 1e-9 of I_c), as a rigid body's
+    /// must; else the chassis keeps its own. Measured on 22 robots of real description
+    /// packages: those of `robots/` and `../shared/robots-real/`, the Husarion and Robotnik
+    /// robots and five Rover Robotics models keep a realizable chassis (triangle slack
+    /// 0.005 to 0.32 kg m²). Eight Rover Robotics models do not (slack −0.007 to −0.35 kg m²,
+    /// some with a zero principal inertia): of these the Mega and the Max 130 blew up while
+    /// they settled and the Max 100 Neo at 5.8 s of the paper circle; with the chassis' own
+    /// inertia all eight run.
     fn new(v: &Vehicle, o: &RapierOptions) -> Self {
-        match o.wheel_inertia {
-            WheelInertia::Urdf => Self::with(v, WheelInertia::Urdf, true),
-            WheelInertia::Isotropic => {
-                let full = Self::with(v, WheelInertia::Isotropic, true);
-                if full.keeps_chassis(v) {
-                    full
-                } else {
-                    Self::with(v, WheelInertia::Isotropic, false)
-                }
-            }
+        let full = Self::with(v, o.wheel_inertia, true);
+        if o.wheel_inertia == WheelInertia::Urdf || realizable(&full.chassis) {
+            full
+        } else {
+            Self::with(v, o.wheel_inertia, false)
         }
-    }
-
-    /// True if the chassis keeps [`MIN_CHASSIS_INERTIA_SHARE`] of its own smallest principal
-    /// inertia.
-    fn keeps_chassis(&self, v: &Vehicle) -> bool {
-        let own = Self::with(v, WheelInertia::Urdf, true);
-        let least = |m: &MassProperties| m.principal_inertia().min_element() as f64;
-        least(&self.chassis) >= MIN_CHASSIS_INERTIA_SHARE * least(&own.chassis)
     }
 
     fn with(v: &Vehicle, wheel_inertia: WheelInertia, from_chassis: bool) -> Self {
@@ -131,7 +119,7 @@ impl MassSplit {
         });
         let c = &v.chassis;
         let mut i = c.inertia_kgm2;
-        let mut gain_kgm2 = [0.0; 3];
+        let mut gain_kgm2 = None;
         if from_chassis {
             for a in 0..3 {
                 for b in 0..3 {
@@ -139,7 +127,7 @@ impl MassSplit {
                 }
             }
         } else {
-            gain_kgm2 = [0, 1, 2].map(|d| -moved_sum[d][d]);
+            gain_kgm2 = Some([0, 1, 2].map(|d| -moved_sum[d][d]));
         }
         Self {
             chassis: MassProperties::with_inertia_matrix(
@@ -151,6 +139,15 @@ impl MassSplit {
             gain_kgm2,
         }
     }
+}
+
+/// True if a body's principal inertias are positive and obey the triangle inequality
+/// I_a + I_b ≥ I_c (to 1e-9 of I_c), as every mass distribution's do.
+fn realizable(m: &MassProperties) -> bool {
+    let p = m.principal_inertia();
+    let mut i = [p.x as f64, p.y as f64, p.z as f64];
+    i.sort_by(f64::total_cmp);
+    i[0] > 0.0 && i[0] + i[1] >= i[2] * (1.0 - 1e-9)
 }
 
 /// A collider builder for one shape of a part (URDF cylinders lie along z, rapier's along y).
@@ -365,27 +362,16 @@ fn insert_chains(
                 .into(),
         ));
     }
+    if let Some(reason) = chain_axles_error(v) {
+        return Err(BuildError::Vehicle {
+            source_name: v.source.clone(),
+            reason: format!("side coupling `chain`: {reason}"),
+        });
+    }
     let mut out = [ImpulseJointHandle::invalid(); 2];
     for (side, &(f, r)) in SIDE_PAIRS.iter().enumerate() {
-        let (wf, wr) = (&v.wheels[f], &v.wheels[r]);
-        let rot_f = pose32(&wf.part.pose_in_base).rotation;
-        let rot_r = pose32(&wr.part.pose_in_base).rotation;
-        let (a_f, a_r) = (rot_f * wheels[f].axis_local, rot_r * wheels[r].axis_local);
-        let angle = (a_f.dot(a_r) as f64).clamp(-1.0, 1.0).acos();
-        let parallel = angle.is_finite() && angle <= CHAIN_AXLE_TOLERANCE_RAD;
-        if !parallel {
-            return Err(BuildError::Vehicle {
-                source_name: v.source.clone(),
-                reason: format!(
-                    "side coupling `chain`: the axles of `{}` and `{}` are {:.2} deg apart (a \
-                     chain needs parallel axles on a side, within {} deg)",
-                    wf.joint_name,
-                    wr.joint_name,
-                    angle.to_degrees(),
-                    CHAIN_AXLE_TOLERANCE_RAD.to_degrees()
-                ),
-            });
-        }
+        let rot_f = pose32(&v.wheels[f].part.pose_in_base).rotation;
+        let rot_r = pose32(&v.wheels[r].part.pose_in_base).rotation;
         let frame_f = GenericJoint::complete_ang_frame(wheels[f].axis_local);
         // The same frame in the rear wheel's body: both coincide at the build pose.
         let frame_r = (rot_r.inverse() * rot_f * frame_f).normalize();
@@ -399,6 +385,33 @@ fn insert_chains(
             .insert(wheels[f].body, wheels[r].body, joint, true);
     }
     Ok(Some(out))
+}
+
+/// Why the wheels of a side cannot be chained, if they cannot: their axles (in the base
+/// frame) more than [`CHAIN_AXLE_TOLERANCE_RAD`] apart. Checked before a run with the chain
+/// as well as when the plant is built.
+pub fn chain_axles_error(v: &Vehicle) -> Option<String> {
+    SIDE_PAIRS.iter().find_map(|&(f, r)| {
+        let (wf, wr) = (&v.wheels[f], &v.wheels[r]);
+        let axle = |w: &skidlab_urdf::WheelInfo| {
+            let m = &w.part.pose_in_base.rotation;
+            let a = w.forward_axis_in_wheel;
+            [0, 1, 2].map(|i| (0..3).map(|k| m[i][k] * a[k]).sum::<f64>())
+        };
+        let (a_f, a_r) = (axle(wf), axle(wr));
+        let dot: f64 = (0..3).map(|i| a_f[i] * a_r[i]).sum();
+        let angle = dot.clamp(-1.0, 1.0).acos();
+        (!(angle.is_finite() && angle <= CHAIN_AXLE_TOLERANCE_RAD)).then(|| {
+            format!(
+                "the axles of `{}` and `{}` are {:.2} deg apart (a chain needs parallel axles \
+                 on a side, within {} deg)",
+                wf.joint_name,
+                wr.joint_name,
+                angle.to_degrees(),
+                CHAIN_AXLE_TOLERANCE_RAD.to_degrees()
+            )
+        })
+    })
 }
 
 impl RapierPlant {
@@ -484,6 +497,7 @@ impl RapierPlant {
             chassis,
             wheels,
             chains,
+            inertia_gain_kgm2: masses.gain_kgm2,
             steps: 0,
             theta_unwrapped: pose.theta_rad,
             last_yaw: pose.theta_rad,
@@ -551,21 +565,4 @@ impl RapierPlant {
         self.truth = self.compute_truth();
         Ok(())
     }
-}
-
-/// Diagonal (roll, pitch, yaw axes of the chassis frame) of the inertia a vehicle has in
-/// rapier beyond its URDF's with isotropic wheels [kg m²]: `None` where the wheels take their
-/// difference from the chassis (the vehicle's inertia tensor is then the URDF's), the
-/// wheels' gain where that would starve the chassis ([`MIN_CHASSIS_INERTIA_SHARE`]).
-pub fn isotropic_wheels_gain_kgm2(v: &Vehicle) -> Option<[f64; 3]> {
-    let o = RapierOptions {
-        wheel_inertia: WheelInertia::Isotropic,
-        ..RapierOptions::default()
-    };
-    let split = MassSplit::new(v, &o);
-    split
-        .gain_kgm2
-        .iter()
-        .any(|g| *g != 0.0)
-        .then_some(split.gain_kgm2)
 }
