@@ -73,7 +73,7 @@ impl MassSplit {
     /// obey the triangle inequality (I_a + I_b ≥ I_c, within 1e-9 of I_c), as a rigid body's
     /// must; else the chassis keeps its own. Measured on 22 robots of real description
     /// packages: those of `robots/` and `../shared/robots-real/`, the Husarion and Robotnik
-    /// robots and five Rover Robotics models keep a realizable chassis (triangle slack
+    /// robots and four Rover Robotics models keep a realizable chassis (triangle slack
     /// 0.005 to 0.32 kg m²). Eight Rover Robotics models do not (slack −0.007 to −0.35 kg m²,
     /// some with a zero principal inertia): of these the Mega and the Max 130 blew up while
     /// they settled and the Max 100 Neo at 5.8 s of the paper circle; with the chassis' own
