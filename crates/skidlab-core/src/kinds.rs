@@ -29,7 +29,7 @@ macro_rules! kind_enum {
         }
     ) => {
         $(#[$meta])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
         pub enum $name {
             $( $(#[$vmeta])* #[serde(rename = $s)] $var, )+
         }
@@ -51,6 +51,29 @@ macro_rules! kind_enum {
         impl fmt::Display for $name {
             fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
                 f.write_str(self.name())
+            }
+        }
+
+        // Read from a string only, so that a number or a table (`{ chain = {} }`, which serde's
+        // derived enum reading took as the variant) is refused with the valid names.
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                struct Names;
+                impl serde::de::Visitor<'_> for Names {
+                    type Value = $name;
+                    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                        let quoted: Vec<String> =
+                            $name::NAMES.iter().map(|n| format!("`{n}`")).collect();
+                        write!(f, "a {} name, one of {}", $what, quoted.join(", "))
+                    }
+                    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<$name, E> {
+                        match v {
+                            $($s => Ok($name::$var),)+
+                            other => Err(E::unknown_variant(other, $name::NAMES)),
+                        }
+                    }
+                }
+                d.deserialize_str(Names)
             }
         }
 

@@ -117,4 +117,19 @@ fn side_coupling_names_are_typed() {
             .to_string(),
         "unknown side coupling `belt`: expected one of none, chain"
     );
+    // Only a string names a kind: a number, or a table that serde's derived enum reading took
+    // as the variant (probe: `side_coupling = { chain = {} }` ran chained), is refused with
+    // the valid names.
+    for (value, what) in [("1", "integer `1`"), ("{ chain = {} }", "map")] {
+        let s = read(&format!("side_coupling = {value}\n"))
+            .expect_err(value)
+            .to_string();
+        assert!(
+            s.contains("p.toml:8:17")
+                && s.contains(&format!(
+                    "invalid type: {what}, expected a side coupling name, one of `none`, `chain`"
+                )),
+            "{s}"
+        );
+    }
 }
