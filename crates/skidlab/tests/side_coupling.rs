@@ -7,9 +7,7 @@
 
 use skidlab::runner::run_single;
 use skidlab::{Overrides, RunSpec};
-use skidlab_core::{
-    ControllerChoice, ControllerKind, Plant, PlantError, PlantKind, PlantTruth, WheelTorques,
-};
+use skidlab_core::{ControllerChoice, ControllerKind, Plant, PlantKind, WheelTorques};
 use skidlab_physics::{DriveMode, RapierPlant, SideCoupling};
 
 mod common;
@@ -28,33 +26,6 @@ struct Sample {
     tau_nm: [f64; 2],
 }
 
-/// The rapier plant with a record of its wheels after every advance.
-struct Probe {
-    inner: RapierPlant,
-    samples: Vec<Sample>,
-}
-
-impl Plant for Probe {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn truth(&self) -> PlantTruth {
-        self.inner.truth()
-    }
-    fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
-        let r = self.inner.advance(tau, dt_s);
-        let t = self.inner.truth();
-        self.samples.push(Sample {
-            t_s: t.t_s,
-            spin_rad_s: t.wheel_speed_rad_s.unwrap_or([f64::NAN; 4]),
-            load_n: t.normal_load_n.unwrap_or([f64::NAN; 4]),
-            chain_nm: self.inner.chain_torque_nm().unwrap_or([f64::NAN; 2]),
-            tau_nm: [tau.tau_l_nm, tau.tau_r_nm],
-        });
-        r
-    }
-}
-
 /// `robust` on rapier through the runner on `scenario` for `duration_s`, with the probe.
 fn probe_run(scenario: &str, duration_s: f64) -> (skidlab::RunRecord, Vec<Sample>, RunSpec) {
     let ov = Overrides {
@@ -63,10 +34,17 @@ fn probe_run(scenario: &str, duration_s: f64) -> (skidlab::RunRecord, Vec<Sample
     };
     let spec = RunSpec::load(&common::root().join(scenario), &ov).expect("scenario resolves");
     let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
-    let mut probe = Probe {
-        inner,
-        samples: Vec::new(),
-    };
+    // The wheels after every advance.
+    let mut probe = common::RecordingPlant::new(inner, |p: &RapierPlant, tau: &WheelTorques| {
+        let t = p.truth();
+        Sample {
+            t_s: t.t_s,
+            spin_rad_s: t.wheel_speed_rad_s.unwrap_or([f64::NAN; 4]),
+            load_n: t.normal_load_n.unwrap_or([f64::NAN; 4]),
+            chain_nm: p.chain_torque_nm().unwrap_or([f64::NAN; 2]),
+            tau_nm: [tau.tau_l_nm, tau.tau_r_nm],
+        }
+    });
     let ctl: ControllerChoice = ControllerKind::Robust.into();
     let rec = run_single(&spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
     (rec, probe.samples, spec)

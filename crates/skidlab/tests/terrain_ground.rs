@@ -8,9 +8,7 @@ use std::path::{Path, PathBuf};
 
 use skidlab::runner::run_single;
 use skidlab::{Overrides, RunSpec};
-use skidlab_core::{
-    ControllerChoice, ControllerKind, Plant, PlantError, PlantKind, PlantTruth, WheelTorques,
-};
+use skidlab_core::{ControllerChoice, ControllerKind, Plant, PlantKind, WheelTorques};
 use skidlab_physics::{DriveMode, RapierPlant};
 
 mod common;
@@ -30,43 +28,6 @@ struct Sample {
     error_m: f64,
 }
 
-/// The rapier plant with a record of its attitude and of the tracking error after every
-/// advance (what `metrics.json` does not hold: the pose stays planar).
-struct Probe {
-    inner: RapierPlant,
-    reference: skidlab_control::Trajectory,
-    d0_m: f64,
-    samples: Vec<Sample>,
-}
-
-impl Plant for Probe {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn truth(&self) -> PlantTruth {
-        self.inner.truth()
-    }
-    fn advance(&mut self, tau: &WheelTorques, dt_s: f64) -> Result<(), PlantError> {
-        let r = self.inner.advance(tau, dt_s);
-        let t = self.inner.truth();
-        let a = self.inner.attitude();
-        let p = self.reference.eval(t.t_s).p_m;
-        let (s, c) = t.theta_rad.sin_cos();
-        let d = [t.x_m + self.d0_m * c, t.y_m + self.d0_m * s];
-        self.samples.push(Sample {
-            t_s: t.t_s,
-            x_m: t.x_m,
-            pitch_rad: a.pitch_rad,
-            roll_rad: a.roll_rad,
-            tilt_rad: a.tilt_rad,
-            ground_m: a.ground_height_m,
-            com_z_m: a.com_height_m,
-            error_m: (d[0] - p[0]).hypot(d[1] - p[1]),
-        });
-        r
-    }
-}
-
 /// `robust` on rapier through the runner on a scenario of the project, with the probe as the
 /// plant: the run, which must complete, the probe's samples and the CoM height at the start.
 fn probe_run(scenario: &str) -> (skidlab::RunRecord, Vec<Sample>, f64) {
@@ -74,12 +35,26 @@ fn probe_run(scenario: &str) -> (skidlab::RunRecord, Vec<Sample>, f64) {
         .expect("scenario resolves");
     let inner = spec.make_rapier(DriveMode::Torque).expect("rapier plant");
     let z0 = inner.attitude().com_height_m;
-    let mut probe = Probe {
-        inner,
-        reference: spec.trajectory.clone(),
-        d0_m: spec.d0_m,
-        samples: Vec::new(),
-    };
+    // The attitude and the tracking error after every advance (what metrics.json does not
+    // hold: the pose stays planar).
+    let (reference, d0_m) = (spec.trajectory.clone(), spec.d0_m);
+    let mut probe = common::RecordingPlant::new(inner, move |p: &RapierPlant, _: &WheelTorques| {
+        let t = p.truth();
+        let a = p.attitude();
+        let r = reference.eval(t.t_s).p_m;
+        let (s, c) = t.theta_rad.sin_cos();
+        let d = [t.x_m + d0_m * c, t.y_m + d0_m * s];
+        Sample {
+            t_s: t.t_s,
+            x_m: t.x_m,
+            pitch_rad: a.pitch_rad,
+            roll_rad: a.roll_rad,
+            tilt_rad: a.tilt_rad,
+            ground_m: a.ground_height_m,
+            com_z_m: a.com_height_m,
+            error_m: (d[0] - r[0]).hypot(d[1] - r[1]),
+        }
+    });
     let ctl: ControllerChoice = ControllerKind::Robust.into();
     let rec = run_single(spec, PlantKind::Rapier, &mut probe, &ctl, &mut []).expect("run");
     assert!(rec.metrics.completed, "{:?}", rec.error);

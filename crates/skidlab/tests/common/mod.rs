@@ -264,3 +264,52 @@ pub fn paper_circle_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> Path
     std::fs::write(&p, with_absolute_robot(&text)).expect("write the variant");
     p
 }
+
+/// A record taken from the rapier plant after an advance, with the torques held over it.
+pub type RecordFn<S> =
+    Box<dyn FnMut(&skidlab_physics::RapierPlant, &skidlab_core::WheelTorques) -> S + Send>;
+
+/// The rapier plant with a record of what `record` reads from it after every advance: for
+/// tests that need what `metrics.json` does not hold (attitude, wheel spins, chain torques).
+pub struct RecordingPlant<S> {
+    /// The plant.
+    pub inner: skidlab_physics::RapierPlant,
+    /// One record per advance.
+    pub samples: Vec<S>,
+    record: RecordFn<S>,
+}
+
+impl<S> RecordingPlant<S> {
+    /// `inner`, recorded by `record` after every advance.
+    pub fn new(
+        inner: skidlab_physics::RapierPlant,
+        record: impl FnMut(&skidlab_physics::RapierPlant, &skidlab_core::WheelTorques) -> S
+        + Send
+        + 'static,
+    ) -> Self {
+        Self {
+            inner,
+            samples: Vec::new(),
+            record: Box::new(record),
+        }
+    }
+}
+
+impl<S: Send> skidlab_core::Plant for RecordingPlant<S> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn truth(&self) -> skidlab_core::PlantTruth {
+        self.inner.truth()
+    }
+    fn advance(
+        &mut self,
+        tau: &skidlab_core::WheelTorques,
+        dt_s: f64,
+    ) -> Result<(), skidlab_core::PlantError> {
+        let r = self.inner.advance(tau, dt_s);
+        let s = (self.record)(&self.inner, tau);
+        self.samples.push(s);
+        r
+    }
+}
