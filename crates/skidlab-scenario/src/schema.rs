@@ -717,6 +717,11 @@ pub struct PhysicsSpec {
     /// Solver iterations.
     #[serde(default)]
     pub solver_iterations: Option<usize>,
+    /// Rapier's internal PGS iterations per substep (default 1). Heavy wheels on a chassis of
+    /// little inertia need more: the Rover Robotics Mega on ice tipped over within 1.4 s with
+    /// 1 and ran with 4 (docs/physics.md).
+    #[serde(default)]
+    pub pgs_iterations: Option<usize>,
     /// Wheel contact geometry: `sphere` (default), `cylinder`, `cylinder-one-point` (see
     /// docs/physics.md).
     #[serde(default)]
@@ -1784,6 +1789,14 @@ impl Scenario {
             d.push(self.diag_at(
                 &["physics", "solver_iterations"],
                 format!("physics.solver_iterations = {n} must be in 1..=1000"),
+            ));
+        }
+        if let Some(n) = p.pgs_iterations
+            && !(1..=100).contains(&n)
+        {
+            d.push(self.diag_at(
+                &["physics", "pgs_iterations"],
+                format!("physics.pgs_iterations = {n} must be in 1..=100"),
             ));
         }
     }

@@ -255,7 +255,9 @@ fn isotropic_wheels_note(v: &skidlab_physics::Vehicle, gain_kgm2: [f64; 3]) -> S
          kg m^2, little against wheels of up to {} kg) no rigid body a mass can be (rapier \
          blew up on such chassis), so the chassis keeps its own inertia and the rapier vehicle \
          has [{}] kg m^2 more about its roll, pitch and yaw axes than the URDF: yaw +{} % of \
-         the reduced and planar models' I = {} kg m^2",
+         the reduced and planar models' I = {} kg m^2. Where its wheels slide (ice, snow), such \
+         a vehicle may need `[physics] pgs_iterations = 4` (the Rover Robotics Mega tipped \
+         over within a second with rapier's 1 and tracked with 4)",
         v.source,
         rounded(v.chassis_mass_kg, 4),
         list([0, 1, 2].map(|a| c[a][a])),

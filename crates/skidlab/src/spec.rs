@@ -368,6 +368,9 @@ fn resolve_physics(s: &ScenarioSpec, sim: &SimConfig) -> skidlab_physics::Rapier
     if let Some(n) = ph.solver_iterations {
         o.solver_iterations = n;
     }
+    if let Some(n) = ph.pgs_iterations {
+        o.pgs_iterations = n;
+    }
     o.wheel_geometry = match ph.wheel_contact.unwrap_or(WheelContact::Sphere) {
         WheelContact::Cylinder => skidlab_physics::WheelGeometry::UrdfCollision,
         WheelContact::CylinderOnePoint => skidlab_physics::WheelGeometry::CylinderOnePoint,

@@ -218,3 +218,20 @@ fn a_chain_on_axles_that_are_not_parallel_is_refused_at_its_key() {
     assert_eq!(code, 0, "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `[physics] pgs_iterations` reaches the rapier options (default 1, rapier's); the heavy-wheel
+/// warning points to it (docs/physics.md: the Rover Robotics Mega on ice needed 4).
+#[test]
+fn pgs_iterations_reach_the_rapier_options() {
+    let dir = common::fresh_dir("pgs");
+    let sc = common::paper_circle_with(&dir, "pgs.toml", &[]);
+    let ov = Overrides::default();
+    let spec = RunSpec::load(&sc, &ov).expect("resolves");
+    assert_eq!(spec.physics.pgs_iterations, 1);
+    let text =
+        std::fs::read_to_string(&sc).expect("scenario") + "\n[physics]\npgs_iterations = 4\n";
+    std::fs::write(&sc, text).expect("write");
+    let spec = RunSpec::load(&sc, &ov).expect("resolves");
+    assert_eq!(spec.physics.pgs_iterations, 4);
+    let _ = std::fs::remove_dir_all(&dir);
+}
