@@ -301,6 +301,28 @@ pub fn drive_on_slope(
     eps_sgn_m_s: f64,
     slope: Slope,
 ) -> Result<DriveReport, Failure> {
+    drive_on_slope_with(
+        vehicle,
+        material,
+        input,
+        duration_s,
+        eps_sgn_m_s,
+        slope,
+        &RapierOptions::default(),
+    )
+}
+
+/// [`drive_on_slope`] with rapier's options `physics` (side coupling, solver iterations; the
+/// drive mode is the input's).
+pub fn drive_on_slope_with(
+    vehicle: &Vehicle,
+    material: Material,
+    input: DriveInput,
+    duration_s: f64,
+    eps_sgn_m_s: f64,
+    slope: Slope,
+    physics: &RapierOptions,
+) -> Result<DriveReport, Failure> {
     let sloped = slope.angle_rad != 0.0;
     let mode = match input {
         DriveInput::Torque(_) => DriveMode::Torque,
@@ -308,7 +330,7 @@ pub fn drive_on_slope(
     };
     let opts = RapierOptions {
         drive: mode,
-        ..RapierOptions::default()
+        ..physics.clone()
     };
     let mut map = TerrainMap::uniform(material.clone());
     map.slope = slope;

@@ -438,6 +438,14 @@ struct DriveArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Drivetrain of rapier's vehicle: `none` (each wheel on its own, default) or `chain` (the
+    /// two wheels of a side chained), as the scenario key `[physics] side_coupling`.
+    #[arg(long)]
+    side_coupling: Option<skidlab_core::SideCoupling>,
+    /// Rapier's internal PGS iterations per substep, 1 to 100 (default 1), as the scenario key
+    /// `[physics] pgs_iterations`.
+    #[arg(long)]
+    pgs_iterations: Option<usize>,
     /// URDF reading flags.
     #[command(flatten)]
     urdf_args: skidlab::params::UrdfArgs,
@@ -529,7 +537,28 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
                 .map_err(|e| Failure::Input(format!("error: --slope: {e}")))?
         }
     };
-    let r = skidlab::drive::drive_on_slope(&vehicle, m, input, a.duration, 1e-3, slope)?;
+    let mut physics = skidlab_physics::RapierOptions::default();
+    if let Some(c) = a.side_coupling {
+        physics.side_coupling = skidlab::spec::rapier_side_coupling(c);
+        if c == skidlab_core::SideCoupling::Chain
+            && let Some(reason) = skidlab_physics::chain_axles_error(&vehicle)
+        {
+            return Err(Failure::Input(format!(
+                "error: --side-coupling chain: {}: {reason}",
+                vehicle.source
+            )));
+        }
+    }
+    if let Some(n) = a.pgs_iterations {
+        if !(1..=100).contains(&n) {
+            return Err(Failure::Input(format!(
+                "error: invalid value `{n}` for `--pgs-iterations`: expected 1 to 100"
+            )));
+        }
+        physics.pgs_iterations = n;
+    }
+    let r =
+        skidlab::drive::drive_on_slope_with(&vehicle, m, input, a.duration, 1e-3, slope, &physics)?;
     if a.json {
         skidlab::outln!(
             "{}",

@@ -376,12 +376,17 @@ fn resolve_physics(s: &ScenarioSpec, sim: &SimConfig) -> skidlab_physics::Rapier
         WheelContact::CylinderOnePoint => skidlab_physics::WheelGeometry::CylinderOnePoint,
         WheelContact::Sphere => skidlab_physics::WheelGeometry::Sphere,
     };
-    o.side_coupling = match ph.side_coupling.unwrap_or(SideCoupling::None) {
-        SideCoupling::None => skidlab_physics::SideCoupling::Independent,
-        SideCoupling::Chain => skidlab_physics::SideCoupling::Chain,
-    };
+    o.side_coupling = rapier_side_coupling(ph.side_coupling.unwrap_or(SideCoupling::None));
     o.envelope.max_speed_m_s = sim.max_speed_m_s.max(1.0) * 2.5;
     o
+}
+
+/// The rapier plant's side coupling of a scenario's (or `drive --side-coupling`'s) name.
+pub fn rapier_side_coupling(c: SideCoupling) -> skidlab_physics::SideCoupling {
+    match c {
+        SideCoupling::None => skidlab_physics::SideCoupling::Independent,
+        SideCoupling::Chain => skidlab_physics::SideCoupling::Chain,
+    }
 }
 
 /// The validator's thresholds: documented defaults, overridden by `[validation]`.

@@ -235,3 +235,42 @@ fn pgs_iterations_reach_the_rapier_options() {
     assert_eq!(spec.physics.pgs_iterations, 4);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `drive` takes the physics keys as flags: `--side-coupling chain` runs the chained plant
+/// (its table is rapier's against the planar model, as unchained), `--pgs-iterations` is
+/// checked, and a chain on axles that are not parallel is refused.
+#[test]
+fn drive_takes_the_side_coupling_and_pgs_flags() {
+    let args = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut a = vec![
+            "drive",
+            "--robot",
+            "robots/p3at.urdf",
+            "--terrain",
+            "asphalt",
+            "--torque",
+            "1,1.5",
+            "--duration",
+            "1",
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        a
+    };
+    let (code, out, err) = common::skidlab_out(&args(&["--side-coupling", "chain"]));
+    assert_eq!(code, 0, "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert!(
+        v["rapier"]["v_x_m_s"].as_f64().is_some_and(|x| x > 0.0),
+        "{out}"
+    );
+    let (code, _, err) = common::skidlab_out(&args(&["--pgs-iterations", "0"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("`--pgs-iterations`: expected 1 to 100"),
+        "{err}"
+    );
+    let (code, _, err) = common::skidlab_out(&args(&["--side-coupling", "belt"]));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("none, chain"), "{err}");
+}
