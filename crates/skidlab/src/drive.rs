@@ -261,6 +261,7 @@ pub fn drive_vehicle(
         duration_s,
         eps_sgn_m_s,
         Slope::FLAT,
+        &RapierOptions::default(),
     )
 }
 
@@ -293,28 +294,9 @@ fn add_coulomb_on_slope(
 /// gravity, the planar model with the slope term and the load transfer (spec sec. 2b), and for
 /// imposed wheel speeds the isotropic-Coulomb quasi-steady state at each sample's heading with
 /// the in-plane gravity as an external force. The vehicle starts at the origin heading +x.
+/// Rapier runs with `physics` (side coupling, solver iterations; the drive mode is the
+/// input's).
 pub fn drive_on_slope(
-    vehicle: &Vehicle,
-    material: Material,
-    input: DriveInput,
-    duration_s: f64,
-    eps_sgn_m_s: f64,
-    slope: Slope,
-) -> Result<DriveReport, Failure> {
-    drive_on_slope_with(
-        vehicle,
-        material,
-        input,
-        duration_s,
-        eps_sgn_m_s,
-        slope,
-        &RapierOptions::default(),
-    )
-}
-
-/// [`drive_on_slope`] with rapier's options `physics` (side coupling, solver iterations; the
-/// drive mode is the input's).
-pub fn drive_on_slope_with(
     vehicle: &Vehicle,
     material: Material,
     input: DriveInput,

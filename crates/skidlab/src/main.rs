@@ -557,8 +557,7 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
         }
         physics.pgs_iterations = n;
     }
-    let r =
-        skidlab::drive::drive_on_slope_with(&vehicle, m, input, a.duration, 1e-3, slope, &physics)?;
+    let r = skidlab::drive::drive_on_slope(&vehicle, m, input, a.duration, 1e-3, slope, &physics)?;
     if a.json {
         skidlab::outln!(
             "{}",

@@ -237,25 +237,18 @@ fn pgs_iterations_reach_the_rapier_options() {
 }
 
 /// `drive` takes the physics keys as flags: `--side-coupling chain` runs the chained plant
-/// (its table is rapier's against the planar model, as unchained), `--pgs-iterations` is
-/// checked, and a chain on axles that are not parallel is refused.
+/// (its table is rapier's against the planar model, as unchained); `--pgs-iterations` and
+/// `--side-coupling` values are checked, an unknown name with the valid ones.
 #[test]
 fn drive_takes_the_side_coupling_and_pgs_flags() {
     let args = |extra: &[&'static str]| -> Vec<&'static str> {
-        let mut a = vec![
-            "drive",
-            "--robot",
-            "robots/p3at.urdf",
-            "--terrain",
-            "asphalt",
-            "--torque",
-            "1,1.5",
-            "--duration",
-            "1",
-            "--json",
+        let flags = [
+            ("--robot", "robots/p3at.urdf"),
+            ("--terrain", "asphalt"),
+            ("--torque", "1,1.5"),
+            ("--duration", "1"),
         ];
-        a.extend_from_slice(extra);
-        a
+        common::with_flags(&["drive", "--json"], &flags, extra)
     };
     let (code, out, err) = common::skidlab_out(&args(&["--side-coupling", "chain"]));
     assert_eq!(code, 0, "{out}{err}");
