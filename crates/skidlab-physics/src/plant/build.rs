@@ -70,21 +70,22 @@ struct MassSplit {
 impl MassSplit {
     /// The split `o.wheel_inertia` asks for. Isotropic wheels take their difference to the
     /// URDF inertia from the chassis where the chassis' principal inertias stay positive and
-    /// obey the triangle inequality (I_a + I_b ≥ I_c, within 1e-9 of I_c), as a rigid body's
+    /// obey the triangle inequality (I_a + I_b ≥ I_c, within 1e-5 of I_c), as a rigid body's
     /// must; else the chassis keeps its own. Measured on 22 robots of real description
     /// packages: those of `robots/` and `../shared/robots-real/`, the Husarion and Robotnik
     /// robots and four Rover Robotics models keep a realizable chassis (triangle slack
     /// 0.005 to 0.32 kg m²). Eight Rover Robotics models do not (slack −0.007 to −0.35 kg m²,
     /// some with a zero principal inertia): of these the Mega and the Max 130 blew up while
     /// they settled and the Max 100 Neo at 5.8 s of the paper circle; with the chassis' own
-    /// inertia all eight run.
+    /// inertia all eight run. A chassis that the URDF itself gives no realizable tensor (the
+    /// reader warns about it) is not the transfer's doing: it gives the difference as before.
     fn new(v: &Vehicle, o: &RapierOptions) -> Self {
         let full = Self::with(v, o.wheel_inertia, true);
         if o.wheel_inertia == WheelInertia::Urdf || realizable(&full.chassis) {
-            full
-        } else {
-            Self::with(v, o.wheel_inertia, false)
+            return full;
         }
+        let own = Self::with(v, o.wheel_inertia, false);
+        if realizable(&own.chassis) { own } else { full }
     }
 
     fn with(v: &Vehicle, wheel_inertia: WheelInertia, from_chassis: bool) -> Self {
@@ -142,12 +143,14 @@ impl MassSplit {
 }
 
 /// True if a body's principal inertias are positive and obey the triangle inequality
-/// I_a + I_b ≥ I_c (to 1e-9 of I_c), as every mass distribution's do.
+/// I_a + I_b ≥ I_c, as every mass distribution's do, to 1e-5 of I_c: rapier's principal
+/// inertias are f32, and a thin plate (the Mega's chassis link: 0.0545 + 0.1473 = 0.2018) is
+/// on the bound.
 fn realizable(m: &MassProperties) -> bool {
     let p = m.principal_inertia();
     let mut i = [p.x as f64, p.y as f64, p.z as f64];
     i.sort_by(f64::total_cmp);
-    i[0] > 0.0 && i[0] + i[1] >= i[2] * (1.0 - 1e-9)
+    i[0] > 0.0 && i[0] + i[1] >= i[2] * (1.0 - 1e-5)
 }
 
 /// A collider builder for one shape of a part (URDF cylinders lie along z, rapier's along y).
