@@ -707,6 +707,9 @@ pub struct SensorSpec {
     pub delay_samples: usize,
 }
 
+/// The allowed `[physics] pgs_iterations` (also `drive --pgs-iterations`).
+pub const PGS_ITERATIONS: std::ops::RangeInclusive<usize> = 1..=100;
+
 /// `[physics]`: rapier settings (used by the rapier plant).
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -1792,11 +1795,11 @@ impl Scenario {
             ));
         }
         if let Some(n) = p.pgs_iterations
-            && !(1..=100).contains(&n)
+            && !PGS_ITERATIONS.contains(&n)
         {
             d.push(self.diag_at(
                 &["physics", "pgs_iterations"],
-                format!("physics.pgs_iterations = {n} must be in 1..=100"),
+                format!("physics.pgs_iterations = {n} must be in {PGS_ITERATIONS:?}"),
             ));
         }
     }

@@ -540,19 +540,14 @@ fn cmd_drive(a: &DriveArgs) -> Result<(), Failure> {
     let mut physics = skidlab_physics::RapierOptions::default();
     if let Some(c) = a.side_coupling {
         physics.side_coupling = skidlab::spec::rapier_side_coupling(c);
-        if c == skidlab_core::SideCoupling::Chain
-            && let Some(reason) = skidlab_physics::chain_axles_error(&vehicle)
-        {
-            return Err(Failure::Input(format!(
-                "error: --side-coupling chain: {}: {reason}",
-                vehicle.source
-            )));
-        }
     }
     if let Some(n) = a.pgs_iterations {
-        if !(1..=100).contains(&n) {
+        let range = skidlab_scenario::PGS_ITERATIONS;
+        if !range.contains(&n) {
             return Err(Failure::Input(format!(
-                "error: invalid value `{n}` for `--pgs-iterations`: expected 1 to 100"
+                "error: invalid value `{n}` for `--pgs-iterations`: expected {} to {}",
+                range.start(),
+                range.end()
             )));
         }
         physics.pgs_iterations = n;

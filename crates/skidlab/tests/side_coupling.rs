@@ -209,6 +209,28 @@ fn a_chain_on_axles_that_are_not_parallel_is_refused_at_its_key() {
     ]);
     assert_eq!(code, 2, "{out}");
     assert!(!out_dir.join("metrics.json").exists(), "nothing ran: {out}");
+    // `drive`, which reads no scenario, is refused by the plant: an option the vehicle cannot
+    // take, not a URDF that is no skid-steer vehicle.
+    let (code, out) = common::skidlab(&[
+        "drive",
+        "--robot",
+        robot.to_str().expect("utf-8"),
+        "--terrain",
+        "asphalt",
+        "--torque",
+        "1,1",
+        "--duration",
+        "1",
+        "--side-coupling",
+        "chain",
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        out.contains("invalid option: side coupling `chain` on")
+            && out.contains("are 1.00 deg apart")
+            && !out.contains("not a skid-steer"),
+        "{out}"
+    );
     // Unchained, the same robot runs.
     let unchained = std::fs::read_to_string(&sc)
         .expect("scenario")

@@ -365,11 +365,12 @@ fn insert_chains(
                 .into(),
         ));
     }
+    // An option this vehicle cannot take, not a fault of its URDF (it runs unchained).
     if let Some(reason) = chain_axles_error(v) {
-        return Err(BuildError::Vehicle {
-            source_name: v.source.clone(),
-            reason: format!("side coupling `chain`: {reason}"),
-        });
+        return Err(BuildError::Option(format!(
+            "side coupling `chain` on `{}`: {reason}",
+            v.source
+        )));
     }
     let mut out = [ImpulseJointHandle::invalid(); 2];
     for (side, &(f, r)) in SIDE_PAIRS.iter().enumerate() {
