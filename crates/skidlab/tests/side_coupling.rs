@@ -195,18 +195,9 @@ fn a_chain_on_axles_that_are_not_parallel_is_refused_at_its_key() {
         "{out}"
     );
     let out_dir = dir.join("out");
-    let (code, out) = common::skidlab(&[
-        "run",
-        path,
-        "--plant",
-        "all",
-        "--controller",
-        "robust",
-        "--duration",
-        "1",
-        "--out",
-        out_dir.to_str().expect("utf-8"),
-    ]);
+    let out_arg = out_dir.to_str().expect("utf-8");
+    let args = common::plant_args("run", path, "all", "robust", "1", &["--out", out_arg]);
+    let (code, out) = common::skidlab(&args);
     assert_eq!(code, 2, "{out}");
     assert!(!out_dir.join("metrics.json").exists(), "nothing ran: {out}");
     // `drive`, which reads no scenario, is refused by the plant: an option the vehicle cannot
